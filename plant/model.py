@@ -1,0 +1,402 @@
+"""The vertical-plane glide model in CasADi: the single source of truth.
+
+Frames and signs (as in the source paper): body frame with its origin at the
+centre of buoyancy (CB), x forward, z down; pitch ``theta`` positive nose-up;
+angle of attack ``alpha = atan2(v3, v1)``; glide angle ``zeta = theta - alpha``
+(negative while diving); elevator ``delta`` positive trailing edge down.
+
+Derivation
+----------
+The system is the rigid hull (static mass ``m_s`` with its CG at ``r_s``,
+pitch inertia ``J2`` about the CB including added inertia), the ballast water
+``m_b`` at the CB, the added mass of the fluid ``M_f = diag(m_f1, m_f3)`` and
+one internal moving mass ``m_p`` at ``r_p = (r_p1, r_p3)`` whose motion along x
+is prescribed by its actuator. With ``v = (v1, v3)`` and ``omega = q`` the
+kinetic energy of hull, fluid and moving mass is (seed eqs 23-26)::
+
+    T = 1/2 (m_s + m_b) |v|^2 + m_s v . (omega x r_s) + 1/2 J2 q^2
+      + 1/2 (m_f1 v1^2 + m_f3 v3^2) + 1/2 m_p |v + omega x r_p + r_p_dot|^2
+
+The body-frame momenta are its gradients, ``P = dT/dv`` and ``Pi = dT/domega``
+(eqs 28-30), and they obey Kirchhoff's equations (eqs 19-20)::
+
+    P_dot  = P x omega + F,        F = m_0 g R^T k + F_hydro
+    Pi_dot = Pi x omega + P x v + tau,
+    tau    = r_s x m_s g R^T k + r_p x m_p g R^T k + M_hydro
+
+with the net buoyancy ``m_0 = m_s + m_p + m_b - m`` (``m``: displaced mass).
+``P`` and ``Pi`` are affine in ``(v1, v3, q)``; differentiating them along the
+prescribed motion of ``r_p1`` and ``m_b`` and solving for the accelerations
+gives the state equations. The model builds exactly this with CasADi (``T`` is
+written once, its gradients and their time derivatives are taken
+symbolically), so no hand-expanded copy of the equations exists.
+
+Written out for ``r_s = (r_s1, r_s3)``, ``P_p = m_p (v1 + q r_p3 + r_p1_dot,
+v3 - q r_p1)`` and ``m_1 = m_s + m_b + m_f1``, ``m_3 = m_s + m_b + m_f3``::
+
+    P1  = m_1 v1 + m_s q r_s3 + P_p1
+    P3  = m_3 v3 - m_s q r_s1 + P_p3
+    Pi2 = J2 q + m_s (r_s3 v1 - r_s1 v3) + r_p3 P_p1 - r_p1 P_p3
+    P1_dot  = -P3 q - m_0 g sin(theta) + L sin(alpha) - D cos(alpha)
+    P3_dot  =  P1 q + m_0 g cos(theta) - L cos(alpha) - D sin(alpha)
+    Pi2_dot = P3 v1 - P1 v3 - m_s g (r_s1 cos(theta) + r_s3 sin(theta))
+              - m_p g (r_p1 cos(theta) + r_p3 sin(theta)) + M_DL
+
+Where this differs from the printed vertical-plane equations (42-53)
+--------------------------------------------------------------------
+1. Eq 46: the Coriolis term is ``+m_1 v1 q`` (from ``(P x omega)_3 = P1 q``),
+   not ``-m_1 v1 q``; with the printed sign the added-mass coupling does work
+   and energy is not conserved.
+2. Eqs 45-47 are written with ``m_1, m_3`` that exclude the moving mass and an
+   inertia ``J2`` that excludes it too, with the moving mass entering only
+   through ``P_p`` and the internal force ``u_p``. Here the moving mass enters
+   through ``T`` directly; the internal force is never needed because the
+   moving mass follows its actuator exactly (its reaction is part of ``dP/dt``).
+3. Eq 47's term ``-(r_p1 P_p1 + r_p3 P_p3) q`` comes from reading
+   ``omega x r_p x P_p`` (eq 40) as ``omega x (r_p x P_p)``; it must be
+   ``(omega x r_p) x P_p``, which in the plane is absorbed in
+   ``P3 v1 - P1 v3``. The printed form breaks energy conservation.
+4. The static-mass CG offset ``r_s`` appears in eq 47 only through the gravity
+   moment ``-m g (r_rx cos(theta) + r_rz sin(theta))``. It also couples surge,
+   heave and pitch inertially (the off-diagonal blocks ``m_s r_s^`` of eq 23,
+   dropped in eqs 31-32): the ``m_s q r_s3`` and ``m_s q r_s1`` terms of
+   ``P1, P3`` and the ``m_s (r_s3 v1 - r_s1 v3)`` term of ``Pi2``. Without them
+   a CG offset pumps energy into the pitch oscillation.
+5. Eq 47's gravity moment uses the total mass ``m`` at one CG; here static and
+   moving mass each contribute at their own position, and the ballast water
+   (at the CB, like the buoyancy) contributes none.
+6. Eq 43 prints ``z_dot = -v1 sin(theta) + v3 cos(theta)``, which is right;
+   eq 42's ``x_dot = v1 cos(theta) + v3 sin(theta)`` is right too.
+7. Eq 57 writes the elevator drag as ``K_Ddelta * delta * V^2``; drag cannot
+   change sign with the deflection, so it is ``K_Ddelta * |delta| * V^2``.
+8. A pitch-damping moment ``Kq q V^2`` is added to eq 58 (the CFD tables are
+   steady and cannot show it; without it the pitch mode is barely damped).
+
+Actuators
+---------
+Elevator: the command is clipped to the angle limit and followed by a
+first-order servo whose rate is clipped to the rate limit. Piston (HTAUV),
+sliding mass and ballast pump (Slocum): the input is a speed command, clipped to
+the speed limit and faded out over the last ``END_STOP_TIME_CONSTANT`` seconds
+of travel before a stroke end (``min(v, (hi - s)/tau)``), so the position
+approaches but never passes its limits. The moving mass's acceleration needed
+in ``dP/dt`` is the derivative of that gated speed along the motion (exact for
+commands held constant between samples, as a zero-order hold gives).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Union
+
+import casadi as ca
+import numpy as np
+
+from plant.errors import ParameterError
+from plant.params import HtauvParams, Params, SlocumParams, params_to_dict
+
+END_STOP_TIME_CONSTANT = 1.0
+"""Time (s) over which a speed command fades out before a stroke end."""
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named model signal (state, input, output or parameter)."""
+
+    name: str
+    unit: str
+    description: str
+
+
+_KINEMATIC_STATES = (
+    Signal("x", "m", "horizontal position (earth frame)"),
+    Signal("z", "m", "depth, positive down"),
+    Signal("theta", "rad", "pitch angle, positive nose-up"),
+    Signal("v1", "m/s", "surge velocity (body x)"),
+    Signal("v3", "m/s", "heave velocity (body z, down)"),
+    Signal("q", "rad/s", "pitch rate"),
+)
+_COMMON_OUTPUTS = (
+    Signal("x", "m", "horizontal position"),
+    Signal("z", "m", "depth, positive down"),
+    Signal("theta", "rad", "pitch angle"),
+    Signal("q", "rad/s", "pitch rate"),
+    Signal("alpha", "rad", "angle of attack"),
+    Signal("zeta", "rad", "glide angle theta - alpha (negative diving)"),
+    Signal("V", "m/s", "glide speed"),
+    Signal("z_dot", "m/s", "depth rate, positive down"),
+    Signal("m_0", "kg", "net buoyancy (positive heavy)"),
+)
+
+HTAUV_STATES = _KINEMATIC_STATES + (
+    Signal("d_p", "m", "piston displacement (positive takes in water)"),
+    Signal("delta", "rad", "elevator angle, positive trailing edge down"),
+)
+HTAUV_INPUTS = (
+    Signal("delta_cmd", "rad", "elevator angle command"),
+    Signal("piston_speed_cmd", "m/s", "piston speed command"),
+)
+HTAUV_OUTPUTS = _COMMON_OUTPUTS + (HTAUV_STATES[6], HTAUV_STATES[7])
+
+SLOCUM_STATES = _KINEMATIC_STATES + (
+    Signal("r_p1", "m", "sliding-mass x position"),
+    Signal("m_b", "kg", "ballast mass"),
+)
+SLOCUM_INPUTS = (
+    Signal("slider_speed_cmd", "m/s", "sliding-mass speed command"),
+    Signal("ballast_rate_cmd", "kg/s", "ballast pump rate command"),
+)
+SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
+
+
+def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> ca.SX:
+    """Speed command clipped to ``vmax`` and faded out before the stroke ends ``lo``/``hi``."""
+    v = ca.fmin(ca.fmax(cmd, -vmax), vmax)
+    return ca.fmax(ca.fmin(v, (hi - pos) / END_STOP_TIME_CONSTANT), (lo - pos) / END_STOP_TIME_CONSTANT)
+
+
+class GliderModel:
+    """The nonlinear vertical-plane glide model of one parameter set.
+
+    Parameters
+    ----------
+    params : HtauvParams or SlocumParams
+        The parameter set. Its numeric values become the default of the
+        symbolic parameter vector ``p`` (``self.p0``).
+    hydrodynamics : bool, default True
+        With ``False`` lift, drag, hydrodynamic moment and pitch damping are
+        dropped (used to check energy conservation).
+
+    Attributes
+    ----------
+    f : casadi.Function
+        ``xdot = f(x, u, p)``, shapes (nx,), (nu,), (np,) -> (nx,).
+    h : casadi.Function
+        ``y = h(x, u, p)`` -> (ny,).
+    energy : casadi.Function
+        ``E = energy(x, u, p)``: kinetic energy of hull, added mass and moving
+        mass plus the potential energy of gravity and buoyancy (J).
+    states, inputs, outputs, parameters : tuple of Signal
+        Ordered names, units and descriptions.
+    p0 : numpy.ndarray
+        Parameter values of ``params``, shape (np,).
+    """
+
+    def __init__(self, params: Params, *, hydrodynamics: bool = True) -> None:
+        if not isinstance(params, (HtauvParams, SlocumParams)):
+            raise ParameterError(f"params must be HtauvParams or SlocumParams, got {type(params).__name__}")
+        self.params = params
+        self.hydrodynamics = bool(hydrodynamics)
+        self.kind = params.kind
+        flat = _flatten(params)
+        self.parameters = tuple(Signal(k, u, d) for k, (_, u, d) in flat.items())
+        self.p0 = np.array([v for v, _, _ in flat.values()], dtype=float)
+        if self.kind == "htauv":
+            self.states, self.inputs, self.outputs = HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS
+        else:
+            self.states, self.inputs, self.outputs = SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS
+        self._build()
+
+    # ----------------------------------------------------------------- names
+    @property
+    def nx(self) -> int:
+        return len(self.states)
+
+    @property
+    def nu(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def ny(self) -> int:
+        return len(self.outputs)
+
+    @property
+    def np(self) -> int:
+        return len(self.parameters)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.outputs)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.parameters)
+
+    def state_index(self, name: str) -> int:
+        """Index of a state by name; ``KeyError`` listing the names if unknown."""
+        return _index(self.state_names, name, "state")
+
+    def input_index(self, name: str) -> int:
+        return _index(self.input_names, name, "input")
+
+    def output_index(self, name: str) -> int:
+        return _index(self.output_names, name, "output")
+
+    # ----------------------------------------------------------- actuators
+    @property
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits of the inputs, each shape (nu,)."""
+        p = self.params
+        if isinstance(p, HtauvParams):
+            hi = np.array([p.elevator.max_angle, p.piston.max_speed])
+        else:
+            hi = np.array([p.sliding_mass.max_speed, p.ballast.max_rate])
+        return -hi, hi
+
+    @property
+    def actuator_state_bounds(self) -> dict[str, tuple[float, float]]:
+        """Travel limits of the actuator states, by state name."""
+        p = self.params
+        if isinstance(p, HtauvParams):
+            return {"d_p": (p.piston.stroke_min, p.piston.stroke_max),
+                    "delta": (-p.elevator.max_angle, p.elevator.max_angle)}
+        return {"r_p1": (p.sliding_mass.position_min, p.sliding_mass.position_max),
+                "m_b": (p.ballast.mass_min, p.ballast.mass_max)}
+
+    def net_buoyancy(self, actuator: float) -> float:
+        """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum)."""
+        p = self.params
+        if isinstance(p, HtauvParams):
+            return p.net_buoyancy_offset + p.piston_buoyancy_gain * actuator
+        return p.net_buoyancy_offset + actuator
+
+    # ---------------------------------------------------------------- build
+    def _build(self) -> None:
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        p = ca.SX.sym("p", self.np)
+        P = {name: p[i] for i, name in enumerate(self.parameter_names)}
+
+        _, z, theta, v1, v3, q = (x[i] for i in range(6))
+        g = P["environment.g"]
+        m_disp, m_s = P["body.displaced_mass"], P["body.static_mass"]
+        r_s1, r_s3 = P["body.cg_x"], P["body.cg_z"]
+        m_p, r_p3 = P["body.moving_mass"], P["body.moving_mass_z"]
+        m_f1, m_f3, J2 = P["body.added_mass_x"], P["body.added_mass_z"], P["body.pitch_inertia"]
+
+        # Internal coordinates: moving-mass position r_p1 and ballast m_b, their rates, and the
+        # moving mass's acceleration along the actuator motion.
+        if self.kind == "htauv":
+            d_p, delta = x[6], x[7]
+            gain = 2.0 * P["environment.rho"] * ca.pi * P["piston.radius"] ** 2
+            speed = _gated_speed(u[1], d_p, P["piston.stroke_min"], P["piston.stroke_max"],
+                                 P["piston.max_speed"])
+            r_p1 = P["piston.rest_position_x"] + d_p
+            r_p1_dot = speed
+            m_b, m_b_dot = gain * d_p, gain * speed
+            accel = ca.jacobian(speed, d_p) * speed
+            delta_target = ca.fmin(ca.fmax(u[0], -P["elevator.max_angle"]), P["elevator.max_angle"])
+            rate = P["elevator.max_rate"]
+            delta_dot = ca.fmin(ca.fmax((delta_target - delta) / P["elevator.time_constant"], -rate), rate)
+            actuator_rates = [speed, delta_dot]
+        else:
+            r_p1, m_b = x[6], x[7]
+            r_p1_dot = _gated_speed(u[0], r_p1, P["sliding_mass.position_min"],
+                                    P["sliding_mass.position_max"], P["sliding_mass.max_speed"])
+            m_b_dot = _gated_speed(u[1], m_b, P["ballast.mass_min"], P["ballast.mass_max"],
+                                   P["ballast.max_rate"])
+            accel = ca.jacobian(r_p1_dot, r_p1) * r_p1_dot
+            delta = ca.SX(0)
+            actuator_rates = [r_p1_dot, m_b_dot]
+        m_0 = m_s + m_p + m_b - m_disp
+
+        # Kinetic energy as a function of generalized velocities nu and internal coordinates s.
+        nu = ca.SX.sym("nu", 3)
+        s = ca.SX.sym("s", 3)  # r_p1, r_p1_dot, m_b
+        V1, V3, Q = nu[0], nu[1], nu[2]
+        R1, R1d, MB = s[0], s[1], s[2]
+        T = (0.5 * (m_s + MB) * (V1 ** 2 + V3 ** 2) + m_s * Q * (r_s3 * V1 - r_s1 * V3)
+             + 0.5 * J2 * Q ** 2 + 0.5 * (m_f1 * V1 ** 2 + m_f3 * V3 ** 2)
+             + 0.5 * m_p * ((V1 + Q * r_p3 + R1d) ** 2 + (V3 - Q * R1) ** 2))
+        mom = ca.gradient(T, nu)  # (P1, P3, Pi2)
+        inertia = ca.jacobian(mom, nu)
+        dmom_ds = ca.jacobian(mom, s)
+
+        # Hydrodynamics (seed eqs 54-58 plus pitch damping), as body-frame force and moment.
+        speed_sq = v1 ** 2 + v3 ** 2
+        V = ca.sqrt(speed_sq)
+        alpha = ca.atan2(v3, v1)
+        if self.hydrodynamics:
+            CL = P["hydrodynamics.KL0"] + P["hydrodynamics.KL"] * alpha
+            CD = P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * alpha ** 2
+            CM = P["hydrodynamics.KM0"] + P["hydrodynamics.KM"] * alpha + P["hydrodynamics.Kq"] * q
+            if self.kind == "htauv":
+                CL += P["elevator.KL_delta"] * delta
+                CD += P["elevator.KD_delta"] * ca.fabs(delta)
+                CM += P["elevator.KM_delta"] * delta
+            # L sin(alpha) - D cos(alpha) with sin(alpha) = v3/V, cos(alpha) = v1/V, L = CL V^2.
+            F1_h = (CL * v3 - CD * v1) * V
+            F3_h = (-CL * v1 - CD * v3) * V
+            M_h = CM * speed_sq
+        else:
+            F1_h = F3_h = M_h = ca.SX(0)
+
+        sub_s = ca.vertcat(r_p1, r_p1_dot, m_b)
+        sub_nu = ca.vertcat(v1, v3, q)
+        mom_x = ca.substitute(mom, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        inertia_x = ca.substitute(inertia, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        dmom_ds_x = ca.substitute(dmom_ds, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        P1, P3 = mom_x[0], mom_x[1]
+        sth, cth = ca.sin(theta), ca.cos(theta)
+        rhs = ca.vertcat(
+            -P3 * q - m_0 * g * sth + F1_h,
+            P1 * q + m_0 * g * cth + F3_h,
+            P3 * v1 - P1 * v3 - m_s * g * (r_s1 * cth + r_s3 * sth) - m_p * g * (r_p1 * cth + r_p3 * sth) + M_h,
+        )
+        s_dot = ca.vertcat(r_p1_dot, accel, m_b_dot)
+        nu_dot = ca.solve(inertia_x, rhs - ca.mtimes(dmom_ds_x, s_dot))
+
+        x_dot = v1 * cth + v3 * sth
+        z_dot = -v1 * sth + v3 * cth
+        xdot = ca.vertcat(x_dot, z_dot, q, nu_dot, *actuator_rates)
+
+        T_x = ca.substitute(T, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        potential = (-m_0 * g * z
+                     - m_s * g * (-r_s1 * sth + r_s3 * cth) - m_p * g * (-r_p1 * sth + r_p3 * cth))
+        y = ca.vertcat(x[0], z, theta, q, alpha, theta - alpha, V, z_dot, m_0, x[6], x[7])
+
+        self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
+        self.h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])
+        self.energy = ca.Function("energy", [x, u, p], [T_x + potential], ["x", "u", "p"], ["E"])
+
+    # -------------------------------------------------------------- numeric
+    def rhs(self, x: np.ndarray, u: np.ndarray, p: Union[np.ndarray, None] = None) -> np.ndarray:
+        """``f(x, u, p)`` evaluated numerically, shape (nx,); ``p`` defaults to ``p0``."""
+        return np.asarray(self.f(x, u, self.p0 if p is None else p)).ravel()
+
+    def output(self, x: np.ndarray, u: np.ndarray, p: Union[np.ndarray, None] = None) -> np.ndarray:
+        """``h(x, u, p)`` evaluated numerically, shape (ny,)."""
+        return np.asarray(self.h(x, u, self.p0 if p is None else p)).ravel()
+
+    def with_params(self, params: Params) -> "GliderModel":
+        """A model of the same structure with another parameter set."""
+        return GliderModel(params, hydrodynamics=self.hydrodynamics)
+
+
+def _index(names: tuple[str, ...], name: str, what: str) -> int:
+    try:
+        return names.index(name)
+    except ValueError:
+        raise KeyError(f"unknown {what} '{name}'; expected one of: {', '.join(names)}") from None
+
+
+def _flatten(params: Params) -> dict[str, tuple[float, str, str]]:
+    """``{"section.key": (value, unit, description)}`` of every numeric parameter."""
+    out: dict[str, tuple[float, str, str]] = {}
+    data = params_to_dict(params)
+    for sec, table in data.items():
+        if not isinstance(table, dict):
+            continue
+        cls = type(getattr(params, sec))
+        for f in dataclasses.fields(cls):
+            out[f"{sec}.{f.name}"] = (float(table[f.name]), f.metadata["unit"], f.metadata["doc"])
+    return out
