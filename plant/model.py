@@ -94,6 +94,7 @@ import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError
+from plant.hydro import COEFFICIENTS, body_force, force_coefficients
 from plant.params import HtauvParams, Params, SlocumParams, params_to_dict
 
 END_STOP_TIME_CONSTANT = 1.0
@@ -323,19 +324,14 @@ class GliderModel:
 
         # Hydrodynamics (seed eqs 54-58 plus pitch damping), as body-frame force and moment.
         speed_sq = v1 ** 2 + v3 ** 2
-        V = ca.sqrt(speed_sq)
+        V = ca.sqrt(speed_sq)  # output only; the forces use body_force
         alpha = ca.atan2(v3, v1)
         if self.hydrodynamics:
-            CL = P["hydrodynamics.KL0"] + P["hydrodynamics.KL"] * alpha
-            CD = P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * alpha ** 2
-            CM = P["hydrodynamics.KM0"] + P["hydrodynamics.KM"] * alpha + P["hydrodynamics.Kq"] * q
+            k = {name: P[f"hydrodynamics.{name}"] for name in COEFFICIENTS[:7]}
             if self.kind == "htauv":
-                CL += P["elevator.KL_delta"] * delta
-                CD += P["elevator.KD_delta"] * ca.fabs(delta)
-                CM += P["elevator.KM_delta"] * delta
-            # L sin(alpha) - D cos(alpha) with sin(alpha) = v3/V, cos(alpha) = v1/V, L = CL V^2.
-            F1_h = (CL * v3 - CD * v1) * V
-            F3_h = (-CL * v1 - CD * v3) * V
+                k.update({name: P[f"elevator.{name}"] for name in COEFFICIENTS[7:]})
+            CL, CD, CM = force_coefficients(alpha, delta, q, k)
+            F1_h, F3_h = body_force(v1, v3, CL, CD)
             M_h = CM * speed_sq
         else:
             F1_h = F3_h = M_h = ca.SX(0)

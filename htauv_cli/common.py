@@ -1,0 +1,89 @@
+"""Helpers shared by the sub-commands: flag types, parameter loading, output directory, JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from plant.model import GliderModel
+from plant.params import PRESETS, load_params
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return value
+
+
+def add_params_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", default="htauv", metavar="NAME|FILE",
+                        help=f"parameter set: a preset ({', '.join(PRESETS)}) or a TOML file (default: htauv)")
+
+
+def add_out_flag(parser: argparse.ArgumentParser, default: str = "out") -> None:
+    parser.add_argument("--out", default=default, metavar="DIR",
+                        help=f"directory for CSV, PNG and report files (default: {default})")
+
+
+def load_model(args: argparse.Namespace) -> GliderModel:
+    return GliderModel(load_params(args.params))
+
+
+def out_dir(args: argparse.Namespace) -> Path:
+    path = Path(args.out)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def print_json(data: Any) -> None:
+    json.dump(data, sys.stdout, indent=2, sort_keys=False)
+    sys.stdout.write("\n")
+
+
+def progress_bar(label: str):
+    """A callable ``progress(fraction)`` drawing a one-line bar on stderr (only on a terminal)."""
+    tty = sys.stderr.isatty()
+    state = {"last": -1}
+
+    def progress(fraction: float) -> None:
+        pct = int(100 * min(max(fraction, 0.0), 1.0))
+        if pct == state["last"]:
+            return
+        state["last"] = pct
+        if tty:
+            filled = pct // 4
+            sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (25 - filled)}] {pct:3d}%")
+            if pct >= 100:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+        elif pct % 25 == 0:
+            sys.stderr.write(f"{label}: {pct}%\n")
+            sys.stderr.flush()
+
+    return progress

@@ -1,0 +1,195 @@
+"""Exact linearisation of the glide model with CasADi Jacobians.
+
+At a steady glide the velocities, pitch and actuators are constant while the
+position ``(x, z)`` moves along a straight line; those two states do not enter
+the dynamics, so the linear model's ``x`` and ``z`` are deviations from the
+nominal straight glide path. :func:`linearize` refuses a point whose other
+state rates are not zero (it is no equilibrium) unless ``affine=True`` asks for
+the first-order Taylor form ``dx/dt = A dx + B du + c``.
+
+The Jacobian ``casadi.Function`` is built once per model and reused, so sweeps
+over many trim points are cheap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import Optional, Sequence
+
+import casadi as ca
+import numpy as np
+import scipy.signal
+
+from plant.errors import LinearizationError, ParameterError
+from plant.model import GliderModel, Signal
+
+EQUILIBRIUM_TOL = 1e-8
+"""Largest state rate (other than the path states x, z) accepted at an equilibrium."""
+
+PATH_STATES = ("x", "z")
+"""States that move at a steady glide but do not enter the dynamics."""
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """``dx/dt = A dx + B du + c``, ``dy = C dx + D du`` in deviations from ``(x0, u0, y0)``.
+
+    For a discrete model (``dt`` set) ``dx[k+1] = A dx[k] + B du[k] + c``.
+
+    Attributes
+    ----------
+    A, B, C, D : numpy.ndarray
+        Shapes (nx, nx), (nx, nu), (ny, nx), (ny, nu).
+    c : numpy.ndarray
+        Affine term, shape (nx,); zero at an equilibrium.
+    x0, u0, y0 : numpy.ndarray
+        Operating point (SI units).
+    states, inputs, outputs : tuple of Signal
+    dt : float or None
+        Sample time (s) of a discrete model, None for continuous time.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    c: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    y0: np.ndarray
+    states: tuple[Signal, ...]
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+    dt: Optional[float] = None
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.outputs)
+
+    def to_statespace(self):
+        """A ``control.StateSpace`` with named states, inputs and outputs (ignores ``c``)."""
+        import control
+
+        return control.ss(self.A, self.B, self.C, self.D, self.dt if self.dt is not None else 0,
+                          states=list(self.state_names), inputs=list(self.input_names),
+                          outputs=list(self.output_names))
+
+    def discretize(self, dt: float) -> "LinearModel":
+        """Zero-order-hold discretisation at sample time ``dt`` (s), affine term included."""
+        if self.dt is not None:
+            raise LinearizationError("the model is already discrete")
+        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+            raise ParameterError(f"The 'dt' argument must be a positive number of seconds. Got {dt!r} instead.")
+        nu = self.B.shape[1]
+        Bc = np.column_stack([self.B, self.c])
+        Ad, Bd, _, _, _ = scipy.signal.cont2discrete((self.A, Bc, self.C, np.zeros((self.C.shape[0], nu + 1))),
+                                                     dt, method="zoh")
+        return replace(self, A=Ad, B=Bd[:, :nu], c=Bd[:, nu], dt=float(dt))
+
+    def select(self, states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None,
+               outputs: Optional[Sequence[str]] = None) -> "LinearModel":
+        """A model restricted to some states, inputs and outputs (by name, in the given order).
+
+        Dropping a state is exact only when no kept state depends on it (as for ``x``); this is
+        checked and refused otherwise.
+        """
+        si = _indices(self.state_names, states, "state")
+        ii = _indices(self.input_names, inputs, "input")
+        oi = _indices(self.output_names, outputs, "output")
+        dropped = [i for i in range(len(self.states)) if i not in si]
+        coupling = np.abs(self.A[np.ix_(si, dropped)]).max() if dropped and si else 0.0
+        if coupling > 0:
+            raise LinearizationError(f"cannot drop states {[self.state_names[i] for i in dropped]}: kept states "
+                                     f"depend on them (A coupling {coupling:.3g})")
+        if dropped and np.abs(self.C[np.ix_(oi, dropped)]).max() > 0:
+            raise LinearizationError("cannot drop states that the kept outputs measure")
+        return replace(self, A=self.A[np.ix_(si, si)], B=self.B[np.ix_(si, ii)], C=self.C[np.ix_(oi, si)],
+                       D=self.D[np.ix_(oi, ii)], c=self.c[si], x0=self.x0[si], u0=self.u0[ii], y0=self.y0[oi],
+                       states=tuple(self.states[i] for i in si), inputs=tuple(self.inputs[i] for i in ii),
+                       outputs=tuple(self.outputs[i] for i in oi))
+
+
+def _indices(names: tuple[str, ...], wanted: Optional[Sequence[str]], what: str) -> list[int]:
+    if wanted is None:
+        return list(range(len(names)))
+    out = []
+    for w in wanted:
+        if w not in names:
+            raise ParameterError(f"unknown {what} '{w}'; expected one of: {', '.join(names)}")
+        out.append(names.index(w))
+    return out
+
+
+@lru_cache(maxsize=32)
+def jacobian_function(model: GliderModel) -> ca.Function:
+    """``(x, u, p) -> (A, B, C, D, f, h)``: exact Jacobians of ``f`` and ``h``, built once per model."""
+    x = ca.SX.sym("x", model.nx)
+    u = ca.SX.sym("u", model.nu)
+    p = ca.SX.sym("p", model.np)
+    f = model.f(x, u, p)
+    h = model.h(x, u, p)
+    return ca.Function("linearization", [x, u, p],
+                       [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(h, x), ca.jacobian(h, u), f, h],
+                       ["x", "u", "p"], ["A", "B", "C", "D", "f", "h"])
+
+
+def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: Optional[np.ndarray] = None,
+              affine: bool = False, tol: float = EQUILIBRIUM_TOL) -> LinearModel:
+    """Linearise the model at ``(x0, u0)``.
+
+    Parameters
+    ----------
+    model : GliderModel
+    x0 : array_like, shape (nx,)
+    u0 : array_like, shape (nu,)
+    p : array_like, shape (np,), optional
+        Defaults to ``model.p0``.
+    affine : bool, default False
+        Keep the drift ``c = f(x0, u0)`` and accept a non-equilibrium point.
+    tol : float
+        Equilibrium tolerance on the rates of every state but ``x`` and ``z``.
+
+    Returns
+    -------
+    LinearModel
+
+    Raises
+    ------
+    LinearizationError
+        If ``(x0, u0)`` is not an equilibrium and ``affine`` is False.
+    """
+    x0 = np.asarray(x0, dtype=float).ravel()
+    u0 = np.asarray(u0, dtype=float).ravel()
+    if x0.size != model.nx or u0.size != model.nu:
+        raise ParameterError(f"x0 must have {model.nx} entries and u0 {model.nu}. "
+                             f"Got {x0.size} and {u0.size} instead.")
+    pv = model.p0 if p is None else np.asarray(p, dtype=float).ravel()
+    A, B, C, D, f, h = (np.asarray(v) for v in jacobian_function(model)(x0, u0, pv))
+    f = f.ravel()
+    c = f.copy()
+    path = [model.state_index(n) for n in PATH_STATES]
+    c[path] = 0.0
+    rate = np.abs(c)
+    if not affine and rate.max() > tol:
+        worst = int(np.argmax(rate))
+        raise LinearizationError(
+            f"({'x0, u0'}) is not an equilibrium: d{model.state_names[worst]}/dt = {f[worst]:.3g} "
+            f"{model.states[worst].unit}/s (tolerance {tol:g}); trim first, or pass affine=True for the "
+            "first-order Taylor form")
+    if not affine:
+        c = np.zeros_like(c)
+    return LinearModel(A, B, C, D, c, x0, u0, h.ravel(), model.states, model.inputs, model.outputs)
+
+
+def linearize_trim(model: GliderModel, trim, **kwargs) -> LinearModel:
+    """Linearise at a :class:`~plant.trim.TrimPoint`."""
+    return linearize(model, trim.x, trim.u, **kwargs)

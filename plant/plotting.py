@@ -1,0 +1,50 @@
+"""The standard figure of a glide run (matplotlib, non-interactive backend)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+# (output name, axis label, scale from SI to the plotted unit)
+_PANELS_HTAUV = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", np.degrees(1.0)),
+                 ("V", "glide speed [m/s]", 1.0), ("alpha", "angle of attack [deg]", np.degrees(1.0)),
+                 ("delta", "elevator [deg]", np.degrees(1.0)), ("d_p", "piston d_p [mm]", 1000.0))
+_PANELS_SLOCUM = _PANELS_HTAUV[:4] + (("r_p1", "sliding mass r_p1 [cm]", 100.0),
+                                      ("m_0", "net buoyancy m_0 [kg]", 1.0))
+
+
+def plot_runs(runs: Sequence[tuple[str, "object"]], fig=None, title: str = ""):
+    """Plot one or more :class:`~plant.simulate.SimulationResult` on the standard six panels.
+
+    Parameters
+    ----------
+    runs : sequence of (label, SimulationResult)
+    fig : matplotlib.figure.Figure, optional
+        A figure from an earlier call to draw on.
+    title : str
+        Figure title.
+    """
+    model = runs[0][1].model
+    panels = _PANELS_HTAUV if model.kind == "htauv" else _PANELS_SLOCUM
+    if fig is None:
+        fig, _ = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    axes = fig.axes
+    for label, res in runs:
+        for ax, (name, ylabel, scale) in zip(axes, panels):
+            ax.plot(res.t, res[name] * scale, label=label or None)
+            ax.set_ylabel(ylabel)
+            ax.grid(True, alpha=0.3)
+    axes[0].invert_yaxis()
+    for ax in axes[-2:]:
+        ax.set_xlabel("time [s]")
+    if any(label for label, _ in runs):
+        axes[0].legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,292 @@
+"""Simulation of the glide model with CasADi integrators.
+
+:func:`simulate` integrates ``xdot = f(x, u, p)`` over a time grid with the
+input held constant between grid points (zero-order hold), given as a table, a
+constant, or a callable ``u(t, x)`` evaluated at each grid point (feedback).
+A run ends early, flagged ``surfaced``, when the vehicle reaches the surface
+while rising (depth <= 0 and depth rate < 0) after the start.
+
+:func:`step_function` builds the one-sample map ``x[k+1] = F(x[k], u[k], p)``
+used by closed loops and by the FMU's Co-Simulation step.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional, Union
+
+import casadi as ca
+import numpy as np
+
+from plant.errors import ParameterError, SolverError
+from plant.model import GliderModel
+
+InputSpec = Union[np.ndarray, Callable[[float, np.ndarray], np.ndarray]]
+
+DEFAULT_RTOL = 1e-8
+DEFAULT_ATOL = 1e-10
+
+
+@dataclass
+class SimulationResult:
+    """Time histories of one run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times (s), shape (n,).
+    x : numpy.ndarray
+        States at the sample times, shape (n, nx).
+    u : numpy.ndarray
+        Inputs held from ``t[k]`` to ``t[k+1]``, shape (n, nu) (the last row repeats the one before).
+    y : numpy.ndarray
+        Outputs at the sample times, shape (n, ny).
+    surfaced : bool
+        True if the run ended early because the vehicle reached the surface.
+    """
+
+    model: GliderModel
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    surfaced: bool = False
+    meta: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Time history of an output, state or input by name, shape (n,)."""
+        m = self.model
+        if name == "t":
+            return self.t
+        if name in m.output_names:
+            return self.y[:, m.output_index(name)]
+        if name in m.state_names:
+            return self.x[:, m.state_index(name)]
+        if name in m.input_names:
+            return self.u[:, m.input_index(name)]
+        raise KeyError(f"unknown signal '{name}'; expected t or one of: "
+                       f"{', '.join(dict.fromkeys(m.output_names + m.state_names + m.input_names))}")
+
+    @property
+    def columns(self) -> list[tuple[str, str]]:
+        """``(name, unit)`` of every CSV column: time, states, inputs, then outputs not already states."""
+        m = self.model
+        cols = [("t", "s")] + [(s.name, s.unit) for s in m.states] + [(s.name, s.unit) for s in m.inputs]
+        cols += [(s.name, s.unit) for s in m.outputs if s.name not in m.state_names]
+        return cols
+
+    def to_csv(self, path: Union[str, Path]) -> Path:
+        """Write the run as CSV with a header ``name [unit]``, SI units. Returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        cols = self.columns
+        data = np.column_stack([self[name] for name, _ in cols])
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow([f"{n} [{u}]" for n, u in cols])
+            writer.writerows([[repr(float(v)) for v in row] for row in data])
+        return path
+
+    def final(self) -> dict[str, float]:
+        """The last sample of every state, input and output, by name."""
+        return {name: float(self[name][-1]) for name, _ in self.columns}
+
+    def plot(self, path: Optional[Union[str, Path]] = None, *, label: str = "", fig=None):
+        """Standard multi-panel figure: depth, pitch, speed, angle of attack, elevator, piston/buoyancy.
+
+        Passing the ``fig`` of an earlier call overlays this run on it. Returns the figure.
+        """
+        from plant.plotting import plot_runs
+
+        fig = plot_runs([(label, self)], fig=fig)
+        if path is not None:
+            fig.savefig(path, dpi=120)
+        return fig
+
+
+def _check_grid(t_grid: np.ndarray) -> np.ndarray:
+    t = np.asarray(t_grid, dtype=float).ravel()
+    if t.size < 2:
+        raise ParameterError(f"The time grid must have at least 2 points. Got {t.size} instead.")
+    if not np.all(np.isfinite(t)):
+        raise ParameterError("The time grid must be finite. Got a NaN or inf value instead.")
+    if np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0))
+        raise ParameterError(f"The time grid must be strictly increasing. Got t[{k}] = {t[k]!r} "
+                             f"then t[{k + 1}] = {t[k + 1]!r} instead.")
+    return t
+
+
+def _check_vector(name: str, value: np.ndarray, size: int, labels: tuple[str, ...]) -> np.ndarray:
+    v = np.asarray(value, dtype=float).ravel()
+    if v.size != size:
+        raise ParameterError(f"{name} must have {size} entries ({', '.join(labels)}). Got {v.size} instead.")
+    if not np.all(np.isfinite(v)):
+        bad = labels[int(np.argmax(~np.isfinite(v)))]
+        raise ParameterError(f"{name} must be finite. Got {v[labels.index(bad)]!r} for '{bad}' instead.")
+    return v
+
+
+def _integrator(model: GliderModel, t_out: np.ndarray, method: str, rtol: float, atol: float) -> ca.Function:
+    x = ca.MX.sym("x", model.nx)
+    u = ca.MX.sym("u", model.nu)
+    p = ca.MX.sym("p", model.np)
+    dae = {"x": x, "u": u, "p": p, "ode": model.f(x, u, p)}
+    if method == "cvodes":
+        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+    elif method == "rk4":
+        opts = {"number_of_finite_elements": 4}
+        method = "rk"
+    else:
+        raise ParameterError(f"The 'method' argument must be 'cvodes' or 'rk4'. Got {method!r} instead.")
+    return ca.integrator("sim", method, dae, 0.0, list(t_out), opts)
+
+
+def simulate(model: GliderModel, x0: np.ndarray, t_grid: np.ndarray, inputs: InputSpec, *,
+             p: Optional[np.ndarray] = None, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
+             atol: float = DEFAULT_ATOL, stop_at_surface: bool = True,
+             progress: Optional[Callable[[float], None]] = None) -> SimulationResult:
+    """Integrate the model over a time grid.
+
+    Parameters
+    ----------
+    model : GliderModel
+    x0 : array_like, shape (nx,)
+        Initial state (SI units).
+    t_grid : array_like, shape (n,)
+        Strictly increasing sample times (s); ``t_grid[0]`` is the start.
+    inputs : array_like or callable
+        Shape (nu,) for a constant input, (n - 1, nu) or (n, nu) for one input per interval
+        (a last row is ignored), or a callable ``u(t, x) -> (nu,)`` evaluated at every sample.
+    p : array_like, shape (np,), optional
+        Parameter vector; defaults to ``model.p0``.
+    method : {"cvodes", "rk4"}
+        Variable-step BDF (CVODES, tolerances ``rtol``/``atol``) or fixed-step RK4 (4 steps per interval).
+    stop_at_surface : bool, default True
+        End the run at the first sample where depth <= 0 while rising.
+    progress : callable, optional
+        Called with the fraction done (0..1) during callable-input runs.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ParameterError
+        For malformed arguments.
+    SolverError
+        If the integrator fails.
+    """
+    t = _check_grid(t_grid)
+    x0 = _check_vector("x0", x0, model.nx, model.state_names)
+    pv = model.p0 if p is None else _check_vector("p", p, model.np, model.parameter_names)
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParameterError(f"The '{name}' argument must be a positive number. Got {value!r} instead.")
+    n = t.size
+    if callable(inputs):
+        X, U = _simulate_feedback(model, x0, t, inputs, pv, method, rtol, atol, stop_at_surface, progress)
+    else:
+        U = _input_table(model, inputs, n)
+        F = _integrator(model, t[1:] - t[0], method, rtol, atol)
+        try:
+            X = np.asarray(F(x0=x0, u=U[:-1].T, p=pv)["xf"]).T
+        except RuntimeError as exc:
+            raise SolverError(f"integration failed: {exc}") from None
+        X = np.vstack([x0, X])
+    X, U, t, surfaced = _truncate_at_surface(model, X, U, t, pv) if stop_at_surface else (X, U, t, False)
+    Y = np.asarray(model.h.map(X.shape[0])(X.T, U.T, pv)).T
+    return SimulationResult(model, t, X, U, Y, surfaced)
+
+
+def _input_table(model: GliderModel, inputs: np.ndarray, n: int) -> np.ndarray:
+    U = np.asarray(inputs, dtype=float)
+    if U.ndim == 1:
+        U = _check_vector("inputs", U, model.nu, model.input_names)
+        return np.tile(U, (n, 1))
+    if U.ndim != 2 or U.shape[1] != model.nu or U.shape[0] not in (n - 1, n):
+        raise ParameterError(f"inputs must have shape ({model.nu},), ({n - 1}, {model.nu}) or ({n}, {model.nu}) "
+                             f"(columns {', '.join(model.input_names)}). Got {U.shape} instead.")
+    if not np.all(np.isfinite(U)):
+        row = int(np.argmax(~np.all(np.isfinite(U), axis=1)))
+        raise ParameterError(f"inputs must be finite. Got {U[row].tolist()} in row {row} instead.")
+    return np.vstack([U, U[-1]]) if U.shape[0] == n - 1 else U
+
+
+def _simulate_feedback(model, x0, t, law, pv, method, rtol, atol, stop_at_surface, progress):
+    n = t.size
+    X = np.empty((n, model.nx))
+    U = np.empty((n, model.nu))
+    X[0] = x0
+    steps: dict[float, ca.Function] = {}
+    last = n - 1
+    for k in range(n - 1):
+        U[k] = _check_vector(f"u(t={t[k]:g})", law(float(t[k]), X[k].copy()), model.nu, model.input_names)
+        dt = float(t[k + 1] - t[k])
+        key = round(dt, 12)
+        if key not in steps:
+            steps[key] = _integrator(model, [dt], method, rtol, atol)
+        try:
+            X[k + 1] = np.asarray(steps[key](x0=X[k], u=U[k], p=pv)["xf"]).ravel()
+        except RuntimeError as exc:
+            raise SolverError(f"integration failed at t = {t[k]:g} s: {exc}") from None
+        if progress is not None and (k % 50 == 0 or k == n - 2):
+            progress((k + 1) / (n - 1))
+        if stop_at_surface and _rising_at_surface(model, X[k + 1], U[k], pv):
+            last = k + 1
+            break
+    U[last] = U[last - 1]
+    return X[: last + 1], U[: last + 1]
+
+
+def _rising_at_surface(model: GliderModel, x: np.ndarray, u: np.ndarray, pv: np.ndarray) -> bool:
+    z = x[model.state_index("z")]
+    if z > 0:
+        return False
+    return model.rhs(x, u, pv)[model.state_index("z")] < 0
+
+
+def _truncate_at_surface(model, X, U, t, pv):
+    iz = model.state_index("z")
+    candidates = np.nonzero(X[1:, iz] <= 0)[0] + 1
+    for k in candidates:
+        if _rising_at_surface(model, X[k], U[k - 1], pv):
+            U = U[: k + 1].copy()
+            U[k] = U[k - 1]
+            return X[: k + 1], U, t[: k + 1], True
+    return X, U, t, False
+
+
+def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
+                  atol: float = DEFAULT_ATOL, substeps: int = 10) -> ca.Function:
+    """The one-sample map ``x_next = F(x, u, p)`` over ``dt`` seconds with ``u`` held.
+
+    ``method="rk4"`` gives a fixed-step Runge-Kutta map of ``substeps`` steps built from
+    ``model.f`` (pure SX expressions, suitable for C code generation).
+    """
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"The 'dt' argument must be a positive number of seconds. Got {dt!r} instead.")
+    if method == "rk4":
+        if not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"The 'substeps' argument must be a positive integer. Got {substeps!r} instead.")
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        p = ca.SX.sym("p", model.np)
+        h = dt / substeps
+        xk = x
+        for _ in range(substeps):
+            k1 = model.f(xk, u, p)
+            k2 = model.f(xk + h / 2 * k1, u, p)
+            k3 = model.f(xk + h / 2 * k2, u, p)
+            k4 = model.f(xk + h * k3, u, p)
+            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return ca.Function("step", [x, u, p], [xk], ["x", "u", "p"], ["x_next"])
+    F = _integrator(model, [dt], method, rtol, atol)
+    x = ca.MX.sym("x", model.nx)
+    u = ca.MX.sym("u", model.nu)
+    p = ca.MX.sym("p", model.np)
+    return ca.Function("step", [x, u, p], [F(x0=x, u=u, p=p)["xf"]], ["x", "u", "p"], ["x_next"])
