@@ -596,7 +596,8 @@ def plot_fit(fit: HydroFit, table: HydroTable, path: Union[str, Path, None] = No
         ax.set_title(f"{force}: R^2 = {fit.r2[force]:.4f}")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"Fitted model (lines) vs table (markers) at V = {V:g} m/s — {fit.source}", fontsize=10)
+    fig.suptitle(f"Fitted model (lines) vs table (markers) at V = {V:g} m/s: {Path(fit.source).name}",
+                 fontsize=10)
     if path is not None:
         fig.savefig(Path(path), dpi=120)
     return fig
