@@ -115,8 +115,8 @@ def _check_grid(t_grid: np.ndarray) -> np.ndarray:
         raise ParameterError("The time grid must be finite. Got a NaN or inf value instead.")
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))
-        raise ParameterError(f"The time grid must be strictly increasing. Got t[{k}] = {t[k]!r} "
-                             f"then t[{k + 1}] = {t[k + 1]!r} instead.")
+        raise ParameterError(f"The time grid must be strictly increasing. Got t[{k}] = {float(t[k])!r} "
+                             f"then t[{k + 1}] = {float(t[k + 1])!r} instead.")
     return t
 
 

@@ -167,6 +167,11 @@ def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, cli
                    else "glide_angle, speed, net_buoyancy, slider")
         raise ParameterError(f"a steady glide needs exactly 2 fixed quantities out of ({choices}); "
                              f"got {len(fixed)}: {', '.join(sorted(fixed)) or 'none'}")
+    for name, (lo, hi) in model.actuator_state_bounds.items():
+        if name in fixed and not lo <= fixed[name] <= hi:
+            extra = f" (net buoyancy {net_buoyancy:.4g} kg)" if net_buoyancy is not None else ""
+            raise TrimError(f"{_describe(model, name, fixed[name])}{extra} is beyond the {_LIMIT_NAMES[name]} "
+                            f"limit [{_fmt(model, name, lo)}, {_fmt(model, name, hi)}]")
     if "zeta" in fixed:
         _check_glide_angle_feasible(model, fixed, climb)
     return _solve(model, fixed, climb, depth)
@@ -330,9 +335,13 @@ def _solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
         w = np.array([values[n] for n in names])
         x, u = (np.asarray(v).ravel() for v in xu(w))
         x[1] = depth
-        residual = float(np.max(np.abs(model.rhs(x, u)[2:])))
-        trim = TrimPoint(model, x, u, model.output(x, u), residual, climb)
-        if residual <= TRIM_RESIDUAL_TOL and (best is None or abs(values["alpha"]) < abs(best["alpha"])):
+        xdot = model.rhs(x, u)
+        # Beyond a stroke end the end stop moves the actuator, so judge the root by the
+        # attitude and velocity rates alone; the limit check reports such a root.
+        if np.max(np.abs(xdot[2:6])) > TRIM_RESIDUAL_TOL:
+            continue
+        trim = TrimPoint(model, x, u, model.output(x, u), float(np.max(np.abs(xdot[2:]))), climb)
+        if (best is None or abs(values["alpha"]) < abs(best["alpha"])):
             best = trim
     return best
 

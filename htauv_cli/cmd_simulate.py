@@ -1,0 +1,90 @@
+"""``htauv simulate``: an open-loop run from a steady glide or from a slow level glide."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from htauv_cli.cmd_trim import add_trim_flags, trim_from_args
+from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, out_dir,
+                              positive_float, print_json)
+from plant.errors import ParameterError
+from plant.input_table import read_input_table, sample_input_table
+from plant.simulate import simulate
+
+_TRIM_FLAGS = ("glide_angle", "speed", "net_buoyancy", "piston", "elevator", "slider")
+
+
+def initial_state(model, args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
+    """Start state and the input that holds it (a trim point if any trim flag is given)."""
+    if any(getattr(args, name) is not None for name in _TRIM_FLAGS):
+        trim = trim_from_args(model, args)
+        return trim.x, trim.u
+    x0 = np.zeros(model.nx)
+    x0[model.state_index("z")] = args.depth
+    x0[model.state_index("v1")] = 0.1
+    return x0, np.zeros(model.nu)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = load_model(args)
+    if args.dt > args.duration:
+        raise ParameterError(f"--dt must not exceed --duration. Got dt = {args.dt} s, duration = {args.duration} s.")
+    x0, u_hold = initial_state(model, args)
+    t = np.arange(0.0, args.duration + args.dt / 2, args.dt)
+    if args.inputs is not None:
+        t_tab, u_tab = read_input_table(args.inputs, model)
+        inputs = sample_input_table(t_tab, u_tab, t)
+    else:
+        u = u_hold.copy()
+        if args.elevator_cmd is not None or args.piston_speed_cmd is not None:
+            if model.kind != "htauv":
+                raise ParameterError("--elevator-cmd and --piston-speed-cmd apply to the htauv kind; "
+                                     "use --inputs TABLE.csv for this vehicle")
+            if args.elevator_cmd is not None:
+                u[model.input_index("delta_cmd")] = math.radians(args.elevator_cmd)
+            if args.piston_speed_cmd is not None:
+                u[model.input_index("piston_speed_cmd")] = args.piston_speed_cmd
+        inputs = u
+    result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
+    folder = out_dir(args)
+    result.to_csv(folder / "simulation.csv")
+    result.plot(folder / "simulation.png", label=model.params.name)
+    final = result.final()
+    final["surfaced"] = result.surfaced
+    if args.json:
+        print_json(final)
+    else:
+        print(f"simulated {result.t[-1]:g} s of '{model.params.name}'"
+              f"{' (ended at the surface)' if result.surfaced else ''}: final depth {final['z']:.2f} m, "
+              f"pitch {math.degrees(final['theta']):.2f} deg, speed {final['V']:.3f} m/s")
+        print(f"wrote {folder / 'simulation.csv'} and {folder / 'simulation.png'}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("simulate", help="open-loop simulation with CSV and figure",
+                            description="Simulate the nonlinear model. Starts from the steady glide the trim "
+                                        "flags fix, else from a slow level glide (0.1 m/s) at --depth. Inputs: "
+                                        "the trim input held, constant commands, or a CSV table (t and the "
+                                        "model's input names, SI units, held until the next row). Angles on "
+                                        "the command line in degrees.")
+    add_params_flag(parser)
+    add_trim_flags(parser)
+    parser.add_argument("--duration", type=positive_float, default=600.0, metavar="S",
+                        help="simulated time in s (default 600)")
+    parser.add_argument("--dt", type=positive_float, default=1.0, metavar="S",
+                        help="output sample time in s (default 1)")
+    parser.add_argument("--inputs", metavar="CSV", help="piecewise-constant input table")
+    parser.add_argument("--elevator-cmd", type=finite_float, metavar="DEG",
+                        help="htauv: constant elevator command in degrees")
+    parser.add_argument("--piston-speed-cmd", type=finite_float, metavar="M_S",
+                        help="htauv: constant piston speed command in m/s")
+    parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator")
+    parser.add_argument("--rtol", type=positive_float, default=1e-8, help="CVODES relative tolerance")
+    parser.add_argument("--atol", type=positive_float, default=1e-10, help="CVODES absolute tolerance")
+    parser.add_argument("--json", action="store_true", help="print the final values as JSON (SI units)")
+    add_out_flag(parser)
+    parser.set_defaults(func=run)
