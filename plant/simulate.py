@@ -192,12 +192,7 @@ def simulate(model: GliderModel, x0: np.ndarray, t_grid: np.ndarray, inputs: Inp
         X, U = _simulate_feedback(model, x0, t, inputs, pv, method, rtol, atol, stop_at_surface, progress)
     else:
         U = _input_table(model, inputs, n)
-        F = _integrator(model, t[1:] - t[0], method, rtol, atol)
-        try:
-            X = np.asarray(F(x0=x0, u=U[:-1].T, p=pv)["xf"]).T
-        except RuntimeError as exc:
-            raise SolverError(f"integration failed: {exc}") from None
-        X = np.vstack([x0, X])
+        X = _simulate_table(model, x0, t, U, pv, method, rtol, atol)
     X, U, t, surfaced = _truncate_at_surface(model, X, U, t, pv) if stop_at_surface else (X, U, t, False)
     Y = np.asarray(model.h.map(X.shape[0])(X.T, U.T, pv)).T
     return SimulationResult(model, t, X, U, Y, surfaced)
@@ -215,6 +210,30 @@ def _input_table(model: GliderModel, inputs: np.ndarray, n: int) -> np.ndarray:
         row = int(np.argmax(~np.all(np.isfinite(U), axis=1)))
         raise ParameterError(f"inputs must be finite. Got {U[row].tolist()} in row {row} instead.")
     return np.vstack([U, U[-1]]) if U.shape[0] == n - 1 else U
+
+
+def _simulate_table(model, x0, t, U, pv, method, rtol, atol) -> np.ndarray:
+    """Integrate segment by segment, one segment per run of equal inputs.
+
+    Restarting the integrator where the input jumps keeps the step size from collapsing at the
+    discontinuity; segments of equal length share one integrator.
+    """
+    X = np.empty((t.size, model.nx))
+    X[0] = x0
+    change = np.nonzero(np.any(np.diff(U[:-1], axis=0) != 0, axis=1))[0] + 1
+    starts = [0, *change.tolist()]
+    ends = [*change.tolist(), t.size - 1]
+    cache: dict[tuple, ca.Function] = {}
+    for k0, k1 in zip(starts, ends):
+        rel = tuple(np.round(t[k0 + 1:k1 + 1] - t[k0], 12))
+        if rel not in cache:
+            cache[rel] = _integrator(model, rel, method, rtol, atol)
+        try:
+            xs = cache[rel](x0=X[k0], u=U[k0], p=pv)["xf"]
+        except RuntimeError as exc:
+            raise SolverError(f"integration failed between t = {t[k0]:g} s and {t[k1]:g} s: {exc}") from None
+        X[k0 + 1:k1 + 1] = np.asarray(xs).T
+    return X
 
 
 def _simulate_feedback(model, x0, t, law, pv, method, rtol, atol, stop_at_surface, progress):
