@@ -168,7 +168,7 @@ class HydroTable:
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
                 raise DataError(f"{source}: row {bad[0] + 1}, column '{name}': "
-                                f"value {arr[bad[0]]!r} is not finite")
+                                f"value {float(arr[bad[0]])!r} is not finite")
         table = cls(**arrays, source=source)
         table._check_ranges("row")
         return table
@@ -180,13 +180,13 @@ class HydroTable:
         bad = np.flatnonzero(self.V <= 0.0)
         if bad.size:
             raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column 'V': speed must be "
-                            f"> 0 m/s, got {self.V[bad[0]]!r}")
+                            f"> 0 m/s, got {float(self.V[bad[0]])!r}")
         for name in ("alpha", "delta"):
             values = getattr(self, name)
             bad = np.flatnonzero(np.abs(values) > MAX_ANGLE)
             if bad.size:
                 raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column '{name}': "
-                                f"|{name}| = {abs(values[bad[0]])!r} exceeds pi/2 rad; the table must "
+                                f"|{name}| = {float(abs(values[bad[0]]))!r} exceeds pi/2 rad; the table must "
                                 f"be in rad, not degrees")
 
     def to_csv(self, path: Union[str, Path], comment: str = "") -> Path:
@@ -468,15 +468,15 @@ def _identifiability_error(table: HydroTable, bad: Sequence[str]) -> DataError:
     if np.all(table.delta == 0.0):
         reasons.append("the table has no elevator deflection (delta = 0 in every row)")
     elif np.unique(table.delta).size == 1:
-        reasons.append(f"delta takes the single value {table.delta[0]!r} rad")
+        reasons.append(f"delta takes the single value {float(table.delta[0])!r} rad")
     elif np.unique(np.abs(table.delta)).size == 1:
-        reasons.append(f"|delta| takes the single value {abs(table.delta[0])!r} rad")
+        reasons.append(f"|delta| takes the single value {float(abs(table.delta[0]))!r} rad")
     if np.all(table.alpha == 0.0):
         reasons.append("the table has no angle of attack (alpha = 0 in every row)")
     elif np.unique(table.alpha).size == 1:
-        reasons.append(f"alpha takes the single value {table.alpha[0]!r} rad")
+        reasons.append(f"alpha takes the single value {float(table.alpha[0])!r} rad")
     elif np.unique(np.abs(table.alpha)).size == 1:
-        reasons.append(f"alpha^2 takes the single value {table.alpha[0] ** 2!r} rad^2")
+        reasons.append(f"alpha^2 takes the single value {float(table.alpha[0] ** 2)!r} rad^2")
     why = "; ".join(reasons) if reasons else "their regressors are linearly dependent on this grid"
     return DataError(f"{table.source}: cannot identify {', '.join(bad)}: {why}. "
                      f"Vary V, alpha and delta (both signs or several magnitudes) across the rows")
