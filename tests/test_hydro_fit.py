@@ -180,6 +180,7 @@ ROW = "1.0,0.1,0.0,30.0,7.0,-12.0"
     ("", r"empty file; expected a header V, alpha, delta, L, D, M"),
     ("# only a comment\n\n", r"empty file"),
     (HEADER + "\n", r"header but no data rows"),
+    (ROW + "\n" + ROW + "\n", r"line 1: no header; the first line that is not a comment must name the columns"),
     ("V,alpha,delta,L,D\n1,0,0,1,1\n", r"line 1: header lacks column\(s\) M; expected V, alpha"),
     ("speed,alpha,L,D,M\n1,0,1,1,1\n", r"header lacks column\(s\) V, delta"),
     ("V,alpha,delta,L,D,M,alpha\n" + ROW + ",0\n", r"column 'alpha' appears twice"),

@@ -32,8 +32,11 @@ problem on the table rows (``|delta|`` in the drag, as in :mod:`plant.hydro`)::
 The regressor of each coefficient is not written out here: it is the model of
 :func:`plant.hydro.lift_drag_moment` evaluated with that coefficient set to one
 and all others to zero, so the fit can never drift from the model it feeds.
-By default the forces are fitted as they are (``weighting="force"``), the
-seed's least-squares fit of L, D and M. With ``weighting="coefficient"`` each row
+The seed fits in two stages (the body terms at delta = 0, then the elevator
+terms at fixed V and alpha); here the three coefficients of a force are fitted
+jointly on every row, which uses all the data and yields standard errors.
+
+By default the forces are fitted as they are (``weighting="force"``). With ``weighting="coefficient"`` each row
 is divided by ``V^2`` first (a fit of the force coefficients), which suits
 tables whose error is a fraction of the force: see :func:`fit_hydro`.
 
@@ -228,6 +231,14 @@ def _split_header(cell: str) -> tuple[str, Optional[str]]:
     return match.group("name").strip(), " ".join(unit.split())
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _parse_header(cells: Sequence[str], source: str, line: int) -> dict[str, int]:
     """Map each required column to its index in the row, checking names and units."""
     index: dict[str, int] = {}
@@ -244,6 +255,9 @@ def _parse_header(cells: Sequence[str], source: str, line: int) -> dict[str, int
                             f"the table must be in SI units: '{column} [{COLUMN_UNITS[column][0]}]'")
         index[column] = i
     missing = [name for name in COLUMNS if name not in index]
+    if missing and all(_is_number(cell) for cell in cells):
+        raise DataError(f"{source}: line {line}: no header; the first line that is not a comment must "
+                        f"name the columns V, alpha, delta, L, D, M (SI units), found numbers")
     if missing:
         found = ", ".join(repr(c.strip()) for c in cells) or "nothing"
         raise DataError(f"{source}: line {line}: header lacks column(s) {', '.join(missing)}; "
