@@ -221,7 +221,7 @@ def test_statespace_carries_the_signal_names(trims):
 def test_select_refuses_to_drop_a_coupled_state(trims):
     model, trim = trims["htauv-dive"]
     lin = linearize_trim(model, trim)
-    with pytest.raises(LinearizationError, match=r"cannot drop states \['d_p'\]"):
+    with pytest.raises(LinearizationError, match=r"cannot drop states \[.*'d_p'\]: kept states depend on them"):
         lin.select(states=["theta", "v1", "v3", "q", "delta"], outputs=["theta"])
     with pytest.raises(ParameterError, match="unknown state 'pitch'"):
         lin.select(states=["pitch"])
