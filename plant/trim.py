@@ -132,7 +132,7 @@ def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, cli
     if piston is not None and not htauv:
         raise ParameterError("'piston' applies to the htauv kind; the slocum glider has 'slider' and "
                              "'net_buoyancy'")
-    if (slider is not None or False) and htauv:
+    if slider is not None and htauv:
         raise ParameterError("'slider' applies to the slocum kind; the htauv has 'piston'")
     if elevator is not None and not htauv:
         raise ParameterError("'elevator' applies to the htauv kind; the slocum glider has no elevator")
@@ -272,9 +272,8 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -
         elif KD == 0:
             alphas.insert(0, (KD0 - t * KL0) / (t * KL))
     for a in alphas:
-        g = {"alpha": sgn * a, "zeta": sgn * -0.4, "V": 0.5}
+        g = {"alpha": sgn * a, "zeta": -sgn * 0.4, "V": 0.5}
         if htauv:
-            gain = 2 * P["environment.rho"] * math.pi * P["piston.radius"] ** 2
             g.update(d_p=sgn * 0.5 * P["piston.stroke_max"], delta=0.0)
         else:
             g.update(r_p1=sgn * 0.01, m_b=-model.params.net_buoyancy_offset + sgn * 0.05)
@@ -285,8 +284,6 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -
             CL = P["hydrodynamics.KL"] * a
             CD = P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * a * a
             g["V"] = max(0.05, math.sqrt(max(m0, 1e-3) * P["environment.g"] / math.hypot(CL, CD)))
-        if "zeta" not in fixed:
-            g["zeta"] = -sgn * (0.3 + 0.0 * a)
         guesses.append(g)
     return guesses
 
@@ -372,8 +369,9 @@ def _boundary(model: GliderModel, fixed: dict[str, float], climb: bool) -> str:
     value = (f"{math.degrees(abs(reached)):.2f} deg" if release == "zeta" else f"{reached:.4g} m/s")
     text = (f"at the {_LIMIT_NAMES[name]} limit ({_describe(model, name, limit)}) the {label} is {value}")
     if release == "zeta":
-        zmin = math.degrees(min_glide_angle(model, fixed.get("delta") if "delta" in fixed and not climb
-                                            else (-fixed["delta"] if "delta" in fixed else None)))
+        # min_glide_angle works in dive signs; the climb mirrors the elevator angle.
+        delta = fixed.get("delta")
+        zmin = math.degrees(min_glide_angle(model, None if delta is None else sgn * delta))
         text += f"; feasible glide angles lie between {zmin:.2f} deg and {math.degrees(abs(reached)):.2f} deg"
     return text
 

@@ -138,3 +138,14 @@ def test_any_two_quantities(htauv_model):
                    {"glide_angle": math.radians(25), "elevator": ref["delta"]}):
         other = steady_glide(htauv_model, **kwargs)
         np.testing.assert_allclose(other.x, ref.x, atol=1e-8)
+
+
+def test_full_stroke_glides_within_cfd_range(htauv_model):
+    # The preset is chosen so that full-stroke glides fall in the seed's CFD ranges
+    # (0.25-1.5 m/s, |alpha| <= 12 deg) over the elevator's travel.
+    for climb in (False, True):
+        sign = -1.0 if climb else 1.0
+        for deg in (0.0, 5.0, 10.0, 15.0, 20.0):
+            trim = steady_glide(htauv_model, piston=sign * 0.06, elevator=sign * math.radians(deg), climb=climb)
+            assert 0.25 <= trim["V"] <= 1.5
+            assert abs(math.degrees(trim["alpha"])) <= 12.0
