@@ -22,7 +22,7 @@ import numpy as np
 import scipy.signal
 
 from plant.errors import LinearizationError, ParameterError
-from plant.model import GliderModel, Signal
+from plant.model import GliderModel, Signal, SignalNames
 
 EQUILIBRIUM_TOL = 1e-8
 """Largest state rate (other than the path states x, z) accepted at an equilibrium."""
@@ -32,7 +32,7 @@ PATH_STATES = ("x", "z")
 
 
 @dataclass(frozen=True)
-class LinearModel:
+class LinearModel(SignalNames):
     """``dx/dt = A dx + B du + c``, ``dy = C dx + D du`` in deviations from ``(x0, u0, y0)``.
 
     For a discrete model (``dt`` set) ``dx[k+1] = A dx[k] + B du[k] + c``.
@@ -62,18 +62,6 @@ class LinearModel:
     inputs: tuple[Signal, ...]
     outputs: tuple[Signal, ...]
     dt: Optional[float] = None
-
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.states)
-
-    @property
-    def input_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.inputs)
-
-    @property
-    def output_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.outputs)
 
     def to_statespace(self):
         """A ``control.StateSpace`` with named states, inputs and outputs (ignores ``c``)."""

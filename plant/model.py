@@ -151,13 +151,33 @@ SLOCUM_INPUTS = (
 SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
 
 
+class SignalNames:
+    """Name look-ups for a class with ``states``, ``inputs`` and ``outputs`` tuples of :class:`Signal`."""
+
+    states: tuple[Signal, ...]
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.outputs)
+
+
 def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> ca.SX:
     """Speed command clipped to ``vmax`` and faded out before the stroke ends ``lo``/``hi``."""
     v = ca.fmin(ca.fmax(cmd, -vmax), vmax)
     return ca.fmax(ca.fmin(v, (hi - pos) / END_STOP_TIME_CONSTANT), (lo - pos) / END_STOP_TIME_CONSTANT)
 
 
-class GliderModel:
+class GliderModel(SignalNames):
     """The nonlinear vertical-plane glide model of one parameter set.
 
     Parameters
@@ -215,18 +235,6 @@ class GliderModel:
     @property
     def np(self) -> int:
         return len(self.parameters)
-
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.states)
-
-    @property
-    def input_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.inputs)
-
-    @property
-    def output_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.outputs)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:

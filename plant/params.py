@@ -134,8 +134,19 @@ class Ballast:
     max_rate: float = _spec("kg/s", 0.0, 1.0, low_open=True, doc="pump rate limit |d m_b/dt|")
 
 
+class _BuoyancyOffset:
+    body: Body
+
+    @property
+    def net_buoyancy_offset(self) -> float:
+        """Static + moving - displaced mass (kg): the net buoyancy at d_p = 0 (HTAUV) or with no
+        ballast (Slocum)."""
+        b = self.body
+        return b.static_mass + b.moving_mass - b.displaced_mass
+
+
 @dataclass(frozen=True)
-class HtauvParams:
+class HtauvParams(_BuoyancyOffset):
     """Hybrid twin AUV: coupled piston buoyancy engine and tail elevators."""
 
     name: str
@@ -151,15 +162,10 @@ class HtauvParams:
         """Net buoyancy per piston displacement, ``2*rho*pi*r^2`` (kg/m), seed eqs 3-4."""
         return 2.0 * self.environment.rho * math.pi * self.piston.radius ** 2
 
-    @property
-    def net_buoyancy_offset(self) -> float:
-        """Net buoyancy at ``d_p = 0``: static + piston - displaced mass (kg)."""
-        b = self.body
-        return b.static_mass + b.moving_mass - b.displaced_mass
 
 
 @dataclass(frozen=True)
-class SlocumParams:
+class SlocumParams(_BuoyancyOffset):
     """Slocum-like reference glider: sliding mass and ballast pump, no elevator."""
 
     name: str
@@ -170,11 +176,6 @@ class SlocumParams:
     ballast: Ballast
     kind: str = "slocum"
 
-    @property
-    def net_buoyancy_offset(self) -> float:
-        """Net buoyancy with no ballast: static + moving - displaced mass (kg)."""
-        b = self.body
-        return b.static_mass + b.moving_mass - b.displaced_mass
 
 
 Params = Union[HtauvParams, SlocumParams]
