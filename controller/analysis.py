@@ -575,7 +575,8 @@ class Margins:
     delay_margin_s : float
         Smallest ``PM_i / w_gc_i`` (s) over the gain crossovers.
     sensitivity_peak : float
-        ``|S|max = max |1/(1 + L)|``, from ``1/sm`` and the frequency response of ``S``.
+        ``|S|max = max |1/(1 + L)|``: the largest of ``1/sm``, the frequency response of ``S`` on
+        :func:`default_frequencies`, its static value and (continuous time) its high-frequency limit.
     phase_crossover, gain_crossover : float
         Frequencies (rad/s) of the reported gain and phase margins (NaN if none).
     stability_margin : float
@@ -704,11 +705,15 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optiona
         delay = 0.0
     else:
         delay = float(np.min(np.radians(pms) / wgcs))
-    S = control.feedback(control.ss(1.0, dt=L.dt) if L.dt else 1.0, L)
+    S = control.feedback(1.0, L)  # 1/(1 + L); a scalar adopts the loop's time base
     if closed_loop_stable is None:
         closed_loop_stable = _is_stable(np.asarray(control.poles(S)), L.dt if L.dt else None)
     resp = bode_data(S)
     peak = float(np.max(resp["magnitude"]))
+    with np.errstate(divide="ignore", invalid="ignore"):  # the static value, S(0) or S(z=1)
+        s0 = abs(complex(np.asarray(S(1.0 if L.dt else 0j, warn_infinite=False)).ravel()[0]))
+    if np.isfinite(s0):
+        peak = max(peak, s0)
     if not L.dt:  # continuous: the limit at infinite frequency, 1/|1 + D|
         d = float(np.asarray(control.ss(L).D).ravel()[0])
         peak = max(peak, 1.0 / abs(1.0 + d)) if d != -1.0 else math.inf
@@ -955,7 +960,7 @@ class GlideAnalysis:
                          "dc_gain": _finite_or_none(pz["dc_gain"].real)}
         return {
             "vehicle": self.trim.model.params.name, "kind": self.trim.model.kind,
-            "trim": {k: float(v) for k, v in self.trim.as_dict().items()},
+            "trim": {k: (v if isinstance(v, bool) else float(v)) for k, v in self.trim.as_dict().items()},
             "states": [{"name": s.name, "unit": s.unit} for s in lin.states],
             "inputs": [{"name": s.name, "unit": s.unit} for s in lin.inputs],
             "A": lin.A.tolist(), "B": lin.B.tolist(),

@@ -1,0 +1,318 @@
+"""controller.analysis: modes, controllability, transfer functions, loop margins, stability map."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from controller import analysis as an
+from plant import LinearizationError, ParameterError
+from plant.linearize import linearize_trim
+from plant.trim import steady_glide
+
+GLIDE = math.radians(25.0)
+PISTON_SET_POINT = 0.048  # m, 0.8 of the half stroke
+
+LQR_PHASE_MARGIN_DEG = 60.0
+"""Issue 3, check 5: guaranteed phase margin of a continuous-time LQR with diagonal R."""
+
+MARGIN_RTOL = 1e-9
+"""Margins from analysis vs control.stability_margins on an independently built loop."""
+
+DELAY_FACTORS = (0.9, 1.1)
+"""A delay 10 % inside / outside the delay margin must keep / lose closed-loop stability."""
+
+PADE_ORDER = 8
+
+
+@pytest.fixture(scope="module")
+def trims(htauv_model, slocum_model):
+    return {
+        "htauv-dive": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE, piston=PISTON_SET_POINT)),
+        "htauv-climb": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE, piston=-PISTON_SET_POINT,
+                                                  climb=True)),
+        "slocum-dive": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE, speed=0.3)),
+        "slocum-climb": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE, speed=0.3, climb=True)),
+    }
+
+
+@pytest.fixture(scope="module")
+def dive(trims):
+    model, trim = trims["htauv-dive"]
+    return linearize_trim(model, trim)
+
+
+# ----------------------------------------------------------------- modes
+def test_htauv_dive_modes_are_named(dive):
+    names = [m.name for m in an.modes(dive)]
+    assert names == ["elevator servo", "short-period-like pitch oscillation", "pitch subsidence",
+                     "phugoid-like speed/glide-path subsidence", "along-track position (path integrator)",
+                     "depth offset (path integrator)", "piston integrator"]
+
+
+@pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
+def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(trims, case):
+    model, trim = trims[case]
+    lin = linearize_trim(model, trim)
+    ms = an.modes(lin)
+    listed = []
+    for m in ms:
+        listed += [m.eigenvalue, m.eigenvalue.conjugate()] if m.oscillatory else [m.eigenvalue]
+        assert sum(m.participation.values()) == pytest.approx(1.0, abs=1e-12)
+    eigs = np.linalg.eigvals(lin.A)
+    assert len(listed) == eigs.size
+    for lam in eigs:
+        assert min(abs(lam - np.array(listed))) < 1e-9
+    with np.errstate(invalid="ignore"):  # zeta of the zero eigenvalues is 0/0
+        wn, zeta, poles = control.damp(lin.to_statespace(), doprint=False)
+    for m in ms:
+        if m.natural_frequency > 0:
+            k = int(np.argmin(abs(poles - m.eigenvalue)))
+            assert m.natural_frequency == pytest.approx(wn[k], rel=1e-9)
+            assert m.damping == pytest.approx(zeta[k], rel=1e-9)
+    pitch = [m for m in ms if m.name == "short-period-like pitch oscillation"]
+    assert len(pitch) == 1 and pitch[0].oscillatory and {"theta", "q"} <= set(pitch[0].dominant)
+    assert any(m.name.startswith("phugoid-like") and m.dominant[0] == "v1" for m in ms)
+
+
+def test_modes_of_discrete_model_map_back_to_the_s_plane(dive):
+    cont = sorted((m.eigenvalue for m in an.modes(dive) if abs(m.eigenvalue) > 0), key=abs)
+    disc = sorted((m.eigenvalue for m in an.modes(dive.discretize(0.5)) if abs(m.eigenvalue) > 0), key=abs)
+    np.testing.assert_allclose(disc, cont, atol=1e-9)
+
+
+def test_least_damped_ignores_structural_zeros(dive):
+    lam = an.least_damped(dive)
+    pitch = next(m for m in an.modes(dive) if m.name == "short-period-like pitch oscillation")
+    assert lam == pytest.approx(pitch.eigenvalue, abs=1e-12)
+    assert set(an.dynamic_states(dive)) == {"theta", "v1", "v3", "q", "delta"}
+
+
+# ----------------------------------------------------- controllability
+def test_controllability_per_actuator(dive):
+    elevator = an.controllability(dive, ["delta_cmd"])
+    piston = an.controllability(dive, ["piston_speed_cmd"])
+    both = an.controllability(dive)
+    assert (elevator.rank, piston.rank, both.rank) == (6, 6, 8)
+    assert both.full and both.missing == [] and both.sigma_min > 0
+    # the elevator cannot move the piston; the piston cannot move the elevator servo
+    assert [(m["eigenvalue"], m["states"]) for m in elevator.missing] == [(0j, ("d_p",))]
+    assert any(m["states"] == ("delta",) and m["eigenvalue"] == pytest.approx(-5.0) for m in piston.missing)
+    assert np.isfinite(elevator.condition) and elevator.condition >= 1.0
+
+
+def test_observability_default_and_chosen_outputs(dive):
+    default = an.observability(dive)
+    assert default.signals == an.DEFAULT_MEASURED
+    assert default.rank == 7 and [m["states"] for m in default.missing] == [("x",)]
+    with_x = an.observability(dive, ("x", "theta", "q", "z", "V"))
+    assert with_x.full
+    with pytest.raises(ParameterError, match="unknown output 'depth'; expected one of: x, z, theta"):
+        an.observability(dive, ("depth",))
+
+
+# --------------------------------------------------- transfer functions
+def _frequency_response(lin, u: str, y: str, w: float) -> complex:
+    i, o = lin.input_names.index(u), lin.output_names.index(y)
+    n = lin.A.shape[0]
+    return complex(lin.C[o] @ np.linalg.solve(1j * w * np.eye(n) - lin.A, lin.B[:, i]) + lin.D[o, i])
+
+
+@pytest.mark.parametrize("case", ["htauv-dive", "slocum-dive"])
+def test_standard_transfer_functions_match_the_state_space_model(trims, case):
+    model, trim = trims[case]
+    lin = linearize_trim(model, trim)
+    tfs = an.standard_transfer_functions(lin)
+    pitch, buoy = an.pitch_input(lin), an.buoyancy_input(lin)
+    assert list(tfs) == [f"{pitch}->theta", f"{buoy}->theta", f"{buoy}->z_dot"]
+    eigs = np.linalg.eigvals(lin.A)
+    for name, tf in tfs.items():
+        u, y = name.split("->")
+        for w in (1e-3, 0.05, 0.7, 3.0, 20.0):
+            assert tf(1j * w) == pytest.approx(_frequency_response(lin, u, y, w), rel=1e-8)
+        for p in control.poles(tf):
+            assert min(abs(p - eigs)) < 1e-6
+        data = an.bode_data(tf, np.array([0.1, 1.0]))
+        ref = control.frequency_response(tf, np.array([0.1, 1.0]))
+        np.testing.assert_allclose(data["magnitude"], np.asarray(ref.magnitude).ravel(), rtol=1e-12)
+
+
+def test_elevator_to_pitch_is_stable_with_negative_dc_gain(dive):
+    tf = an.transfer_function(dive, "delta_cmd", "theta")
+    pz = an.pole_zero(tf)
+    assert np.all(pz["poles"].real < 0)
+    # trailing edge down pitches nose down: negative static gain, equal to -C A^-1 B of the reduced model
+    assert pz["dc_gain"].real == pytest.approx(control.dcgain(tf), rel=1e-12)
+    assert pz["dc_gain"].real < 0
+
+
+def test_piston_transfer_functions_integrate(dive):
+    for y in ("theta", "z_dot"):
+        poles = control.poles(an.transfer_function(dive, "piston_speed_cmd", y))
+        assert np.sum(np.abs(poles) < 1e-9) == 1  # the piston position integrates its speed
+
+
+def test_slocum_has_no_elevator_so_the_slider_takes_its_role(trims):
+    model, trim = trims["slocum-dive"]
+    lin = linearize_trim(model, trim)
+    assert an.pitch_input(lin) == "slider_speed_cmd" and an.buoyancy_input(lin) == "ballast_rate_cmd"
+    with pytest.raises(ParameterError, match="no pitch-actuator input: expected one of delta_cmd"):
+        an.pitch_input(lin.select(inputs=["ballast_rate_cmd"]))
+
+
+# ----------------------------------------------------------------- margins
+def _independent_loop(lin, design, broken: str) -> control.StateSpace:
+    """The same loop through control.interconnect: plant with state outputs, static gain -K."""
+    st = list(design.states)
+    idx = [lin.state_names.index(n) for n in st]
+    plant = control.ss(lin.A[np.ix_(idx, idx)], lin.B[np.ix_(idx, [lin.input_names.index(u) for u in design.inputs])],
+                       np.eye(len(st)), 0, inputs=list(design.inputs), outputs=st, name="plant")
+    gain = control.ss([], [], [], -design.K, inputs=st, outputs=[f"{u}_fb" for u in design.inputs], name="gain")
+    others = [u for u in design.inputs if u != broken]
+    closed = control.interconnect(
+        [plant, gain], connections=[[f"gain.{n}", f"plant.{n}"] for n in st]
+        + [[f"plant.{u}", f"gain.{u}_fb"] for u in others],
+        inplist=[f"plant.{broken}"], outlist=[f"gain.{broken}_fb"], inputs=["w"], outputs=["y"])
+    return -closed  # the loop transfer of u = -L u
+
+
+@pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
+def test_lqr_margins_equal_control_stability_margins(trims, case):
+    model, trim = trims[case]
+    lin = linearize_trim(model, trim)
+    design = an.design_lqr(lin)
+    assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R
+    broken = an.pitch_input(lin)
+    margins = an.loop_margins(lin, design.K, broken, states=design.states, inputs=design.inputs)
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(_independent_loop(lin, design, broken))
+    assert margins.phase_margin_deg == pytest.approx(pm, rel=MARGIN_RTOL)
+    assert margins.gain_crossover == pytest.approx(wgc, rel=MARGIN_RTOL)
+    assert margins.gain_margin == pytest.approx(gm, rel=MARGIN_RTOL) or (math.isinf(gm) and math.isinf(margins.gain_margin))
+    assert margins.stability_margin == pytest.approx(sm, rel=MARGIN_RTOL) or (math.isinf(sm) and math.isinf(margins.stability_margin))
+    assert margins.phase_margin_deg >= LQR_PHASE_MARGIN_DEG
+    assert margins.closed_loop_stable
+    # LQR return difference |1 + L| >= 1 (diagonal R): |S| never exceeds 1
+    assert margins.sensitivity_peak <= 1.0 + 1e-9
+
+
+@pytest.mark.parametrize("weights", [(1.0, 1.0), (0.01, 1.0), (100.0, 0.01)])
+def test_lqr_phase_margin_holds_for_other_diagonal_weights(dive, weights):
+    r_elevator, r_piston = weights
+    base = an.design_lqr(dive)
+    design = an.design_lqr(dive, R=np.diag(np.diag(base.R) * np.array([r_elevator, r_piston])))
+    margins = an.loop_margins(dive, design.K, "delta_cmd", states=design.states, inputs=design.inputs)
+    assert margins.phase_margin_deg >= LQR_PHASE_MARGIN_DEG
+
+
+def test_delay_margin_is_the_delay_that_destabilises(dive):
+    design = an.design_lqr(dive)
+    L = an.broken_loop(dive, design.K, "delta_cmd", states=design.states, inputs=design.inputs)
+    dm = an.loop_margins(dive, design.K, states=design.states, inputs=design.inputs).delay_margin_s
+    assert 0 < dm < math.inf
+    stable = []
+    for factor in DELAY_FACTORS:
+        num, den = control.pade(factor * dm, PADE_ORDER)
+        loop = control.series(control.tf(num, den), L)
+        stable.append(bool(np.all(control.poles(control.feedback(loop, 1)).real < 0)))
+    assert stable == [True, False]
+
+
+@pytest.mark.parametrize("poles", [
+    [-0.15 + 0.9j, -0.15 - 0.9j, -0.6, -0.3, -0.1, -6.0],  # placed, lightly damped: |S| peaks at DC
+    [-0.3 + 1.2j, -0.3 - 1.2j, -0.8, -0.4, -0.1, -5.5],
+])
+def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
+    design = an.design_lqr(dive)
+    idx = [dive.state_names.index(n) for n in design.states]
+    iu = [dive.input_names.index(u) for u in design.inputs]
+    K = control.place(dive.A[np.ix_(idx, idx)], dive.B[np.ix_(idx, iu)], poles)
+    m = an.loop_margins(dive, K, states=design.states, inputs=design.inputs)
+    L = an.broken_loop(dive, K, states=design.states, inputs=design.inputs)
+    w = np.concatenate([[0.0], np.logspace(-6, 3, 100_000)])
+    S = 1.0 / (1.0 + np.asarray(L(1j * w)).ravel())
+    assert m.sensitivity_peak == pytest.approx(np.abs(S).max(), rel=1e-6)
+    assert m.sensitivity_peak > 1.0 and m.closed_loop_stable
+    if np.isfinite(m.stability_margin):
+        assert m.sensitivity_peak >= 1.0 / m.stability_margin - 1e-12
+
+
+def test_any_state_feedback_gain_full_state_and_discrete(dive):
+    # a full-state gain (2 x 8, zeros on x), as an MPC's unconstrained equivalent gain would be
+    design = an.design_lqr(dive)
+    K = np.zeros((2, 8))
+    for j, n in enumerate(design.states):
+        K[:, dive.state_names.index(n)] = design.K[:, j]
+    full = an.loop_margins(dive, K)
+    reduced = an.loop_margins(dive, design.K, states=design.states, inputs=design.inputs)
+    assert full.phase_margin_deg == pytest.approx(reduced.phase_margin_deg, rel=1e-9)
+    # a discrete-time gain on the ZOH model gives a discrete loop
+    disc = dive.discretize(0.5)
+    idx = [dive.state_names.index(n) for n in design.states]
+    Kd, _, _ = control.dlqr(disc.A[np.ix_(idx, idx)], disc.B[idx], design.Q, design.R)
+    m = an.loop_margins(disc, Kd, states=design.states, inputs=design.inputs)
+    L = an.broken_loop(disc, Kd, states=design.states, inputs=design.inputs)
+    assert L.dt == 0.5
+    assert m.phase_margin_deg == pytest.approx(control.stability_margins(L)[1], rel=1e-9)
+    assert m.closed_loop_stable and m.phase_margin_deg > 0
+
+
+def test_gain_errors_name_the_expected_shape(dive):
+    with pytest.raises(ParameterError, match=r"gain K must have shape \(2, 8\).*Got \(2, 6\) instead"):
+        an.loop_margins(dive, np.zeros((2, 6)))
+    with pytest.raises(ParameterError, match="broken at an input of K: expected one of delta_cmd"):
+        an.loop_margins(dive, np.zeros((1, 8)), "piston_speed_cmd", inputs=["delta_cmd"])
+    with pytest.raises(ParameterError, match="gain K must be finite"):
+        an.loop_margins(dive, np.full((2, 8), np.nan))
+    with pytest.raises(ParameterError, match=r"'Q' weight must be a finite \(6, 6\) matrix"):
+        an.design_lqr(dive, Q=np.eye(3))
+    with pytest.raises(LinearizationError, match="needs a continuous-time model"):
+        an.design_lqr(dive.discretize(0.5))
+
+
+# ----------------------------------------------------------- stability map
+def test_stability_map_marks_glides_that_do_not_exist(htauv_model):
+    angles = np.radians([20.0, 25.0])
+    speeds = np.array([0.3, 0.669307])
+    fractions = []
+    smap = an.stability_map(htauv_model, angles, speeds, progress=fractions.append)
+    assert fractions[-1] == 1.0 and len(fractions) == 4
+    assert not smap.feasible[0, 0] and "no steady dive" in smap.reasons[(0, 0)]
+    assert smap.feasible[1, 1]
+    trim = steady_glide(htauv_model, glide_angle=angles[1], speed=speeds[1])
+    lam = an.least_damped(linearize_trim(htauv_model, trim))
+    assert smap.eigenvalue[1, 1] == pytest.approx(lam, abs=1e-12)
+    assert smap.pitch_trim[1, 1] == pytest.approx(trim["delta"], abs=1e-12)
+    assert smap.damping[1, 1] == pytest.approx(-lam.real / abs(lam))
+    data = smap.to_dict()
+    assert data["feasible_points"] == int(smap.feasible.sum()) and data["damping"][0][0] is None
+
+
+def test_zero_deflection_glides_have_the_elevator_at_zero(htauv_model):
+    family = an.zero_deflection_glides(htauv_model, climb=True, n=3)
+    assert family.glide_angles.size == 3 and np.all(np.diff(family.speeds) > 0)
+    trim = steady_glide(htauv_model, piston=float(family.buoyancy_trim[1]), elevator=0.0, climb=True)
+    assert abs(trim["zeta"]) == pytest.approx(family.glide_angles[1], abs=1e-12)
+    assert np.all(family.buoyancy_trim < 0)  # climbing: buoyant piston
+    with pytest.raises(ParameterError, match="'n' argument must be a positive integer. Got 0 instead"):
+        an.zero_deflection_glides(htauv_model, n=0)
+
+
+def test_slocum_zero_slider_glides(slocum_model):
+    family = an.zero_deflection_glides(slocum_model, n=2)
+    assert family.label == "sliding mass at 0" and family.glide_angles.size == 2
+    assert np.all(family.damping > 0)
+
+
+def test_analyze_glide_bundles_everything(trims):
+    model, trim = trims["htauv-dive"]
+    extra = an.design_lqr(linearize_trim(model, trim), R=[1.0, 1e6])
+    result = an.analyze_glide(model, trim, gains={"custom": (extra.K, extra.states, extra.inputs)})
+    assert set(result.margins) == {"lqr", "custom"}
+    assert [c.signals for c in result.controllability] == [("delta_cmd",), ("piston_speed_cmd",),
+                                                           ("delta_cmd", "piston_speed_cmd")]
+    data = result.to_dict()
+    assert data["margins"]["lqr"]["phase_margin_deg"] == result.margins["lqr"].phase_margin_deg
+    assert data["trim"]["climb"] is False
