@@ -1,0 +1,426 @@
+/* The FMI 2.0 interface (Model Exchange and Co-Simulation) on top of instance.c. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "instance.h"
+
+#define CAST(c) ((Instance *)(c))
+/* Every function starts here: a NULL instance is refused, then the allowed modes are checked. */
+#define BEGIN(function, modes)                                 \
+    Instance *inst = CAST(c);                                  \
+    static const char *const fn = function;                    \
+    if (inst == NULL) {                                        \
+        return fmi2Error;                                      \
+    }                                                          \
+    if (!instance_allowed(inst, fn, (modes))) {                \
+        return fmi2Error;                                      \
+    }
+
+#define ME_ONLY(function)                                                                            \
+    if (inst->type != ModelExchange) {                                                               \
+        return (fmi2Status)instance_fail(inst, function, "only allowed for Model Exchange instances"); \
+    }
+#define CS_ONLY(function)                                                                           \
+    if (inst->type != CoSimulation) {                                                               \
+        return (fmi2Status)instance_fail(inst, function, "only allowed for Co-Simulation instances"); \
+    }
+
+#define SETTABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
+#define GETTABLE (InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
+
+static void sink(const Instance *inst, Status status, const char *category, const char *message)
+{
+    const fmi2CallbackFunctions *cb = (const fmi2CallbackFunctions *)inst->sink_data;
+    char escaped[2048];
+    size_t i = 0, j = 0;
+    if (cb == NULL || cb->logger == NULL) {
+        return;
+    }
+    /* The FMI 2.0 logger takes a printf format: a literal % must be doubled. */
+    while (message[i] != '\0' && j + 2 < sizeof(escaped)) {
+        if (message[i] == '%') {
+            escaped[j++] = '%';
+        }
+        escaped[j++] = message[i++];
+    }
+    escaped[j] = '\0';
+    cb->logger(cb->componentEnvironment, inst->name, (fmi2Status)status, category, escaped);
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    BEGIN("fmi2SetDebugLogging", ANY_MODE)
+    (void)nCategories;
+    (void)categories;
+    inst->logging_on = loggingOn ? 1 : 0;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    Instance tmp;
+    Instance *inst;
+    (void)visible;
+    memset(&tmp, 0, sizeof(tmp));
+    tmp.name = (char *)(instanceName ? instanceName : "?");
+    tmp.sink = sink;
+    tmp.sink_data = (void *)functions;
+    if (functions == NULL) {
+        return NULL;
+    }
+    if (instanceName == NULL || instanceName[0] == '\0') {
+        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: instanceName must be a non-empty string");
+        return NULL;
+    }
+    if (fmuGUID == NULL || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
+        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: expected GUID %s, got %s",
+                     INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
+        return NULL;
+    }
+    if ((fmuType == fmi2ModelExchange && !HAS_MODEL_EXCHANGE) || (fmuType == fmi2CoSimulation && !HAS_CO_SIMULATION)
+        || (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation)) {
+        instance_log(&tmp, StatusError, "logStatusError",
+                     "fmi2Instantiate: this FMU does not implement the requested interface type %d", (int)fmuType);
+        return NULL;
+    }
+    inst = instance_new(instanceName, fmuResourceLocation,
+                        fmuType == fmi2ModelExchange ? ModelExchange : CoSimulation, loggingOn ? 1 : 0, sink,
+                        (void *)functions);
+    if (inst == NULL) {
+        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: out of memory");
+    }
+    return inst;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    instance_free(CAST(c));
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    BEGIN("fmi2SetupExperiment", Instantiated)
+    (void)toleranceDefined;
+    (void)tolerance;
+    return (fmi2Status)instance_setup(inst, fn, startTime, stopTimeDefined ? 1 : 0, stopTime);
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    BEGIN("fmi2EnterInitializationMode", Instantiated)
+    inst->mode = InitializationMode;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    BEGIN("fmi2ExitInitializationMode", InitializationMode)
+    inst->mode = inst->type == ModelExchange ? EventMode : StepMode;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    BEGIN("fmi2Terminate", EventMode | ContinuousTimeMode | StepMode)
+    inst->mode = Terminated;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    BEGIN("fmi2Reset", ANY_MODE)
+    instance_reset(inst);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    BEGIN("fmi2GetReal", GETTABLE)
+    return (fmi2Status)instance_get_real(inst, fn, vr, nvr, value, nvr);
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    BEGIN("fmi2GetInteger", GETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    BEGIN("fmi2GetBoolean", GETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    BEGIN("fmi2GetString", GETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    BEGIN("fmi2SetReal", SETTABLE)
+    return (fmi2Status)instance_set_real(inst, fn, vr, nvr, value, nvr);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    BEGIN("fmi2SetInteger", SETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    BEGIN("fmi2SetBoolean", SETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    BEGIN("fmi2SetString", SETTABLE)
+    (void)value;
+    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2GetFMUstate", ANY_MODE)
+    return (fmi2Status)instance_get_state(inst, fn, FMUstate);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    BEGIN("fmi2SetFMUstate", ANY_MODE & ~ErrorState)
+    return (fmi2Status)instance_set_state(inst, fn, FMUstate);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2FreeFMUstate", ANY_MODE)
+    return (fmi2Status)instance_free_state(inst, fn, FMUstate);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    BEGIN("fmi2SerializedFMUstateSize", ANY_MODE)
+    return (fmi2Status)instance_serialized_size(inst, fn, FMUstate, size);
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
+{
+    BEGIN("fmi2SerializeFMUstate", ANY_MODE)
+    return (fmi2Status)instance_serialize(inst, fn, FMUstate, (unsigned char *)serializedState, size);
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2DeSerializeFMUstate", ANY_MODE & ~ErrorState)
+    return (fmi2Status)instance_deserialize(inst, fn, (const unsigned char *)serializedState, size, FMUstate);
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    BEGIN("fmi2GetDirectionalDerivative", InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated)
+    return (fmi2Status)instance_directional(inst, fn, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, nKnown,
+                                            dvUnknown, nUnknown, 0);
+}
+
+/* ------------------------------------------------------------------ Model Exchange */
+
+fmi2Status fmi2EnterEventMode(fmi2Component c)
+{
+    BEGIN("fmi2EnterEventMode", EventMode | ContinuousTimeMode)
+    ME_ONLY(fn)
+    inst->mode = EventMode;
+    return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
+{
+    BEGIN("fmi2NewDiscreteStates", EventMode)
+    ME_ONLY(fn)
+    if (eventInfo == NULL) {
+        return (fmi2Status)instance_fail(inst, fn, "argument eventInfo must not be NULL");
+    }
+    eventInfo->newDiscreteStatesNeeded = fmi2False;
+    eventInfo->terminateSimulation = fmi2False;
+    eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    eventInfo->nextEventTimeDefined = fmi2False;
+    eventInfo->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
+{
+    BEGIN("fmi2EnterContinuousTimeMode", EventMode)
+    ME_ONLY(fn)
+    inst->mode = ContinuousTimeMode;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
+{
+    BEGIN("fmi2CompletedIntegratorStep", ContinuousTimeMode)
+    ME_ONLY(fn)
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (enterEventMode == NULL || terminateSimulation == NULL) {
+        return (fmi2Status)instance_fail(inst, fn, "arguments enterEventMode and terminateSimulation must not be NULL");
+    }
+    *enterEventMode = fmi2False;
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
+{
+    BEGIN("fmi2SetTime", EventMode | ContinuousTimeMode)
+    ME_ONLY(fn)
+    return (fmi2Status)instance_set_time(inst, fn, time);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
+{
+    BEGIN("fmi2SetContinuousStates", ContinuousTimeMode)
+    ME_ONLY(fn)
+    return (fmi2Status)instance_set_states(inst, fn, x, nx);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
+{
+    BEGIN("fmi2GetDerivatives", InitializationMode | EventMode | ContinuousTimeMode | Terminated | ErrorState)
+    ME_ONLY(fn)
+    return (fmi2Status)instance_get_derivatives(inst, fn, derivatives, nx);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
+{
+    BEGIN("fmi2GetEventIndicators", InitializationMode | EventMode | ContinuousTimeMode | Terminated | ErrorState)
+    ME_ONLY(fn)
+    (void)eventIndicators;
+    if (ni != 0) {
+        return (fmi2Status)instance_fail(inst, fn, "expected 0 event indicators, got %zu", ni);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
+{
+    BEGIN("fmi2GetContinuousStates", InitializationMode | EventMode | ContinuousTimeMode | Terminated | ErrorState)
+    ME_ONLY(fn)
+    return (fmi2Status)instance_get_states(inst, fn, x, nx);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
+{
+    BEGIN("fmi2GetNominalsOfContinuousStates", Instantiated | EventMode | ContinuousTimeMode | Terminated | ErrorState)
+    ME_ONLY(fn)
+    return (fmi2Status)instance_get_nominals(inst, fn, x_nominal, nx);
+}
+
+/* ------------------------------------------------------------------ Co-Simulation */
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    BEGIN("fmi2SetRealInputDerivatives", Instantiated | InitializationMode | StepMode)
+    CS_ONLY(fn)
+    (void)vr;
+    (void)order;
+    (void)value;
+    return (fmi2Status)instance_fail(inst, fn, "input derivatives are not supported (canInterpolateInputs=false), "
+                                               "got %zu", nvr);
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    BEGIN("fmi2GetRealOutputDerivatives", StepMode | Terminated | ErrorState)
+    CS_ONLY(fn)
+    (void)vr;
+    (void)order;
+    (void)value;
+    return (fmi2Status)instance_fail(inst, fn, "output derivatives are not supported (maxOutputDerivativeOrder=0), "
+                                               "got %zu", nvr);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint)
+{
+    BEGIN("fmi2DoStep", StepMode)
+    CS_ONLY(fn)
+    (void)noSetFMUStatePriorToCurrentCommunicationPoint;
+    return (fmi2Status)instance_do_step(inst, fn, currentCommunicationPoint, communicationStepSize);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    BEGIN("fmi2CancelStep", StepMode)
+    CS_ONLY(fn)
+    return (fmi2Status)instance_fail(inst, fn, "doStep never returns fmi2Pending, so there is no step to cancel");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    BEGIN("fmi2GetStatus", StepMode | Terminated)
+    CS_ONLY(fn)
+    (void)value;
+    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (doStep is synchronous)", (int)s);
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    BEGIN("fmi2GetRealStatus", StepMode | Terminated)
+    CS_ONLY(fn)
+    if (s == fmi2LastSuccessfulTime && value != NULL) {
+        *value = inst->time;
+        return fmi2OK;
+    }
+    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (only fmi2LastSuccessfulTime)", (int)s);
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    BEGIN("fmi2GetIntegerStatus", StepMode | Terminated)
+    CS_ONLY(fn)
+    (void)value;
+    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided", (int)s);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    BEGIN("fmi2GetBooleanStatus", StepMode | Terminated)
+    CS_ONLY(fn)
+    if (s == fmi2Terminated && value != NULL) {
+        *value = fmi2False;
+        return fmi2OK;
+    }
+    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (only fmi2Terminated)", (int)s);
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    BEGIN("fmi2GetStringStatus", StepMode | Terminated)
+    CS_ONLY(fn)
+    (void)value;
+    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided", (int)s);
+}
