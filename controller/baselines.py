@@ -1,0 +1,263 @@
+"""Baseline controllers on the same mission: piston only (no elevator), and a PID pitch loop.
+
+Both share the MPC's interface (``step(t, y) -> u``, ``reset()``, ``done``, ``log()``,
+``sample_time``, ``mission``) and its phase logic, measurements and piston rule:
+the piston runs toward the phase's set point at up to its speed limit.
+
+PID tuning rule (:func:`tune_pid`)
+----------------------------------
+On the phase's discrete linear model (ZOH at the sample time, servo included),
+from the elevator command to pitch ``G_theta(z)`` and to pitch rate ``G_q(z)``,
+the law is ``u = u_trim + Kp (e + (Ts / Ti) sum e) - Kp Td q`` with
+``e = theta_ref - theta`` (derivative on the measured pitch rate), with
+
+- ``Ti = 4 Td`` (the classical ratio, a double zero) and ``Td = 1 / w_c``
+  (37 deg of phase lead at the crossover),
+- ``Kp`` so that ``|L(e^{j w_c Ts})| = 1`` for the loop ``L`` broken at the elevator,
+- the crossover ``w_c`` the highest (on a log grid of 120 points up to 0.95 Nyquist)
+  at which the loop has at least 60 deg of phase margin, at least 6 dB of gain
+  margin, and a stable closed loop.
+The achieved margins are reported by :func:`tune_pid` (``PidGains``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Optional, Sequence, Union
+
+import control
+import numpy as np
+import scipy.optimize
+
+from plant.errors import SolverError
+from plant.model import GliderModel
+
+from controller.mission import Phase, PhaseSpec, SawtoothMission
+from controller.mpc import MEASUREMENTS, MPC_STATES, DiscreteModel, discrete_model
+from controller.settings import Settings, load_settings
+
+PHASE_MARGIN = math.radians(60.0)
+"""Phase margin the PID rule tunes for (rad)."""
+MIN_GAIN_MARGIN = 2.0
+"""Least gain margin (6 dB) the PID rule accepts."""
+TI_OVER_TD = 4.0
+PISTON_GAIN = 0.5
+"""1/s: piston speed command per metre of set-point error (saturating at the speed limit)."""
+DEPTH_RATE_FILTER = 0.2
+"""Weight of a new finite-difference depth rate in the baselines' first-order filter."""
+
+BASELINE_LOG_COLUMNS = (("t", "s"), ("phase", "-"), ("theta_ref", "rad"), ("d_p_ref", "m"),
+                        ("delta_cmd", "rad"), ("piston_speed_cmd", "m/s"),
+                        ("elevator_low", "rad"), ("elevator_high", "rad"))
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Tuned PID of one phase and the margins it achieves on the linear model.
+
+    Attributes
+    ----------
+    kp : float
+        rad of elevator per rad of pitch error (negative: nose-down elevator is positive).
+    ti, td : float
+        Integral and derivative times (s).
+    crossover : float
+        Gain crossover (rad/s).
+    phase_margin : float
+        rad; gain_margin : float (ratio, inf if none).
+    """
+
+    kp: float
+    ti: float
+    td: float
+    crossover: float
+    phase_margin: float
+    gain_margin: float
+
+
+_ELEVATOR_LOOP_STATES = ("theta", "v1", "v3", "q", "delta")
+"""States the elevator reaches (depth does not feed back; the piston is held)."""
+
+
+def _elevator_plant(dm: DiscreteModel) -> control.StateSpace:
+    """Discrete model from the elevator command to (theta, q)."""
+    idx = [MPC_STATES.index(n) for n in _ELEVATOR_LOOP_STATES]
+    C = np.eye(len(idx))[[_ELEVATOR_LOOP_STATES.index("theta"), _ELEVATOR_LOOP_STATES.index("q")]]
+    return control.ss(dm.A[np.ix_(idx, idx)], dm.B[idx, :1], C, np.zeros((2, 1)), dm.dt)
+
+
+def _loop(dm: DiscreteModel, kp: float, ti: float, td: float) -> control.TransferFunction:
+    """Loop transfer broken at the elevator command, negative-feedback convention."""
+    Ts = dm.dt
+    g = control.ss2tf(_elevator_plant(dm))
+    g_theta, g_q = g[0, 0], g[1, 0]
+    integral = control.tf([Ts / ti], [1, -1], Ts)
+    return kp * ((1 + integral) * g_theta + td * g_q)
+
+
+def tune_pid(dm: DiscreteModel) -> PidGains:
+    """The PID of the module's rule for one phase model (see the module docstring).
+
+    Raises
+    ------
+    SolverError
+        If no crossover gives the 60 deg phase margin.
+    """
+    Ts = dm.dt
+    sys = _elevator_plant(dm)
+    sign = -1.0 if float(np.real(control.ss2tf(sys)[0, 0].dcgain())) < 0 else 1.0
+
+    def unit_loop(w: float) -> complex:
+        zeta = np.exp(1j * w * Ts)
+        g = sys(zeta)
+        td = 1.0 / w
+        ti = TI_OVER_TD * td
+        pi = 1 + Ts / (ti * (zeta - 1))
+        return complex(sign * (pi * g[0, 0] + td * g[1, 0]))
+
+    def margin_error(w: float) -> float:
+        phase = np.angle(unit_loop(w))  # in (-pi, pi]; the margin is phase + pi
+        return (phase + math.pi) % (2 * math.pi) - PHASE_MARGIN
+
+    grid = np.logspace(-2, math.log10(0.95 * math.pi / Ts), 120)
+    for w in grid[::-1]:
+        if margin_error(w) < 0:
+            continue
+        kp = sign / abs(unit_loop(w))
+        td = 1.0 / w
+        loop = _loop(dm, kp, TI_OVER_TD * td, td)
+        closed = control.feedback(loop, 1)
+        if np.max(np.abs(control.poles(closed))) >= 1.0:
+            continue
+        gm, pm, _, _ = control.margin(loop)
+        if gm >= MIN_GAIN_MARGIN and pm >= math.degrees(PHASE_MARGIN) - 0.5:
+            break
+    else:
+        raise SolverError("no PID crossover gives a 60 deg phase margin and a 6 dB gain margin "
+                          "on the phase model")
+    wc, ti, td = float(w), float(TI_OVER_TD * td), float(td)
+    return PidGains(kp=kp, ti=ti, td=td, crossover=wc, phase_margin=math.radians(pm) if np.isfinite(pm) else math.nan,
+                    gain_margin=float(gm))
+
+
+class _Baseline:
+    """Shared mission logic, measurement parsing, piston rule and log of the baselines."""
+
+    name = "baseline"
+
+    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
+                 mission: Optional[SawtoothMission] = None) -> None:
+        self.model = model
+        self.settings = settings if settings is not None else load_settings()
+        self.mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
+        self.sample_time = self.settings.mpc.sample_time
+        self.piston_speed = float(model.input_bounds[1][1])
+        self.elevator_rate = float(model.params.elevator.max_rate)
+        self.stroke = model.actuator_state_bounds["d_p"]
+        self.reset()
+
+    @property
+    def done(self) -> bool:
+        return self.mission.done
+
+    @property
+    def phase(self) -> Phase:
+        return self.mission.phase
+
+    failures = 0
+
+    def reset(self) -> None:
+        self.mission.reset()
+        self._z_prev: Optional[float] = None
+        self._z_rate = 0.0
+        self._u_prev = np.zeros(2)
+        self._rows: list[list[float]] = []
+        self._reset_law()
+
+    def _reset_law(self) -> None:
+        pass
+
+    def _measure(self, y: Union[np.ndarray, Sequence[float], Mapping[str, float]]) -> dict[str, float]:
+        if isinstance(y, Mapping):
+            return {n: float(y[n]) for n in MEASUREMENTS}
+        arr = np.asarray(y, dtype=float).ravel()
+        if arr.size == self.model.ny:
+            arr = arr[[self.model.output_index(n) for n in MEASUREMENTS]]
+        return dict(zip(MEASUREMENTS, arr))
+
+    def step(self, t: float, y: Union[np.ndarray, Sequence[float], Mapping[str, float]]) -> np.ndarray:
+        """One step: same signature and return value as :meth:`controller.mpc.MpcController.step`."""
+        m = self._measure(y)
+        if self._z_prev is not None:
+            rate = (m["z"] - self._z_prev) / self.sample_time
+            self._z_rate += DEPTH_RATE_FILTER * (rate - self._z_rate)
+        self._z_prev = m["z"]
+        if self.mission.update(m["z"], self._z_rate):
+            self._reset_law()
+        spec = self.mission.spec
+        delta = self._elevator(m, spec)
+        lo = max(spec.elevator_bounds[0], self._u_prev[0] - self.elevator_rate * self.sample_time)
+        hi = min(spec.elevator_bounds[1], self._u_prev[0] + self.elevator_rate * self.sample_time)
+        if lo > hi:  # at a phase change: the rate counts from the new sign bound
+            lo, hi = spec.elevator_bounds
+        delta = min(max(delta, lo), hi)
+        speed = PISTON_GAIN * (spec.piston_setpoint - m["d_p"])
+        dp = min(max(m["d_p"], self.stroke[0]), self.stroke[1])
+        speed = min(max(speed, -self.piston_speed, (self.stroke[0] - dp) / self.sample_time),
+                    self.piston_speed, (self.stroke[1] - dp) / self.sample_time)
+        u = np.array([delta, speed])
+        self._after(m, spec, u)
+        self._u_prev = u
+        self._rows.append([t, int(self.phase), spec.pitch_reference, spec.piston_setpoint, u[0], u[1],
+                           spec.elevator_bounds[0], spec.elevator_bounds[1]])
+        return u
+
+    def _elevator(self, m: dict[str, float], spec: PhaseSpec) -> float:
+        return 0.0
+
+    def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
+        pass
+
+    def log(self) -> dict[str, np.ndarray]:
+        data = np.array(self._rows, dtype=float).reshape(-1, len(BASELINE_LOG_COLUMNS))
+        return {name: data[:, i] for i, (name, _) in enumerate(BASELINE_LOG_COLUMNS)}
+
+
+class NoElevatorController(_Baseline):
+    """Piston only, elevator held at zero (the source paper's "without elevator" case)."""
+
+    name = "no elevator"
+
+
+class PidController(_Baseline):
+    """PID pitch loop on the elevator (gains per phase from :func:`tune_pid`), same sign schedule.
+
+    Anti-windup: the integral stops while the command sits on a bound in the error's direction.
+    """
+
+    name = "PID"
+
+    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
+                 mission: Optional[SawtoothMission] = None) -> None:
+        s = settings if settings is not None else load_settings()
+        m = mission if mission is not None else SawtoothMission(model, s.mission)
+        self.gains = {phase: tune_pid(discrete_model(model, spec.trim, s.mpc.sample_time))
+                      for phase, spec in m.phases.items()}
+        super().__init__(model, s, m)
+
+    def _reset_law(self) -> None:
+        self._integral = 0.0
+
+    def _elevator(self, m: dict[str, float], spec: PhaseSpec) -> float:
+        g = self.gains[spec.phase]
+        e = spec.pitch_reference - m["theta"]
+        self._error = e
+        return spec.trim["delta_cmd"] + g.kp * (e + self._integral / g.ti) - g.kp * g.td * m["q"]
+
+    def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
+        g = self.gains[spec.phase]
+        unclipped = spec.trim["delta_cmd"] + g.kp * (self._error + self._integral / g.ti) - g.kp * g.td * m["q"]
+        saturated = abs(unclipped - u[0]) > 1e-12 and np.sign(g.kp * self._error) == np.sign(unclipped - u[0])
+        if not saturated:
+            self._integral += self._error * self.sample_time

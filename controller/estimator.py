@@ -1,0 +1,140 @@
+"""Steady-state Kalman filter with disturbance augmentation (offset-free output feedback).
+
+The filter runs on the phase's discrete affine model (deviations from its trim)
+augmented with two constant disturbances ``d``::
+
+    x[k+1] = A x[k] + B u[k] + c + B_d d[k],    d[k+1] = d[k],    y[k] = C x[k] + v[k]
+
+- ``d[0]``: an unmodelled pitch acceleration (rad/s^2), entering the pitch rate ``q``;
+- ``d[1]``: a buoyancy / trim error expressed as an equivalent piston offset (m), entering
+  the velocities and pitch rate as a piston displacement would.
+
+The gain is the steady-state solution of ``control.dlqe`` on the phase's
+linear model. The time update can use the nonlinear model's one-sample map
+instead of the linear one (``step`` argument of the filter): the large
+transients at a phase change then do not show up as spurious disturbance
+estimates, which would otherwise take long to decay. The measurement
+update is the filtered (current) form ``x_hat = x_pred + M (y - C x_pred)`` with
+``M = P C' (C P C' + R)^-1`` (``P`` the a-priori covariance), so the controller
+acts on the estimate of the current sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import control
+import numpy as np
+
+from plant.errors import SolverError
+
+DISTURBANCES = ("pitch_acceleration", "buoyancy_offset")
+"""Names of the disturbance states (units rad/s^2 and m)."""
+
+
+@dataclass(frozen=True)
+class FilterModel:
+    """The augmented model and steady-state gain of one phase.
+
+    Attributes
+    ----------
+    A, B, c, Bd, C : numpy.ndarray
+        Shapes (n, n), (n, nu), (n,), (n, 2), (ny, n); deviations from ``x_trim``, ``u_trim``.
+    x_trim, u_trim : numpy.ndarray
+        Operating point, shapes (n,), (nu,).
+    M : numpy.ndarray
+        Filter gain on the augmented state ``(x, d)``, shape (n + 2, ny).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    c: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    x_trim: np.ndarray
+    u_trim: np.ndarray
+    M: np.ndarray
+
+
+def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C: np.ndarray,
+                 x_trim: np.ndarray, u_trim: np.ndarray, process_std: np.ndarray,
+                 measurement_std: np.ndarray) -> FilterModel:
+    """Steady-state gain of the disturbance-augmented model.
+
+    Parameters
+    ----------
+    process_std : array_like, shape (n + 2,)
+        Per-sample standard deviation of the noise on each state and disturbance.
+    measurement_std : array_like, shape (ny,)
+
+    Raises
+    ------
+    SolverError
+        If the augmented model is not detectable from the measurements.
+    """
+    n, nd = A.shape[0], Bd.shape[1]
+    Aa = np.block([[A, Bd], [np.zeros((nd, n)), np.eye(nd)]])
+    Ca = np.hstack([C, np.zeros((C.shape[0], nd))])
+    Qn = np.diag(np.asarray(process_std, dtype=float) ** 2)
+    Rn = np.diag(np.asarray(measurement_std, dtype=float) ** 2)
+    try:
+        _, P, _ = control.dlqe(Aa, np.eye(n + nd), Ca, Qn, Rn)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
+        raise SolverError(f"no steady-state Kalman filter for the disturbance model: {exc}") from None
+    P = np.asarray(P)
+    M = P @ Ca.T @ np.linalg.inv(Ca @ P @ Ca.T + Rn)
+    return FilterModel(A, B, c, Bd, C, x_trim, u_trim, M)
+
+
+class DisturbanceKalmanFilter:
+    """The running estimate; the phase model is switched with :meth:`set_model`.
+
+    The estimate is kept in absolute units, so it carries over a phase change.
+
+    Parameters
+    ----------
+    model : FilterModel
+    x0 : numpy.ndarray
+        Initial absolute state (n,).
+    step : callable, optional
+        ``step(x, u) -> x_next`` (absolute, shapes (n,), (nu,) -> (n,)): the nonlinear one-sample
+        map for the time update; the disturbance is added through ``Bd``. Defaults to the linear model.
+    """
+
+    def __init__(self, model: FilterModel, x0: np.ndarray,
+                 step: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None) -> None:
+        self.model = model
+        self.step = step
+        self.reset(x0)
+
+    def reset(self, x0: np.ndarray) -> None:
+        """Start from the absolute state ``x0`` with zero disturbance."""
+        self.x_pred = np.asarray(x0, dtype=float).copy()
+        self.d_pred = np.zeros(self.model.Bd.shape[1])
+        self.x_hat = self.x_pred.copy()
+        self.d_hat = self.d_pred.copy()
+
+    def set_model(self, model: FilterModel) -> None:
+        self.model = model
+
+    def correct(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measurement update with the absolute measurement ``y`` (ny,). Returns ``(x_hat, d_hat)``."""
+        m = self.model
+        innovation = y - m.C @ self.x_pred
+        n = m.A.shape[0]
+        gain = m.M @ innovation
+        self.x_hat = self.x_pred + gain[:n]
+        self.d_hat = self.d_pred + gain[n:]
+        return self.x_hat, self.d_hat
+
+    def predict(self, u: np.ndarray) -> None:
+        """Time update with the applied absolute input ``u`` (nu,)."""
+        m = self.model
+        u = np.asarray(u, dtype=float)
+        if self.step is not None:
+            self.x_pred = self.step(self.x_hat, u) + m.Bd @ self.d_hat
+        else:
+            dx = self.x_hat - m.x_trim
+            self.x_pred = m.x_trim + m.A @ dx + m.B @ (u - m.u_trim) + m.c + m.Bd @ self.d_hat
+        self.d_pred = self.d_hat.copy()

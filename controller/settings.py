@@ -1,0 +1,310 @@
+"""Settings of the MPC, its estimator and the mission, loaded from TOML.
+
+The defaults ship as ``controller/presets/mpc.toml``. A user file may give any
+subset of its keys; unknown keys, wrong types and out-of-range values raise
+:class:`~plant.errors.ParameterError` naming the key, e.g. ``The 'mpc.horizon'
+setting must be an integer in [1, 1000]. Got 0 instead.`` SI units, angles in rad.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Optional, Union
+
+from plant.errors import ParameterError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover  (Python 3.10)
+    import tomli as tomllib  # type: ignore[no-redef]
+
+_INF = math.inf
+
+DEFAULT_SETTINGS_FILE = Path(__file__).resolve().parent / "presets" / "mpc.toml"
+"""The shipped defaults."""
+
+
+def _num(low: float = -_INF, high: float = _INF, *, low_open: bool = False, unit: str = "") -> Any:
+    return field(metadata={"low": low, "high": high, "low_open": low_open, "unit": unit, "kind": float})
+
+
+def _int(low: int, high: int) -> Any:
+    return field(metadata={"low": low, "high": high, "low_open": False, "unit": "", "kind": int})
+
+
+def _choice(*choices: str) -> Any:
+    return field(metadata={"choices": choices, "kind": str})
+
+
+def _bool() -> Any:
+    return field(metadata={"kind": bool})
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Stage-cost weights (SI units): Q on the states, R on the inputs, S on the input moves."""
+
+    theta: float = _num(0.0, unit="1/rad^2")
+    v1: float = _num(0.0, unit="s^2/m^2")
+    v3: float = _num(0.0, unit="s^2/m^2")
+    q: float = _num(0.0, unit="s^2/rad^2")
+    d_p: float = _num(0.0, unit="1/m^2")
+    delta: float = _num(0.0, unit="1/rad^2")
+    delta_cmd: float = _num(0.0, unit="1/rad^2")
+    piston_speed_cmd: float = _num(0.0, unit="s^2/m^2")
+    delta_cmd_move: float = _num(0.0, unit="1/rad^2")
+    piston_speed_cmd_move: float = _num(0.0, unit="s^2/m^2")
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Soft pitch envelope and the exact penalties of the envelope slacks."""
+
+    pitch_min: float = _num(-math.pi / 2, math.pi / 2, unit="rad")
+    pitch_max: float = _num(-math.pi / 2, math.pi / 2, unit="rad")
+    pitch_penalty: float = _num(0.0, low_open=True, unit="1/rad")
+    depth_penalty: float = _num(0.0, low_open=True, unit="1/m")
+    slack_weight: float = _num(0.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class OsqpSettings:
+    """OSQP settings passed to ``OSQP.setup`` (names as OSQP spells them)."""
+
+    eps_abs: float = _num(0.0, 1.0, low_open=True)
+    eps_rel: float = _num(0.0, 1.0)
+    rho: float = _num(0.0, 1e6, low_open=True)
+    max_iter: int = _int(1, 10_000_000)
+    time_limit: float = _num(0.0, 1e3, unit="s")
+    polishing: bool = _bool()
+    scaling: int = _int(0, 100)
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """Horizon, sample time, move blocking, mode, weights, envelope and solver settings."""
+
+    sample_time: float = _num(0.0, 60.0, low_open=True, unit="s")
+    horizon: int = _int(1, 1000)
+    blocks: int = _int(1, 1000)
+    soft_stride: int = _int(1, 1000)
+    mode: str = _choice("lti", "ltv")
+    weights: Weights = None  # type: ignore[assignment]
+    envelope: Envelope = None  # type: ignore[assignment]
+    osqp: OsqpSettings = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Noise levels of the steady-state Kalman filter (standard deviations, SI units)."""
+
+    std_z: float = _num(0.0, low_open=True, unit="m")
+    std_theta: float = _num(0.0, low_open=True, unit="rad")
+    std_q: float = _num(0.0, low_open=True, unit="rad/s")
+    std_d_p: float = _num(0.0, low_open=True, unit="m")
+    std_delta: float = _num(0.0, low_open=True, unit="rad")
+    std_velocity: float = _num(0.0, low_open=True, unit="m/s")
+    std_pitch_rate: float = _num(0.0, low_open=True, unit="rad/s")
+    std_pitch_moment: float = _num(0.0, low_open=True, unit="rad/s^2")
+    std_buoyancy: float = _num(0.0, low_open=True, unit="m")
+
+
+@dataclass(frozen=True)
+class MissionSettings:
+    """The sawtooth mission: cycles, glide angle, turning depths, piston set points."""
+
+    cycles: int = _int(1, 1000)
+    glide_angle: float = _num(0.0, math.pi / 2, low_open=True, unit="rad")
+    shallow_depth: float = _num(0.0, 11000.0, unit="m")
+    deep_depth: float = _num(0.0, 11000.0, low_open=True, unit="m")
+    surface_depth: float = _num(-10.0, 11000.0, unit="m")
+    piston_dive: float = _num(0.0, 1.0, low_open=True, unit="m")
+    piston_climb: float = _num(-1.0, 0.0, unit="m")
+    turn_lead_time: float = _num(0.0, 600.0, unit="s")
+    max_duration: float = _num(0.0, 1e6, low_open=True, unit="s")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything :mod:`controller.mpc` and :mod:`controller.mission` need."""
+
+    mpc: MpcSettings
+    estimator: EstimatorSettings
+    mission: MissionSettings
+
+
+_NESTED = {"weights": Weights, "envelope": Envelope, "osqp": OsqpSettings}
+
+
+def _range_text(meta: Mapping[str, Any]) -> str:
+    lo = "(" if meta["low_open"] else "["
+    low = "-inf" if meta["low"] == -_INF else repr(meta["low"])
+    high = "inf" if meta["high"] == _INF else repr(meta["high"])
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return f"{lo}{low}, {high}]{unit}"
+
+
+def _value(f: dataclasses.Field, value: Any, key: str) -> Any:
+    meta = f.metadata
+    kind = meta["kind"]
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(f"The '{key}' setting must be true or false. Got {value!r} instead.")
+        return value
+    if kind is str:
+        if value not in meta["choices"]:
+            raise ParameterError(f"The '{key}' setting must be one of {list(meta['choices'])}. "
+                                 f"Got {value!r} instead.")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"The '{key}' setting must be an integer in {_range_text(meta)}. "
+                                 f"Got {value!r} instead.")
+    elif isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. "
+                             f"Got {value!r} instead.")
+    number = kind(value)
+    too_low = number <= meta["low"] if meta["low_open"] else number < meta["low"]
+    if not math.isfinite(number) or too_low or number > meta["high"]:
+        hint = " (angles are in rad, not degrees)" if meta["unit"].startswith("rad") else ""
+        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {value!r} instead.")
+    return number
+
+
+def _build(cls: type, table: Any, where: str) -> Any:
+    if not isinstance(table, dict):
+        raise ParameterError(f"The '{where}' settings must be a table. Got {type(table).__name__} instead.")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise ParameterError(f"unknown setting '{where}.{unknown[0]}'; expected one of: {', '.join(fields)}")
+    values = {}
+    for name, f in fields.items():
+        key = f"{where}.{name}"
+        if name not in table:
+            raise ParameterError(f"missing setting '{key}'")
+        if name in _NESTED:
+            values[name] = _build(_NESTED[name], table[name], key)
+        else:
+            values[name] = _value(f, table[name], key)
+    return cls(**values)
+
+
+def _merge(base: dict[str, Any], update: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in update.items():
+        name = f"{where}{key}"
+        if key not in out:
+            raise ParameterError(f"unknown setting '{name}'; expected one of: {', '.join(out)}")
+        if isinstance(out[key], dict):
+            if not isinstance(value, Mapping):
+                raise ParameterError(f"The '{name}' settings must be a table. Got {value!r} instead.")
+            out[key] = _merge(out[key], value, f"{name}.")
+        else:
+            out[key] = value
+    return out
+
+
+def default_settings_dict() -> dict[str, Any]:
+    """The shipped defaults as a nested mapping (a parsed ``mpc.toml``)."""
+    # Read beside this module: works for wheels and editable installs alike.
+    return tomllib.loads(DEFAULT_SETTINGS_FILE.read_text("utf-8"))
+
+
+def settings_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Settings:
+    """Validate a complete nested mapping; see :func:`load_settings` for partial files."""
+    try:
+        if not isinstance(data, Mapping):
+            raise ParameterError(f"settings must be a table. Got {type(data).__name__} instead.")
+        unknown = sorted(set(data) - {"mpc", "estimator", "mission"})
+        if unknown:
+            raise ParameterError(f"unknown settings section '{unknown[0]}'; expected one of: mpc, estimator, mission")
+        settings = Settings(mpc=_build(MpcSettings, data.get("mpc"), "mpc"),
+                            estimator=_build(EstimatorSettings, data.get("estimator"), "estimator"),
+                            mission=_build(MissionSettings, data.get("mission"), "mission"))
+        _check_consistency(settings)
+        return settings
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+
+
+def _check_consistency(s: Settings) -> None:
+    m, e, w = s.mpc, s.mission, s.mpc.weights
+    if m.blocks > m.horizon:
+        raise ParameterError(f"The 'mpc.blocks' setting must be at most 'mpc.horizon' = {m.horizon}. "
+                             f"Got {m.blocks} instead.")
+    if m.soft_stride > m.horizon:
+        raise ParameterError(f"The 'mpc.soft_stride' setting must be at most 'mpc.horizon' = {m.horizon}. "
+                             f"Got {m.soft_stride} instead.")
+    if not m.envelope.pitch_min < m.envelope.pitch_max:
+        raise ParameterError("The 'mpc.envelope.pitch_min' setting must be below 'mpc.envelope.pitch_max'. "
+                             f"Got {m.envelope.pitch_min!r} and {m.envelope.pitch_max!r} (reversed).")
+    if w.delta_cmd + w.delta_cmd_move <= 0 or w.piston_speed_cmd + w.piston_speed_cmd_move <= 0:
+        raise ParameterError("each input needs a positive weight: 'mpc.weights.delta_cmd' or "
+                             "'mpc.weights.delta_cmd_move', and 'mpc.weights.piston_speed_cmd' or "
+                             "'mpc.weights.piston_speed_cmd_move'. Got all zero for one input.")
+    if not e.surface_depth <= e.shallow_depth < e.deep_depth:
+        raise ParameterError("The depth range must satisfy mission.surface_depth <= mission.shallow_depth < "
+                             f"mission.deep_depth. Got {e.surface_depth!r}, {e.shallow_depth!r}, "
+                             f"{e.deep_depth!r} m instead (range reversed?).")
+
+
+def load_settings(path: Optional[Union[str, Path]] = None, **overrides: Mapping[str, Any]) -> Settings:
+    """Load the defaults, merge a user TOML file on top, then keyword overrides.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A TOML file with any subset of the keys of ``controller/presets/mpc.toml``.
+    **overrides : mapping
+        Per section, e.g. ``mission={"cycles": 1}, mpc={"horizon": 20}``.
+
+    Returns
+    -------
+    Settings
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or not TOML, or any key is unknown or any value invalid.
+    """
+    data = default_settings_dict()
+    source = "settings"
+    if path is not None:
+        p = Path(path)
+        source = str(p)
+        if not p.is_file():
+            raise ParameterError(f"settings file '{p}' does not exist")
+        try:
+            user = tomllib.loads(p.read_text("utf-8"))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{p}: cannot read settings file: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{p}: not valid TOML: {exc}") from None
+        try:
+            data = _merge(data, user)
+        except ParameterError as exc:
+            raise ParameterError(f"{p}: {exc}") from None
+    try:
+        data = _merge(data, overrides)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+    return settings_from_dict(data, source)
+
+
+def replace_settings(settings: Settings, **changes: Mapping[str, Any]) -> Settings:
+    """A copy with some values changed (nested mappings per section), validated again.
+
+    Example: ``replace_settings(s, mpc={"horizon": 20, "weights": {"theta": 1e3}})``.
+    """
+    data = {"mpc": _asdict(settings.mpc), "estimator": _asdict(settings.estimator),
+            "mission": _asdict(settings.mission)}
+    return settings_from_dict(_merge(data, changes), "modified settings")
+
+
+def _asdict(obj: Any) -> dict[str, Any]:
+    return dataclasses.asdict(obj)
