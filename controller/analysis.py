@@ -67,6 +67,9 @@ PBH_TOL = 1e-9
 EIG_CLUSTER_TOL = 1e-7
 """Eigenvalues closer than this (relative to 1 + |lambda|) are treated as one in the PBH test."""
 
+JSON_BODE_POINTS = 121
+"""Frequencies of the Bode data stored by :meth:`GlideAnalysis.to_dict` (1e-4..1e2 rad/s)."""
+
 DOMINANT_SHARE = 0.1
 """Least participation (fraction of a mode) for a state to be listed as dominant."""
 
@@ -334,11 +337,13 @@ def _distinct(eigs: np.ndarray) -> list[complex]:
     return out
 
 
-def _rank_test(kind: str, A: np.ndarray, M: np.ndarray, state_names: Sequence[str],
+def _rank_test(kind: str, K: np.ndarray, A: np.ndarray, M: np.ndarray, state_names: Sequence[str],
                signals: Sequence[str]) -> RankTest:
-    """``M`` is ``B`` for controllability; for observability pass ``A.T`` and ``C.T``."""
+    """Rank and conditioning of the Kalman matrix ``K``, PBH test on ``[A - lambda I, M]``.
+
+    For controllability ``A``, ``M = B``; for observability the dual ``A.T``, ``M = C.T``.
+    """
     n = A.shape[0]
-    K = control.ctrb(A, M)
     sv = np.linalg.svd(K, compute_uv=False)
     rank = int(np.linalg.matrix_rank(K))
     cond = float(sv[0] / sv[rank - 1]) if rank > 0 else math.inf
@@ -372,7 +377,8 @@ def controllability(lin: LinearModel, inputs: Optional[Sequence[str]] = None) ->
     """
     names = tuple(lin.input_names if inputs is None else inputs)
     idx = _names_index(lin.input_names, names, "input")
-    return _rank_test("controllability", lin.A, lin.B[:, idx], lin.state_names, names)
+    B = lin.B[:, idx]
+    return _rank_test("controllability", control.ctrb(lin.A, B), lin.A, B, lin.state_names, names)
 
 
 def observability(lin: LinearModel, outputs: Sequence[str] = DEFAULT_MEASURED) -> RankTest:
@@ -391,7 +397,8 @@ def observability(lin: LinearModel, outputs: Sequence[str] = DEFAULT_MEASURED) -
     """
     names = tuple(outputs)
     idx = _names_index(lin.output_names, names, "output")
-    return _rank_test("observability", lin.A.T, lin.C[idx].T, lin.state_names, names)
+    C = lin.C[idx]
+    return _rank_test("observability", control.obsv(lin.A, C), lin.A.T, C.T, lin.state_names, names)
 
 
 # ------------------------------------------------------------ transfer functions
@@ -949,15 +956,20 @@ class GlideAnalysis:
     margins: dict[str, Margins]
 
     def to_dict(self) -> dict:
-        """JSON-ready numbers (SI units; complex numbers split in real and imaginary parts)."""
+        """The numbers as plain Python types (SI units; complex numbers split in real and imaginary
+        parts). Infinities and NaN stay floats; :func:`controller.report.report_data` makes them
+        strict JSON."""
         lin = self.lin
         tfs = {}
         for name, tf in self.transfer_functions.items():
             pz = pole_zero(tf)
+            bode = bode_data(tf, default_frequencies(lin.dt, JSON_BODE_POINTS))
             tfs[name] = {"num": np.asarray(tf.num[0][0]).tolist(), "den": np.asarray(tf.den[0][0]).tolist(),
                          "poles": [[p.real, p.imag] for p in pz["poles"]],
                          "zeros": [[z.real, z.imag] for z in pz["zeros"]],
-                         "dc_gain": _finite_or_none(pz["dc_gain"].real)}
+                         "dc_gain": _finite_or_none(pz["dc_gain"].real),
+                         "bode": {"omega_rad_s": bode["omega"].tolist(), "magnitude_db": bode["magnitude_db"].tolist(),
+                                  "phase_deg": bode["phase_deg"].tolist()}}
         return {
             "vehicle": self.trim.model.params.name, "kind": self.trim.model.kind,
             "trim": {k: (v if isinstance(v, bool) else float(v)) for k, v in self.trim.as_dict().items()},

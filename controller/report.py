@@ -127,8 +127,8 @@ def _map_summary(m: StabilityMap) -> str:
     i, j = np.unravel_index(np.nanargmin(m.damping), m.damping.shape)
     unstable = int(np.sum(m.eigenvalue.real[ok] >= 0))
     return (f"- {what}: {int(ok.sum())} of {ok.size} grid points have a steady glide; least damping ζ = "
-            f"{m.damping[i, j]:.3f} (λ = {_eig(m.eigenvalue[i, j])} 1/s) at {math.degrees(m.glide_angles[i]):.1f} deg, "
-            f"{m.speeds[j]:.3g} m/s; {unstable} unstable point(s)")
+            f"{m.damping[i, j]:.3f} (λ = {_eig(m.eigenvalue[i, j])} 1/s) at "
+            f"{math.degrees(m.glide_angles[i]):.1f} deg, {m.speeds[j]:.3g} m/s; {unstable} unstable point(s)")
 
 
 def _family_summary(f: GlideFamily) -> str:
@@ -184,8 +184,11 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
               margins_table(analysis), ""]
     if maps or families:
         lines += ["## Stability map", "",
-                  "Least-damped eigenvalue of the pitch, velocity and elevator dynamics (structural zeros "
-                  "excluded) at each steady glide.", ""]
+                  "Least-damped eigenvalue of the pitch, velocity and pitch-actuator dynamics (structural "
+                  "zeros excluded) at each steady glide. On the grid the glide angle and speed are fixed and "
+                  "the pitch actuator (elevator, or the Slocum's sliding mass) is deflected as the glide "
+                  "needs; the zero-deflection glides hold it at 0, which leaves one free quantity, so they "
+                  "form a curve swept over the buoyancy actuator.", ""]
         lines += [_map_summary(m) for m in maps] + [_family_summary(f) for f in families] + [""]
     if figures:
         lines += ["## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in figures] + [""]
@@ -269,7 +272,9 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
                 ax.legend(fontsize=8, loc="upper left")
         if point is not None and point[2] == m.climb:
             ax.plot(math.degrees(point[0]), point[1], "r*", ms=14)
-        ax.set_xlim(angles.min() - 1, angles.max() + 1)
+        shown = [angles] + [np.degrees(f.glide_angles) for f in families if f.climb == m.climb]
+        lo, hi = min(a.min() for a in shown if a.size), max(a.max() for a in shown if a.size)
+        ax.set_xlim(lo - 1, hi + 1)
         ax.set_title(f"{'climb' if m.climb else 'dive'}: least-damped ζ (blank: no steady glide)", fontsize=10)
         ax.set_xlabel("glide angle |ζ| [deg]")
         ax.set_ylabel("speed [m/s]")

@@ -164,14 +164,15 @@ def test_slocum_has_no_elevator_so_the_slider_takes_its_role(trims):
 
 
 # ----------------------------------------------------------------- margins
-def _independent_loop(lin, design, broken: str) -> control.StateSpace:
+def _independent_loop(lin, K, states, inputs, broken: str) -> control.StateSpace:
     """The same loop through control.interconnect: plant with state outputs, static gain -K."""
-    st = list(design.states)
+    st, ins = list(states), list(inputs)
     idx = [lin.state_names.index(n) for n in st]
-    plant = control.ss(lin.A[np.ix_(idx, idx)], lin.B[np.ix_(idx, [lin.input_names.index(u) for u in design.inputs])],
-                       np.eye(len(st)), 0, inputs=list(design.inputs), outputs=st, name="plant")
-    gain = control.ss([], [], [], -design.K, inputs=st, outputs=[f"{u}_fb" for u in design.inputs], name="gain")
-    others = [u for u in design.inputs if u != broken]
+    iu = [lin.input_names.index(u) for u in ins]
+    plant = control.ss(lin.A[np.ix_(idx, idx)], lin.B[np.ix_(idx, iu)], np.eye(len(st)), 0,
+                       inputs=ins, outputs=st, name="plant")
+    gain = control.ss([], [], [], -K, inputs=st, outputs=[f"{u}_fb" for u in ins], name="gain")
+    others = [u for u in ins if u != broken]
     closed = control.interconnect(
         [plant, gain], connections=[[f"gain.{n}", f"plant.{n}"] for n in st]
         + [[f"plant.{u}", f"gain.{u}_fb"] for u in others],
@@ -187,11 +188,12 @@ def test_lqr_margins_equal_control_stability_margins(trims, case):
     assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R
     broken = an.pitch_input(lin)
     margins = an.loop_margins(lin, design.K, broken, states=design.states, inputs=design.inputs)
-    gm, pm, sm, wpc, wgc, wms = control.stability_margins(_independent_loop(lin, design, broken))
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(
+        _independent_loop(lin, design.K, design.states, design.inputs, broken))
     assert margins.phase_margin_deg == pytest.approx(pm, rel=MARGIN_RTOL)
     assert margins.gain_crossover == pytest.approx(wgc, rel=MARGIN_RTOL)
-    assert margins.gain_margin == pytest.approx(gm, rel=MARGIN_RTOL) or (math.isinf(gm) and math.isinf(margins.gain_margin))
-    assert margins.stability_margin == pytest.approx(sm, rel=MARGIN_RTOL) or (math.isinf(sm) and math.isinf(margins.stability_margin))
+    assert margins.gain_margin == pytest.approx(gm, rel=MARGIN_RTOL)  # inf (no phase crossover) equals inf
+    assert margins.stability_margin == pytest.approx(sm, rel=MARGIN_RTOL)
     assert margins.phase_margin_deg >= LQR_PHASE_MARGIN_DEG
     assert margins.closed_loop_stable
     # LQR return difference |1 + L| >= 1 (diagonal R): |S| never exceeds 1
@@ -235,6 +237,13 @@ def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
     S = 1.0 / (1.0 + np.asarray(L(1j * w)).ravel())
     assert m.sensitivity_peak == pytest.approx(np.abs(S).max(), rel=1e-6)
     assert m.sensitivity_peak > 1.0 and m.closed_loop_stable
+    # a gain with finite gain and stability margins: the reported ones are python-control's
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(
+        _independent_loop(dive, K, design.states, design.inputs, "delta_cmd"))
+    assert np.isfinite(gm) and np.isfinite(m.gain_margin_db)
+    for ours, ref in ((m.gain_margin, gm), (m.phase_margin_deg, pm), (m.stability_margin, sm),
+                      (m.phase_crossover, wpc)):
+        assert ours == pytest.approx(ref, rel=1e-7, abs=1e-12)
     if np.isfinite(m.stability_margin):
         assert m.sensitivity_peak >= 1.0 / m.stability_margin - 1e-12
 
