@@ -193,7 +193,7 @@ def _vector(name: str, value: Optional[Sequence[float]], default: np.ndarray, la
         raise ParameterError(f"{name} must have {len(labels)} entries ({', '.join(labels)}). Got {v.size} instead.")
     if not np.all(np.isfinite(v)):
         bad = int(np.argmax(~np.isfinite(v)))
-        raise ParameterError(f"{name} must be finite. Got {v[bad]!r} for '{labels[bad]}' instead.")
+        raise ParameterError(f"{name} must be finite. Got {float(v[bad])!r} for '{labels[bad]}' instead.")
     return v
 
 

@@ -1,0 +1,179 @@
+"""Shared helpers of the FMU tests (no tests here): FMUs built once per session, reference runs, loggers.
+
+Every FMU variant is built at most once per test session (``built_fmu`` caches by variant in a
+session-scoped temporary folder), whichever test module asks first.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+from fmu.export import DEFAULT_STEP_SIZE, build_fmu, default_start
+from plant import GliderModel
+from plant.simulate import simulate, step_function
+
+DT = 0.5
+"""Communication step / sample time of the reference runs (s)."""
+
+T_OPEN_LOOP = 300.0
+"""Length of the open-loop runs (s): a dive, a climb and a shallower dive of 100 s each."""
+
+_BUILT: dict[tuple, Path] = {}
+
+
+def built_fmu(factory: pytest.TempPathFactory, model: GliderModel, fmi_version: int, interface: str = "both",
+              step_size: float = DEFAULT_STEP_SIZE) -> Path:
+    """The FMU of a variant, built on first use in this session."""
+    key = (model.params.name, fmi_version, interface, step_size)
+    if key not in _BUILT:
+        folder = factory.mktemp(f"fmu_{model.params.name}_{fmi_version}_{interface}")
+        _BUILT[key] = build_fmu(model, folder / f"{model.params.name}.fmu", fmi_version=fmi_version,
+                                interface=interface, step_size=step_size)
+    return _BUILT[key]
+
+
+def piecewise_inputs(model: GliderModel, t: np.ndarray) -> np.ndarray:
+    """Input of each interval ``[t_k, t_k+1)``, shape (n - 1, nu): dive, climb, then a shallower dive.
+
+    Each phase saturates the elevator rate and runs the piston, so the actuator limits (fmin/fmax) act.
+    """
+    lo, hi = model.input_bounds
+    U = np.empty((t.size - 1, model.nu))
+    for k, tk in enumerate(t[:-1]):
+        if tk < 100.0:
+            U[k] = [0.5 * hi[0], hi[1]]
+        elif tk < 200.0:
+            U[k] = [0.7 * lo[0], lo[1]]
+        else:
+            U[k] = [0.25 * hi[0], 0.5 * hi[1]]
+    return U
+
+
+def fmpy_input(model: GliderModel, t: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """FMPy's structured input array holding ``U`` constant over each interval (repeated time at a change)."""
+    rows = [(t[0], *U[0])]
+    for k in range(1, U.shape[0]):
+        if np.any(U[k] != U[k - 1]):
+            rows.append((t[k], *U[k - 1]))
+        rows.append((t[k], *U[k]))
+    rows.append((t[-1], *U[-1]))
+    dtype = [("time", float)] + [(n, float) for n in model.input_names]
+    return np.array(rows, dtype=dtype)
+
+
+def reference_rk4(model: GliderModel, x0: np.ndarray, U: np.ndarray, dt: float = DT,
+                  step_size: float = DEFAULT_STEP_SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """CasADi fixed-step RK4 run (the CS FMU's method): states (n, nx) and outputs (n, ny)."""
+    F = step_function(model, dt, method="rk4", substeps=int(round(dt / step_size)))
+    X = [np.asarray(x0, dtype=float)]
+    for u in U:
+        X.append(np.asarray(F(X[-1], u, model.p0)).ravel())
+    X = np.array(X)
+    Uf = np.vstack([U, U[-1]])
+    Y = np.asarray(model.h.map(X.shape[0])(X.T, Uf.T, model.p0)).T
+    return X, Y
+
+
+def reference_cvodes(model: GliderModel, x0: np.ndarray, t: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """CasADi CVODES run at tight tolerances: outputs (n, ny)."""
+    return simulate(model, x0, t, U, rtol=1e-11, atol=1e-12, stop_at_surface=False).y
+
+
+def relative_deviation(Y: np.ndarray, Y_ref: np.ndarray) -> np.ndarray:
+    """Largest deviation of each output column divided by that output's range in the reference, (ny,)."""
+    span = np.ptp(Y_ref, axis=0)
+    span[span == 0] = 1.0
+    return np.max(np.abs(Y - Y_ref), axis=0) / span
+
+
+def open_loop_case(model: GliderModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, x0, U)`` of the open-loop check: the default start state and :func:`piecewise_inputs`."""
+    t = np.arange(0.0, T_OPEN_LOOP + DT / 2, DT)
+    x0, _ = default_start(model)
+    return t, x0, piecewise_inputs(model, t)
+
+
+class LogCapture:
+    """Messages an FMU sends to its logger: ``(status, category, message)`` tuples in ``records``."""
+
+    def __init__(self) -> None:
+        self.records: list[tuple[int, str, str]] = []
+
+    def add(self, status: int, category: bytes, message: bytes) -> None:
+        self.records.append((int(status), (category or b"").decode(), (message or b"").decode()))
+
+    def errors(self) -> list[str]:
+        return [m for s, _, m in self.records if s >= 3]
+
+
+def fmi2_callbacks(log: LogCapture) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger records into ``log`` (FMPy's proxy formats the variadic message)."""
+    from fmpy import calloc, free
+    from fmpy.logging import addLoggerProxy
+
+    def logger(env, instance_name, status, category, message):
+        log.add(status, category, message)
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(cb))
+    return cb
+
+
+def open_instance(path: Path, kind: str, log: LogCapture, name: str = "instance"):
+    """An instantiated FMPy low-level object (``kind`` "cs" or "me") of an FMI 2.0 or 3.0 FMU, logging to ``log``.
+
+    The caller keeps the returned object (it holds the callbacks alive) and frees it.
+    """
+    md = read_model_description(path)
+    unzipped = extract(path)
+    ident = (md.coSimulation if kind == "cs" else md.modelExchange).modelIdentifier
+    args = dict(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=ident, instanceName=name)
+    if md.fmiVersion == "2.0":
+        fmu = (FMU2Slave if kind == "cs" else FMU2Model)(**args)
+        fmu._callbacks = fmi2_callbacks(log)
+        fmu.instantiate(callbacks=fmu._callbacks)
+    else:
+        fmu = (FMU3Slave if kind == "cs" else FMU3Model)(**args)
+        fmu.instantiate(logMessage=lambda env, status, cat, msg: log.add(status, cat, msg))
+    return fmu
+
+
+def initialize(fmu, start_time: float = 0.0) -> None:
+    """Enter and leave initialisation on an FMPy FMU2/FMU3 object."""
+    if hasattr(fmu, "setupExperiment"):
+        fmu.setupExperiment(startTime=start_time)
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=start_time)
+    fmu.exitInitializationMode()
+
+
+def set_real(fmu, vrs: list[int], values) -> None:
+    (fmu.setReal if hasattr(fmu, "setReal") else fmu.setFloat64)(vrs, list(values))
+
+
+def get_real(fmu, vrs: list[int]) -> np.ndarray:
+    return np.array((fmu.getReal if hasattr(fmu, "getReal") else fmu.getFloat64)(vrs))
+
+
+def free(fmu) -> None:
+    """Free the instance (and for FMI 2.0 also the library, as FMU3 objects do)."""
+    fmu.freeInstance()
+    if hasattr(fmu, "setupExperiment"):
+        fmu.freeLibrary()
+
+
+def vrs(path: Path) -> dict[str, int]:
+    """Value references by variable name from the FMU's model description."""
+    return {v.name: v.valueReference for v in read_model_description(path).modelVariables}
+
