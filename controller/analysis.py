@@ -727,8 +727,7 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optiona
     if np.isfinite(sm) and sm > 0:
         peak = max(peak, 1.0 / float(sm))
     gm = float(gm)
-    with np.errstate(divide="ignore"):
-        gm_db = 20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else (math.inf if gm == math.inf else -math.inf)
+    gm_db = 20 * math.log10(gm) if 0.0 < gm < math.inf else (math.inf if gm == math.inf else -math.inf)
     return Margins(input, gm, gm_db, float(pm), delay, peak, float(wpc), float(wgc), float(sm),
                    bool(closed_loop_stable))
 

@@ -268,6 +268,15 @@ def test_any_state_feedback_gain_full_state_and_discrete(dive):
     assert m.closed_loop_stable and m.phase_margin_deg > 0
 
 
+def test_closed_loop_poles_of_the_lqr(dive):
+    design = an.design_lqr(dive)
+    poles = an.closed_loop_poles(dive, design.K, states=design.states, inputs=design.inputs)
+    # the design states' poles, plus the two path states that the feedback leaves at 0
+    expected = np.concatenate([design.closed_loop_poles, [0.0, 0.0]])
+    assert sorted(poles, key=lambda p: (p.real, p.imag)) == pytest.approx(
+        sorted(expected, key=lambda p: (p.real, p.imag)), abs=1e-9)
+
+
 def test_gain_errors_name_the_expected_shape(dive):
     with pytest.raises(ParameterError, match=r"gain K must have shape \(2, 8\).*Got \(2, 6\) instead"):
         an.loop_margins(dive, np.zeros((2, 6)))
