@@ -1,0 +1,104 @@
+"""Open loop (check 2): FMPy's simulation of the CS and ME variants against CasADi's simulation.
+
+* The Co-Simulation FMU integrates with fixed-step RK4 (0.05 s): it matches CasADi's simulation with the
+  same method and step to 1e-6 of each output's range (bit for bit in practice), and a CS FMU with a
+  0.005 s step matches CasADi's CVODES run to 1e-6 too.
+* The Model-Exchange FMU under FMPy's CVode matches CasADi's CVODES run to 1e-6 of each output's range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from test_fmu_helpers import (DT, T_OPEN_LOOP, built_fmu, fmpy_input, free, get_real, initialize,
+                              open_instance, open_loop_case, reference_cvodes, reference_rk4,
+                              relative_deviation, set_real, vrs, LogCapture)
+
+TOLERANCE = 1e-6
+"""Largest deviation from the CasADi run, as a fraction of each output's range (acceptance check 2)."""
+
+FINE_STEP = 0.005
+"""Internal step (s) of the CS FMU compared with CVODES."""
+
+CVODE_RTOL = 1e-10
+"""Relative tolerance of FMPy's CVode for the ME runs."""
+
+
+@pytest.fixture(scope="module")
+def case(htauv_model):
+    t, x0, U = open_loop_case(htauv_model)
+    return {"t": t, "x0": x0, "U": U, "input": fmpy_input(htauv_model, t, U),
+            "rk4": reference_rk4(htauv_model, x0, U)[1], "cvodes": reference_cvodes(htauv_model, x0, t, U)}
+
+
+def run_fmpy(model, path, fmi_type, case):
+    names = list(model.output_names)
+    start = {n: float(v) for n, v in zip(model.state_names, case["x0"])}
+    res = simulate_fmu(str(path), fmi_type=fmi_type, stop_time=T_OPEN_LOOP, output_interval=DT, step_size=DT,
+                       input=case["input"], output=names, start_values=start, relative_tolerance=CVODE_RTOL)
+    # the last row at each grid time (after an input change at that time)
+    rows = [int(np.nonzero(np.isclose(res["time"], tk, rtol=0, atol=1e-9))[0][-1]) for tk in case["t"]]
+    return np.column_stack([res[n][rows] for n in names])
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_cs_matches_casadi_rk4_of_the_same_step(tmp_path_factory, htauv_model, case, fmi_version):
+    Y = run_fmpy(htauv_model, built_fmu(tmp_path_factory, htauv_model, fmi_version), "CoSimulation", case)
+    dev = relative_deviation(Y, case["rk4"])
+    assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_me_matches_casadi_cvodes(tmp_path_factory, htauv_model, case, fmi_version):
+    Y = run_fmpy(htauv_model, built_fmu(tmp_path_factory, htauv_model, fmi_version), "ModelExchange", case)
+    dev = relative_deviation(Y, case["cvodes"])
+    assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
+
+
+def test_cs_with_a_fine_step_matches_casadi_cvodes(tmp_path_factory, htauv_model, case):
+    path = built_fmu(tmp_path_factory, htauv_model, 3, "cs", step_size=FINE_STEP)
+    Y = run_fmpy(htauv_model, path, "CoSimulation", case)
+    dev = relative_deviation(Y, case["cvodes"])
+    assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
+
+
+def test_the_run_exercises_the_actuator_limits(htauv_model, case):
+    """The reference run saturates the elevator rate and moves the piston over most of its stroke."""
+    delta = case["cvodes"][:, htauv_model.output_index("delta")]
+    d_p = case["cvodes"][:, htauv_model.output_index("d_p")]
+    rate = np.abs(np.diff(delta)) / DT
+    assert rate.max() == pytest.approx(htauv_model.params.elevator.max_rate, rel=0.05)
+    assert np.ptp(d_p) > 0.5 * (htauv_model.params.piston.stroke_max - htauv_model.params.piston.stroke_min)
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_directional_derivatives_match_the_casadi_jacobian(tmp_path_factory, htauv_model, fmi_version):
+    import casadi as ca
+
+    m = htauv_model
+    path = built_fmu(tmp_path_factory, m, fmi_version)
+    vr = vrs(path)
+    t, x0, U = open_loop_case(m)
+    x = ca.SX.sym("x", m.nx)
+    u = ca.SX.sym("u", m.nu)
+    jac = ca.Function("j", [x, u], [ca.jacobian(ca.vertcat(m.f(x, u, m.p0), m.h(x, u, m.p0)), ca.vertcat(x, u))])
+    J = np.asarray(jac(x0, U[0]))
+    log = LogCapture()
+    fmu = open_instance(path, "me", log)
+    try:
+        initialize(fmu)
+        set_real(fmu, [vr[n] for n in m.input_names], U[0])
+        unknowns = [vr[f"der({n})"] for n in m.state_names] + [vr[n] for n in m.output_names]
+        knowns = [vr[n] for n in m.state_names + m.input_names]
+        for j, known in enumerate(knowns):
+            col = fmu.getDirectionalDerivative(unknowns, [known], [1.0])
+            np.testing.assert_allclose(col, J[:, j], rtol=1e-12, atol=1e-12)
+        if fmi_version == 3:
+            w = np.linspace(-1.0, 1.0, len(unknowns))
+            adj = fmu.getAdjointDerivative(unknowns, knowns, list(w), nSensitivity=len(knowns))
+            np.testing.assert_allclose(adj, J.T @ w, rtol=1e-12, atol=1e-12)
+        assert get_real(fmu, [vr["V"]])[0] == pytest.approx(float(m.output(x0, U[0])[m.output_index("V")]), rel=1e-15)
+    finally:
+        free(fmu)
