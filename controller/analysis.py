@@ -61,6 +61,9 @@ BUOYANCY_INPUTS = ("piston_speed_cmd", "ballast_rate_cmd")
 NUM_NOISE = 1e-10
 """Relative size below which a leading transfer-function numerator coefficient is round-off."""
 
+PREVIOUS_SUFFIX = "_prev"
+"""Gain columns ``"{input}_prev"`` weigh the controller's output of the previous sample."""
+
 PBH_TOL = 1e-9
 """Relative singular-value threshold of the PBH rank test."""
 
@@ -611,9 +614,22 @@ class Margins:
                 "closed_loop_stable": self.closed_loop_stable}
 
 
-def _full_gain(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
-               inputs: Optional[Sequence[str]]) -> tuple[np.ndarray, tuple[str, ...]]:
-    """``K`` expanded to shape (len(inputs), nx) with zero gain on the states it does not use."""
+@dataclass(frozen=True)
+class _Feedback:
+    """A gain split into its plant-state part and its controller-memory part.
+
+    ``y = -Kx dx - Kp p`` with ``p[k]`` the controller's own output of the previous sample for the
+    inputs in ``memory`` (``p[k+1] = y[k]`` on those rows).
+    """
+
+    Kx: np.ndarray  # (len(inputs), nx)
+    Kp: np.ndarray  # (len(inputs), len(memory))
+    inputs: tuple[str, ...]
+    memory: tuple[str, ...]
+
+
+def _feedback(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
+              inputs: Optional[Sequence[str]]) -> _Feedback:
     st = tuple(lin.state_names if states is None else states)
     ins = tuple(lin.input_names if inputs is None else inputs)
     K = np.atleast_2d(np.asarray(K, dtype=float))
@@ -622,19 +638,38 @@ def _full_gain(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
                              f"columns {', '.join(st)}). Got {K.shape} instead.")
     if not np.all(np.isfinite(K)):
         raise ParameterError("The gain K must be finite. Got a NaN or inf entry instead.")
-    cols = _names_index(lin.state_names, st, "state")
     _names_index(lin.input_names, ins, "input")
-    full = np.zeros((len(ins), lin.A.shape[0]))
-    full[:, cols] = K
-    return full, ins
+    memory = tuple(n[: -len(PREVIOUS_SUFFIX)] for n in st
+                   if n.endswith(PREVIOUS_SUFFIX) and n[: -len(PREVIOUS_SUFFIX)] in ins)
+    if memory and lin.dt is None:
+        raise ParameterError(f"previous-input columns ({', '.join(m + PREVIOUS_SUFFIX for m in memory)}) need a "
+                             "discrete-time model; discretize the linear model first")
+    plant_cols = [n for n in st if not (n.endswith(PREVIOUS_SUFFIX) and n[: -len(PREVIOUS_SUFFIX)] in ins)]
+    expected = list(lin.state_names) + [u + PREVIOUS_SUFFIX for u in ins]
+    unknown = [n for n in plant_cols if n not in lin.state_names]
+    if unknown:
+        raise ParameterError(f"unknown gain column '{unknown[0]}'; expected one of: {', '.join(expected)}")
+    Kx = np.zeros((len(ins), lin.A.shape[0]))
+    Kp = np.zeros((len(ins), len(memory)))
+    for j, n in enumerate(st):
+        if n in plant_cols:
+            Kx[:, lin.state_names.index(n)] = K[:, j]
+        else:
+            Kp[:, memory.index(n[: -len(PREVIOUS_SUFFIX)])] = K[:, j]
+    return _Feedback(Kx, Kp, ins, memory)
 
 
 def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Optional[Sequence[str]] = None,
                       inputs: Optional[Sequence[str]] = None) -> np.ndarray:
-    """Eigenvalues of ``A - B K`` (continuous: 1/s; discrete: z-plane), shape (nx,)."""
-    full, ins = _full_gain(lin, K, states, inputs)
-    B = lin.B[:, _names_index(lin.input_names, ins, "input")]
-    return np.linalg.eigvals(lin.A - B @ full)
+    """Eigenvalues of the closed loop ``du = -K (dx, p)`` (continuous: 1/s; discrete: z-plane).
+
+    Shape (nx + number of previous-input columns,); arguments as in :func:`broken_loop`.
+    """
+    fb = _feedback(lin, K, states, inputs)
+    B = lin.B[:, _names_index(lin.input_names, fb.inputs, "input")]
+    mem = [fb.inputs.index(m) for m in fb.memory]
+    A_cl = np.block([[lin.A - B @ fb.Kx, -B @ fb.Kp], [-fb.Kx[mem], -fb.Kp[mem]]])
+    return np.linalg.eigvals(A_cl)
 
 
 def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
@@ -648,6 +683,11 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
     ``inputs`` stay open. States that affect neither the loop output nor other states are dropped
     (exactly: they are unobservable and decoupled).
 
+    A discrete gain may also weigh the controller's previous output (as an MPC with a move
+    penalty does): a column named ``"{input}_prev"`` (e.g. ``"delta_cmd_prev"``) multiplies the
+    command the controller issued one sample earlier. That memory belongs to the controller, so
+    at the broken input it remembers the controller's output, not the injected signal.
+
     Parameters
     ----------
     lin : LinearModel
@@ -656,7 +696,8 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
     input : str, optional
         Input at which the loop is broken; default the pitch actuator (:func:`pitch_input`).
     states : sequence of str, optional
-        Names of the columns of ``K`` (default: all states of ``lin``, in order).
+        Names of the columns of ``K``: states of ``lin`` and, for a discrete model, previous
+        inputs ``"{input}_prev"`` (default: all states of ``lin``, in order).
     inputs : sequence of str, optional
         Names of the rows of ``K`` (default: all inputs of ``lin``, in order).
 
@@ -665,17 +706,22 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
     control.StateSpace
         SISO, input ``{input}``, output ``{input}_fb``.
     """
-    full, ins = _full_gain(lin, K, states, inputs)
+    fb = _feedback(lin, K, states, inputs)
+    ins = fb.inputs
     e = pitch_input(lin) if input is None else input
     if e not in ins:
         raise ParameterError(f"The loop can only be broken at an input of K: expected one of {', '.join(ins)}. "
                              f"Got {e!r} instead.")
     ie = ins.index(e)
     others = [k for k in range(len(ins)) if k != ie]
+    mem = [ins.index(m) for m in fb.memory]
     B = lin.B[:, _names_index(lin.input_names, ins, "input")]
-    A_cl = lin.A - B[:, others] @ full[others]
-    b = B[:, [ie]]
-    c = full[[ie]]
+    Bo = B[:, others]
+    # states (dx, p): dx' = (A - Bo Kx_o) dx - Bo Kp_o p + B_e w,  p' = y_mem = -Kx_mem dx - Kp_mem p
+    A_cl = np.block([[lin.A - Bo @ fb.Kx[others], -Bo @ fb.Kp[others]], [-fb.Kx[mem], -fb.Kp[mem]]])
+    b = np.vstack([B[:, [ie]], np.zeros((len(mem), 1))])
+    c = np.hstack([fb.Kx[[ie]], fb.Kp[[ie]]])
+    names = list(lin.state_names) + [m + PREVIOUS_SUFFIX for m in fb.memory]
     keep = list(range(A_cl.shape[0]))
     changed = True
     while changed:  # drop states that feed nothing that is kept
@@ -687,8 +733,7 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
                 changed = True
     dt = 0 if lin.dt is None else lin.dt
     return control.ss(A_cl[np.ix_(keep, keep)], b[keep], c[:, keep], 0.0, dt,
-                      inputs=[e], outputs=[f"{e}_fb"], states=[lin.state_names[k] for k in keep],
-                      name=f"loop@{e}")
+                      inputs=[e], outputs=[f"{e}_fb"], states=[names[k] for k in keep], name=f"loop@{e}")
 
 
 def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optional[bool] = None) -> Margins:
@@ -738,7 +783,15 @@ def loop_margins(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *
 
     Any linear state-feedback gain works (an LQR from :func:`design_lqr`, the unconstrained
     equivalent gain of an MPC, a hand-tuned gain); for a discrete model pass the discrete
-    gain. Shapes and names as in :func:`broken_loop`.
+    gain. Shapes and names as in :func:`broken_loop`; the sign convention is ``du = -K dx``.
+
+    Examples
+    --------
+    An MPC gain over some states and the previous inputs (move penalty), on the ZOH model::
+
+        disc = lin.discretize(dt)
+        cols = ("theta", "v1", "v3", "q", "d_p", "delta", "delta_cmd_prev", "piston_speed_cmd_prev")
+        loop_margins(disc, K_mpc, "delta_cmd", states=cols)
 
     Returns
     -------

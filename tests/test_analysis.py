@@ -268,6 +268,48 @@ def test_any_state_feedback_gain_full_state_and_discrete(dive):
     assert m.closed_loop_stable and m.phase_margin_deg > 0
 
 
+def test_discrete_gain_with_controller_memory_as_an_mpc_with_move_penalty(dive):
+    """A dlqr on (dx, u_prev) with a move penalty: the loop includes the controller's memory."""
+    design = an.design_lqr(dive)
+    disc = dive.discretize(0.5)
+    st, ins = list(design.states), list(design.inputs)
+    idx, iu = [dive.state_names.index(n) for n in st], [dive.input_names.index(u) for u in ins]
+    A, B = disc.A[np.ix_(idx, idx)], disc.B[np.ix_(idx, iu)]
+    S = np.diag(np.diag(design.R))  # move penalty (u - u_prev)' S (u - u_prev)
+    R = design.R * np.diag([0.1, 1.0])
+    Aa = np.block([[A, np.zeros((6, 2))], [np.zeros((2, 8))]])
+    Ba = np.vstack([B, np.eye(2)])
+    Qa = np.block([[design.Q, np.zeros((6, 2))], [np.zeros((2, 6)), S]])
+    Na = np.vstack([np.zeros((6, 2)), -S])
+    K, _, _ = control.dlqr(Aa, Ba, Qa, R + S, Na)
+    cols = st + [f"{u}_prev" for u in ins]
+
+    m = an.loop_margins(disc, K, "delta_cmd", states=cols, inputs=ins)
+    poles = an.closed_loop_poles(disc, K, states=cols, inputs=ins)
+    assert poles.size == 10 and m.closed_loop_stable
+    assert np.sum(np.abs(poles) >= 1 - 1e-12) == 2  # only the two path states stay at z = 1
+
+    # independently: discrete plant with state outputs + dynamic controller y = -Kx x - Kp p, p' = y
+    Kx, Kp = K[:, :6], K[:, 6:]
+    plant = control.ss(A, B, np.eye(6), 0, 0.5, inputs=ins, outputs=st, name="plant")
+    ctrl = control.ss(-Kp, -Kx, -Kp, -Kx, 0.5, inputs=st, outputs=[f"{u}_fb" for u in ins], name="ctrl")
+    closed = control.interconnect(
+        [plant, ctrl], connections=[[f"ctrl.{n}", f"plant.{n}"] for n in st]
+        + [["plant.piston_speed_cmd", "ctrl.piston_speed_cmd_fb"]],
+        inplist=["plant.delta_cmd"], outlist=["ctrl.delta_cmd_fb"], inputs=["w"], outputs=["y"])
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(-closed)
+    # this loop gain stays below 1 (no crossover: infinite phase and delay margins); the distance
+    # to -1 tells that both loops are the same
+    assert 0.5 < sm < 1.0
+    assert m.stability_margin == pytest.approx(sm, rel=1e-7)
+    assert m.sensitivity_peak == pytest.approx(1.0 / sm, rel=1e-6)
+    assert m.phase_margin_deg == pytest.approx(pm) and m.gain_margin == pytest.approx(gm)
+    with pytest.raises(ParameterError, match="previous-input columns .* need a discrete-time model"):
+        an.loop_margins(dive, K, states=cols, inputs=ins)
+    with pytest.raises(ParameterError, match="unknown gain column 'pitch'; expected one of: x, z"):
+        an.loop_margins(disc, K, states=["pitch"] + cols[1:], inputs=ins)
+
+
 def test_closed_loop_poles_of_the_lqr(dive):
     design = an.design_lqr(dive)
     poles = an.closed_loop_poles(dive, design.K, states=design.states, inputs=design.inputs)
