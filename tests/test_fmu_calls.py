@@ -1,0 +1,285 @@
+"""Bad calls (check 5), FMU state round trips and independent instances (check 6).
+
+Every bad call must return an error status (FMPy raises ``FMICallException`` with status 3), log a
+message naming the problem through the logger callback, leave the process alive, and the instance
+must still be freeable (and, after ``reset``, usable again).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from test_fmu_helpers import (DT, LogCapture, built_fmu, free, get_real, initialize, open_instance, set_real,
+                              vrs)
+
+FMI_ERROR = 3
+N_STEPS = 60
+
+
+@pytest.fixture(params=(2, 3), ids=("fmi2", "fmi3"))
+def fmu_path(request, tmp_path_factory, htauv_model):
+    return built_fmu(tmp_path_factory, htauv_model, request.param, "both")
+
+
+@pytest.fixture
+def cs(fmu_path):
+    """A Co-Simulation instance in step mode, its log and the value references."""
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "cs", log)
+    initialize(fmu)
+    yield fmu, log, vrs(fmu_path)
+    free(fmu)
+
+
+def do_step(fmu, t: float, h: float) -> None:
+    fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+
+def expect_error(log: LogCapture, call, *args, match: str) -> None:
+    """``call(*args)`` fails with an error status and logs an error matching ``match``."""
+    with pytest.raises(FMICallException) as info:
+        call(*args)
+    assert info.value.status == FMI_ERROR
+    assert any(__import__("re").search(match, m) for m in log.errors()), log.errors()
+
+
+def test_unknown_value_reference(cs):
+    fmu, log, _ = cs
+    expect_error(log, get_real, fmu, [9999], match=r"unknown value reference 9999 \(valid: 0 to \d+\)")
+
+
+def test_unknown_value_reference_on_set_writes_nothing(cs):
+    fmu, log, vr = cs
+    before = get_real(fmu, [vr["delta_cmd"]])
+    expect_error(log, set_real, fmu, [vr["delta_cmd"], 9999], [0.1, 0.0], match="unknown value reference 9999")
+    fmu.reset()
+    initialize(fmu)
+    assert get_real(fmu, [vr["delta_cmd"]]).tolist() == before.tolist()
+
+
+@pytest.mark.parametrize("value,text", ((math.nan, "nan"), (math.inf, "inf"), (-math.inf, "-inf")))
+def test_non_finite_input(cs, value, text):
+    fmu, log, vr = cs
+    expect_error(log, set_real, fmu, [vr["delta_cmd"]], [value],
+                 match=f"value reference {vr['delta_cmd']} must be set to a finite number, got {text}")
+
+
+@pytest.mark.parametrize("h,text", ((0.0, "0"), (-0.5, "-0.5"), (-1e-300, "-1e-300")))
+def test_zero_or_negative_step(cs, h, text):
+    fmu, log, _ = cs
+    expect_error(log, do_step, fmu, 0.0, h, match=f"communicationStepSize must be a positive number, got {text}$")
+
+
+def test_do_step_at_the_wrong_communication_point(cs):
+    fmu, log, _ = cs
+    do_step(fmu, 0.0, DT)
+    # full precision in the message: the FMU's time is 0.5 exactly, the master claims 0.5 + 1e-6
+    expect_error(log, do_step, fmu, 0.5 + 1e-6, DT,
+                 match=r"currentCommunicationPoint = 0\.50000100000000003 s does not match the time of the FMU, "
+                       r"0\.5 s")
+
+
+def test_fixed_parameter_after_initialisation(cs):
+    fmu, log, vr = cs
+    set_real(fmu, [vr["hydrodynamics.KL"]], [280.0])  # tunable: allowed in step mode
+    assert get_real(fmu, [vr["hydrodynamics.KL"]])[0] == 280.0
+    expect_error(log, set_real, fmu, [vr["body.static_mass"]], [70.0],
+                 match="fixed parameter body.static_mass .* cannot be set in step mode")
+
+
+def test_parameter_outside_its_range(fmu_path):
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "cs", log)
+    try:
+        vr = vrs(fmu_path)
+        expect_error(log, set_real, fmu, [vr["elevator.time_constant"]], [0.0],
+                     match=r"parameter elevator.time_constant \(value reference \d+\) must be in \(0, 10\], got 0$")
+    finally:
+        free(fmu)
+
+
+def test_calculated_variables_cannot_be_set(cs):
+    fmu, log, vr = cs
+    expect_error(log, set_real, fmu, [vr["alpha"]], [0.1], match="output alpha .* is calculated")
+
+
+def test_states_cannot_be_set_after_initialisation(cs):
+    fmu, log, vr = cs
+    expect_error(log, set_real, fmu, [vr["theta"]], [0.1], match="state theta .* only be set before")
+
+
+def test_call_in_the_wrong_state(fmu_path):
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "cs", log)
+    try:
+        expect_error(log, do_step, fmu, 0.0, DT, match="DoStep: Illegal call sequence: not allowed in instantiated")
+        # once in the error state, everything but reset/free is refused
+        expect_error(log, fmu.exitInitializationMode, match="error state")
+        fmu.reset()
+        initialize(fmu)
+        do_step(fmu, 0.0, DT)  # usable again after reset
+    finally:
+        free(fmu)
+
+
+def test_model_exchange_call_on_a_co_simulation_instance(cs):
+    fmu, log, _ = cs
+    x = (ctypes.c_double * 8)()
+    call = getattr(fmu.dll, "fmi2GetContinuousStates" if hasattr(fmu, "setupExperiment") else
+                   "fmi3GetContinuousStates")
+    call.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.c_size_t]
+    call.restype = ctypes.c_int
+    assert call(fmu.component, x, 8) == FMI_ERROR
+    assert any("not allowed in step mode" in m or "only allowed for Model Exchange" in m for m in log.errors())
+
+
+def test_wrong_array_size(fmu_path):
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "me", log)
+    try:
+        initialize(fmu)
+        fmu.enterContinuousTimeMode()
+        x = (ctypes.c_double * 7)()
+        expect_error(log, fmu.getContinuousStates, x, 7, match="expected continuousStates of 8 continuous states, "
+                                                               "got 7")
+        if hasattr(fmu, "getFloat64"):
+            vr = vrs(fmu_path)
+            expect_error(log, fmu.getFloat64, [vr["x"]], 2, match="expected nValues = nValueReferences = 1")
+    finally:
+        free(fmu)
+
+
+def test_wrong_token_is_refused_with_a_message(fmu_path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    from test_fmu_helpers import fmi2_callbacks
+
+    md = read_model_description(fmu_path)
+    log = LogCapture()
+    args = dict(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=extract(fmu_path),
+                modelIdentifier="htauv", instanceName="bad")
+    if md.fmiVersion == "2.0":
+        fmu = FMU2Slave(**args)
+        cb = fmi2_callbacks(log)
+        with pytest.raises(Exception, match="Failed to instantiate"):
+            fmu.instantiate(callbacks=cb)
+        fmu.freeLibrary()
+    else:
+        fmu = FMU3Slave(**args)
+        with pytest.raises(Exception, match="Failed to instantiate"):
+            fmu.instantiate(logMessage=lambda env, s, c, m: log.add(s, c, m))
+        fmu.freeLibrary()
+    assert any("expected" in m and md.guid in m for m in log.errors())
+
+
+# --------------------------------------------------------------------------- state and instances
+def inputs(k: int) -> list[float]:
+    """A varying input sequence (rad, m/s)."""
+    return [0.2 * math.sin(0.05 * k), 0.002 * math.cos(0.03 * k)]
+
+
+def run(fmu, vr, k0: int, n: int, t0: float) -> np.ndarray:
+    u_vr = [vr["delta_cmd"], vr["piston_speed_cmd"]]
+    y_vr = [vr[n] for n in ("x", "z", "theta", "q", "alpha", "V", "d_p", "delta")]
+    out = []
+    for k in range(k0, k0 + n):
+        set_real(fmu, u_vr, inputs(k))
+        do_step(fmu, t0 + (k - k0) * DT, DT)
+        out.append(get_real(fmu, y_vr))
+    return np.array(out)
+
+
+def test_state_round_trip_reproduces_the_run_exactly(cs, fmu_path):
+    fmu, log, vr = cs
+    run(fmu, vr, 0, N_STEPS, 0.0)
+    t_mid = N_STEPS * DT
+    state = fmu.getFMUState()
+    first = run(fmu, vr, N_STEPS, N_STEPS, t_mid)
+    fmu.setFMUState(state)
+    again = run(fmu, vr, N_STEPS, N_STEPS, t_mid)
+    assert np.array_equal(first, again)
+    blob = fmu.serializeFMUState(state)
+    fmu.freeFMUState(state)
+    restored = fmu.deserializeFMUState(blob)
+    fmu.setFMUState(restored)
+    assert np.array_equal(first, run(fmu, vr, N_STEPS, N_STEPS, t_mid))
+    fmu.freeFMUState(restored)
+    # the serialised state carries into a fresh instance of the same FMU
+    other = open_instance(fmu_path, "cs", LogCapture(), name="other")
+    try:
+        initialize(other)
+        s = other.deserializeFMUState(blob)
+        other.setFMUState(s)
+        other.freeFMUState(s)
+        assert np.array_equal(first, run(other, vr, N_STEPS, N_STEPS, t_mid))
+    finally:
+        free(other)
+    assert log.errors() == []
+
+
+def test_corrupt_serialized_state_is_refused(cs):
+    fmu, log, _ = cs
+    state = fmu.getFMUState()
+    blob = bytearray(fmu.serializeFMUState(state))
+    fmu.freeFMUState(state)
+    blob[0] ^= 0xFF
+    expect_error(log, fmu.deserializeFMUState, bytes(blob), match="not written by this FMU")
+    fmu.reset()
+    expect_error(log, fmu.deserializeFMUState, b"short", match="expected a serialized FMU state of")
+
+
+def test_instances_in_one_process_are_independent(fmu_path):
+    vr = vrs(fmu_path)
+    alone = []
+    for offset in (0, 1000):
+        fmu = open_instance(fmu_path, "cs", LogCapture(), name=f"alone{offset}")
+        initialize(fmu)
+        alone.append(run(fmu, vr, offset, N_STEPS, 0.0))
+        free(fmu)
+    a = open_instance(fmu_path, "cs", LogCapture(), name="a")
+    b = open_instance(fmu_path, "cs", LogCapture(), name="b")
+    try:
+        initialize(a)
+        initialize(b)
+        set_real(b, [vr["hydrodynamics.KD0"]], [6.0])  # same value: touches b only
+        rows_a, rows_b = [], []
+        for k in range(N_STEPS):  # interleaved
+            rows_a.append(run(a, vr, k, 1, k * DT)[0])
+            rows_b.append(run(b, vr, 1000 + k, 1, k * DT)[0])
+        assert np.array_equal(np.array(rows_a), alone[0])
+        assert np.array_equal(np.array(rows_b), alone[1])
+        assert not np.array_equal(alone[0], alone[1])
+    finally:
+        free(a)
+        free(b)
+
+
+def test_model_exchange_state_round_trip(fmu_path):
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "me", log)
+    try:
+        initialize(fmu)
+        fmu.enterContinuousTimeMode()
+        nx = 8
+        x = (ctypes.c_double * nx)()
+        fmu.getContinuousStates(x, nx)
+        x0 = list(x)
+        state = fmu.getFMUState()
+        x[2] = 0.3
+        fmu.setContinuousStates(x, nx)
+        dx1 = (ctypes.c_double * nx)()
+        (fmu.getDerivatives if hasattr(fmu, "getDerivatives") else fmu.getContinuousStateDerivatives)(dx1, nx)
+        fmu.setFMUState(state)
+        fmu.getContinuousStates(x, nx)
+        assert list(x) == x0
+        fmu.freeFMUState(state)
+        assert log.errors() == []
+    finally:
+        free(fmu)
