@@ -1,0 +1,35 @@
+"""Loop margins of the MPC's unconstrained equivalent gain, through controller.analysis."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from controller import analysis as an
+from plant.linearize import linearize_trim
+
+mpc = pytest.importorskip("controller.mpc")
+if not hasattr(mpc.MpcController, "unconstrained_gain"):  # pragma: no cover - depends on controller.mpc
+    pytest.skip("controller.mpc has no unconstrained_gain", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def controller(htauv_model):
+    return mpc.MpcController(htauv_model)
+
+
+def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
+    # the gain acts on the cost states and the previous inputs (move penalty): u - u_s = -K xi
+    cols = tuple(mpc.COST_STATES) + tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
+    for phase, spec in controller.mission.phases.items():
+        K = controller.unconstrained_gain(phase)
+        disc = linearize_trim(htauv_model, spec.trim).discretize(controller.sample_time)
+        margins = an.loop_margins(disc, K, "delta_cmd", states=cols)
+        L = an.broken_loop(disc, K, "delta_cmd", states=cols)
+        gm, pm, sm, _, wgc, _ = control.stability_margins(L)
+        assert margins.closed_loop_stable, phase
+        assert margins.phase_margin_deg == pytest.approx(pm) and margins.gain_margin == pytest.approx(gm)
+        assert 0.0 < margins.phase_margin_deg < 180.0 and margins.delay_margin_s > controller.sample_time
+        poles = an.closed_loop_poles(disc, K, states=cols)
+        assert np.sum(np.abs(poles) > 1.0 - 1e-9) == 2  # only the path states x, z stay on the unit circle
