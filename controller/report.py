@@ -87,7 +87,7 @@ def _eig(lam: complex) -> str:
 
 def mode_table(analysis: GlideAnalysis) -> str:
     """The mode table in Markdown."""
-    lines = ["| mode | eigenvalue [1/s] | ω_n [rad/s] | ζ | τ [s] | period [s] | dominant states (share) |",
+    lines = ["| mode | eigenvalue [1/s] | ω_n [rad/s] | damping ratio | τ [s] | period [s] | dominant states (share) |",
              "|---|---|---|---|---|---|---|"]
     for m in analysis.modes:
         shares = ", ".join(f"{n} {m.participation[n]:.2f}" for n in m.dominant)
@@ -126,7 +126,7 @@ def _map_summary(m: StabilityMap) -> str:
         return f"- {what}: no steady glide on the grid"
     i, j = np.unravel_index(np.nanargmin(m.damping), m.damping.shape)
     unstable = int(np.sum(m.eigenvalue.real[ok] >= 0))
-    return (f"- {what}: {int(ok.sum())} of {ok.size} grid points have a steady glide; least damping ζ = "
+    return (f"- {what}: {int(ok.sum())} of {ok.size} grid points have a steady glide; least damping ratio "
             f"{m.damping[i, j]:.3f} (λ = {_eig(m.eigenvalue[i, j])} 1/s) at "
             f"{math.degrees(m.glide_angles[i]):.1f} deg, {m.speeds[j]:.3g} m/s; {unstable} unstable point(s)")
 
@@ -138,7 +138,7 @@ def _family_summary(f: GlideFamily) -> str:
     k = int(np.nanargmin(f.damping))
     return (f"- {what}, {f.label}: {f.glide_angles.size} glides from {math.degrees(f.glide_angles.min()):.1f} to "
             f"{math.degrees(f.glide_angles.max()):.1f} deg ({f.speeds.min():.3g}..{f.speeds.max():.3g} m/s); "
-            f"least damping ζ = {f.damping[k]:.3f} at {math.degrees(f.glide_angles[k]):.1f} deg")
+            f"least damping ratio {f.damping[k]:.3f} at {math.degrees(f.glide_angles[k]):.1f} deg")
 
 
 def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), families: Sequence[GlideFamily] = (),
@@ -184,8 +184,8 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
               margins_table(analysis), ""]
     if maps or families:
         lines += ["## Stability map", "",
-                  "Least-damped eigenvalue of the pitch, velocity and pitch-actuator dynamics (structural "
-                  "zeros excluded) at each steady glide. On the grid the glide angle and speed are fixed and "
+                  "Least-damped eigenvalue of the pitch and velocity dynamics (with the elevator servo of the "
+                  "htauv; structural zeros excluded) at each steady glide. On the grid the glide angle and speed are fixed and "
                   "the pitch actuator (elevator, or the Slocum's sliding mass) is deflected as the glide "
                   "needs; the zero-deflection glides hold it at 0, which leaves one free quantity, so they "
                   "form a curve swept over the buoyancy actuator.", ""]
@@ -275,7 +275,7 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
         shown = [angles] + [np.degrees(f.glide_angles) for f in families if f.climb == m.climb]
         lo, hi = min(a.min() for a in shown if a.size), max(a.max() for a in shown if a.size)
         ax.set_xlim(lo - 1, hi + 1)
-        ax.set_title(f"{'climb' if m.climb else 'dive'}: least-damped ζ (blank: no steady glide)", fontsize=10)
+        ax.set_title(f"{'climb' if m.climb else 'dive'}: least damping ratio (blank: no steady glide)", fontsize=10)
         ax.set_xlabel("glide angle |ζ| [deg]")
         ax.set_ylabel("speed [m/s]")
         ax.grid(True, alpha=0.3)
