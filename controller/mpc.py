@@ -97,6 +97,7 @@ TRACKED = ("theta", "d_p")
 """Outputs held at the phase's set points in steady state (pitch reference, piston set point)."""
 
 STATUS_SOLVED = int(osqp.SolverStatus.OSQP_SOLVED)
+_OSQP_INF = float(osqp.constant("OSQP_INFTY"))
 
 FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_LQR = 0, 1, 2
 """Values of the ``fallback`` log column: QP solution, shifted previous plan, clipped LQR law."""
@@ -263,6 +264,7 @@ class PhaseQP:
         self.piston_speed = float(piston_speed)
         self.rate_step = float(elevator_rate) * dm.dt
         self.depth_envelope = depth_envelope
+        self.input_scale = np.array([0.5 * (elevator_bounds[1] - elevator_bounds[0]), self.piston_speed])
         self._setup_weights()
         self._setup_target(setpoints)
         blocking = np.zeros((self.N, self.nb))
@@ -392,23 +394,25 @@ class PhaseQP:
         E0p[:nu, o_up:o_up + nu] = np.eye(nu)
         H = 2.0 * (Gz.T @ Wz @ Gz + D.T @ Sbar @ D)
         Fq = 2.0 * (Gz.T @ Wz @ Gp - D.T @ Sbar @ E0p)
-        Hb = self.Mb.T @ H @ self.Mb
+        # Decision inputs in units of their half range (elevator 25 deg, piston 2 mm/s): both O(1).
+        Mb = self.Mb * np.tile(self.input_scale, nb)[None, :]
+        Hb = Mb.T @ H @ Mb
         Hb = 0.5 * (Hb + Hb.T)
-        Fqb = self.Mb.T @ Fq
+        Fqb = Mb.T @ Fq
 
         # Constraint rows over the decision vector [Ub (nb nu); s_theta (ns); s_z (ns)].
         nv = nb * nu + 2 * self.ns
         ns = self.ns
         rows, lmap = [], []
         # input box
-        rows.append(np.hstack([np.eye(nb * nu), np.zeros((nb * nu, 2 * ns))]))
+        rows.append(np.hstack([np.diag(np.tile(self.input_scale, nb)), np.zeros((nb * nu, 2 * ns))]))
         lmap.append(np.zeros((nb * nu, npar)))
         # elevator moves between blocks (first one relative to the previous command)
         mv = np.zeros((nb, nv))
         for b in range(nb):
-            mv[b, b * nu] = 1.0
+            mv[b, b * nu] = self.input_scale[0]
             if b > 0:
-                mv[b, (b - 1) * nu] = -1.0
+                mv[b, (b - 1) * nu] = -self.input_scale[0]
         rows.append(mv)
         lm = np.zeros((nb, npar))
         lm[0, o_up] = 1.0
@@ -420,7 +424,7 @@ class PhaseQP:
             sel = (stages - 1) * nx + MPC_STATES.index(name)
             free = -Gp[sel]
             free[:, o_xs:] = 0.0
-            return Su[sel] @ self.Mb, free
+            return Su[sel] @ Mb, free
 
         # piston stroke at block ends
         r, lm = predicted("d_p", self.block_ends)
@@ -503,6 +507,7 @@ class PhaseQP:
                           self._l0 + self._L_s @ ps0, self._u0 + self._L_s @ ps0,
                           eps_abs=o.eps_abs, eps_rel=o.eps_rel, rho=o.rho, max_iter=o.max_iter,
                           time_limit=o.time_limit, polishing=o.polishing, scaling=o.scaling,
+                          check_termination=o.check_termination,
                           warm_starting=True, verbose=False, adaptive_rho=True)
         self._Pfull = Pfull
         self._Arows = Arows
@@ -531,10 +536,10 @@ class PhaseQP:
             the trim (``e_seq`` excludes the disturbance, which ``ps`` carries).
         """
         start = time.perf_counter()
+        core = self.solver._solver  # the extension object: skips the 20-60 us of solve()'s result packing
         if ltv is None:
             q = np.concatenate([self._Fq_s @ ps, self._q_slack])
             bias = self._L_s @ ps
-            self.solver.update(q=q, l=self._l0 + bias, u=self._u0 + bias)
             Sx_pred = None
         else:
             A_seq, B_seq, e_seq = ltv
@@ -546,25 +551,33 @@ class PhaseQP:
             bias = Lmap @ p
             self.solver.update(Px=self._Pfull[self._P_pattern[0], self._P_pattern[1]],
                                Ax=Arows[self._A_pattern[0], self._A_pattern[1]])
-            self.solver.update(q=q, l=self._l0 + bias, u=self._u0 + bias)
             Sx_pred = (A_seq, B_seq, p)
-        res = self.solver.solve(raise_error=False)
+        core.update_data_vec(q=q, l=np.maximum(self._l0 + bias, -_OSQP_INF),
+                             u=np.minimum(self._u0 + bias, _OSQP_INF))
+        core.solve()
+        info = core.info
+        status, iterations = int(info.status_val), int(info.iter)
+        v = np.array(core.solution.x, dtype=float)
         elapsed = time.perf_counter() - start
-        v = np.asarray(res.x, dtype=float)
-        status = int(res.info.status_val)
         nbu = self.nb * self.nu
         if v.size != nbu + 2 * self.ns or not np.all(np.isfinite(v)):
             v = np.zeros(nbu + 2 * self.ns)
             status = status if status != STATUS_SOLVED else -1
-        dU = self.Mb @ v[:nbu]
-        plan = dU.reshape(self.N, self.nu) + self.dm.u_trim
+        plan = self.plan_from_decision(v)
+        dU = (plan - self.dm.u_trim).ravel()
         states = self._predict_states(ps, dU, Sx_pred)
         sol = QpSolution(u0=plan[0].copy(), plan=plan, states=states,
                          slack_pitch=float(np.max(v[nbu:nbu + self.ns], initial=0.0)),
                          slack_depth=float(np.max(v[nbu + self.ns:], initial=0.0)),
-                         status=status, iterations=int(res.info.iter), solve_time=elapsed)
+                         status=status, iterations=iterations, solve_time=elapsed)
         self.last = sol
         return sol
+
+    def plan_from_decision(self, v: np.ndarray) -> np.ndarray:
+        """Absolute inputs over the horizon, shape (N, nu), from a decision vector (any solver's)."""
+        nbu = self.nb * self.nu
+        dU = self.Mb @ (np.asarray(v)[:nbu] * np.tile(self.input_scale, self.nb))
+        return dU.reshape(self.N, self.nu) + self.dm.u_trim
 
     def _full_params(self, ps: np.ndarray, e_seq: np.ndarray) -> np.ndarray:
         nx, N = self.nx, self.N
@@ -601,7 +614,8 @@ class PhaseQP:
             u_prev - u_trim - u_s)``. Without move blocking and with the Riccati terminal cost it is
             the infinite-horizon LQR gain of :meth:`augmented_lqr_problem` for any horizon.
         """
-        sol = np.linalg.solve(self._H_lti, self._Fq_lti)  # unconstrained U* = -sol @ p
+        # unconstrained (scaled) U* = -sol @ p
+        sol = np.linalg.solve(self._H_lti, self._Fq_lti) * np.tile(self.input_scale, self.nb)[:, None]
         nx, N, nc, nu = self.nx, self.N, len(COST_STATES), self.nu
         cols = list(range(1, nx)) + list(range(nx + N * nx + nc + nu, nx + N * nx + nc + 2 * nu))
         return sol[:nu, cols]
@@ -719,6 +733,12 @@ class MpcController:
         self._plan_age = 0
         self._failures = 0
         self._rows: list[list[float]] = []
+        self._params: list[tuple[Phase, np.ndarray]] = []
+
+    def qp_parameters(self) -> list[tuple[Phase, np.ndarray]]:
+        """The ``(phase, ps)`` of every step so far (LTI parameter vectors of :meth:`PhaseQP.parameters`),
+        for replaying the same QPs to other solvers."""
+        return list(self._params)
 
     def measurement(self, y: Union[np.ndarray, Sequence[float], Mapping[str, float]]) -> np.ndarray:
         """The measurement vector over :data:`MEASUREMENTS` from any accepted form of ``y``."""
@@ -777,6 +797,7 @@ class MpcController:
         u_prev = self._project_prev(self._u_prev, spec)
         xs, us = qp.target(d_hat)
         ps = qp.parameters(x_use - dm.x_trim, d_hat, xs, us, u_prev - dm.u_trim)
+        self._params.append((self.phase, ps))
         sol = qp.solve(ps, self._ltv_models(data, x_use) if self.ltv else None)
         if sol.solved:
             u_raw, fallback = sol.u0, FALLBACK_NONE

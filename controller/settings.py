@@ -82,6 +82,7 @@ class OsqpSettings:
     time_limit: float = _num(0.0, 1e3, unit="s")
     polishing: bool = _bool()
     scaling: int = _int(0, 100)
+    check_termination: int = _int(0, 100000)
 
 
 @dataclass(frozen=True)

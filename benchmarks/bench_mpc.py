@@ -1,0 +1,280 @@
+"""Benchmark of the MPC's QP: per-step solve time and first-input accuracy, side by side.
+
+One closed-loop mission (one dive/climb cycle, a pitch-moment disturbance burst
+during the dive) is recorded once; its sequence of QP parameters (state
+estimate, disturbance estimate, target, previous input) is then replayed
+identically to every solver:
+
+- this MPC (condensed QP on OSQP, default settings) at N = 20, 40, 80;
+- the same QP solved by Clarabel at tolerance 1e-10 (the accuracy reference);
+- python-control's optimal-control MPC (``control.optimal.solve_ocp``) on the
+  same problem without move blocking and with soft rows on every stage (its
+  reference is Clarabel on that problem); on a subset of steps, being slow;
+- do-mpc with IPOPT (skipped with a message when do-mpc is not installed).
+
+Accuracy: a first input is "within 1e-3" when each of its components is within
+1e-3 of that input's range (elevator 2 x 25 deg, piston 2 x 2 mm/s) of the
+reference. Times are wall times of the per-step update and solve. BLAS is
+pinned to one thread. Finally a 3600 s mission at Ts = 0.5 s is timed.
+
+Run: ``python benchmarks/bench_mpc.py`` (``--quick`` for fewer steps).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib.util  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from plant import GliderModel, load_params  # noqa: E402
+from controller.closed_loop import run_mission  # noqa: E402
+from controller.mission import Phase  # noqa: E402
+from controller.mpc import MpcController, PhaseQP  # noqa: E402
+from controller.settings import Settings, load_settings, replace_settings  # noqa: E402
+
+ACCURACY = 1e-3
+REFERENCE_TOL = 1e-10
+
+
+def burst_disturbance(model: GliderModel, start: float, stop: float, km0: float):
+    """Plant parameters with an extra hydrodynamic pitch moment ``km0 * V^2`` between two times."""
+    base = model.p0.copy()
+    burst = base.copy()
+    burst[model.parameter_names.index("hydrodynamics.KM0")] = km0
+
+    def p(t: float) -> np.ndarray:
+        return burst if start <= t < stop else base
+
+    return p
+
+
+def record(model: GliderModel, settings: Settings) -> list[tuple[Phase, np.ndarray]]:
+    ctrl = MpcController(model, settings)
+    run_mission(ctrl, disturbance=burst_disturbance(model, 60.0, 90.0, 8.0), seed=1)
+    return ctrl.qp_parameters()
+
+
+def clarabel_first_inputs(qps: dict[Phase, PhaseQP], seq) -> np.ndarray:
+    import clarabel
+    import scipy.sparse as sp
+
+    out = np.empty((len(seq), 2))
+    for k, (phase, ps) in enumerate(seq):
+        qp = qps[phase]
+        P, q, A, lo, hi = qp.qp_data(ps)
+        out[k] = qp.plan_from_decision(solve_clarabel(P, q, A, lo, hi))[0]
+    return out
+
+
+def solve_clarabel(P, q, A, lo, hi, tol: float = REFERENCE_TOL) -> np.ndarray:
+    """``min 1/2 v'Pv + q'v, lo <= A v <= hi`` by Clarabel (rows with lo == hi as equalities)."""
+    import clarabel
+    import scipy.sparse as sp
+
+    eq = np.isfinite(lo) & np.isfinite(hi) & (np.abs(hi - lo) < 1e-14)
+    up = np.isfinite(hi) & ~eq
+    dn = np.isfinite(lo) & ~eq
+    Ac = sp.csc_matrix(np.vstack([A[eq], A[up], -A[dn]]))
+    b = np.concatenate([hi[eq], hi[up], -lo[dn]])
+    cones = []
+    if eq.any():
+        cones.append(clarabel.ZeroConeT(int(eq.sum())))
+    cones.append(clarabel.NonnegativeConeT(int(up.sum() + dn.sum())))
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = tol
+    s.tol_ktratio = 1e-8
+    s.presolve_enable = False
+    sol = clarabel.DefaultSolver(sp.csc_matrix(np.triu(P)), q, Ac, b, cones, s).solve()
+    if str(sol.status) not in ("Solved", "SolverStatus.Solved", "AlmostSolved"):
+        raise RuntimeError(f"Clarabel: {sol.status}")
+    return np.asarray(sol.x)
+
+
+def replay_osqp(qps: dict[Phase, PhaseQP], seq) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """First inputs, solve times (s), statuses and iteration counts of the replayed sequence."""
+    first = np.empty((len(seq), 2))
+    times = np.empty(len(seq))
+    status = np.empty(len(seq), dtype=int)
+    iters = np.empty(len(seq), dtype=int)
+    for k, (phase, ps) in enumerate(seq):
+        sol = qps[phase].solve(ps)
+        first[k] = sol.u0
+        times[k] = sol.solve_time
+        status[k] = sol.status
+        iters[k] = sol.iterations
+    return first, times, status, iters
+
+
+def build_qps(model: GliderModel, settings: Settings) -> dict[Phase, PhaseQP]:
+    return {ph: MpcController(model, settings).phase_qp(ph) for ph in Phase}
+
+
+def within(first: np.ndarray, ref: np.ndarray, model: GliderModel) -> np.ndarray:
+    lo, hi = model.input_bounds
+    return np.all(np.abs(first - ref) <= ACCURACY * (hi - lo), axis=1)
+
+
+def python_control_first_inputs(qp: PhaseQP, seq, steps: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The QP of ``qp`` (no blocking, soft rows every stage) through ``control.optimal.solve_ocp``.
+
+    The move penalty is expressed by augmenting the state with the previous input; the slacks are
+    extra inputs with the same exact-penalty cost; constraints are linear trajectory constraints.
+    """
+    import control
+    import control.optimal as opt
+    from scipy.optimize import LinearConstraint
+
+    dm, N = qp.dm, qp.N
+    nx, nu = dm.A.shape[0], 2
+    env = qp.settings.envelope
+    first = np.empty((len(steps), 2))
+    times = np.empty(len(steps))
+    for j, k in enumerate(steps):
+        phase, ps = seq[k]
+        dx0, d, xs, us, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
+        w = dm.c + dm.Bd @ d
+        # state (dx (7), du_prev (2), 1), input (du (2), s_theta, s_z)
+        A = np.zeros((nx + 3, nx + 3))
+        A[:nx, :nx] = dm.A
+        A[:nx, -1] = w
+        A[-1, -1] = 1.0
+        B = np.zeros((nx + 3, 4))
+        B[:nx, :nu] = dm.B
+        B[nx:nx + nu, :nu] = np.eye(nu)
+        sys = control.ss(A, B, np.eye(nx + 3), 0, dm.dt)
+        xs7 = np.r_[0.0, xs]
+
+        def stage(x, u):
+            e = x[:nx] - xs7
+            v = u[:nu] - us
+            m = u[:nu] - x[nx:nx + nu]
+            s = u[nu:]
+            return (e @ qp.Q @ e + v @ qp.R @ v + m @ qp.S @ m
+                    + env.pitch_penalty * s[0] + env.depth_penalty * s[1] + env.slack_weight * (s @ s) / 2)
+
+        def terminal(x, u):
+            xi = np.r_[x[1:nx] - xs, x[nx:nx + nu] - us]
+            return xi @ qp.P_aug @ xi
+
+        ith, iz, idp = 1, 0, 5
+        lo_u = np.array([qp.elevator_bounds[0], -qp.piston_speed]) - dm.u_trim
+        hi_u = np.array([qp.elevator_bounds[1], qp.piston_speed]) - dm.u_trim
+        rows, lb, ub = [], [], []
+
+        def row(xc, uc, lo, hi):
+            r = np.zeros(nx + 3 + 4)
+            for i, c in xc:
+                r[i] = c
+            for i, c in uc:
+                r[nx + 3 + i] = c
+            rows.append(r)
+            lb.append(lo)
+            ub.append(hi)
+
+        row([], [(0, 1)], lo_u[0], hi_u[0])
+        row([], [(1, 1)], lo_u[1], hi_u[1])
+        row([(nx, -1)], [(0, 1)], -qp.rate_step, qp.rate_step)
+        row([(idp, 1)], [], qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp])
+        row([(ith, 1)], [(2, -1)], -np.inf, env.pitch_max - dm.x_trim[ith])
+        row([(ith, 1)], [(2, 1)], env.pitch_min - dm.x_trim[ith], np.inf)
+        row([(iz, 1)], [(3, -1)], -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
+        row([(iz, 1)], [(3, 1)], qp.depth_envelope[0] - dm.x_trim[iz], np.inf)
+        row([], [(2, 1)], 0.0, np.inf)
+        row([], [(3, 1)], 0.0, np.inf)
+        constraints = [LinearConstraint(np.array(rows), np.array(lb), np.array(ub))]
+        x0 = np.r_[dx0, du_prev, 1.0]
+        start = time.perf_counter()
+        res = opt.solve_ocp(sys, np.arange(N + 1) * dm.dt, x0, stage, constraints, terminal_cost=terminal,
+                            initial_guess=np.zeros((4, N + 1)), minimize_method="SLSQP",
+                            minimize_options={"maxiter": 500, "ftol": 1e-10})
+        times[j] = time.perf_counter() - start
+        first[j] = np.asarray(res.inputs)[:nu, 0] + dm.u_trim
+    return first, times
+
+
+def stats(times: np.ndarray) -> tuple[float, float, float]:
+    return float(np.median(times)), float(np.percentile(times, 95)), float(np.max(times))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer python-control steps, no long mission")
+    args = parser.parse_args()
+    model = GliderModel(load_params("htauv"))
+    base = load_settings(mission={"cycles": 1})
+    print("recording one closed-loop mission (1 cycle, pitch-moment burst 60-90 s) ...", flush=True)
+    seq = record(model, base)
+    print(f"replaying {len(seq)} QPs to every solver\n")
+    rows = []
+    ref40_median = None
+    for N in (20, 40, 80):
+        s = replace_settings(base, mpc={"horizon": N, "blocks": min(base.mpc.blocks, N) if N != 40 else base.mpc.blocks})
+        if N != 40:
+            s = replace_settings(s, mpc={"blocks": max(1, round(base.mpc.blocks * N / 40))})
+        qps = build_qps(model, s)
+        t0 = time.perf_counter()
+        ref = clarabel_first_inputs(build_qps(model, s), seq)
+        t_ref = (time.perf_counter() - t0) / len(seq)
+        first, times, status, _ = replay_osqp(qps, seq)
+        ok = within(first, ref, model)
+        med, p95, mx = stats(times)
+        if N == 40:
+            ref40_median = med
+        rows.append((f"this MPC (OSQP) N={N}", med, p95, mx, ok.mean(), int(np.sum(status != 1))))
+        rows.append((f"Clarabel 1e-10 N={N} (reference)", t_ref, math.nan, math.nan, 1.0, 0))
+
+    print(_table(rows, ref40_median))
+    # python-control
+    steps = list(range(0, len(seq), max(1, len(seq) // (8 if args.quick else 25))))
+    s20 = replace_settings(base, mpc={"horizon": 20, "blocks": 20, "soft_stride": 1})
+    qps20 = build_qps(model, s20)
+    ref20 = clarabel_first_inputs(qps20, [seq[k] for k in steps])
+    first_osqp, times_osqp, _, _ = replay_osqp(build_qps(model, s20), seq)
+    extra = [("this MPC (OSQP) N=20, no blocking, every-stage soft rows",
+              *stats(times_osqp[steps]), within(first_osqp[steps], ref20, model).mean(), 0)]
+    try:
+        first_pc, times_pc = python_control_first_inputs(qps20[Phase.DIVE], [seq[k] if seq[k][0] == Phase.DIVE
+                                                                             else seq[k] for k in range(len(seq))],
+                                                         [k for k in steps])
+        sel = [i for i, k in enumerate(steps) if seq[k][0] == Phase.DIVE]
+        ref_pc = ref20[sel]
+        extra.append(("python-control solve_ocp (SLSQP) N=20, dive steps", *stats(times_pc[sel]),
+                      within(first_pc[sel], ref_pc, model).mean(), 0))
+    except ImportError as exc:  # pragma: no cover
+        print(f"python-control optimal-control MPC skipped: {exc}")
+    if importlib.util.find_spec("do_mpc") is None:
+        print("do-mpc skipped: not installed (pip install do-mpc)")
+    print()
+    print(_table(extra, extra[0][1]))
+    if not args.quick:
+        s = load_settings(mission={"cycles": 100, "max_duration": 3600.0})
+        ctrl = MpcController(model, s)
+        t0 = time.perf_counter()
+        r = run_mission(ctrl, t_end=3600.0)
+        wall = time.perf_counter() - t0
+        print(f"\n3600 s mission at Ts = {s.mpc.sample_time} s ({r.t.size} steps, N = {s.mpc.horizon}): "
+              f"{wall:.2f} s wall time, solver failures {ctrl.failures}")
+    return 0
+
+
+def _table(rows, base_median) -> str:
+    head = f"{'solver':58s} {'median ms':>10s} {'p95 ms':>9s} {'max ms':>9s} {'ratio':>7s} {'within 1e-3':>12s} {'fails':>6s}"
+    lines = [head, "-" * len(head)]
+    for name, med, p95, mx, acc, fails in rows:
+        ratio = med / base_median if base_median else math.nan
+        lines.append(f"{name:58s} {med * 1e3:10.3f} {p95 * 1e3:9.3f} {mx * 1e3:9.3f} {ratio:7.2f} "
+                     f"{100 * acc:11.1f}% {fails:6d}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

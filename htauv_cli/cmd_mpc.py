@@ -1,0 +1,91 @@
+"""``htauv mpc``: a sawtooth mission under the MPC, with the no-elevator and PID baselines.
+
+Writes into ``--out``: ``mission_mpc.csv``, ``mission_pid.csv``, ``mission_no_elevator.csv``
+(every state, input, reference, phase, slack, solver status, iterations and solve time per
+step, SI units), ``mission.png`` (the standard figure) and ``summary.md`` (the summary table),
+and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from plant.errors import ParameterError
+
+from htauv_cli.common import add_out_flag, add_params_flag, finite_float, load_model, out_dir, progress_bar
+
+
+def _depth_range(text: str) -> tuple[float, float]:
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected SHALLOW:DEEP in metres, e.g. 5:50, got {text!r}")
+    try:
+        shallow, deep = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected SHALLOW:DEEP in metres, e.g. 5:50, got {text!r}") from None
+    return shallow, deep
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("mpc", help="run a sawtooth mission under the MPC against the nonlinear plant",
+                              description=__doc__.splitlines()[0])
+    add_params_flag(p)
+    p.add_argument("--settings", metavar="FILE", help="TOML file overriding controller/presets/mpc.toml")
+    p.add_argument("--cycles", type=int, help="dive/climb cycles (default from the settings: 3)")
+    p.add_argument("--glide-angle", type=finite_float, metavar="DEG",
+                   help="glide angle magnitude in degrees (default 25)")
+    p.add_argument("--depth", type=_depth_range, metavar="SHALLOW:DEEP",
+                   help="turning depths in metres, e.g. 5:50 (default 5:50)")
+    p.add_argument("--horizon", type=int, metavar="N", help="prediction horizon in steps (default 40)")
+    p.add_argument("--blocks", type=int, help="input blocks of the move blocking (default 13)")
+    p.add_argument("--mode", choices=("lti", "ltv"), help="LTI (phase trim model) or LTV (relinearised)")
+    p.add_argument("--no-baselines", action="store_true", help="run the MPC only")
+    p.add_argument("--seed", type=int, default=0, help="measurement-noise seed (default 0)")
+    add_out_flag(p, "out/mpc")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from controller.baselines import NoElevatorController, PidController
+    from controller.closed_loop import run_mission
+    from controller.mission_report import summary_table, write_mission_outputs
+    from controller.mpc import MpcController
+    from controller.settings import load_settings
+
+    mission: dict = {}
+    mpc: dict = {}
+    if args.cycles is not None:
+        mission["cycles"] = args.cycles
+    if args.glide_angle is not None:
+        if not 0.0 < args.glide_angle < 90.0:
+            raise ParameterError(f"The '--glide-angle' flag must be in (0, 90) deg. Got {args.glide_angle!r} instead.")
+        mission["glide_angle"] = math.radians(args.glide_angle)
+    if args.depth is not None:
+        shallow, deep = args.depth
+        if not shallow < deep:
+            raise ParameterError(f"The '--depth' range must be SHALLOW:DEEP with SHALLOW < DEEP. "
+                                 f"Got {shallow:g}:{deep:g} m instead (reversed).")
+        mission["shallow_depth"], mission["deep_depth"] = shallow, deep
+    for key in ("horizon", "blocks", "mode"):
+        value = getattr(args, key)
+        if value is not None:
+            mpc[key] = value
+    if "horizon" in mpc and "blocks" not in mpc:
+        mpc["blocks"] = min(load_settings(args.settings).mpc.blocks, mpc["horizon"]) if mpc["horizon"] > 0 else 1
+    settings = load_settings(args.settings, mission=mission, mpc=mpc)
+    model = load_model(args)
+    out = out_dir(args)
+    controllers = [MpcController(model, settings)]
+    if not args.no_baselines:
+        controllers += [PidController(model, settings), NoElevatorController(model, settings)]
+    results = []
+    for ctrl in controllers:
+        results.append(run_mission(ctrl, seed=args.seed, progress=progress_bar(f"{ctrl.name:12s}")))
+    title = f"{model.params.name}: {controllers[0].mission.describe()}, MPC {settings.mpc.mode.upper()} " \
+            f"N={settings.mpc.horizon}"
+    write_mission_outputs(results, out, title)
+    print(title)
+    print(summary_table(results))
+    print(f"wrote {out}/mission.png, {out}/summary.md and one CSV per controller")
+    return 0
