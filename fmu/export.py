@@ -33,7 +33,6 @@ import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
 from datetime import datetime, timezone
-from importlib import resources
 from pathlib import Path
 from typing import Iterable, Optional, Sequence, Union
 
@@ -621,12 +620,12 @@ def find_compiler(compiler: Optional[str] = None) -> str:
         if path:
             return path
     raise FMUError(f"no C compiler found (looked for {', '.join(candidates)} on PATH); install one "
-                   "(e.g. 'apt-get install gcc') or pass compiler=/path/to/cc or set CC")
+                   "(e.g. 'apt-get install gcc'), name one (compiler=..., or --cc on the command line) or set CC")
 
 
 def c_source_dir() -> Path:
     """Directory of the hand-written FMI layer (``fmu/c``)."""
-    return Path(str(resources.files("fmu") / "c"))
+    return Path(__file__).resolve().parent / "c"
 
 
 def fmi_header_dir() -> Path:

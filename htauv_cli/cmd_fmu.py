@@ -1,0 +1,49 @@
+"""``htauv fmu build``: export the plant as a standalone native FMU (FMI 2.0 or 3.0, CS and/or ME)."""
+
+from __future__ import annotations
+
+import argparse
+
+from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
+from fmu.export import DEFAULT_STEP_SIZE, build_fmu, layout
+
+
+def run_build(args: argparse.Namespace) -> int:
+    model = load_model(args)
+    path = build_fmu(model, args.out, fmi_version=args.fmi, interface=args.interface, step_size=args.step_size,
+                     compiler=args.cc)
+    lay = layout(model)
+    counts = {kind: len(lay.by_kind(kind)) for kind in ("state", "input", "parameter")}
+    counts["output"] = sum(v.causality == "output" for v in lay.variables)
+    tunable = sum(v.variability == "tunable" for v in lay.by_kind("parameter"))
+    if args.json:
+        print_json({"fmu": str(path), "fmi_version": args.fmi, "interface": args.interface,
+                    "step_size": args.step_size, "variables": len(lay.variables), **counts, "tunable": tunable})
+    else:
+        kinds = {"cs": "Co-Simulation", "me": "Model Exchange", "both": "Co-Simulation and Model Exchange"}
+        print(f"wrote {path}: FMI {args.fmi}.0 {kinds[args.interface]} of '{model.params.name}' "
+              f"({counts['state']} states, {counts['input']} inputs, {counts['output']} outputs, "
+              f"{counts['parameter']} parameters of which {tunable} tunable; fixed RK4 step {args.step_size:g} s)")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("fmu", help="export the plant as an FMU",
+                            description="Functional Mock-up Unit export of the plant model.")
+    commands = parser.add_subparsers(dest="fmu_command", metavar="ACTION", parser_class=type(parser))
+    commands.required = True
+    build = commands.add_parser("build", help="generate, compile and package the FMU",
+                                description="Generate C code of the model with CasADi, compile it with the "
+                                            "FMI layer using the system C compiler (warnings as errors) and "
+                                            "package binary, sources and buildDescription.xml as an FMU. "
+                                            "States start at a steady dive; all values in SI units.")
+    add_params_flag(build)
+    build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
+    build.add_argument("--interface", choices=("cs", "me", "both"), default="both",
+                       help="Co-Simulation, Model Exchange or both (default both)")
+    build.add_argument("--step-size", type=positive_float, default=DEFAULT_STEP_SIZE, metavar="S",
+                       help=f"fixed internal RK4 step of Co-Simulation in s (default {DEFAULT_STEP_SIZE:g})")
+    build.add_argument("--cc", metavar="COMPILER", help="C compiler (default: $CC, else cc/gcc/clang on PATH)")
+    build.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")
+    build.add_argument("--json", action="store_true", help="print a summary as JSON")
+    build.set_defaults(func=run_build)
