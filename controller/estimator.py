@@ -1,19 +1,27 @@
 """Steady-state Kalman filter with disturbance augmentation (offset-free output feedback).
 
 The filter runs on the phase's discrete affine model (deviations from its trim)
-augmented with two constant disturbances ``d``::
+augmented with three constant disturbances ``d``::
 
     x[k+1] = A x[k] + B u[k] + c + B_d d[k],    d[k+1] = d[k],    y[k] = C x[k] + v[k]
 
 - ``d[0]``: an unmodelled pitch acceleration (rad/s^2), entering the pitch rate ``q``;
 - ``d[1]``: a buoyancy / trim error expressed as an equivalent piston offset (m), entering
-  the velocities and pitch rate as a piston displacement would.
+  the velocities and pitch rate as a piston displacement would;
+- ``d[2]``: a depth-rate offset (m/s, e.g. a vertical current), entering the depth.
+
+Three disturbances for the three measurements the model does not reproduce exactly
+(depth, pitch, pitch rate; the piston and elevator positions follow their commands
+exactly): at a steady state the innovations then vanish, which makes the tracking of
+the measured pitch offset-free.
 
 The gain is the steady-state solution of ``control.dlqe`` on the phase's
 linear model. The time update can use the nonlinear model's one-sample map
 instead of the linear one (``step`` argument of the filter): the large
 transients at a phase change then do not show up as spurious disturbance
-estimates, which would otherwise take long to decay. The measurement
+estimates; but the steady state is then no longer exactly offset-free, since
+the MPC predicts with the linear model (measured: ~0.1 deg under a 1.6 N m
+moment, against < 1e-6 deg with the linear time update). The measurement
 update is the filtered (current) form ``x_hat = x_pred + M (y - C x_pred)`` with
 ``M = P C' (C P C' + R)^-1`` (``P`` the a-priori covariance), so the controller
 acts on the estimate of the current sample.
@@ -29,8 +37,8 @@ import numpy as np
 
 from plant.errors import SolverError
 
-DISTURBANCES = ("pitch_acceleration", "buoyancy_offset")
-"""Names of the disturbance states (units rad/s^2 and m)."""
+DISTURBANCES = ("pitch_acceleration", "buoyancy_offset", "depth_rate_offset")
+"""Names of the disturbance states (units rad/s^2, m, m/s)."""
 
 
 @dataclass(frozen=True)
@@ -40,7 +48,7 @@ class FilterModel:
     Attributes
     ----------
     A, B, c, Bd, C : numpy.ndarray
-        Shapes (n, n), (n, nu), (n,), (n, 2), (ny, n); deviations from ``x_trim``, ``u_trim``.
+        Shapes (n, n), (n, nu), (n,), (n, 3), (ny, n); deviations from ``x_trim``, ``u_trim``.
     x_trim, u_trim : numpy.ndarray
         Operating point, shapes (n,), (nu,).
     M : numpy.ndarray

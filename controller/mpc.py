@@ -111,7 +111,7 @@ LOG_COLUMNS = (
     *((f"{n}_meas", u) for n, u in (("z", "m"), ("theta", "rad"), ("q", "rad/s"), ("d_p", "m"), ("delta", "rad"))),
     *((f"{n}_hat", u) for n, u in (("z", "m"), ("theta", "rad"), ("v1", "m/s"), ("v3", "m/s"), ("q", "rad/s"),
                                    ("d_p", "m"), ("delta", "rad"))),
-    ("d_pitch_hat", "rad/s^2"), ("d_buoyancy_hat", "m"),
+    ("d_pitch_hat", "rad/s^2"), ("d_buoyancy_hat", "m"), ("d_depth_rate_hat", "m/s"),
 )
 """``(name, unit)`` of the controller log, one row per step."""
 
@@ -126,7 +126,7 @@ class DiscreteModel:
     Attributes
     ----------
     A, B, c, Bd : numpy.ndarray
-        Shapes (7, 7), (7, 2), (7,), (7, 2). ``c`` is the depth travelled along the nominal
+        Shapes (7, 7), (7, 2), (7,), (7, 3). ``c`` is the depth travelled along the nominal
         path in one sample; ``Bd`` maps the disturbances of :mod:`controller.estimator`.
     x_trim, u_trim : numpy.ndarray
         Trim state over :data:`MPC_STATES` (7,) and trim input (2,).
@@ -148,10 +148,11 @@ def _state_indices(model: GliderModel) -> list[int]:
 
 
 def _disturbance_columns(A: np.ndarray) -> np.ndarray:
-    """Continuous-time disturbance input matrix over :data:`MPC_STATES`, shape (7, 2)."""
-    iq, idp = MPC_STATES.index("q"), MPC_STATES.index("d_p")
-    Bd = np.zeros((len(MPC_STATES), 2))
+    """Continuous-time disturbance input matrix over :data:`MPC_STATES`, shape (7, 3)."""
+    iq, idp, iz = MPC_STATES.index("q"), MPC_STATES.index("d_p"), MPC_STATES.index("z")
+    Bd = np.zeros((len(MPC_STATES), 3))
     Bd[iq, 0] = 1.0
+    Bd[iz, 2] = 1.0
     # A buoyancy/trim error acts like an unseen piston offset; the piston position itself is measured.
     Bd[:, 1] = A[:, idp]
     Bd[idp, 1] = 0.0
@@ -169,7 +170,7 @@ def discrete_model(model: GliderModel, trim: TrimPoint, dt: float) -> DiscreteMo
     drift[MPC_STATES.index("z")] = model.rhs(trim.x, trim.u)[model.state_index("z")]
     Bd = _disturbance_columns(A)
     Ad, Bmix, _, _, _ = scipy.signal.cont2discrete(
-        (A, np.column_stack([B, drift, Bd]), np.eye(len(idx)), np.zeros((len(idx), 5))), dt, method="zoh")
+        (A, np.column_stack([B, drift, Bd]), np.eye(len(idx)), np.zeros((len(idx), 6))), dt, method="zoh")
     return DiscreteModel(A=Ad, B=Bmix[:, :2], c=Bmix[:, 2], Bd=Bmix[:, 3:], x_trim=trim.x[idx].copy(),
                          u_trim=trim.u.copy(), dt=float(dt))
 
@@ -252,7 +253,7 @@ class PhaseQP:
         self.dm = dm
         self.settings = settings
         self.N = settings.horizon
-        self.nx, self.nu = dm.A.shape[0], dm.B.shape[1]
+        self.nx, self.nu, self.nd = dm.A.shape[0], dm.B.shape[1], dm.Bd.shape[1]
         self.lengths = block_lengths(self.N, settings.blocks)
         self.nb = len(self.lengths)
         self.block_ends = np.cumsum(self.lengths)  # stage index (1..N) at each block's end
@@ -288,12 +289,19 @@ class PhaseQP:
         self.R = np.diag([w.delta_cmd, w.piston_speed_cmd])
         self.S = np.diag([w.delta_cmd_move, w.piston_speed_cmd_move])
         Aa, Ba, Qa, Ra, Na = self.augmented_lqr_problem()
+        reason = ""
         try:
             P = scipy.linalg.solve_discrete_are(Aa, Ba, Qa, Ra, s=Na)
+            K = np.linalg.solve(Ra + Ba.T @ P @ Ba, Ba.T @ P @ Aa + Na.T)
+            radius = float(np.max(np.abs(np.linalg.eigvals(Aa - Ba @ K))))
+            if radius >= 1.0 - 1e-9:
+                reason = f"the closed loop keeps an eigenvalue of modulus {radius:.6f}"
         except (np.linalg.LinAlgError, ValueError) as exc:
+            reason = str(exc)
+        if reason:
             raise ParameterError("no terminal cost: the discrete Riccati equation has no stabilising solution "
                                  "for these weights (every drifting state needs weight, e.g. "
-                                 f"'mpc.weights.d_p' > 0): {exc}") from None
+                                 f"'mpc.weights.d_p' > 0): {reason}")
         nc = len(COST_STATES)
         self.P_aug = P
         # P over (x (7, z padded with zeros), u_prev)
@@ -461,16 +469,17 @@ class PhaseQP:
         return np.concatenate(l0), np.concatenate(u0)
 
     def _small_param_map(self) -> np.ndarray:
-        """``T`` with ``p = T @ ps`` for the LTI parameter ``ps = (dx0 (7), d (2), xs (6), us (2),
+        """``T`` with ``p = T @ ps`` for the LTI parameter ``ps = (dx0 (7), d (3), xs (6), us (2),
         u_prev (2), 1)``: the affine term is ``c + Bd d`` at every stage."""
         N, nx, nu = self.N, self.nx, self.nu
         nc = len(COST_STATES)
-        nps = nx + 2 + nc + 2 * nu + 1
+        nd = self.nd
+        nps = nx + nd + nc + 2 * nu + 1
         T = np.zeros((self.n_params, nps))
         T[:nx, :nx] = np.eye(nx)
-        T[nx:nx + N * nx, nx:nx + 2] = np.tile(self.dm.Bd, (N, 1))
+        T[nx:nx + N * nx, nx:nx + nd] = np.tile(self.dm.Bd, (N, 1))
         T[nx:nx + N * nx, -1] = np.tile(self.dm.c, N)
-        T[nx + N * nx:, nx + 2:nx + 2 + nc + 2 * nu] = np.eye(nc + 2 * nu)
+        T[nx + N * nx:, nx + nd:nx + nd + nc + 2 * nu] = np.eye(nc + 2 * nu)
         return T
 
     def _lti_maps(self, Fq: np.ndarray, Lmap: np.ndarray) -> None:
@@ -580,16 +589,16 @@ class PhaseQP:
         return dU.reshape(self.N, self.nu) + self.dm.u_trim
 
     def _full_params(self, ps: np.ndarray, e_seq: np.ndarray) -> np.ndarray:
-        nx, N = self.nx, self.N
-        d = ps[nx:nx + 2]
+        nx, nd = self.nx, self.nd
+        d = ps[nx:nx + nd]
         E = (e_seq + (self.dm.Bd @ d)[None, :]).ravel()
-        return np.concatenate([ps[:nx], E, ps[nx + 2:-1]])
+        return np.concatenate([ps[:nx], E, ps[nx + nd:-1]])
 
     def _predict_states(self, ps: np.ndarray, dU: np.ndarray, ltv: Optional[tuple]) -> np.ndarray:
         """Predicted absolute states, stages 1..N, by the model recursion (no matrices)."""
         nx, nu = self.nx, self.nu
         x = ps[:nx].copy()
-        d = ps[nx:nx + 2]
+        d = ps[nx:nx + self.nd]
         out = np.empty((self.N, nx))
         if ltv is None:
             w = self.dm.c + self.dm.Bd @ d
@@ -684,7 +693,7 @@ class MpcController:
         C = np.zeros((len(MEASUREMENTS), len(MPC_STATES)))
         C[np.arange(len(MEASUREMENTS)), self._meas_idx] = 1.0
         process = np.array([1e-4, 1e-4, e.std_velocity, e.std_velocity, e.std_pitch_rate, 1e-6, 1e-4,
-                            e.std_pitch_moment, e.std_buoyancy])
+                            e.std_pitch_moment, e.std_buoyancy, e.std_depth_rate])
         meas = np.array([e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta])
         self._phases: dict[Phase, _PhaseData] = {}
         for phase, spec in self.mission.phases.items():
@@ -783,9 +792,10 @@ class MpcController:
         if self._filter is None:
             x0 = data.dm.x_trim.copy()
             x0[self._meas_idx] = ym
-            self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear)
+            nonlinear = self.settings.estimator.prediction == "nonlinear"
+            self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear if nonlinear else None)
         x_hat, d_hat = self._filter.correct(ym)
-        if self.mission.update(float(x_hat[0]), self._depth_rate(x_hat)):
+        if self.mission.update(float(x_hat[0]), self._depth_rate(x_hat) + float(d_hat[2])):
             data = self._phases[self.phase]
             self._filter.set_model(data.kf)
             self._plan = None

@@ -79,7 +79,7 @@ class OsqpSettings:
     eps_rel: float = _num(0.0, 1.0)
     rho: float = _num(0.0, 1e6, low_open=True)
     max_iter: int = _int(1, 10_000_000)
-    time_limit: float = _num(0.0, 1e3, unit="s")
+    time_limit: float = _num(0.0, 1e3, low_open=True, unit="s")
     polishing: bool = _bool()
     scaling: int = _int(0, 100)
     check_termination: int = _int(0, 100000)
@@ -101,8 +101,9 @@ class MpcSettings:
 
 @dataclass(frozen=True)
 class EstimatorSettings:
-    """Noise levels of the steady-state Kalman filter (standard deviations, SI units)."""
+    """Time-update model and noise levels of the steady-state Kalman filter (std. deviations, SI units)."""
 
+    prediction: str = _choice("linear", "nonlinear")
     std_z: float = _num(0.0, low_open=True, unit="m")
     std_theta: float = _num(0.0, low_open=True, unit="rad")
     std_q: float = _num(0.0, low_open=True, unit="rad/s")
@@ -112,6 +113,7 @@ class EstimatorSettings:
     std_pitch_rate: float = _num(0.0, low_open=True, unit="rad/s")
     std_pitch_moment: float = _num(0.0, low_open=True, unit="rad/s^2")
     std_buoyancy: float = _num(0.0, low_open=True, unit="m")
+    std_depth_rate: float = _num(0.0, low_open=True, unit="m/s")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,249 @@
+"""MPC unit checks: QP vs an independent solver (check 1), unconstrained law vs dlqr (check 2),
+soft envelope (check 4), solver-failure fallback (check 5), offset-free tracking (check 6),
+projection, settings and measurement errors."""
+
+from __future__ import annotations
+
+import math
+
+import clarabel
+import control
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from plant import GliderModel, load_params
+from plant.errors import ParameterError, TrimError
+from controller.closed_loop import run_mission
+from controller.mission import Phase, SawtoothMission
+from controller.mpc import (FALLBACK_LQR, FALLBACK_NONE, MEASUREMENTS, MPC_STATES, MpcController,
+                            block_lengths)
+from controller.settings import load_settings, replace_settings
+
+QP_MATCH_TOL = 1e-5
+"""Check 1: first input within this fraction of each input's range of Clarabel's."""
+LQR_MATCH_TOL = 1e-8
+"""Check 2: relative difference of the unconstrained gain and control.dlqr."""
+OFFSET_TOL_DEG = 0.1
+"""Check 6: steady-state pitch error (deg)."""
+
+
+@pytest.fixture(scope="module")
+def model() -> GliderModel:
+    return GliderModel(load_params("htauv"))
+
+
+@pytest.fixture(scope="module")
+def settings():
+    return load_settings()
+
+
+def _clarabel(P, q, A, lo, hi) -> np.ndarray:
+    """``min 1/2 v'Pv + q'v, lo <= A v <= hi`` by Clarabel at tolerance 1e-10."""
+    up, dn = np.isfinite(hi), np.isfinite(lo)
+    Ac = sp.csc_matrix(np.vstack([A[up], -A[dn]]))
+    b = np.concatenate([hi[up], -lo[dn]])
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+    sol = clarabel.DefaultSolver(sp.csc_matrix(np.triu(P)), q, Ac, b,
+                                 [clarabel.NonnegativeConeT(int(up.sum() + dn.sum()))], s).solve()
+    assert "Solved" in str(sol.status)
+    return np.asarray(sol.x)
+
+
+def _random_parameters(qp, rng: np.random.Generator) -> np.ndarray:
+    """A random feasible start: state near the trim, piston inside its stroke, previous
+    elevator command inside the phase's bounds, random disturbance estimate."""
+    dm = qp.dm
+    dx0 = np.zeros(len(MPC_STATES))
+    dx0[MPC_STATES.index("z")] = rng.uniform(-5, 5)
+    dx0[MPC_STATES.index("theta")] = rng.uniform(-0.3, 0.3)
+    dx0[MPC_STATES.index("v1")] = rng.uniform(-0.2, 0.1)
+    dx0[MPC_STATES.index("v3")] = rng.uniform(-0.05, 0.05)
+    dx0[MPC_STATES.index("q")] = rng.uniform(-0.1, 0.1)
+    dp = rng.uniform(qp.stroke[0], qp.stroke[1])
+    dx0[MPC_STATES.index("d_p")] = dp - dm.x_trim[MPC_STATES.index("d_p")]
+    dx0[MPC_STATES.index("delta")] = rng.uniform(-0.2, 0.2)
+    d = rng.normal(0.0, [0.01, 0.002, 0.01])
+    xs, us = qp.target(d)
+    u_prev = np.array([rng.uniform(*qp.elevator_bounds), rng.uniform(-qp.piston_speed, qp.piston_speed)])
+    return qp.parameters(dx0, d, xs, us, u_prev - dm.u_trim)
+
+
+@pytest.mark.parametrize("phase", list(Phase))
+def test_qp_matches_clarabel_on_random_states(model, settings, phase):
+    """Check 1: 20 random feasible starts, tight OSQP against Clarabel at 1e-10."""
+    tight = replace_settings(settings, mpc={"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200000,
+                                                     "polishing": True, "time_limit": 10.0}})
+    qp = MpcController(model, tight).phase_qp(phase)
+    lo, hi = model.input_bounds
+    rng = np.random.default_rng(4)
+    worst = 0.0
+    for _ in range(20):
+        ps = _random_parameters(qp, rng)
+        sol = qp.solve(ps)
+        assert sol.solved
+        ref = qp.plan_from_decision(_clarabel(*qp.qp_data(ps)))[0]
+        worst = max(worst, float(np.max(np.abs(sol.u0 - ref) / (hi - lo))))
+    assert worst <= QP_MATCH_TOL
+
+
+@pytest.mark.parametrize("horizon", [1, 3, 12, 40, 80])
+@pytest.mark.parametrize("phase", list(Phase))
+def test_unconstrained_gain_is_dlqr_for_any_horizon(model, settings, horizon, phase):
+    """Check 2: no blocking + Riccati terminal cost -> the MPC's unconstrained law is dlqr's."""
+    s = replace_settings(settings, mpc={"horizon": horizon, "blocks": horizon, "soft_stride": 1})
+    qp = MpcController(model, s).phase_qp(phase)
+    Aa, Ba, Qa, Ra, Na = qp.augmented_lqr_problem()
+    K_lqr, _, _ = control.dlqr(Aa, Ba, Qa, Ra, Na)
+    K = qp.unconstrained_gain()
+    assert K.shape == K_lqr.shape == (2, 8)
+    assert np.linalg.norm(K - K_lqr) <= LQR_MATCH_TOL * np.linalg.norm(K_lqr)
+
+
+def test_move_blocking_changes_the_law_and_lengths_cover_the_horizon(model, settings):
+    assert sum(block_lengths(40, 13)) == 40 and len(block_lengths(40, 13)) == 13
+    assert block_lengths(5, 5) == [1] * 5
+    qp = MpcController(model, settings).phase_qp(Phase.DIVE)
+    Aa, Ba, Qa, Ra, Na = qp.augmented_lqr_problem()
+    K_lqr, _, _ = control.dlqr(Aa, Ba, Qa, Ra, Na)
+    assert np.linalg.norm(qp.unconstrained_gain() - K_lqr) > 1e-6 * np.linalg.norm(K_lqr)
+
+
+def _trim_measurement(ctrl: MpcController, **changes: float) -> dict[str, float]:
+    trim = ctrl.mission.spec.trim
+    y = {n: trim[n] for n in MEASUREMENTS}
+    y.update(changes)
+    return y
+
+
+def test_start_outside_pitch_envelope_returns_input_with_slack(model, settings):
+    """Check 4: pitch beyond the soft envelope -> a feasible QP, an input, slack > 0."""
+    ctrl = MpcController(model, settings)
+    env = settings.mpc.envelope
+    u = ctrl.step(0.0, _trim_measurement(ctrl, theta=env.pitch_min - math.radians(15)))
+    log = ctrl.log()
+    assert np.all(np.isfinite(u))
+    assert log["status"][0] == 1 and log["fallback"][0] == FALLBACK_NONE
+    assert log["slack_pitch"][0] > 1e-3
+    lo, hi = ctrl.mission.spec.elevator_bounds
+    assert lo <= u[0] <= hi and abs(u[1]) <= ctrl.piston_speed
+
+
+def test_solver_failure_falls_back_and_is_counted(model, settings):
+    """Check 5: max_iter = 1 fails every QP; the mission runs on the fallback, counted in the log."""
+    s = replace_settings(settings, mpc={"osqp": {"max_iter": 1}}, mission={"deep_depth": 12.0, "shallow_depth": 3.0})
+    ctrl = MpcController(model, s)
+    res = run_mission(ctrl, t_end=60.0, seed=2)
+    n = res.t.size
+    assert n == 120
+    assert ctrl.failures == n
+    assert np.all(res.log["status"] != 1)
+    assert np.all(res.log["fallback"] >= FALLBACK_LQR - 1) and np.any(res.log["fallback"] == FALLBACK_LQR)
+    summary = res.summary()
+    assert summary["solver_failures"] == n
+    assert summary["elevator_sign_violation"] == 0.0
+    assert summary["piston_stroke_violation"] == 0.0
+    assert np.all(np.isfinite(res.x))
+
+
+def test_offset_free_under_unmodelled_pitch_moment(model, settings):
+    """Check 6: constant unmodelled pitch moment (KM0 * V^2 = -1.6 N m, nose down, needing 6 deg less
+    elevator) and measurement noise: the steady-state pitch error of a steady dive is below 0.1 deg."""
+    s = replace_settings(settings, mission={"deep_depth": 2000.0})
+    ctrl = MpcController(model, s)
+    p = model.p0.copy()
+    p[model.parameter_names.index("hydrodynamics.KM0")] = -3.0
+    res = run_mission(ctrl, plant_params=p, t_end=240.0, seed=3)
+    steady = res.t >= 140.0
+    error_deg = math.degrees(float(np.mean(res.pitch_error()[steady])))
+    assert abs(error_deg) < OFFSET_TOL_DEG
+    # the filter sees the disturbance, and the target moves the elevator against it
+    d_hat = np.array([np.mean(res.log[n][steady]) for n in ("d_pitch_hat", "d_buoyancy_hat", "d_depth_rate_hat")])
+    assert d_hat[0] < -1e-2
+    _, us = ctrl.phase_qp(Phase.DIVE).target(d_hat)
+    assert us[0] < -math.radians(3)
+    assert np.mean(res["delta_cmd"][steady]) < ctrl.mission.spec.trim["delta_cmd"] - math.radians(3)
+
+
+def test_projection_keeps_hard_limits(model, settings):
+    ctrl = MpcController(model, settings)
+    rng = np.random.default_rng(0)
+    for phase in Phase:
+        spec = ctrl.mission.phases[phase]
+        for _ in range(200):
+            u = rng.normal(0, [1.0, 0.01])
+            prev = np.array([rng.uniform(*spec.elevator_bounds), 0.0])
+            dp = rng.uniform(-0.06, 0.06)
+            v = ctrl.project(u, prev, dp, spec)
+            assert spec.elevator_bounds[0] <= v[0] <= spec.elevator_bounds[1]
+            assert abs(v[0] - prev[0]) <= ctrl.elevator_rate * ctrl.sample_time + 1e-15
+            assert abs(v[1]) <= ctrl.piston_speed
+            assert -0.06 - 1e-15 <= dp + v[1] * ctrl.sample_time <= 0.06 + 1e-15
+
+
+def test_measurement_forms_and_errors(model, settings):
+    ctrl = MpcController(model, settings)
+    y = _trim_measurement(ctrl)
+    arr = np.array([y[n] for n in MEASUREMENTS])
+    full = model.output(ctrl.mission.spec.trim.x, ctrl.mission.spec.trim.u)
+    assert np.allclose(ctrl.measurement(y), arr)
+    assert np.allclose(ctrl.measurement(full), arr)
+    with pytest.raises(ParameterError, match="must have 5 entries"):
+        ctrl.measurement([1.0, 2.0])
+    with pytest.raises(ParameterError, match="lacks 'q'"):
+        ctrl.measurement({"z": 0.0, "theta": 0.0})
+    with pytest.raises(ParameterError, match="must be finite"):
+        ctrl.measurement([0.0, np.nan, 0.0, 0.0, 0.0])
+
+
+def test_reset_restarts_mission_and_log(model, settings):
+    ctrl = MpcController(model, settings)
+    ctrl.step(0.0, _trim_measurement(ctrl))
+    ctrl.step(0.5, _trim_measurement(ctrl))
+    assert len(ctrl.log()["t"]) == 2
+    ctrl.reset()
+    assert len(ctrl.log()["t"]) == 0 and ctrl.phase is Phase.DIVE and not ctrl.done
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"mpc": {"horizon": 0}}, r"'mpc.horizon' setting must be in \[1, 1000\]"),
+    ({"mpc": {"weights": {"theta": -1.0}}}, r"'mpc.weights.theta' setting must be in \[0.0, inf\]"),
+    ({"mpc": {"blocks": 50}}, r"'mpc.blocks' setting must be at most 'mpc.horizon' = 40"),
+    ({"mpc": {"mode": "nmpc"}}, r"'mpc.mode' setting must be one of \['lti', 'ltv'\]"),
+    ({"mpc": {"envelope": {"pitch_min": 0.5, "pitch_max": 0.1}}}, "reversed"),
+    ({"mission": {"shallow_depth": 60.0}}, r"range reversed"),
+    ({"mission": {"glide_angle": 30.0}}, r"angles are in rad, not degrees"),
+    ({"mpc": {"horizon": 2.5}}, r"'mpc.horizon' setting must be an integer"),
+    ({"mpc": {"horizonn": 2}}, r"unknown setting 'mpc.horizonn'"),
+])
+def test_bad_settings_name_the_key(settings, changes, match):
+    with pytest.raises(ParameterError, match=match):
+        replace_settings(settings, **changes)
+
+
+def test_settings_file_errors(tmp_path):
+    with pytest.raises(ParameterError, match="does not exist"):
+        load_settings(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[mpc\n")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_settings(bad)
+    partial = tmp_path / "partial.toml"
+    partial.write_text("[mpc]\nhorizon = 20\nblocks = 10\n")
+    s = load_settings(partial)
+    assert s.mpc.horizon == 20 and s.mpc.blocks == 10 and s.mission.cycles == 3
+
+
+def test_glide_angle_without_trim_is_a_trim_error(model, settings):
+    s = replace_settings(settings, mission={"glide_angle": math.radians(60)})
+    with pytest.raises(TrimError, match="no steady dive with glide angle 60 deg"):
+        SawtoothMission(model, s.mission)
+
+
+def test_unweighted_integrator_has_no_terminal_cost(model, settings):
+    # nothing weighs the piston position (an integrator): no stabilising Riccati solution
+    s = replace_settings(settings, mpc={"weights": {"d_p": 0.0, "theta": 0.0, "q": 0.0}})
+    with pytest.raises(ParameterError, match="no terminal cost"):
+        MpcController(model, s)
