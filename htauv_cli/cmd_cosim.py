@@ -52,7 +52,6 @@ def run(args: argparse.Namespace) -> int:
 
     if not Path(args.fmu).is_file():
         raise FMUError(f"FMU file '{args.fmu}' does not exist")
-    settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles})
     model = load_model(args)
     with FMUPlant(args.fmu, instance_name="check") as probe:
         missing = [n for n in model.state_names + model.input_names + model.output_names
@@ -60,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     if missing:
         raise FMUError(f"the FMU '{args.fmu}' does not match the '{model.params.name}' model: it lacks "
                        f"{', '.join(missing)}")
+    settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles})
     out = out_dir(args)
     e = settings.estimator
     std = None if args.no_noise else [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]

@@ -283,3 +283,19 @@ def test_model_exchange_state_round_trip(fmu_path):
         assert log.errors() == []
     finally:
         free(fmu)
+
+
+def test_step_past_the_stop_time(fmu_path):
+    log = LogCapture()
+    fmu = open_instance(fmu_path, "cs", log)
+    try:
+        if hasattr(fmu, "setupExperiment"):
+            fmu.setupExperiment(startTime=0.0, stopTime=1.0)
+            fmu.enterInitializationMode()
+        else:
+            fmu.enterInitializationMode(startTime=0.0, stopTime=1.0)
+        fmu.exitInitializationMode()
+        do_step(fmu, 0.0, 1.0)
+        expect_error(log, do_step, fmu, 1.0, 0.5, match=r"the step to 1\.5 s goes past stopTime = 1 s")
+    finally:
+        free(fmu)

@@ -102,3 +102,23 @@ def test_directional_derivatives_match_the_casadi_jacobian(tmp_path_factory, hta
         assert get_real(fmu, [vr["V"]])[0] == pytest.approx(float(m.output(x0, U[0])[m.output_index("V")]), rel=1e-15)
     finally:
         free(fmu)
+
+
+def test_a_step_that_is_not_a_multiple_of_the_fixed_step_ends_with_a_shorter_one(tmp_path_factory, htauv_model):
+    from plant.simulate import step_function
+
+    m = htauv_model
+    path = built_fmu(tmp_path_factory, m, 2, "cs")
+    vr = vrs(path)
+    t, x0, U = open_loop_case(m)
+    fmu = open_instance(path, "cs", LogCapture())
+    try:
+        initialize(fmu)
+        set_real(fmu, [vr[n] for n in m.input_names], U[0])
+        fmu.doStep(0.0, 0.33)  # 6 fixed steps of 0.05 s, then one of 0.03 s
+        x_fmu = get_real(fmu, [vr[n] for n in m.state_names])
+    finally:
+        free(fmu)
+    x = step_function(m, 0.3, method="rk4", substeps=6)(x0, U[0], m.p0)
+    x = np.asarray(step_function(m, 0.03, method="rk4", substeps=1)(x, U[0], m.p0)).ravel()
+    np.testing.assert_allclose(x_fmu, x, rtol=1e-13, atol=1e-15)
