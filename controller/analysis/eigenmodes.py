@@ -1,0 +1,173 @@
+"""Modes of a linear glide model.
+
+:func:`modes` -- eigenvalues, natural frequency, damping ratio, time constant and
+eigenvector participation of each state, with a physical name; :func:`least_damped` -- the
+least-damped eigenvalue of the :func:`~controller.analysis.dynamic_states` block.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from plant.errors import LinearizationError
+from plant.linearize import LinearModel
+
+from ._common import DOMINANT_SHARE, _continuous_eigs, _names_index, dynamic_states
+
+_ACTUATOR_MODE_NAMES = {"delta": "elevator servo", "d_p": "piston integrator",
+                        "r_p1": "sliding-mass integrator", "m_b": "ballast integrator"}
+_PATH_MODE_NAMES = {"x": "along-track position (path integrator)", "z": "depth offset (path integrator)"}
+
+
+# --------------------------------------------------------------------------- modes
+@dataclass(frozen=True)
+class Mode:
+    """One real eigenvalue or one complex-conjugate pair (listed with ``Im >= 0``).
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        Continuous-time eigenvalue (1/s); for a discrete model ``log(z)/dt``.
+    natural_frequency : float
+        ``|lambda|`` (rad/s).
+    damping : float
+        ``-Re(lambda)/|lambda|``; NaN for a zero eigenvalue.
+    time_constant : float
+        ``-1/Re(lambda)`` (s); ``inf`` for ``Re = 0``, negative for an unstable mode.
+    period : float
+        ``2 pi / Im(lambda)`` (s) of an oscillatory mode, NaN for a real one.
+    participation : dict of str to float
+        Share of each state in the mode (sums to 1).
+    dominant : tuple of str
+        States with at least :data:`DOMINANT_SHARE` of the participation, largest first.
+    name : str
+        Physical name (e.g. "short-period-like pitch oscillation").
+    """
+
+    eigenvalue: complex
+    natural_frequency: float
+    damping: float
+    time_constant: float
+    period: float
+    participation: dict[str, float]
+    dominant: tuple[str, ...]
+    name: str
+
+    @property
+    def oscillatory(self) -> bool:
+        return self.eigenvalue.imag > 0.0
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "eigenvalue_real": self.eigenvalue.real, "eigenvalue_imag": self.eigenvalue.imag,
+                "natural_frequency_rad_s": self.natural_frequency, "damping": self.damping,
+                "time_constant_s": self.time_constant, "period_s": self.period,
+                "dominant_states": list(self.dominant), "participation": dict(self.participation)}
+
+
+def participation_factors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and normalised participation factors of ``A``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+
+    Returns
+    -------
+    eigenvalues : numpy.ndarray, shape (n,)
+    participation : numpy.ndarray, shape (n, n)
+        ``participation[k, i] = |w_ik v_ki|``, state ``k`` in mode ``i``, normalised so that each
+        column sums to 1 (``v``: right, ``w``: left eigenvectors).
+    """
+    eigs, left, right = scipy.linalg.eig(A, left=True, right=True)
+    p = np.abs(left.conj() * right)
+    total = p.sum(axis=0)
+    for i in range(A.shape[0]):
+        if total[i] < 1e-12:  # defective eigenvalue: fall back to the right eigenvector
+            p[:, i] = np.abs(right[:, i])
+            total[i] = p[:, i].sum()
+    return eigs, p / total
+
+
+def _mode_name(lin: LinearModel, lam: complex, share: dict[str, float], dominant: str) -> str:
+    if dominant in _PATH_MODE_NAMES and abs(lam) < 1e-9:
+        return _PATH_MODE_NAMES[dominant]
+    if dominant in _ACTUATOR_MODE_NAMES:
+        return _ACTUATOR_MODE_NAMES[dominant]
+    pitch = share.get("theta", 0.0) + share.get("q", 0.0)
+    speed = share.get("v1", 0.0)
+    heave = share.get("v3", 0.0)
+    oscillatory = abs(lam.imag) > 0.0
+    if speed >= max(pitch, heave):
+        return "phugoid-like speed/glide-path " + ("oscillation" if oscillatory else "subsidence")
+    if oscillatory:
+        return "short-period-like pitch oscillation"
+    return "pitch subsidence" if pitch >= heave else "heave (angle-of-attack) subsidence"
+
+
+def modes(lin: LinearModel) -> list[Mode]:
+    """The modes of a linear model, fastest first, conjugate pairs listed once.
+
+    The eigenvalues and participation factors come from the :func:`dynamic_states` block of
+    ``A`` (exact, ``A`` being block triangular: a path state has zero share in every other mode,
+    and so has an integrating actuator); each other state contributes one zero eigenvalue of
+    its own, named after it.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        Continuous or discrete; discrete eigenvalues are reported as ``log(z)/dt``.
+
+    Returns
+    -------
+    list of Mode
+    """
+    dyn = dynamic_states(lin)
+    idx = _names_index(lin.state_names, dyn, "state")
+    out = []
+    for n in lin.state_names:  # structural zeros: path states and integrating actuators
+        if n not in dyn:
+            share = {m: float(m == n) for m in lin.state_names}
+            name = _PATH_MODE_NAMES.get(n) or _ACTUATOR_MODE_NAMES.get(n) or f"{n} integrator"
+            out.append(Mode(0j, 0.0, math.nan, math.inf, math.nan, share, (n,), name))
+    if not idx:
+        return out
+    eigs, part = participation_factors(lin.A[np.ix_(idx, idx)])
+    eigs_c = _continuous_eigs(eigs, lin.dt)
+    for i, lam in enumerate(eigs_c):
+        lam = complex(lam)
+        if lam.imag < 0.0:
+            continue
+        share = {n: 0.0 for n in lin.state_names}
+        share.update({n: float(part[k, i]) for k, n in enumerate(dyn)})
+        ranked = sorted(share, key=share.get, reverse=True)
+        dominant = tuple(n for n in ranked if share[n] >= DOMINANT_SHARE) or (ranked[0],)
+        wn = abs(lam)
+        out.append(Mode(
+            eigenvalue=lam, natural_frequency=wn,
+            damping=-lam.real / wn if wn > 0 else math.nan,
+            time_constant=-1.0 / lam.real if lam.real != 0 else math.inf,
+            period=2 * math.pi / lam.imag if lam.imag > 0 else math.nan,
+            participation=share, dominant=dominant, name=_mode_name(lin, lam, share, ranked[0])))
+    return sorted(out, key=lambda m: -m.natural_frequency)  # stable sort: structural zeros keep state order
+
+
+def least_damped(lin: LinearModel) -> complex:
+    """The least-damped eigenvalue of the :func:`dynamic_states` block (continuous-time, 1/s).
+
+    Smallest damping ratio first; among equal damping (e.g. several real modes) the one with
+    the largest real part, so an unstable eigenvalue always wins.
+    """
+    idx = _names_index(lin.state_names, dynamic_states(lin), "state")
+    if not idx:
+        raise LinearizationError("the model has no dynamic states (every state is a path state or an integrator)")
+    eigs = _continuous_eigs(np.linalg.eigvals(lin.A[np.ix_(idx, idx)]), lin.dt)
+
+    def key(lam: complex) -> tuple[float, float]:
+        wn = abs(lam)
+        return (-lam.real / wn if wn > 0 else 0.0, -lam.real)
+
+    return complex(min(eigs, key=key))

@@ -1,0 +1,93 @@
+"""Transfer functions, Bode data and pole/zero data of a linear glide model.
+
+:func:`transfer_function`, :func:`bode_data`, :func:`pole_zero` -- the SISO transfer
+functions elevator -> pitch, piston -> pitch and piston -> depth rate
+(:func:`standard_transfer_functions`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import control
+import numpy as np
+
+from plant.linearize import PATH_STATES, LinearModel
+
+from ._common import _names_index, _restrict, buoyancy_input, pitch_input
+
+NUM_NOISE = 1e-10
+"""Relative size below which a leading transfer-function numerator coefficient is round-off."""
+
+
+# ------------------------------------------------------------ transfer functions
+def transfer_function(lin: LinearModel, input: str, output: str) -> control.TransferFunction:
+    """The SISO transfer function ``output(s)/input(s)`` with cancelled pole/zero pairs removed.
+
+    Path states that the output does not measure are dropped first (exactly: nothing depends
+    on them); the remaining cancellations (modes the input cannot reach) go through
+    ``TransferFunction.minreal``. Leading numerator coefficients below :data:`NUM_NOISE` of the
+    largest coefficient (round-off of the state-space to polynomial conversion, which would show
+    as spurious zeros near infinity) are dropped first.
+
+    Returns
+    -------
+    control.TransferFunction
+        Named ``"{input}->{output}"``, in SI units of the output per SI unit of the input.
+    """
+    (i,) = _names_index(lin.input_names, [input], "input")
+    (o,) = _names_index(lin.output_names, [output], "output")
+    keep = [n for k, n in enumerate(lin.state_names)
+            if not (n in PATH_STATES and lin.C[o, k] == 0.0 and not np.any(lin.A[:, k]))]
+    sub = _restrict(lin, keep, [input]).select(outputs=[output])
+    sys = control.ss(sub.A, sub.B, sub.C, sub.D, 0 if sub.dt is None else sub.dt)
+    tf = control.ss2tf(sys)
+    num = np.asarray(tf.num[0][0], dtype=float)
+    den = np.asarray(tf.den[0][0], dtype=float)
+    scale = max(np.max(np.abs(num)), np.max(np.abs(den)))
+    first = int(np.argmax(np.abs(num) > NUM_NOISE * scale)) if np.any(np.abs(num) > NUM_NOISE * scale) else num.size - 1
+    tf = control.tf(num[first:], den, tf.dt).minreal(tol=1e-7)
+    return control.tf(tf.num, tf.den, tf.dt, inputs=[input], outputs=[output], name=f"{input}->{output}")
+
+
+def standard_transfer_functions(lin: LinearModel) -> dict[str, control.TransferFunction]:
+    """pitch actuator -> pitch, buoyancy actuator -> pitch, buoyancy actuator -> depth rate.
+
+    For the htauv: ``delta_cmd->theta``, ``piston_speed_cmd->theta``, ``piston_speed_cmd->z_dot``;
+    for the Slocum the sliding mass and the ballast pump take the elevator's and piston's places.
+    """
+    pitch, buoy = pitch_input(lin), buoyancy_input(lin)
+    pairs = ((pitch, "theta"), (buoy, "theta"), (buoy, "z_dot"))
+    return {f"{u}->{y}": transfer_function(lin, u, y) for u, y in pairs}
+
+
+def default_frequencies(dt: Optional[float] = None, n: int = 400) -> np.ndarray:
+    """Log-spaced frequencies (rad/s) from 1e-4 to 1e2, or to the Nyquist frequency of ``dt``."""
+    hi = 2.0 if dt is None else math.log10(0.999 * math.pi / dt)
+    return np.logspace(-4.0, hi, n)
+
+
+def bode_data(sys: control.LTI, omega: Optional[np.ndarray] = None) -> dict[str, np.ndarray]:
+    """Frequency response of a SISO system from ``control.frequency_response``.
+
+    Returns
+    -------
+    dict
+        ``omega`` (rad/s), ``magnitude`` (abs), ``magnitude_db``, ``phase_deg`` (unwrapped), each
+        shape (n,).
+    """
+    w = default_frequencies(sys.dt if sys.dt else None) if omega is None else np.asarray(omega, dtype=float)
+    resp = control.frequency_response(sys, w)
+    mag = np.asarray(resp.magnitude).ravel()
+    phase = np.unwrap(np.asarray(resp.phase).ravel())
+    with np.errstate(divide="ignore"):
+        mag_db = 20 * np.log10(mag)
+    return {"omega": w, "magnitude": mag, "magnitude_db": mag_db, "phase_deg": np.degrees(phase)}
+
+
+def pole_zero(sys: control.LTI) -> dict[str, np.ndarray]:
+    """Poles, zeros and DC gain of a SISO transfer function (python-control)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dc = complex(np.asarray(sys(0j if not sys.dt else 1.0 + 0j, warn_infinite=False)).ravel()[0])
+    return {"poles": np.asarray(control.poles(sys)), "zeros": np.asarray(control.zeros(sys)), "dc_gain": dc}

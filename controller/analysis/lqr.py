@@ -1,0 +1,108 @@
+"""Continuous-time LQR design on the pitch/speed/actuator states.
+
+:func:`design_lqr` -- ``control.lqr`` with Bryson's-rule default weights
+(:data:`DEFAULT_MAX_STATE`, :data:`DEFAULT_MAX_INPUT`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import control
+import numpy as np
+
+from plant.errors import LinearizationError, ParameterError, SolverError
+from plant.linearize import PATH_STATES, LinearModel
+
+from ._common import _restrict
+
+# Bryson's rule: largest acceptable deviation of each state and input, SI units.
+DEFAULT_MAX_STATE = {"theta": math.radians(5.0), "v1": 0.1, "v3": 0.05, "q": math.radians(5.0),
+                     "d_p": 0.01, "delta": math.radians(10.0), "r_p1": 0.01, "m_b": 0.05, "z": 1.0}
+DEFAULT_MAX_INPUT = {"delta_cmd": math.radians(10.0), "piston_speed_cmd": 0.002,
+                     "slider_speed_cmd": 0.005, "ballast_rate_cmd": 0.005}
+
+
+# ----------------------------------------------------------------------- LQR
+@dataclass(frozen=True)
+class LqrDesign:
+    """A continuous-time LQR state feedback ``du = -K dx`` on a subset of states and inputs.
+
+    Attributes
+    ----------
+    K : numpy.ndarray, shape (len(inputs), len(states))
+    states, inputs : tuple of str
+        Names of the columns and rows of ``K``.
+    Q, R : numpy.ndarray
+        Diagonal weights used, shapes (len(states),)*2 and (len(inputs),)*2.
+    closed_loop_poles : numpy.ndarray
+        Eigenvalues of ``A - B K`` on the design states (1/s).
+    """
+
+    K: np.ndarray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    Q: np.ndarray
+    R: np.ndarray
+    closed_loop_poles: np.ndarray
+
+
+def _bryson(names: Sequence[str], table: dict[str, float], what: str) -> np.ndarray:
+    missing = [n for n in names if n not in table]
+    if missing:
+        raise ParameterError(f"no default LQR weight for {what} '{missing[0]}'; pass the weight matrix explicitly")
+    return np.diag([1.0 / table[n] ** 2 for n in names])
+
+
+def _square(name: str, M: object, size: int) -> np.ndarray:
+    arr = np.asarray(M, dtype=float)
+    if arr.ndim == 1:
+        arr = np.diag(arr)
+    if arr.shape != (size, size) or not np.all(np.isfinite(arr)):
+        raise ParameterError(f"The '{name}' weight must be a finite ({size}, {size}) matrix or a length-{size} "
+                             f"diagonal. Got shape {arr.shape} instead.")
+    return arr
+
+
+def design_lqr(lin: LinearModel, Q: Optional[np.ndarray] = None, R: Optional[np.ndarray] = None, *,
+               states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None) -> LqrDesign:
+    """Continuous-time LQR (``control.lqr``) on the pitch/speed/actuator states.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        Continuous-time model.
+    Q, R : array_like, optional
+        Weights (matrix or diagonal). Defaults: Bryson's rule with :data:`DEFAULT_MAX_STATE`
+        and :data:`DEFAULT_MAX_INPUT` (both diagonal).
+    states : sequence of str, optional
+        Design states; default every state but the path states ``x`` and ``z``.
+    inputs : sequence of str, optional
+        Design inputs; default all (elevator and piston).
+
+    Returns
+    -------
+    LqrDesign
+
+    Raises
+    ------
+    LinearizationError
+        For a discrete model, or dropped states that the design states depend on.
+    SolverError
+        If the Riccati equation has no stabilising solution (e.g. an unreachable unstable mode).
+    """
+    if lin.dt is not None:
+        raise LinearizationError("design_lqr needs a continuous-time model; got one with dt = "
+                                 f"{lin.dt!r} s")
+    st = tuple(n for n in lin.state_names if n not in PATH_STATES) if states is None else tuple(states)
+    ins = tuple(lin.input_names) if inputs is None else tuple(inputs)
+    sub = _restrict(lin, st, ins)
+    Qm = _bryson(st, DEFAULT_MAX_STATE, "state") if Q is None else _square("Q", Q, len(st))
+    Rm = _bryson(ins, DEFAULT_MAX_INPUT, "input") if R is None else _square("R", R, len(ins))
+    try:
+        K, _, poles = control.lqr(sub.A, sub.B, Qm, Rm)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
+        raise SolverError(f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}: {exc}") from None
+    return LqrDesign(np.asarray(K), st, ins, Qm, Rm, np.asarray(poles))

@@ -1,0 +1,259 @@
+"""Loop margins of a state-feedback loop broken at one actuator input.
+
+:func:`broken_loop`, :func:`loop_margins`, :func:`margins_of_loop` -- gain, phase and delay
+margins and the sensitivity peak of a state-feedback loop broken at one actuator input (an
+LQR from :func:`~controller.analysis.design_lqr`, or any gain a caller passes);
+:func:`closed_loop_poles` of the same feedback.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import control
+import numpy as np
+
+from plant.errors import ParameterError
+from plant.linearize import LinearModel
+
+from ._common import _is_stable, _names_index, pitch_input
+from .frequency import bode_data
+
+PREVIOUS_SUFFIX = "_prev"
+"""Gain columns ``"{input}_prev"`` weigh the controller's output of the previous sample."""
+
+
+# ------------------------------------------------------------------- margins
+@dataclass(frozen=True)
+class Margins:
+    """Margins of a loop broken at one actuator input.
+
+    Attributes
+    ----------
+    input : str
+        Where the loop is broken.
+    gain_margin : float
+        From ``control.stability_margins`` (the crossing closest to 1 in log); ``inf`` if the
+        Nyquist plot never crosses the negative real axis.
+    gain_margin_db : float
+    phase_margin_deg : float
+        The smallest over all gain crossovers; ``inf`` if the loop gain never reaches 1.
+    delay_margin_s : float
+        Smallest ``PM_i / w_gc_i`` (s) over the gain crossovers.
+    sensitivity_peak : float
+        ``|S|max = max |1/(1 + L)|``: the largest of ``1/sm``, the frequency response of ``S`` on
+        :func:`default_frequencies`, its static value and (continuous time) its high-frequency limit.
+    phase_crossover, gain_crossover : float
+        Frequencies (rad/s) of the reported gain and phase margins (NaN if none).
+    stability_margin : float
+        ``sm = min |1 + L|`` of ``control.stability_margins`` (inf if no interior minimum).
+    closed_loop_stable : bool
+        All closed-loop eigenvalues in the open left half plane (or the unit disc).
+    """
+
+    input: str
+    gain_margin: float
+    gain_margin_db: float
+    phase_margin_deg: float
+    delay_margin_s: float
+    sensitivity_peak: float
+    phase_crossover: float
+    gain_crossover: float
+    stability_margin: float
+    closed_loop_stable: bool
+
+    def to_dict(self) -> dict:
+        return {"input": self.input, "gain_margin": self.gain_margin, "gain_margin_db": self.gain_margin_db,
+                "phase_margin_deg": self.phase_margin_deg, "delay_margin_s": self.delay_margin_s,
+                "sensitivity_peak": self.sensitivity_peak, "phase_crossover_rad_s": self.phase_crossover,
+                "gain_crossover_rad_s": self.gain_crossover, "stability_margin": self.stability_margin,
+                "closed_loop_stable": self.closed_loop_stable}
+
+
+@dataclass(frozen=True)
+class _Feedback:
+    """A gain split into its plant-state part and its controller-memory part.
+
+    ``y = -Kx dx - Kp p`` with ``p[k]`` the controller's own output of the previous sample for the
+    inputs in ``memory`` (``p[k+1] = y[k]`` on those rows).
+    """
+
+    Kx: np.ndarray  # (len(inputs), nx)
+    Kp: np.ndarray  # (len(inputs), len(memory))
+    inputs: tuple[str, ...]
+    memory: tuple[str, ...]
+
+
+def _feedback(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
+              inputs: Optional[Sequence[str]]) -> _Feedback:
+    st = tuple(lin.state_names if states is None else states)
+    ins = tuple(lin.input_names if inputs is None else inputs)
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    if K.shape != (len(ins), len(st)):
+        raise ParameterError(f"The gain K must have shape ({len(ins)}, {len(st)}) (rows {', '.join(ins)}; "
+                             f"columns {', '.join(st)}). Got {K.shape} instead.")
+    if not np.all(np.isfinite(K)):
+        raise ParameterError("The gain K must be finite. Got a NaN or inf entry instead.")
+    _names_index(lin.input_names, ins, "input")
+    memory = tuple(n[: -len(PREVIOUS_SUFFIX)] for n in st
+                   if n.endswith(PREVIOUS_SUFFIX) and n[: -len(PREVIOUS_SUFFIX)] in ins)
+    if memory and lin.dt is None:
+        raise ParameterError(f"previous-input columns ({', '.join(m + PREVIOUS_SUFFIX for m in memory)}) need a "
+                             "discrete-time model; discretize the linear model first")
+    plant_cols = [n for n in st if not (n.endswith(PREVIOUS_SUFFIX) and n[: -len(PREVIOUS_SUFFIX)] in ins)]
+    expected = list(lin.state_names) + [u + PREVIOUS_SUFFIX for u in ins]
+    unknown = [n for n in plant_cols if n not in lin.state_names]
+    if unknown:
+        raise ParameterError(f"unknown gain column '{unknown[0]}'; expected one of: {', '.join(expected)}")
+    Kx = np.zeros((len(ins), lin.A.shape[0]))
+    Kp = np.zeros((len(ins), len(memory)))
+    for j, n in enumerate(st):
+        if n in plant_cols:
+            Kx[:, lin.state_names.index(n)] = K[:, j]
+        else:
+            Kp[:, memory.index(n[: -len(PREVIOUS_SUFFIX)])] = K[:, j]
+    return _Feedback(Kx, Kp, ins, memory)
+
+
+def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Optional[Sequence[str]] = None,
+                      inputs: Optional[Sequence[str]] = None) -> np.ndarray:
+    """Eigenvalues of the closed loop ``du = -K (dx, p)`` (continuous: 1/s; discrete: z-plane).
+
+    Shape (nx + number of previous-input columns,); arguments as in :func:`broken_loop`.
+    """
+    fb = _feedback(lin, K, states, inputs)
+    B = lin.B[:, _names_index(lin.input_names, fb.inputs, "input")]
+    mem = [fb.inputs.index(m) for m in fb.memory]
+    A_cl = np.block([[lin.A - B @ fb.Kx, -B @ fb.Kp], [-fb.Kx[mem], -fb.Kp[mem]]])
+    return np.linalg.eigvals(A_cl)
+
+
+def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
+                states: Optional[Sequence[str]] = None,
+                inputs: Optional[Sequence[str]] = None) -> control.StateSpace:
+    """Loop transfer ``L`` of the state feedback ``du = -K dx`` broken at one input.
+
+    With the feedback of every other input of ``inputs`` closed, ``L = K_e (sI - A + B_o K_o)^-1 B_e``
+    (``e``: the broken input, ``o``: the others), so that the loop is ``u_e = -L u_e`` and its
+    margins follow the usual negative-feedback convention. Inputs of the model that are not in
+    ``inputs`` stay open. States that affect neither the loop output nor other states are dropped
+    (exactly: they are unobservable and decoupled).
+
+    A discrete gain may also weigh the controller's previous output (as an MPC with a move
+    penalty does): a column named ``"{input}_prev"`` (e.g. ``"delta_cmd_prev"``) multiplies the
+    command the controller issued one sample earlier. That memory belongs to the controller, so
+    at the broken input it remembers the controller's output, not the injected signal.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        Continuous or discrete (``lin.dt``); ``K`` must belong to the same time domain.
+    K : array_like, shape (len(inputs), len(states))
+    input : str, optional
+        Input at which the loop is broken; default the pitch actuator (:func:`pitch_input`).
+    states : sequence of str, optional
+        Names of the columns of ``K``: states of ``lin`` and, for a discrete model, previous
+        inputs ``"{input}_prev"`` (default: all states of ``lin``, in order).
+    inputs : sequence of str, optional
+        Names of the rows of ``K`` (default: all inputs of ``lin``, in order).
+
+    Returns
+    -------
+    control.StateSpace
+        SISO, input ``{input}``, output ``{input}_fb``.
+    """
+    fb = _feedback(lin, K, states, inputs)
+    ins = fb.inputs
+    e = pitch_input(lin) if input is None else input
+    if e not in ins:
+        raise ParameterError(f"The loop can only be broken at an input of K: expected one of {', '.join(ins)}. "
+                             f"Got {e!r} instead.")
+    ie = ins.index(e)
+    others = [k for k in range(len(ins)) if k != ie]
+    mem = [ins.index(m) for m in fb.memory]
+    B = lin.B[:, _names_index(lin.input_names, ins, "input")]
+    Bo = B[:, others]
+    # states (dx, p): dx' = (A - Bo Kx_o) dx - Bo Kp_o p + B_e w,  p' = y_mem = -Kx_mem dx - Kp_mem p
+    A_cl = np.block([[lin.A - Bo @ fb.Kx[others], -Bo @ fb.Kp[others]], [-fb.Kx[mem], -fb.Kp[mem]]])
+    b = np.vstack([B[:, [ie]], np.zeros((len(mem), 1))])
+    c = np.hstack([fb.Kx[[ie]], fb.Kp[[ie]]])
+    names = list(lin.state_names) + [m + PREVIOUS_SUFFIX for m in fb.memory]
+    keep = list(range(A_cl.shape[0]))
+    changed = True
+    while changed:  # drop states that feed nothing that is kept
+        changed = False
+        for j in list(keep):
+            rest = [k for k in keep if k != j]
+            if c[0, j] == 0.0 and not np.any(A_cl[rest, j]):
+                keep.remove(j)
+                changed = True
+    dt = 0 if lin.dt is None else lin.dt
+    return control.ss(A_cl[np.ix_(keep, keep)], b[keep], c[:, keep], 0.0, dt,
+                      inputs=[e], outputs=[f"{e}_fb"], states=[names[k] for k in keep], name=f"loop@{e}")
+
+
+def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optional[bool] = None) -> Margins:
+    """Gain, phase and delay margins and ``|S|max`` of a SISO loop transfer ``L`` (negative feedback).
+
+    Parameters
+    ----------
+    L : control.LTI
+        SISO loop transfer, continuous or discrete.
+    input : str
+        Label of the loop-breaking point.
+    closed_loop_stable : bool, optional
+        Known closed-loop stability; computed from ``control.feedback(L, 1)`` if omitted.
+    """
+    gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
+    _, pms, _, _, wgcs, _ = control.stability_margins(L, returnall=True)
+    pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
+    if pms.size == 0:
+        delay = math.inf
+    elif np.any(pms <= 0.0):
+        delay = 0.0
+    else:
+        delay = float(np.min(np.radians(pms) / wgcs))
+    S = control.feedback(1.0, L)  # 1/(1 + L); a scalar adopts the loop's time base
+    if closed_loop_stable is None:
+        closed_loop_stable = _is_stable(np.asarray(control.poles(S)), L.dt if L.dt else None)
+    resp = bode_data(S)
+    peak = float(np.max(resp["magnitude"]))
+    with np.errstate(divide="ignore", invalid="ignore"):  # the static value, S(0) or S(z=1)
+        s0 = abs(complex(np.asarray(S(1.0 if L.dt else 0j, warn_infinite=False)).ravel()[0]))
+    if np.isfinite(s0):
+        peak = max(peak, s0)
+    if not L.dt:  # continuous: the limit at infinite frequency, 1/|1 + D|
+        d = float(np.asarray(control.ss(L).D).ravel()[0])
+        peak = max(peak, 1.0 / abs(1.0 + d)) if d != -1.0 else math.inf
+    if np.isfinite(sm) and sm > 0:
+        peak = max(peak, 1.0 / float(sm))
+    gm = float(gm)
+    gm_db = 20 * math.log10(gm) if 0.0 < gm < math.inf else (math.inf if gm == math.inf else -math.inf)
+    return Margins(input, gm, gm_db, float(pm), delay, peak, float(wpc), float(wgc), float(sm),
+                   bool(closed_loop_stable))
+
+
+def loop_margins(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
+                 states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None) -> Margins:
+    """Margins of the state-feedback loop ``du = -K dx`` broken at ``input`` (default: the elevator).
+
+    Any linear state-feedback gain works (an LQR from :func:`design_lqr`, the unconstrained
+    equivalent gain of an MPC, a hand-tuned gain); for a discrete model pass the discrete
+    gain. Shapes and names as in :func:`broken_loop`; the sign convention is ``du = -K dx``.
+
+    Examples
+    --------
+    An MPC gain over some states and the previous inputs (move penalty), on the ZOH model::
+
+        disc = lin.discretize(dt)
+        cols = ("theta", "v1", "v3", "q", "d_p", "delta", "delta_cmd_prev", "piston_speed_cmd_prev")
+        loop_margins(disc, K_mpc, "delta_cmd", states=cols)
+
+    Returns
+    -------
+    Margins
+    """
+    L = broken_loop(lin, K, input, states=states, inputs=inputs)
+    return margins_of_loop(L, L.input_labels[0])
