@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from htauv_cli.common import add_out_flag, add_params_flag, load_model, out_dir, positive_int, progress_bar
+from htauv_cli.common import (add_out_flag, add_params_flag, load_model, out_dir, positive_float, positive_int,
+                              progress_bar)
 from plant.errors import FMUError
 
 COMPARED = ("delta_cmd", "piston_speed_cmd", "z", "theta", "q", "V", "d_p", "delta")
@@ -34,6 +35,9 @@ def register(subparsers) -> None:
     p.add_argument("--cycles", type=positive_int, help="dive/climb cycles (default from the settings)")
     p.add_argument("--seed", type=int, default=0, help="measurement-noise seed, the same for both runs (default 0)")
     p.add_argument("--no-noise", action="store_true", help="run without measurement noise")
+    p.add_argument("--qp-tol", type=positive_float, metavar="EPS",
+                   help="OSQP eps_abs and eps_rel of the MPC in both runs (default from the settings); the "
+                        "runs cannot agree more closely than the QP is solved, e.g. 1e-8 for a tight comparison")
     add_out_flag(p, "out/cosim")
     p.set_defaults(func=run)
 
@@ -59,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     if missing:
         raise FMUError(f"the FMU '{args.fmu}' does not match the '{model.params.name}' model: it lacks "
                        f"{', '.join(missing)}")
-    settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles})
+    mpc = {} if args.qp_tol is None else {"osqp": {"eps_abs": args.qp_tol, "eps_rel": args.qp_tol}}
+    settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles}, mpc=mpc)
     out = out_dir(args)
     e = settings.estimator
     std = None if args.no_noise else [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]

@@ -1,0 +1,185 @@
+"""Co-simulation (check 4): the MPC against the FMU reproduces the MPC against the CasADi plant.
+
+On a two-cycle mission with the same measurement noise: the same phase switch times (within one sample)
+and inputs within 1e-4 of their range, for FMI 2.0 and FMI 3.0 Co-Simulation FMUs, with the MPC's QP
+solved to 1e-8. With the MPC's default QP tolerance (1e-5) the solver's early termination alone moves
+single inputs by up to a few 1e-4 of their range: the CasADi closed loop differs from itself by as much
+when only its integrator tolerance is tightened, so that case is checked against the solver's floor.
+Also: the master drives any object with the controller interface, and its error paths.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from controller.closed_loop import run_mission
+from controller.mpc import MpcController
+from controller.settings import load_settings
+from fmu.cosim import FMUPlant, compare, cosimulate
+from htauv_cli.main import main
+from plant.errors import FMUError, ParameterError
+from test_fmu_helpers import built_fmu
+
+INPUT_TOLERANCE = 1e-4
+"""Largest input difference, as a fraction of each input's range (acceptance check 4)."""
+
+QP_TOLERANCE = 1e-8
+"""OSQP eps_abs and eps_rel of the MPC in the check-4 runs."""
+
+DEFAULT_QP_INPUT_TOLERANCE = 2e-3
+"""Largest input difference (fraction of range) with the MPC's default QP tolerance."""
+
+SEED = 3
+
+
+@pytest.fixture(scope="module")
+def settings():
+    return load_settings(mission={"cycles": 2}, mpc={"osqp": {"eps_abs": QP_TOLERANCE, "eps_rel": QP_TOLERANCE}})
+
+
+@pytest.fixture(scope="module")
+def casadi_run(htauv_model, settings):
+    return run_mission(MpcController(htauv_model, settings), noise=True, seed=SEED)
+
+
+def noise_std(settings):
+    e = settings.estimator
+    return [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]
+
+
+def switch_times(t, phase):
+    return t[1:][phase[1:] != phase[:-1]]
+
+
+def input_difference(model, a, b):
+    lo, hi = model.input_bounds
+    n = min(a.t.size, b.t.size)
+    return np.abs(a.u[:n] - b.u[:n]) / (hi - lo)
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_mpc_against_the_fmu_reproduces_the_casadi_closed_loop(tmp_path_factory, htauv_model, settings,
+                                                                casadi_run, fmi_version):
+    m = htauv_model
+    ctrl = MpcController(m, settings)
+    res = cosimulate(built_fmu(tmp_path_factory, m, fmi_version, "cs"), ctrl, t_end=settings.mission.max_duration,
+                     x0=ctrl.mission.initial_state(), noise_std=noise_std(settings), seed=SEED)
+    ref = casadi_run
+    assert res.completed and ref.completed
+    assert abs(res.t.size - ref.t.size) <= 1
+    sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
+    assert len(sw_fmu) == len(sw_ref) == 3  # dive -> climb -> dive -> climb of two cycles
+    assert np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
+    rel = input_difference(m, res, ref).max(axis=0)
+    assert rel.max() <= INPUT_TOLERANCE, dict(zip(m.input_names, rel))
+    # the controller's log is kept, as in the CasADi closed loop
+    assert set(ref.log) == set(res.log)
+    diff = compare(res, ref, ["theta", "z"])
+    assert diff["theta_rel"] < 1e-4 and diff["z_rel"] < 1e-4
+
+
+def test_with_the_default_qp_tolerance_only_the_solver_floor_remains(tmp_path_factory, htauv_model):
+    m = htauv_model
+    settings = load_settings(mission={"cycles": 2})
+    e = settings.estimator
+    std = [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]
+    ref = run_mission(MpcController(m, settings), noise=True, seed=SEED)
+    ctrl = MpcController(m, settings)
+    res = cosimulate(built_fmu(tmp_path_factory, m, 2, "cs"), ctrl, t_end=settings.mission.max_duration,
+                     x0=ctrl.mission.initial_state(), noise_std=std, seed=SEED)
+    sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
+    assert len(sw_fmu) == len(sw_ref) and np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
+    rel = input_difference(m, res, ref)
+    assert rel.max() <= DEFAULT_QP_INPUT_TOLERANCE
+    assert np.mean(rel.max(axis=1) <= INPUT_TOLERANCE) >= 0.99  # the exceptions are isolated samples
+
+
+class HoldController:
+    """The smallest controller: holds one input, reports what it measured."""
+
+    name = "hold"
+    sample_time = 0.5
+
+    def __init__(self, u):
+        self.u = np.asarray(u, dtype=float)
+        self.seen = []
+        self.done = False
+
+    def step(self, t, y):
+        self.seen.append((t, np.array(y)))
+        self.done = t >= 9.5
+        return self.u
+
+
+def test_master_drives_any_controller_and_writes_csv(tmp_path_factory, tmp_path, htauv_model):
+    path = built_fmu(tmp_path_factory, htauv_model, 2, "cs")
+    ctrl = HoldController([0.1, 0.001])
+    res = cosimulate(path, ctrl, t_end=100.0, measured=("theta", "V"))
+    assert res.completed and res.t.tolist() == [0.5 * k for k in range(20)]
+    assert np.allclose(res.u, [0.1, 0.001])
+    assert ctrl.seen[3][1].tolist() == [res["theta"][3], res["V"][3]]
+    out = res.to_csv(tmp_path / "run.csv")
+    with out.open() as fh:
+        header = next(csv.reader(fh))
+    assert header[:3] == ["t [s]", "x [m]", "z [m]"] and "delta_cmd [rad]" in header and "alpha [rad]" in header
+
+
+def test_plant_errors_name_the_problem(tmp_path_factory, tmp_path, htauv_model):
+    with pytest.raises(FMUError, match="does not exist"):
+        FMUPlant(tmp_path / "missing.fmu")
+    (tmp_path / "junk.fmu").write_bytes(b"not a zip")
+    with pytest.raises(FMUError, match="is not a readable FMU"):
+        FMUPlant(tmp_path / "junk.fmu")
+    with pytest.raises(FMUError, match="has no Co-Simulation interface"):
+        FMUPlant(built_fmu(tmp_path_factory, htauv_model, 2, "me"))
+    with FMUPlant(built_fmu(tmp_path_factory, htauv_model, 3, "cs")) as plant:
+        with pytest.raises(FMUError, match="has no variable 'nope'"):
+            plant.get(["nope"])
+        plant.start()
+        with pytest.raises(FMUError, match="fixed parameter body.static_mass .* cannot be set in step mode"):
+            plant.set(["body.static_mass"], [70.0])
+
+
+def test_master_refuses_bad_arguments(tmp_path_factory, htauv_model):
+    path = built_fmu(tmp_path_factory, htauv_model, 2, "cs")
+    with pytest.raises(ParameterError, match="'t_end' argument must be at least one sample time"):
+        cosimulate(path, HoldController([0.0, 0.0]), t_end=0.1)
+    with pytest.raises(ParameterError, match="noise_std must have 5 finite non-negative entries"):
+        cosimulate(path, HoldController([0.0, 0.0]), t_end=10.0, noise_std=[1.0])
+    with pytest.raises(ParameterError, match="controller.step must return 2 finite inputs"):
+        cosimulate(path, HoldController([0.0, float("nan")]), t_end=10.0)
+    with pytest.raises(ParameterError, match="x0 must have 8 entries"):
+        cosimulate(path, HoldController([0.0, 0.0]), t_end=10.0, x0=[0.0])
+
+    class NoSample:
+        def step(self, t, y):
+            return [0.0, 0.0]
+
+    with pytest.raises(ParameterError, match="'sample_time' must be a positive number"):
+        cosimulate(path, NoSample(), t_end=10.0)
+
+
+def test_cosim_command_writes_csv_figure_summary_and_difference(tmp_path_factory, tmp_path, htauv_model, capsys):
+    path = built_fmu(tmp_path_factory, htauv_model, 3, "cs")
+    out = tmp_path / "cosim"
+    assert main(["cosim", "--fmu", str(path), "--cycles", "2", "--qp-tol", str(QP_TOLERANCE), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| quantity | MPC vs FMU | MPC vs CasADi |" in text and ": the same" in text
+    for name in ("mission_mpc_vs_fmu.csv", "mission_mpc_vs_casadi.csv", "mission.png", "summary.md",
+                 "difference.json"):
+        assert (out / name).is_file(), name
+    report = json.loads((out / "difference.json").read_text())
+    assert report["phase_switch_times"]["fmu"] == report["phase_switch_times"]["casadi"]
+    assert max(report["max_difference_of_input_range"].values()) <= INPUT_TOLERANCE
+
+
+def test_cosim_command_errors(tmp_path_factory, tmp_path, htauv_model, slocum_model, capsys):
+    assert main(["cosim", "--fmu", str(tmp_path / "none.fmu"), "--out", str(tmp_path)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    slocum = built_fmu(tmp_path_factory, slocum_model, 3, "cs")
+    assert main(["cosim", "--fmu", str(slocum), "--out", str(tmp_path)]) == 2
+    assert "does not match the 'htauv' model" in capsys.readouterr().err
