@@ -71,6 +71,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Optional, Sequence, Union
 
+import casadi as ca
 import numpy as np
 import osqp
 import scipy.linalg
@@ -78,7 +79,7 @@ import scipy.signal
 import scipy.sparse as sp
 
 from plant.errors import ParameterError, SolverError
-from plant.linearize import jacobian_function, linearize_trim
+from plant.linearize import linearize_trim
 from plant.model import GliderModel
 from plant.simulate import step_function
 from plant.trim import TrimPoint
@@ -390,8 +391,9 @@ class PhaseQP:
         pad[1:, :] = np.eye(nc)
         Gp[:N * nx, o_xs:o_xs + nc] = -np.tile(pad, (N, 1))
         Gp[N * nx:, o_us:o_us + nu] = -np.tile(np.eye(nu), (N, 1))
-        Wz = scipy.linalg.block_diag(*([self.Q] * (N - 1) + [self.Pxx] + [self.R] * N))
         iN, iu = (N - 1) * nx, N * nx + (N - 1) * nu  # offsets of x_N and u_{N-1}
+        Wz = scipy.linalg.block_diag(np.kron(np.eye(N), self.Q), np.kron(np.eye(N), self.R))
+        Wz[iN:iN + nx, iN:iN + nx] = self.Pxx
         Wz[iu:iu + nu, iu:iu + nu] += self.Puu
         Wz[iN:iN + nx, iu:iu + nu] += self.Pxu
         Wz[iu:iu + nu, iN:iN + nx] += self.Pxu.T
@@ -630,6 +632,14 @@ class PhaseQP:
         return sol[:nu, cols]
 
 
+def _step_jacobians(model: GliderModel, step: ca.Function) -> ca.Function:
+    """``(x, u) -> (x_next, dx_next/dx, dx_next/du)`` of a one-sample map at the model's ``p0``."""
+    x = ca.SX.sym("x", model.nx)
+    u = ca.SX.sym("u", model.nu)
+    xn = step(x, u, model.p0)
+    return ca.Function("step_jacobians", [x, u], [xn, ca.jacobian(xn, x), ca.jacobian(xn, u)])
+
+
 def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Row and column indices of a mask in CSC (column-major) order."""
     cols, rows = np.nonzero(mask.T)
@@ -704,8 +714,8 @@ class MpcController:
                          setpoints=(spec.pitch_reference, spec.piston_setpoint))
             kf = filter_model(dm.A, dm.B, dm.c, dm.Bd, C, dm.x_trim, dm.u_trim, process, meas)
             self._phases[phase] = _PhaseData(spec, dm, qp, kf, qp.unconstrained_gain())
-        self._jac = jacobian_function(model).map(s.horizon) if self.ltv else None
         self._step = step_function(model, s.sample_time, method="rk4", substeps=5)
+        self._ltv_step = _step_jacobians(model, self._step).map(s.horizon) if self.ltv else None
         self._idx = _state_indices(model)
         self.reset()
 
@@ -863,29 +873,34 @@ class MpcController:
         return np.array([min(max(float(u[0]), lo_e), hi_e), min(max(float(u[1]), lo_p), hi_p)])
 
     def _ltv_models(self, data: _PhaseData, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Exact Jacobians along the previous plan shifted by one step, ZOH-discretised."""
+        """The one-sample map and its exact Jacobians (CasADi, fixed-step RK4 of the model, one
+        call for the whole horizon) along the last plan shifted by one step, or at the current
+        estimate when there is no fresh plan; in deviations from the phase trim.
+
+        The actuator rows (piston, elevator) keep the phase model's linear dynamics: the QP keeps
+        the piston off its end stops and the elevator commands within its rate, where these are
+        exact; relinearising the end-stop fade or the servo's rate clip would only add kinks.
+        """
         model, N, dm = self.model, self.settings.mpc.horizon, data.dm
-        idx = _state_indices(model)
-        if self._plan is None or self._plan_states is None:
+        idx = self._idx
+        if self._plan is None or self._plan_states is None or self._plan_age != 0:
             xbar = np.repeat(x0[None], N, axis=0)
             ubar = np.repeat(self._u_prev[None], N, axis=0)
         else:
-            xbar = np.vstack([x0[None], self._plan_states[1:N]])
+            xbar = np.vstack([x0[None], self._plan_states[:N - 1]])
             ubar = np.vstack([self._plan[1:], self._plan[-1:]])
         full = np.zeros((N, model.nx))
         full[:, idx] = xbar
-        A, B, _, _, f, _ = self._jac(full.T, ubar.T, model.p0)
+        x_next, A, B = self._ltv_step(full.T, ubar.T)
         A = np.asarray(A).reshape(model.nx, N, model.nx).transpose(1, 0, 2)[:, idx][:, :, idx]
         B = np.asarray(B).reshape(model.nx, N, model.nu).transpose(1, 0, 2)[:, idx]
-        f = np.asarray(f).T[:, idx]
-        n, nu = len(idx), model.nu
-        blk = np.zeros((N, n + nu + 1, n + nu + 1))
-        blk[:, :n, :n] = A
-        blk[:, :n, n:n + nu] = B
-        blk[:, :n, -1] = f
-        E = scipy.linalg.expm(blk * dm.dt)
-        Ad, Bd, phi = E[:, :n, :n], E[:, :n, n:n + nu], E[:, :n, -1]
+        x_next = np.asarray(x_next).T[:, idx]
+        Ad, Bd = A.copy(), B.copy()
         dx = xbar - dm.x_trim
         du = ubar - dm.u_trim
-        e = dx - np.einsum("kij,kj->ki", Ad, dx) - np.einsum("kij,kj->ki", Bd, du) + phi
+        e = x_next - dm.x_trim - np.einsum("kij,kj->ki", Ad, dx) - np.einsum("kij,kj->ki", Bd, du)
+        act = [MPC_STATES.index("d_p"), MPC_STATES.index("delta")]
+        Ad[:, act, :] = dm.A[act, :]
+        Bd[:, act, :] = dm.B[act, :]
+        e[:, act] = dm.c[act]
         return Ad, Bd, e
