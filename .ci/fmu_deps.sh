@@ -12,7 +12,7 @@ need=()
 command -v cc >/dev/null 2>&1 || need+=(gcc libc6-dev)
 command -v cmake >/dev/null 2>&1 || need+=(cmake)
 command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
-ldconfig -p | grep -q 'libtbb\.so\.12' || need+=(libtbb12)
+ldconfig -p 2>/dev/null | grep 'libtbb\.so\.12' >/dev/null || need+=(libtbb12)
 if [ "${#need[@]}" -gt 0 ]; then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null

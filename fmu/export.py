@@ -71,7 +71,8 @@ HAND_WRITTEN_SOURCES = ("model.h", "model.c", "instance.h", "instance.c")
 FMI_SOURCES = {2: "fmi2Functions.c", 3: "fmi3Functions.c"}
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
-GENERATED_SOURCES = ("model_config.h", "model_config.c", "model_casadi.h", "model_casadi.c")
+COMPILED_SOURCES = ("model_config.c", "model_casadi.c", "model.c", "instance.c")
+"""C files compiled into every binary (generated, then hand-written), before the FMI layer's file."""
 
 DEFAULT_GLIDE_ANGLE_DEG = 30.0
 """Glide angle (deg) of the default start state of vehicles that need one besides the net buoyancy."""
@@ -739,7 +740,7 @@ def build_fmu(model: GliderModel, path: Union[str, Path], *, fmi_version: int = 
     lay = layout(model, x0=x0, u0=u0, tunable=tunable, model_identifier=model_identifier)
     token = _token(model, lay, fmi_version, interface, float(step_size))
     funcs = casadi_functions(model)
-    sources = ["model_config.c", "model_casadi.c", "model.c", "instance.c", FMI_SOURCES[fmi_version]]
+    sources = [*COMPILED_SOURCES, FMI_SOURCES[fmi_version]]
 
     with tempfile.TemporaryDirectory(prefix="htauv_fmu_") as tmp:
         root = Path(tmp)
