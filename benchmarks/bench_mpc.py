@@ -140,7 +140,7 @@ def python_control_first_inputs(qp: PhaseQP, seq, steps: list[int]) -> tuple[np.
     times = np.empty(len(steps))
     for j, k in enumerate(steps):
         phase, ps = seq[k]
-        dx0, d, xs, us, du_prev = ps[:7], ps[7:10], ps[10:16], ps[16:18], ps[18:20]
+        dx0, d, xs, us, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
         w = dm.c + dm.Bd @ d
         # state (dx (7), du_prev (2), 1), input (du (2), s_theta, s_z)
         A = np.zeros((nx + 3, nx + 3))

@@ -1,19 +1,20 @@
 """Steady-state Kalman filter with disturbance augmentation (offset-free output feedback).
 
 The filter runs on the phase's discrete affine model (deviations from its trim)
-augmented with three constant disturbances ``d``::
+augmented with two constant disturbances ``d``::
 
     x[k+1] = A x[k] + B u[k] + c + B_d d[k],    d[k+1] = d[k],    y[k] = C x[k] + v[k]
 
 - ``d[0]``: an unmodelled pitch acceleration (rad/s^2), entering the pitch rate ``q``;
 - ``d[1]``: a buoyancy / trim error expressed as an equivalent piston offset (m), entering
-  the velocities and pitch rate as a piston displacement would;
-- ``d[2]``: a depth-rate offset (m/s, e.g. a vertical current), entering the depth.
+  the velocities and pitch rate as a piston displacement would.
 
-Three disturbances for the three measurements the model does not reproduce exactly
-(depth, pitch, pitch rate; the piston and elevator positions follow their commands
-exactly): at a steady state the innovations then vanish, which makes the tracking of
-the measured pitch offset-free.
+Two disturbances for the two measurements whose steady values the model does not
+reproduce by itself (depth rate and pitch; the pitch rate is zero in any steady
+glide, and the piston and elevator positions follow their commands exactly): at a
+steady state the innovations then vanish, which makes the pitch tracking
+offset-free. A third one (e.g. a depth-rate offset) would make the augmented model
+undetectable.
 
 The gain is the steady-state solution of ``control.dlqe`` on the phase's
 linear model. The time update can use the nonlinear model's one-sample map
@@ -37,8 +38,8 @@ import numpy as np
 
 from plant.errors import SolverError
 
-DISTURBANCES = ("pitch_acceleration", "buoyancy_offset", "depth_rate_offset")
-"""Names of the disturbance states (units rad/s^2, m, m/s)."""
+DISTURBANCES = ("pitch_acceleration", "buoyancy_offset")
+"""Names of the disturbance states (units rad/s^2 and m)."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ class FilterModel:
     Attributes
     ----------
     A, B, c, Bd, C : numpy.ndarray
-        Shapes (n, n), (n, nu), (n,), (n, 3), (ny, n); deviations from ``x_trim``, ``u_trim``.
+        Shapes (n, n), (n, nu), (n,), (n, 2), (ny, n); deviations from ``x_trim``, ``u_trim``.
     x_trim, u_trim : numpy.ndarray
         Operating point, shapes (n,), (nu,).
     M : numpy.ndarray

@@ -112,7 +112,7 @@ LOG_COLUMNS = (
     *((f"{n}_meas", u) for n, u in (("z", "m"), ("theta", "rad"), ("q", "rad/s"), ("d_p", "m"), ("delta", "rad"))),
     *((f"{n}_hat", u) for n, u in (("z", "m"), ("theta", "rad"), ("v1", "m/s"), ("v3", "m/s"), ("q", "rad/s"),
                                    ("d_p", "m"), ("delta", "rad"))),
-    ("d_pitch_hat", "rad/s^2"), ("d_buoyancy_hat", "m"), ("d_depth_rate_hat", "m/s"),
+    ("d_pitch_hat", "rad/s^2"), ("d_buoyancy_hat", "m"),
 )
 """``(name, unit)`` of the controller log, one row per step."""
 
@@ -127,7 +127,7 @@ class DiscreteModel:
     Attributes
     ----------
     A, B, c, Bd : numpy.ndarray
-        Shapes (7, 7), (7, 2), (7,), (7, 3). ``c`` is the depth travelled along the nominal
+        Shapes (7, 7), (7, 2), (7,), (7, 2). ``c`` is the depth travelled along the nominal
         path in one sample; ``Bd`` maps the disturbances of :mod:`controller.estimator`.
     x_trim, u_trim : numpy.ndarray
         Trim state over :data:`MPC_STATES` (7,) and trim input (2,).
@@ -149,11 +149,10 @@ def _state_indices(model: GliderModel) -> list[int]:
 
 
 def _disturbance_columns(A: np.ndarray) -> np.ndarray:
-    """Continuous-time disturbance input matrix over :data:`MPC_STATES`, shape (7, 3)."""
-    iq, idp, iz = MPC_STATES.index("q"), MPC_STATES.index("d_p"), MPC_STATES.index("z")
-    Bd = np.zeros((len(MPC_STATES), 3))
+    """Continuous-time disturbance input matrix over :data:`MPC_STATES`, shape (7, 2)."""
+    iq, idp = MPC_STATES.index("q"), MPC_STATES.index("d_p")
+    Bd = np.zeros((len(MPC_STATES), 2))
     Bd[iq, 0] = 1.0
-    Bd[iz, 2] = 1.0
     # A buoyancy/trim error acts like an unseen piston offset; the piston position itself is measured.
     Bd[:, 1] = A[:, idp]
     Bd[idp, 1] = 0.0
@@ -171,7 +170,7 @@ def discrete_model(model: GliderModel, trim: TrimPoint, dt: float) -> DiscreteMo
     drift[MPC_STATES.index("z")] = model.rhs(trim.x, trim.u)[model.state_index("z")]
     Bd = _disturbance_columns(A)
     Ad, Bmix, _, _, _ = scipy.signal.cont2discrete(
-        (A, np.column_stack([B, drift, Bd]), np.eye(len(idx)), np.zeros((len(idx), 6))), dt, method="zoh")
+        (A, np.column_stack([B, drift, Bd]), np.eye(len(idx)), np.zeros((len(idx), 5))), dt, method="zoh")
     return DiscreteModel(A=Ad, B=Bmix[:, :2], c=Bmix[:, 2], Bd=Bmix[:, 3:], x_trim=trim.x[idx].copy(),
                          u_trim=trim.u.copy(), dt=float(dt))
 
@@ -471,7 +470,7 @@ class PhaseQP:
         return np.concatenate(l0), np.concatenate(u0)
 
     def _small_param_map(self) -> np.ndarray:
-        """``T`` with ``p = T @ ps`` for the LTI parameter ``ps = (dx0 (7), d (3), xs (6), us (2),
+        """``T`` with ``p = T @ ps`` for the LTI parameter ``ps = (dx0 (7), d (2), xs (6), us (2),
         u_prev (2), 1)``: the affine term is ``c + Bd d`` at every stage."""
         N, nx, nu = self.N, self.nx, self.nu
         nc = len(COST_STATES)
@@ -703,7 +702,7 @@ class MpcController:
         C = np.zeros((len(MEASUREMENTS), len(MPC_STATES)))
         C[np.arange(len(MEASUREMENTS)), self._meas_idx] = 1.0
         process = np.array([1e-4, 1e-4, e.std_velocity, e.std_velocity, e.std_pitch_rate, 1e-6, 1e-4,
-                            e.std_pitch_moment, e.std_buoyancy, e.std_depth_rate])
+                            e.std_pitch_moment, e.std_buoyancy])
         meas = np.array([e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta])
         self._phases: dict[Phase, _PhaseData] = {}
         for phase, spec in self.mission.phases.items():
@@ -805,7 +804,7 @@ class MpcController:
             nonlinear = self.settings.estimator.prediction == "nonlinear"
             self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear if nonlinear else None)
         x_hat, d_hat = self._filter.correct(ym)
-        if self.mission.update(float(x_hat[0]), self._depth_rate(x_hat) + float(d_hat[2])):
+        if self.mission.update(float(x_hat[0]), self._depth_rate(x_hat)):
             data = self._phases[self.phase]
             self._filter.set_model(data.kf)
             self._plan = None

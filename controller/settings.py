@@ -113,7 +113,6 @@ class EstimatorSettings:
     std_pitch_rate: float = _num(0.0, low_open=True, unit="rad/s")
     std_pitch_moment: float = _num(0.0, low_open=True, unit="rad/s^2")
     std_buoyancy: float = _num(0.0, low_open=True, unit="m")
-    std_depth_rate: float = _num(0.0, low_open=True, unit="m/s")
 
 
 @dataclass(frozen=True)

@@ -65,7 +65,7 @@ def _random_parameters(qp, rng: np.random.Generator) -> np.ndarray:
     dp = rng.uniform(qp.stroke[0], qp.stroke[1])
     dx0[MPC_STATES.index("d_p")] = dp - dm.x_trim[MPC_STATES.index("d_p")]
     dx0[MPC_STATES.index("delta")] = rng.uniform(-0.2, 0.2)
-    d = rng.normal(0.0, [0.01, 0.002, 0.01])
+    d = rng.normal(0.0, [0.01, 0.002])
     xs, us = qp.target(d)
     u_prev = np.array([rng.uniform(*qp.elevator_bounds), rng.uniform(-qp.piston_speed, qp.piston_speed)])
     return qp.parameters(dx0, d, xs, us, u_prev - dm.u_trim)
@@ -160,7 +160,7 @@ def test_offset_free_under_unmodelled_pitch_moment(model, settings):
     error_deg = math.degrees(float(np.mean(res.pitch_error()[steady])))
     assert abs(error_deg) < OFFSET_TOL_DEG
     # the filter sees the disturbance, and the target moves the elevator against it
-    d_hat = np.array([np.mean(res.log[n][steady]) for n in ("d_pitch_hat", "d_buoyancy_hat", "d_depth_rate_hat")])
+    d_hat = np.array([np.mean(res.log[n][steady]) for n in ("d_pitch_hat", "d_buoyancy_hat")])
     assert d_hat[0] < -1e-2
     _, us = ctrl.phase_qp(Phase.DIVE).target(d_hat)
     assert us[0] < -math.radians(3)
