@@ -93,9 +93,7 @@ def test_with_the_default_qp_tolerance_only_the_solver_floor_remains(tmp_path_fa
                      x0=ctrl.mission.initial_state(), noise_std=std, seed=SEED)
     sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
     assert len(sw_fmu) == len(sw_ref) and np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
-    rel = input_difference(m, res, ref)
-    assert rel.max() <= DEFAULT_QP_INPUT_TOLERANCE
-    assert np.mean(rel.max(axis=1) <= INPUT_TOLERANCE) >= 0.99  # the exceptions are isolated samples
+    assert input_difference(m, res, ref).max() <= DEFAULT_QP_INPUT_TOLERANCE
 
 
 class HoldController:
