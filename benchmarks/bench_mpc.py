@@ -17,7 +17,10 @@ Accuracy: a first input is "within 1e-3" when each of its components is within
 reference. Times are wall times of the per-step update and solve. BLAS is
 pinned to one thread. Finally a 3600 s mission at Ts = 0.5 s is timed.
 
-Run: ``python benchmarks/bench_mpc.py`` (``--quick`` for fewer steps).
+The "ratio" column is the median time relative to this MPC at N = 40 (first table) or to this
+MPC on the unblocked N = 20 problem (second table).
+
+Run: ``python benchmarks/bench_mpc.py`` (``--quick``: fewer steps, no LTV run, no long mission).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import argparse  # noqa: E402
 import importlib.util  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -62,16 +66,18 @@ def record(model: GliderModel, settings: Settings) -> list[tuple[Phase, np.ndarr
     return ctrl.qp_parameters()
 
 
-def clarabel_first_inputs(qps: dict[Phase, PhaseQP], seq) -> np.ndarray:
-    import clarabel
-    import scipy.sparse as sp
-
+def clarabel_first_inputs(qps: dict[Phase, PhaseQP], seq) -> tuple[np.ndarray, np.ndarray]:
+    """Reference first inputs and Clarabel's solve times (s) over the sequence."""
     out = np.empty((len(seq), 2))
+    times = np.empty(len(seq))
     for k, (phase, ps) in enumerate(seq):
         qp = qps[phase]
         P, q, A, lo, hi = qp.qp_data(ps)
-        out[k] = qp.plan_from_decision(solve_clarabel(P, q, A, lo, hi))[0]
-    return out
+        start = time.perf_counter()
+        v = solve_clarabel(P, q, A, lo, hi)
+        times[k] = time.perf_counter() - start
+        out[k] = qp.plan_from_decision(v)[0]
+    return out, times
 
 
 def solve_clarabel(P, q, A, lo, hi, tol: float = REFERENCE_TOL) -> np.ndarray:
@@ -123,7 +129,7 @@ def within(first: np.ndarray, ref: np.ndarray, model: GliderModel) -> np.ndarray
     return np.all(np.abs(first - ref) <= ACCURACY * (hi - lo), axis=1)
 
 
-def python_control_first_inputs(qp: PhaseQP, seq, steps: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     """The QP of ``qp`` (no blocking, soft rows every stage) through ``control.optimal.solve_ocp``.
 
     The move penalty is expressed by augmenting the state with the previous input; the slacks are
@@ -136,10 +142,9 @@ def python_control_first_inputs(qp: PhaseQP, seq, steps: list[int]) -> tuple[np.
     dm, N = qp.dm, qp.N
     nx, nu = dm.A.shape[0], 2
     env = qp.settings.envelope
-    first = np.empty((len(steps), 2))
-    times = np.empty(len(steps))
-    for j, k in enumerate(steps):
-        phase, ps = seq[k]
+    first = np.empty((len(seq), 2))
+    times = np.empty(len(seq))
+    for j, (phase, ps) in enumerate(seq):
         dx0, d, xs, us, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
         w = dm.c + dm.Bd @ d
         # state (dx (7), du_prev (2), 1), input (du (2), s_theta, s_z)
@@ -195,7 +200,7 @@ def python_control_first_inputs(qp: PhaseQP, seq, steps: list[int]) -> tuple[np.
         start = time.perf_counter()
         res = opt.solve_ocp(sys, np.arange(N + 1) * dm.dt, x0, stage, constraints, terminal_cost=terminal,
                             initial_guess=np.zeros((4, N + 1)), minimize_method="SLSQP",
-                            minimize_options={"maxiter": 500, "ftol": 1e-10})
+                            minimize_options={"maxiter": 500, "ftol": 1e-10}, print_summary=False)
         times[j] = time.perf_counter() - start
         first[j] = np.asarray(res.inputs)[:nu, 0] + dm.u_trim
     return first, times
@@ -207,71 +212,71 @@ def stats(times: np.ndarray) -> tuple[float, float, float]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer python-control steps, no long mission")
+    parser.add_argument("--quick", action="store_true", help="fewer python-control steps, no LTV run, no long mission")
     args = parser.parse_args()
+    warnings.filterwarnings("ignore", module="control.optimal")
     model = GliderModel(load_params("htauv"))
     base = load_settings(mission={"cycles": 1})
     print("recording one closed-loop mission (1 cycle, pitch-moment burst 60-90 s) ...", flush=True)
     seq = record(model, base)
-    print(f"replaying {len(seq)} QPs to every solver\n")
-    rows = []
-    ref40_median = None
-    for N in (20, 40, 80):
-        s = replace_settings(base, mpc={"horizon": N, "blocks": min(base.mpc.blocks, N) if N != 40 else base.mpc.blocks})
-        if N != 40:
-            s = replace_settings(s, mpc={"blocks": max(1, round(base.mpc.blocks * N / 40))})
-        qps = build_qps(model, s)
-        t0 = time.perf_counter()
-        ref = clarabel_first_inputs(build_qps(model, s), seq)
-        t_ref = (time.perf_counter() - t0) / len(seq)
-        first, times, status, _ = replay_osqp(qps, seq)
-        ok = within(first, ref, model)
-        med, p95, mx = stats(times)
-        if N == 40:
-            ref40_median = med
-        rows.append((f"this MPC (OSQP) N={N}", med, p95, mx, ok.mean(), int(np.sum(status != 1))))
-        rows.append((f"Clarabel 1e-10 N={N} (reference)", t_ref, math.nan, math.nan, 1.0, 0))
+    print(f"replaying the same {len(seq)} QP parameter vectors to every solver "
+          f"(first input 'within 1e-3' of its range of Clarabel at {REFERENCE_TOL:g})\n")
 
-    print(_table(rows, ref40_median))
-    # python-control
-    steps = list(range(0, len(seq), max(1, len(seq) // (8 if args.quick else 25))))
+    rows = []
+    for N in (20, 40, 80):
+        blocks = max(1, round(base.mpc.blocks * N / 40))
+        s = replace_settings(base, mpc={"horizon": N, "blocks": blocks})
+        ref, t_ref = clarabel_first_inputs(build_qps(model, s), seq)
+        first, times, status, iters = replay_osqp(build_qps(model, s), seq)
+        rows.append((f"this MPC (OSQP) N={N}, {blocks} blocks", *stats(times), within(first, ref, model).mean(),
+                     int(np.sum(status != 1))))
+        rows.append((f"Clarabel tol {REFERENCE_TOL:g} N={N} (reference)", *stats(t_ref), 1.0, 0))
+    print(_table(rows, rows[2][1]))
+
+    # python-control: the problem without move blocking, soft rows on every stage (what it can express)
+    steps = list(range(0, len(seq), max(1, len(seq) // (8 if args.quick else 30))))
+    steps = [k for k in steps if seq[k][0] == Phase.DIVE]
+    sub = [seq[k] for k in steps]
     s20 = replace_settings(base, mpc={"horizon": 20, "blocks": 20, "soft_stride": 1})
-    qps20 = build_qps(model, s20)
-    ref20 = clarabel_first_inputs(qps20, [seq[k] for k in steps])
-    first_osqp, times_osqp, _, _ = replay_osqp(build_qps(model, s20), seq)
-    extra = [("this MPC (OSQP) N=20, no blocking, every-stage soft rows",
-              *stats(times_osqp[steps]), within(first_osqp[steps], ref20, model).mean(), 0)]
-    try:
-        first_pc, times_pc = python_control_first_inputs(qps20[Phase.DIVE], [seq[k] if seq[k][0] == Phase.DIVE
-                                                                             else seq[k] for k in range(len(seq))],
-                                                         [k for k in steps])
-        sel = [i for i, k in enumerate(steps) if seq[k][0] == Phase.DIVE]
-        ref_pc = ref20[sel]
-        extra.append(("python-control solve_ocp (SLSQP) N=20, dive steps", *stats(times_pc[sel]),
-                      within(first_pc[sel], ref_pc, model).mean(), 0))
-    except ImportError as exc:  # pragma: no cover
-        print(f"python-control optimal-control MPC skipped: {exc}")
-    if importlib.util.find_spec("do_mpc") is None:
-        print("do-mpc skipped: not installed (pip install do-mpc)")
+    ref20, t_ref20 = clarabel_first_inputs(build_qps(model, s20), sub)
+    first20, times20, status20, _ = replay_osqp(build_qps(model, s20), seq)
+    first20, times20 = first20[steps], times20[steps]
+    extra = [(f"this MPC (OSQP) N=20, no blocking, soft every stage ({len(steps)} dive steps)",
+              *stats(times20), within(first20, ref20, model).mean(), int(np.sum(status20[steps] != 1))),
+             ("Clarabel tol 1e-10, same problem (reference)", *stats(t_ref20), 1.0, 0)]
+    first_pc, times_pc = python_control_first_inputs(build_qps(model, s20)[Phase.DIVE], sub)
+    extra.append(("python-control solve_ocp (SLSQP), same problem", *stats(times_pc),
+                  within(first_pc, ref20, model).mean(), 0))
     print()
     print(_table(extra, extra[0][1]))
+    if importlib.util.find_spec("do_mpc") is None:
+        print("do-mpc with IPOPT: skipped, do-mpc is not installed (pip install do-mpc)")
+
     if not args.quick:
+        print("\nLTI against LTV on the recorded mission's conditions (closed loop, 1 cycle, same burst and noise):")
+        print(f"{'mode':6s} {'pitch RMS deg':>14s} {'dive':>7s} {'climb':>7s} {'depth max m':>12s} "
+              f"{'median ms':>10s} {'p95 ms':>8s} {'max ms':>8s} {'wall s':>7s}")
+        for mode in ("lti", "ltv"):
+            ctrl = MpcController(model, replace_settings(base, mpc={"mode": mode}))
+            r = run_mission(ctrl, disturbance=burst_disturbance(model, 60.0, 90.0, 8.0), seed=1)
+            sm = r.summary()
+            print(f"{mode:6s} {sm['pitch_rms_deg']:14.3f} {sm['pitch_rms_dive_deg']:7.3f} "
+                  f"{sm['pitch_rms_climb_deg']:7.3f} {sm['depth_max']:12.2f} {sm['solve_time_median_ms']:10.3f} "
+                  f"{sm['solve_time_p95_ms']:8.3f} {sm['solve_time_max_ms']:8.3f} {r.wall_time:7.2f}")
         s = load_settings(mission={"cycles": 100, "max_duration": 3600.0})
         ctrl = MpcController(model, s)
-        t0 = time.perf_counter()
         r = run_mission(ctrl, t_end=3600.0)
-        wall = time.perf_counter() - t0
-        print(f"\n3600 s mission at Ts = {s.mpc.sample_time} s ({r.t.size} steps, N = {s.mpc.horizon}): "
-              f"{wall:.2f} s wall time, solver failures {ctrl.failures}")
+        print(f"\n3600 s mission at Ts = {s.mpc.sample_time} s ({r.t.size} steps, N = {s.mpc.horizon}, "
+              f"nonlinear plant by CVODES): {r.wall_time:.2f} s wall time, solver failures {ctrl.failures}")
     return 0
 
 
 def _table(rows, base_median) -> str:
-    head = f"{'solver':58s} {'median ms':>10s} {'p95 ms':>9s} {'max ms':>9s} {'ratio':>7s} {'within 1e-3':>12s} {'fails':>6s}"
+    head = f"{'solver':64s} {'median ms':>10s} {'p95 ms':>9s} {'max ms':>9s} {'ratio':>7s} {'within 1e-3':>12s} {'fails':>6s}"
     lines = [head, "-" * len(head)]
     for name, med, p95, mx, acc, fails in rows:
-        ratio = med / base_median if base_median else math.nan
-        lines.append(f"{name:58s} {med * 1e3:10.3f} {p95 * 1e3:9.3f} {mx * 1e3:9.3f} {ratio:7.2f} "
+        ratio = med / base_median  # median relative to the reference row of the table (OSQP N = 40, or N = 20)
+        lines.append(f"{name:64s} {med * 1e3:10.3f} {p95 * 1e3:9.3f} {mx * 1e3:9.3f} {ratio:7.2f} "
                      f"{100 * acc:11.1f}% {fails:6d}")
     return "\n".join(lines)
 

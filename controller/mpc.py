@@ -15,7 +15,8 @@ controller (:class:`MpcController`)
    and piston set point against the estimated disturbance;
 4. updates only the QP's vectors (linear term, bounds), warm-starts OSQP,
    solves, and checks ``info.status``; in LTV mode it also updates the matrix
-   values of a relinearisation along the previous plan;
+   values of a relinearisation along the previous plan (CasADi Jacobians of the
+   sample map; slower: ~5 ms per step against ~0.1-0.2 ms);
 5. projects the QP's first input onto the hard limits (phase sign bounds of the
    elevator, rate limit, piston speed and stroke), or, when the solver failed,
    applies the shifted previous plan or the clipped unconstrained law
@@ -38,7 +39,9 @@ exact penalty ``rho``). The states are eliminated (condensed form). Hard
 constraints: elevator command in the phase's sign bounds and rate limit, piston
 speed limit, piston stroke at every block end.
 
-Decision-vector order (OSQP ``x``)::
+Decision-vector order (OSQP ``x``); the inputs are deviations from the trim in units of
+their half range (elevator: half its phase's bound span, piston: its speed limit), so
+both are O(1) (the replay benchmark: 100 % of first inputs within 1e-3 instead of 98 %)::
 
     [ u_b0 (delta_cmd, piston_speed_cmd), u_b1, ..., u_b(nb-1),     # one input pair per move block
       s_theta_0, ..., s_theta_(ns-1),                                 # pitch-envelope slacks, soft stages
@@ -60,7 +63,15 @@ Any master (e.g. ``fmu.cosim``) drives the controller with::
     ctrl.log()                          # dict of per-step arrays (see LOG_COLUMNS)
 
 ``u`` is ``(delta_cmd [rad], piston_speed_cmd [m/s])``, to be held over one
-sample time ``ctrl.sample_time``.
+sample time ``ctrl.sample_time``; ``y`` is an array ``(z [m], theta [rad], q [rad/s],
+d_p [m], delta [rad])`` (:data:`MEASUREMENTS`), the plant's full output vector, or a
+mapping by name. The first call initialises the estimate from the measurement. The
+baselines of :mod:`controller.baselines` offer the same interface.
+
+Phase change and the elevator rate: the command-rate limit counts from the previous
+command projected onto the new phase's sign bound, so at a phase change the command
+steps to zero at once (never to the wrong sign); the servo's own rate limit then
+carries the actual elevator through zero.
 """
 
 from __future__ import annotations
