@@ -3,8 +3,12 @@
 The FMU runs through FMPy's low-level API (FMU2Slave / FMU3Slave): once with the inputs held (doStep
 only), once setting both inputs and reading all outputs every step as a master does. Beside it, the
 CasADi simulation of the same run: the same fixed-step RK4 map called step by step from Python, the
-same map unrolled in one call (``mapaccum``), and CVODES over the whole grid. Each time is the best of
-``--repeat`` runs. Target: the FMU run under 50 ms.
+same map unrolled in one call (``mapaccum``), and CVODES over the whole grid. Each time is the median of
+``--repeat`` runs, all measured side by side in one run; ratios are to the FMI 2.0 doStep-only run.
+The loops call FMPy's ctypes bindings of the FMI functions (``fmi2DoStep``, ``fmi2SetReal``,
+``fmi2GetReal`` and their FMI 3.0 counterparts) with ctypes arrays allocated once, as a master with a
+fixed variable set would; FMPy's convenience wrappers (``doStep``, ``setReal``, ``getReal``) build
+those arguments on every call, which costs about as much as the step itself. Target: the FMU run under 50 ms.
 
     python benchmarks/bench_fmu.py [--repeat 5]
 """
@@ -12,6 +16,7 @@ same map unrolled in one call (``mapaccum``), and CVODES over the whole grid. Ea
 from __future__ import annotations
 
 import argparse
+import ctypes
 import tempfile
 import time
 from pathlib import Path
@@ -30,13 +35,13 @@ STEP = 0.5
 TARGET = 0.050
 
 
-def best_of(repeat: int, run) -> float:
+def median_of(repeat: int, run) -> float:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         run()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return float(np.median(times))
 
 
 def fmu_runner(path: Path, model: GliderModel, with_io: bool):
@@ -48,10 +53,33 @@ def fmu_runner(path: Path, model: GliderModel, with_io: bool):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     u_vr = [vr[n] for n in model.input_names]
     y_vr = [vr[n] for n in model.output_names]
-    set_real = fmu.setReal if md.fmiVersion == "2.0" else fmu.setFloat64
-    get_real = fmu.getReal if md.fmiVersion == "2.0" else fmu.getFloat64
     n = int(round(DURATION / STEP))
-    u = [0.1, 0.001]
+    u_refs = (ctypes.c_uint32 * len(u_vr))(*u_vr)
+    y_refs = (ctypes.c_uint32 * len(y_vr))(*y_vr)
+    u_vals = (ctypes.c_double * len(u_vr))(0.1, 0.001)
+    y_vals = (ctypes.c_double * len(y_vr))()
+    if md.fmiVersion == "2.0":
+        def do_step(t: float) -> None:
+            fmu.fmi2DoStep(fmu.component, t, STEP, 1)
+
+        def set_inputs() -> None:
+            fmu.fmi2SetReal(fmu.component, u_refs, len(u_vr), u_vals)
+
+        def get_outputs() -> None:
+            fmu.fmi2GetReal(fmu.component, y_refs, len(y_vr), y_vals)
+    else:
+        flags = [ctypes.c_bool() for _ in range(3)]
+        last_time = ctypes.c_double()
+        refs = [ctypes.byref(f) for f in flags] + [ctypes.byref(last_time)]
+
+        def do_step(t: float) -> None:
+            fmu.fmi3DoStep(fmu.component, t, STEP, True, *refs)
+
+        def set_inputs() -> None:
+            fmu.fmi3SetFloat64(fmu.component, u_refs, len(u_vr), u_vals, len(u_vr))
+
+        def get_outputs() -> None:
+            fmu.fmi3GetFloat64(fmu.component, y_refs, len(y_vr), y_vals, len(y_vr))
 
     def run() -> None:
         fmu.reset()
@@ -64,10 +92,10 @@ def fmu_runner(path: Path, model: GliderModel, with_io: bool):
         t = 0.0
         for _ in range(n):
             if with_io:
-                set_real(u_vr, u)
-            fmu.doStep(t, STEP)
+                set_inputs()
+            do_step(t)
             if with_io:
-                get_real(y_vr)
+                get_outputs()
             t += STEP
 
     return fmu, run
@@ -75,7 +103,7 @@ def fmu_runner(path: Path, model: GliderModel, with_io: bool):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (best is reported)")
+    parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (the median is reported)")
     args = parser.parse_args()
     model = GliderModel(load_params("htauv"))
     x0, _ = default_start(model)
@@ -85,9 +113,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for version in (2, 3):
             path = build_fmu(model, Path(tmp) / f"htauv{version}.fmu", fmi_version=version, interface="cs")
-            for with_io, label in ((False, "doStep only"), (True, "setReal + doStep + getReal")):
+            for with_io, label in ((False, "doStep only"), (True, "set inputs + doStep + get outputs")):
                 fmu, run = fmu_runner(path, model, with_io)
-                rows.append((f"FMU FMI {version}.0 CS, {label}", best_of(args.repeat, run)))
+                rows.append((f"FMU FMI {version}.0 CS, {label}", median_of(args.repeat, run)))
                 fmu.terminate()
                 fmu.freeInstance()
     F = step_function(model, STEP, method="rk4", substeps=int(round(STEP / DEFAULT_STEP_SIZE)))
@@ -98,21 +126,23 @@ def main() -> None:
             x = F(x, u, model.p0)
 
     unrolled = F.mapaccum(n)
-    rows.append(("CasADi RK4 map, Python loop", best_of(args.repeat, casadi_loop)))
+    rows.append(("CasADi RK4 map, Python loop", median_of(args.repeat, casadi_loop)))
     rows.append(("CasADi RK4 map, mapaccum (one call)",
-                 best_of(args.repeat, lambda: unrolled(x0, np.tile(u, (n, 1)).T, model.p0))))
+                 median_of(args.repeat, lambda: unrolled(x0, np.tile(u, (n, 1)).T, model.p0))))
     t_grid = np.arange(0.0, DURATION + STEP / 2, STEP)
     rows.append(("CasADi CVODES (plant.simulate)",
-                 best_of(max(1, args.repeat // 2), lambda: simulate(model, x0, t_grid, u, stop_at_surface=False))))
+                 median_of(max(1, args.repeat // 2), lambda: simulate(model, x0, t_grid, u, stop_at_surface=False))))
 
     print(f"{DURATION:g} s at a {STEP:g} s communication step ({n} steps), fixed internal step "
-          f"{DEFAULT_STEP_SIZE:g} s, best of {args.repeat}")
+          f"{DEFAULT_STEP_SIZE:g} s, median of {args.repeat}")
     width = max(len(r[0]) for r in rows)
+    ref = rows[0][1]
+    print(f"  {'run':<{width}}  {'median':>8}     {'ratio':>6}")
     for label, seconds in rows:
-        print(f"  {label:<{width}}  {seconds * 1e3:8.1f} ms")
-    fmu_time = min(s for label, s in rows if label.endswith("doStep only"))
-    verdict = "met" if fmu_time < TARGET else "NOT met"
-    print(f"target: FMU run under {TARGET * 1e3:g} ms -- {verdict} ({fmu_time * 1e3:.1f} ms)")
+        print(f"  {label:<{width}}  {seconds * 1e3:8.1f} ms  {seconds / ref:6.2f}")
+    for label, seconds in rows[:4]:
+        verdict = "met" if seconds < TARGET else "NOT met"
+        print(f"target: under {TARGET * 1e3:g} ms -- {verdict} for {label} ({seconds * 1e3:.1f} ms)")
 
 
 if __name__ == "__main__":
