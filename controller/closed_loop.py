@@ -27,6 +27,7 @@ from plant.model import GliderModel
 from plant.simulate import step_function
 
 from controller.mission import Phase
+from controller.mpc import LOG_COLUMNS
 
 MEASURED_OUTPUTS = ("z", "theta", "q", "d_p", "delta")
 LIMIT_TOL = 1e-9
@@ -88,7 +89,6 @@ class MissionResult:
         m = self.model
         cols = [("t", "s")] + [(s.name, s.unit) for s in m.states] + [(s.name, s.unit) for s in m.inputs]
         cols += [(s.name, s.unit) for s in m.outputs if s.name not in m.state_names]
-        from controller.mpc import LOG_COLUMNS
         units = dict(LOG_COLUMNS)
         taken = {n for n, _ in cols}
         cols += [(n, units.get(n, "-")) for n in self.log if n not in taken]

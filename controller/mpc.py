@@ -285,6 +285,10 @@ class PhaseQP:
         self.Mb = np.kron(blocking, np.eye(self.nu))  # (N nu, nb nu)
         A_seq = np.repeat(dm.A[None], self.N, axis=0)
         B_seq = np.repeat(dm.B[None], self.N, axis=0)
+        self._scale_tiled = np.tile(self.input_scale, self.nb)
+        Sx, Su, Se = self._prediction(A_seq, B_seq)
+        # LTI state prediction X = Sx dx0 + Su dU + Sw (c + Bd d), for the logs and the LTV trajectory
+        self._lti_pred = (Sx, Su, Se @ np.tile(np.eye(self.nx), (self.N, 1)))
         H, Fq, Arows, Lmap = self._assemble(A_seq, B_seq)
         self._lti_maps(Fq, Lmap)
         self._H_lti = H
@@ -597,7 +601,7 @@ class PhaseQP:
     def plan_from_decision(self, v: np.ndarray) -> np.ndarray:
         """Absolute inputs over the horizon, shape (N, nu), from a decision vector (any solver's)."""
         nbu = self.nb * self.nu
-        dU = self.Mb @ (np.asarray(v)[:nbu] * np.tile(self.input_scale, self.nb))
+        dU = self.Mb @ (np.asarray(v)[:nbu] * self._scale_tiled)
         return dU.reshape(self.N, self.nu) + self.dm.u_trim
 
     def _full_params(self, ps: np.ndarray, e_seq: np.ndarray) -> np.ndarray:
@@ -607,16 +611,14 @@ class PhaseQP:
         return np.concatenate([ps[:nx], E, ps[nx + nd:-1]])
 
     def _predict_states(self, ps: np.ndarray, dU: np.ndarray, ltv: Optional[tuple]) -> np.ndarray:
-        """Predicted absolute states, stages 1..N, by the model recursion (no matrices)."""
+        """Predicted absolute states over :data:`MPC_STATES`, stages 1..N, shape (N, 7)."""
         nx, nu = self.nx, self.nu
         x = ps[:nx].copy()
         d = ps[nx:nx + self.nd]
         out = np.empty((self.N, nx))
         if ltv is None:
-            w = self.dm.c + self.dm.Bd @ d
-            for k in range(self.N):
-                x = self.dm.A @ x + self.dm.B @ dU[k * nu:(k + 1) * nu] + w
-                out[k] = x
+            Sx, Su, Sw = self._lti_pred
+            return (Sx @ x + Su @ dU + Sw @ (self.dm.c + self.dm.Bd @ d)).reshape(self.N, nx) + self.dm.x_trim
         else:
             A_seq, B_seq, p = ltv
             E = p[nx:nx + self.N * nx].reshape(self.N, nx)

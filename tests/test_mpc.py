@@ -247,3 +247,15 @@ def test_unweighted_integrator_has_no_terminal_cost(model, settings):
     s = replace_settings(settings, mpc={"weights": {"d_p": 0.0, "theta": 0.0, "q": 0.0}})
     with pytest.raises(ParameterError, match="no terminal cost"):
         MpcController(model, s)
+
+
+def test_predicted_states_follow_the_model_recursion(model, settings):
+    qp = MpcController(model, settings).phase_qp(Phase.CLIMB)
+    ps = _random_parameters(qp, np.random.default_rng(7))
+    sol = qp.solve(ps)
+    dm = qp.dm
+    x = ps[:7].copy()
+    d = ps[7:9]
+    for k in range(qp.N):
+        x = dm.A @ x + dm.B @ (sol.plan[k] - dm.u_trim) + dm.c + dm.Bd @ d
+        assert np.allclose(sol.states[k], x + dm.x_trim, rtol=0, atol=1e-10)
