@@ -128,7 +128,7 @@ class MissionResult:
             out[f"pitch_rms_{ph.name.lower()}_deg"] = _rms_deg(err[sel]) if sel.any() else math.nan
         cmd = self["delta_cmd"]
         dive, climb = phase == int(Phase.DIVE), phase == int(Phase.CLIMB)
-        out["elevator_sign_violation"] = float(max(np.max(-cmd[dive], initial=0.0), np.max(cmd[climb], initial=0.0), 0.0))
+        out["elevator_sign_violation"] = float(max(0.0, np.max(-cmd[dive], initial=0.0), np.max(cmd[climb], initial=0.0)))
         max_angle = float(m.input_bounds[1][0])
         rate = float(m.params.elevator.max_rate)
         out["elevator_angle_violation"] = float(max(np.max(np.abs(cmd)) - max_angle,
@@ -161,8 +161,9 @@ class MissionResult:
         return out
 
     def glide_figures(self) -> dict[str, float]:
-        """Mean glide angle, speed and depth rate over the steady part of each phase (the last
-        half of every phase segment), as in the source paper's figs 13-15."""
+        """Mean glide angle, speed and depth rate over the steady part of each phase (40 % to 85 %
+        of every phase segment: after the turn's transient, before the next turn begins),
+        as in the source paper's figs 13-15."""
         phase = self.log["phase"].astype(int)
         zeta, V, zdot = self["zeta"], self["V"], self["z_dot"]
         out = {}
@@ -171,7 +172,7 @@ class MissionResult:
             edges = np.flatnonzero(np.diff(np.r_[-1, phase, -1]) != 0)
             for a, b in zip(edges[:-1], edges[1:]):
                 if phase[a] == int(ph):
-                    keep[(a + b) // 2:b] = True
+                    keep[a + int(0.4 * (b - a)):a + int(0.85 * (b - a))] = True
             name = ph.name.lower()
             if keep.any():
                 out[f"glide_angle_{name}_deg"] = float(np.degrees(np.mean(np.abs(zeta[keep]))))

@@ -21,9 +21,8 @@ SIGN_TOL = 1e-6
 """rad: elevator command sign tolerance per phase (issue 4, check 3)."""
 DEPTH_ENVELOPE_TOL = 0.5
 """m: largest accepted depth-envelope violation (check 3)."""
-GLIDE_ANGLE_TOL_DEG = 1.5
-"""deg: steady glide angle of the MPC against the requested 25 deg (the end of each phase,
-where the depth envelope starts the turn, is part of the averaging window)."""
+GLIDE_ANGLE_TOL_DEG = 0.5
+"""deg: steady glide angle of the MPC (40-85 % of each phase) against the requested 25 deg."""
 
 
 @pytest.fixture(scope="module")
