@@ -133,7 +133,8 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
     """The QP of ``qp`` (no blocking, soft rows every stage) through ``control.optimal.solve_ocp``.
 
     The move penalty is expressed by augmenting the state with the previous input; the slacks are
-    extra inputs with the same exact-penalty cost; constraints are linear trajectory constraints.
+    extra inputs with the same exact-penalty cost; constraints are linear trajectory constraints on
+    the next state (python-control applies them at every time point, the QP on stages 1..N).
     """
     import control
     import control.optimal as opt
@@ -185,14 +186,22 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
             lb.append(lo)
             ub.append(hi)
 
+        def next_state(i: int, slack: int = -1, sign: float = 0.0) -> tuple[list, list]:
+            # state i one step ahead, A x + B u (+ w through the constant state), as in the QP's rows
+            xc = [(j, A[i, j]) for j in range(nx + 3) if A[i, j] != 0]
+            uc = [(j, B[i, j]) for j in range(4) if B[i, j] != 0]
+            if slack >= 0:
+                uc.append((slack, sign))
+            return xc, uc
+
         row([], [(0, 1)], lo_u[0], hi_u[0])
         row([], [(1, 1)], lo_u[1], hi_u[1])
         row([(nx, -1)], [(0, 1)], -qp.rate_step, qp.rate_step)
-        row([(idp, 1)], [], qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp])
-        row([(ith, 1)], [(2, -1)], -np.inf, env.pitch_max - dm.x_trim[ith])
-        row([(ith, 1)], [(2, 1)], env.pitch_min - dm.x_trim[ith], np.inf)
-        row([(iz, 1)], [(3, -1)], -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
-        row([(iz, 1)], [(3, 1)], qp.depth_envelope[0] - dm.x_trim[iz], np.inf)
+        row(*next_state(idp), qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp])
+        row(*next_state(ith, 2, -1.0), -np.inf, env.pitch_max - dm.x_trim[ith])
+        row(*next_state(ith, 2, 1.0), env.pitch_min - dm.x_trim[ith], np.inf)
+        row(*next_state(iz, 3, -1.0), -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
+        row(*next_state(iz, 3, 1.0), qp.depth_envelope[0] - dm.x_trim[iz], np.inf)
         row([], [(2, 1)], 0.0, np.inf)
         row([], [(3, 1)], 0.0, np.inf)
         constraints = [LinearConstraint(np.array(rows), np.array(lb), np.array(ub))]
@@ -203,6 +212,91 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
                             minimize_options={"maxiter": 500, "ftol": 1e-10}, print_summary=False)
         times[j] = time.perf_counter() - start
         first[j] = np.asarray(res.inputs)[:nu, 0] + dm.u_trim
+    return first, times
+
+
+def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
+    """The QP of ``qp`` (no blocking, soft rows every stage) as a do-mpc problem solved by IPOPT.
+
+    Model: discrete, state ``(dx (7), du_prev (2))``, input ``(du (2), s_theta, s_z)``; the affine
+    term and the target are time-varying parameters set each step. The move penalty and the
+    terminal cost use the previous input carried in the state, the slacks are inputs with the
+    same exact-penalty cost, and the soft rows act on the next state, as in the QP.
+    """
+    import casadi as ca
+    import do_mpc
+
+    dm, N = qp.dm, qp.N
+    env = qp.settings.envelope
+    model = do_mpc.model.Model("discrete")
+    x = model.set_variable("_x", "x", (7, 1))
+    up = model.set_variable("_x", "up", (2, 1))
+    u = model.set_variable("_u", "u", (4, 1))
+    w = model.set_variable("_tvp", "w", (7, 1))
+    xs = model.set_variable("_tvp", "xs", (6, 1))
+    us = model.set_variable("_tvp", "us", (2, 1))
+    x_next = ca.DM(dm.A) @ x + ca.DM(dm.B) @ u[:2] + w
+    model.set_rhs("x", x_next)
+    model.set_rhs("up", u[:2])
+    model.setup()
+    # after setup the model holds its own symbols: rebuild the expressions from them
+    x, up, u = model.x["x"], model.x["up"], model.u["u"]
+    w, xs, us = model.tvp["w"], model.tvp["xs"], model.tvp["us"]
+    x_next = ca.DM(dm.A) @ x + ca.DM(dm.B) @ u[:2] + w
+    Q, R, S, P = (ca.DM(m) for m in (qp.Q, qp.R, qp.S, qp.P_aug))
+    e = x - ca.vertcat(0.0, xs)
+    v = u[:2] - us
+    mv = u[:2] - up
+    lterm = (e.T @ Q @ e + v.T @ R @ v + mv.T @ S @ mv + env.pitch_penalty * u[2] + env.depth_penalty * u[3]
+             + env.slack_weight * (u[2] ** 2 + u[3] ** 2) / 2)
+    xi = ca.vertcat(x[1:] - xs, up - us)
+    mpc = do_mpc.controller.MPC(model)
+    mpc.settings.n_horizon = N
+    mpc.settings.t_step = dm.dt
+    mpc.settings.store_full_solution = False
+    mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "ipopt.tol": 1e-10, "print_time": 0,
+                                "ipopt.sb": "yes"}
+    mpc.set_objective(lterm=lterm, mterm=xi.T @ P @ xi)
+    lo_u = np.array([qp.elevator_bounds[0], -qp.piston_speed]) - dm.u_trim
+    hi_u = np.array([qp.elevator_bounds[1], qp.piston_speed]) - dm.u_trim
+    mpc.bounds["lower", "_u", "u"] = np.r_[lo_u, 0.0, 0.0]
+    mpc.bounds["upper", "_u", "u"] = np.r_[hi_u, np.inf, np.inf]
+    idp, ith, iz = 5, 1, 0
+    lo_x, hi_x = np.full(7, -np.inf), np.full(7, np.inf)
+    lo_x[idp], hi_x[idp] = qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp]
+    mpc.bounds["lower", "_x", "x"] = lo_x
+    mpc.bounds["upper", "_x", "x"] = hi_x
+    mpc.set_nl_cons("rate_hi", u[0] - up[0], ub=qp.rate_step)
+    mpc.set_nl_cons("rate_lo", up[0] - u[0], ub=qp.rate_step)
+    mpc.set_nl_cons("pitch_hi", x_next[ith] - u[2], ub=env.pitch_max - dm.x_trim[ith])
+    mpc.set_nl_cons("pitch_lo", -x_next[ith] - u[2], ub=-(env.pitch_min - dm.x_trim[ith]))
+    mpc.set_nl_cons("depth_hi", x_next[iz] - u[3], ub=qp.depth_envelope[1] - dm.x_trim[iz])
+    mpc.set_nl_cons("depth_lo", -x_next[iz] - u[3], ub=-(qp.depth_envelope[0] - dm.x_trim[iz]))
+    template = mpc.get_tvp_template()
+    current = {"w": np.zeros(7), "xs": np.zeros(6), "us": np.zeros(2)}
+
+    def tvp_fun(t_now):
+        for k in range(N + 1):
+            template["_tvp", k, "w"] = current["w"]
+            template["_tvp", k, "xs"] = current["xs"]
+            template["_tvp", k, "us"] = current["us"]
+        return template
+
+    mpc.set_tvp_fun(tvp_fun)
+    mpc.setup()
+    first = np.empty((len(seq), 2))
+    times = np.empty(len(seq))
+    for j, (phase, ps) in enumerate(seq):
+        dx0, d, xs_v, us_v, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
+        current.update(w=dm.c + dm.Bd @ d, xs=xs_v, us=us_v)
+        x0 = np.r_[dx0, du_prev]
+        mpc.x0 = x0
+        if j == 0:
+            mpc.set_initial_guess()
+        start = time.perf_counter()
+        u0 = np.asarray(mpc.make_step(x0)).ravel()
+        times[j] = time.perf_counter() - start
+        first[j] = u0[:2] + dm.u_trim
     return first, times
 
 
@@ -247,10 +341,17 @@ def main() -> int:
     first_pc, times_pc = python_control_first_inputs(build_qps(model, s20)[Phase.DIVE], sub)
     extra.append(("python-control solve_ocp (SLSQP), same problem", *stats(times_pc),
                   within(first_pc, ref20, model).mean(), 0))
+    if importlib.util.find_spec("do_mpc") is None:
+        skipped = "do-mpc with IPOPT: skipped, do-mpc is not installed (pip install do-mpc)"
+    else:
+        skipped = ""
+        first_dm, times_dm = do_mpc_first_inputs(build_qps(model, s20)[Phase.DIVE], sub)
+        extra.append(("do-mpc with IPOPT (tol 1e-10), same problem", *stats(times_dm),
+                      within(first_dm, ref20, model).mean(), 0))
     print()
     print(_table(extra, extra[0][1]))
-    if importlib.util.find_spec("do_mpc") is None:
-        print("do-mpc with IPOPT: skipped, do-mpc is not installed (pip install do-mpc)")
+    if skipped:
+        print(skipped)
 
     if not args.quick:
         print("\nLTI against LTV on the recorded mission's conditions (closed loop, 1 cycle, same burst and noise):")
