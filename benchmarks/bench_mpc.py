@@ -10,7 +10,12 @@ identically to every solver:
 - python-control's optimal-control MPC (``control.optimal.solve_ocp``) on the
   same problem without move blocking and with soft rows on every stage (its
   reference is Clarabel on that problem); on a subset of steps, being slow;
-- do-mpc with IPOPT (skipped with a message when do-mpc is not installed).
+- do-mpc with IPOPT on that same problem (skipped with a message when do-mpc is not
+  installed; it is a benchmark-only dependency: ``pip install do-mpc``).
+
+python-control's SLSQP often stops early ("positive directional derivative for
+linesearch"), which its accuracy column shows; do-mpc/IPOPT matches Clarabel to ~1e-8,
+which also checks that the three formulations are the same problem.
 
 Accuracy: a first input is "within 1e-3" when each of its components is within
 1e-3 of that input's range (elevator 2 x 25 deg, piston 2 x 2 mm/s) of the
@@ -32,7 +37,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import importlib.util  # noqa: E402
-import math  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
 
@@ -308,7 +312,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer python-control steps, no LTV run, no long mission")
     args = parser.parse_args()
+    # third-party chatter: SLSQP's early stops (visible in the accuracy column), do-mpc's optional
+    # features, casadi's numpy-mode notice
     warnings.filterwarnings("ignore", module="control.optimal")
+    warnings.filterwarnings("ignore", module=r"do_mpc(\..*)?")
+    warnings.filterwarnings("ignore", category=FutureWarning, module="casadi")
     model = GliderModel(load_params("htauv"))
     base = load_settings(mission={"cycles": 1})
     print("recording one closed-loop mission (1 cycle, pitch-moment burst 60-90 s) ...", flush=True)

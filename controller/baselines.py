@@ -28,7 +28,6 @@ from typing import Mapping, Optional, Sequence, Union
 
 import control
 import numpy as np
-import scipy.optimize
 
 from plant.errors import SolverError
 from plant.model import GliderModel
