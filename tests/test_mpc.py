@@ -16,7 +16,7 @@ from plant import GliderModel, load_params
 from plant.errors import ParameterError, TrimError
 from controller.closed_loop import run_mission
 from controller.mission import Phase, SawtoothMission
-from controller.mpc import (FALLBACK_LQR, FALLBACK_NONE, MEASUREMENTS, MPC_STATES, MpcController,
+from controller.mpc import (FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MEASUREMENTS, MPC_STATES, MpcController,
                             block_lengths)
 from controller.settings import load_settings, replace_settings
 
@@ -140,7 +140,7 @@ def test_solver_failure_falls_back_and_is_counted(model, settings):
     assert n == 120
     assert ctrl.failures == n
     assert np.all(res.log["status"] != 1)
-    assert np.all(res.log["fallback"] >= FALLBACK_LQR - 1) and np.any(res.log["fallback"] == FALLBACK_LQR)
+    assert np.all(res.log["fallback"] == FALLBACK_LQR)  # no plan was ever solved
     summary = res.summary()
     assert summary["solver_failures"] == n
     assert summary["elevator_sign_violation"] == 0.0
@@ -259,3 +259,20 @@ def test_predicted_states_follow_the_model_recursion(model, settings):
     for k in range(qp.N):
         x = dm.A @ x + dm.B @ (sol.plan[k] - dm.u_trim) + dm.c + dm.Bd @ d
         assert np.allclose(sol.states[k], x + dm.x_trim, rtol=0, atol=1e-10)
+
+
+def test_failure_after_a_solved_step_applies_the_shifted_plan(model, settings):
+    """Check 5, the plan branch: after a solved step, failures apply the previous plan shifted by
+    one step per failure (projected onto the hard limits)."""
+    ctrl = MpcController(model, settings)
+    y = _trim_measurement(ctrl, theta=ctrl.mission.spec.trim["theta"] + 0.05)
+    ctrl.step(0.0, y)
+    plan = ctrl.phase_qp(Phase.DIVE).last.plan.copy()
+    for phase in Phase:
+        ctrl.phase_qp(phase).solver.update_settings(max_iter=1)
+    u1 = ctrl.step(0.5, y)
+    u2 = ctrl.step(1.0, y)
+    log = ctrl.log()
+    assert list(log["fallback"]) == [FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_PLAN]
+    assert ctrl.failures == 2
+    assert np.allclose(u1, plan[1], atol=1e-12) and np.allclose(u2, plan[2], atol=1e-12)
