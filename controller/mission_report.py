@@ -88,9 +88,10 @@ def plot_missions(results: Sequence[MissionResult], path: Optional[Union[str, Pa
     ax = axes[2]
     ax.fill_between(first.t, first.log["elevator_low"] * deg, first.log["elevator_high"] * deg,
                     color="g", alpha=0.12, lw=0, label=f"{first.name} phase bounds")
-    for r in results:
-        line, = ax.plot(r.t, r["delta_cmd"] * deg, lw=0.8, label=f"{r.name} command")
-        ax.plot(r.t, r["delta"] * deg, color=line.get_color(), lw=1.5, alpha=0.5)
+    for i, r in enumerate(results):
+        z = 3 if i == 0 else 2  # the first run (the MPC) on top
+        line, = ax.plot(r.t, r["delta_cmd"] * deg, lw=0.8, label=f"{r.name} command", zorder=z)
+        ax.plot(r.t, r["delta"] * deg, color=line.get_color(), lw=1.5, alpha=0.5, zorder=z)
     ax.set_ylabel("elevator [deg]")
     ax.legend(loc="best", fontsize=8)
     ax = axes[3]
