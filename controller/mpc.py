@@ -549,6 +549,22 @@ class PhaseQP:
         bias = self._L_s @ ps
         return self._Pfull.copy(), q, self._Arows.copy(), self._l0 + bias, self._u0 + bias
 
+    def _solve_vectors(self, q: np.ndarray, l: np.ndarray, u: np.ndarray) -> tuple[int, int, np.ndarray]:
+        """Update ``q, l, u``, solve warm-started, and return ``(status, iterations, x)``.
+
+        OSQP 1.x's extension object (``OSQP._solver``) skips the 20-60 us of result packing that the
+        public ``solve()`` adds per call; where an OSQP release lacks it, the public API is used.
+        """
+        core = getattr(self.solver, "_solver", None)
+        if core is not None and hasattr(core, "update_data_vec") and hasattr(core, "solution"):
+            core.update_data_vec(q=q, l=l, u=u)
+            core.solve()
+            info = core.info
+            return int(info.status_val), int(info.iter), np.array(core.solution.x, dtype=float)
+        self.solver.update(q=q, l=l, u=u)
+        result = self.solver.solve(raise_error=False)  # the status is checked by the caller
+        return int(result.info.status_val), int(result.info.iter), np.array(result.x, dtype=float)
+
     def solve(self, ps: np.ndarray, ltv: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None) -> QpSolution:
         """Update the vectors (and in LTV mode the matrices), warm-start and solve.
 
@@ -561,7 +577,6 @@ class PhaseQP:
             the trim (``e_seq`` excludes the disturbance, which ``ps`` carries).
         """
         start = time.perf_counter()
-        core = self.solver._solver  # the extension object: skips the 20-60 us of solve()'s result packing
         if ltv is None:
             q = np.concatenate([self._Fq_s @ ps, self._q_slack])
             bias = self._L_s @ ps
@@ -577,12 +592,8 @@ class PhaseQP:
             self.solver.update(Px=self._Pfull[self._P_pattern[0], self._P_pattern[1]],
                                Ax=Arows[self._A_pattern[0], self._A_pattern[1]])
             Sx_pred = (A_seq, B_seq, p)
-        core.update_data_vec(q=q, l=np.maximum(self._l0 + bias, -_OSQP_INF),
-                             u=np.minimum(self._u0 + bias, _OSQP_INF))
-        core.solve()
-        info = core.info
-        status, iterations = int(info.status_val), int(info.iter)
-        v = np.array(core.solution.x, dtype=float)
+        status, iterations, v = self._solve_vectors(q, np.maximum(self._l0 + bias, -_OSQP_INF),
+                                                     np.minimum(self._u0 + bias, _OSQP_INF))
         elapsed = time.perf_counter() - start
         nbu = self.nb * self.nu
         if v.size != nbu + 2 * self.ns or not np.all(np.isfinite(v)):

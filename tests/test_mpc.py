@@ -276,3 +276,29 @@ def test_failure_after_a_solved_step_applies_the_shifted_plan(model, settings):
     assert list(log["fallback"]) == [FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_PLAN]
     assert ctrl.failures == 2
     assert np.allclose(u1, plan[1], atol=1e-12) and np.allclose(u2, plan[2], atol=1e-12)
+
+
+def test_public_osqp_api_gives_the_same_solution(model, settings):
+    """Where an OSQP release has no extension object, solve() goes through the public API."""
+    fast = MpcController(model, settings).phase_qp(Phase.DIVE)
+    public = MpcController(model, settings).phase_qp(Phase.DIVE)
+    public.solver = _PublicOnly(public.solver)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        ps = _random_parameters(fast, rng)
+        a, b = fast.solve(ps), public.solve(ps)
+        assert a.status == b.status and a.iterations == b.iterations
+        np.testing.assert_array_equal(a.plan, b.plan)
+
+
+class _PublicOnly:
+    """An OSQP solver seen through its public methods only."""
+
+    def __init__(self, solver) -> None:
+        self._inner = solver
+
+    def update(self, **kwargs) -> None:
+        self._inner.update(**kwargs)
+
+    def solve(self, **kwargs):
+        return self._inner.solve(**kwargs)
