@@ -188,7 +188,7 @@ def _rms_deg(e: np.ndarray) -> float:
 def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
                 disturbance: Optional[Callable[[float], np.ndarray]] = None, noise: bool = True,
                 seed: int = 0, x0: Optional[np.ndarray] = None, t_end: Optional[float] = None,
-                stop_when_done: bool = True,
+                stop_when_done: bool = True, rk4_step: Optional[float] = None,
                 progress: Optional[Callable[[float], None]] = None) -> MissionResult:
     """Run a controller over its mission against the nonlinear plant.
 
@@ -212,6 +212,10 @@ def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
         Stop at this time (s); defaults to the mission's ``max_duration``.
     stop_when_done : bool
         End when the mission's last climb has turned.
+    rk4_step : float, optional
+        Integrate the plant with fixed-step RK4 of this step (s), which must divide the sample time,
+        instead of CVODES: the integrator of a Co-Simulation FMU built with that step, so that a
+        comparison with it isolates the FMU from integration error.
     progress : callable, optional
         Called with the fraction of ``t_end`` done.
 
@@ -228,7 +232,14 @@ def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
     pv = model.p0 if plant_params is None else np.asarray(plant_params, dtype=float).ravel()
     if pv.size != model.np:
         raise ParameterError(f"plant_params must have {model.np} entries. Got {pv.size} instead.")
-    F = step_function(model, Ts)
+    if rk4_step is None:
+        F = step_function(model, Ts)
+    else:
+        substeps = round(Ts / rk4_step) if rk4_step > 0 else 0
+        if substeps < 1 or abs(substeps * rk4_step - Ts) > 1e-9 * Ts:
+            raise ParameterError(f"The 'rk4_step' argument must divide the sample time {Ts!r} s. "
+                                 f"Got {rk4_step!r} instead.")
+        F = step_function(model, Ts, method="rk4", substeps=substeps)
     controller.reset()
     x = mission.initial_state() if x0 is None else np.asarray(x0, dtype=float).copy()
     e = controller.settings.estimator

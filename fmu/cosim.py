@@ -22,6 +22,8 @@ import csv
 import math
 import shutil
 import time
+import xml.etree.ElementTree as ET
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence, Union
@@ -54,6 +56,9 @@ class FMUPlant:
     ----------
     fmi_version : str
         ``"2.0"`` or ``"3.0"``.
+    fixed_step_size : float or None
+        The fixed internal step (s) the FMU declares (FMI 3.0 ``fixedInternalStepSize``; FMI 2.0 the
+        ``htauv`` vendor annotation), None when it declares none.
     input_names, output_names, state_names, parameter_names : tuple of str
         Variables by causality (states: variables with a derivative), in value-reference order.
     units : dict of str
@@ -88,6 +93,7 @@ class FMUPlant:
         self.state_names = tuple(v.derivative.name for v in md.modelVariables if v.derivative is not None)
         self.parameter_names = tuple(v.name for v in md.modelVariables if v.causality == "parameter")
         self.descriptions = {v.name: (v.description or "") for v in md.modelVariables}
+        self.fixed_step_size = _fixed_step_size(path, md)
         self._unzipped = extract(str(path))
         cls = FMU2Slave if self.fmi_version == "2.0" else FMU3Slave
         self._fmu = cls(guid=md.guid, unzipDirectory=self._unzipped,
@@ -182,6 +188,17 @@ class FMUPlant:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _fixed_step_size(path: Path, md) -> Optional[float]:
+    """The fixed internal step of a Co-Simulation FMU, from its model description."""
+    if md.coSimulation.fixedInternalStepSize is not None:
+        return float(md.coSimulation.fixedInternalStepSize)
+    with zipfile.ZipFile(path) as archive:
+        root = ET.fromstring(archive.read("modelDescription.xml"))
+    solver = root.find("VendorAnnotations/Tool[@name='htauv']/CoSimulationSolver")
+    step = None if solver is None else solver.get("fixedInternalStepSize")
+    return None if step is None else float(step)
 
 
 def _fmi2_callbacks(record: Callable[[int, bytes, bytes], None]):

@@ -38,6 +38,9 @@ def register(subparsers) -> None:
     p.add_argument("--qp-tol", type=positive_float, metavar="EPS",
                    help="OSQP eps_abs and eps_rel of the MPC in both runs (default from the settings); the "
                         "runs cannot agree more closely than the QP is solved, e.g. 1e-8 for a tight comparison")
+    p.add_argument("--reference", choices=("rk4", "cvodes"), default="rk4",
+                   help="integrator of the CasADi reference plant: 'rk4' with the FMU's own fixed step "
+                        "(isolates the FMU; the default) or 'cvodes' (variable step, tight tolerance)")
     add_out_flag(p, "out/cosim")
     p.set_defaults(func=run)
 
@@ -58,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
         raise FMUError(f"FMU file '{args.fmu}' does not exist")
     model = load_model(args)
     with FMUPlant(args.fmu, instance_name="check") as probe:
+        fmu_step = probe.fixed_step_size
         missing = [n for n in model.state_names + model.input_names + model.output_names
                    if n not in probe.state_names + probe.input_names + probe.output_names]
     if missing:
@@ -78,8 +82,11 @@ def run(args: argparse.Namespace) -> int:
                             y=np.column_stack([cos[n] for n in model.output_names]), log=cos.log,
                             sample_time=cos.sample_time, depth_envelope=ctrl.mission.depth_envelope,
                             wall_time=cos.wall_time, completed=cos.completed)
+    rk4_step = fmu_step if args.reference == "rk4" else None
+    if args.reference == "rk4" and fmu_step is None:
+        raise FMUError(f"the FMU '{args.fmu}' declares no fixed internal step; use --reference cvodes")
     reference = run_mission(MpcController(model, settings), noise=not args.no_noise, seed=args.seed,
-                            progress=progress_bar("MPC vs CasADi"))
+                            rk4_step=rk4_step, progress=progress_bar("MPC vs CasADi"))
     reference.name = "MPC vs CasADi"
 
     diff = compare(cos, reference, COMPARED)

@@ -2,9 +2,11 @@
 
 On a two-cycle mission with the same measurement noise: the same phase switch times (within one sample)
 and inputs within 1e-4 of their range, for FMI 2.0 and FMI 3.0 Co-Simulation FMUs, with the MPC's QP
-solved to 1e-8. With the MPC's default QP tolerance (1e-5) the solver's early termination alone moves
-single inputs by up to a few 1e-4 of their range: the CasADi closed loop differs from itself by as much
-when only its integrator tolerance is tightened, so that case is checked against the solver's floor.
+solved to 1e-8 and the CasADi plant on CVODES. With the MPC's default QP tolerance (1e-5) the solver's
+early termination amplifies the plants' integration differences (RK4 at the FMU's step against CVODES)
+to a few 1e-4 of the input range -- the CasADi closed loop differs from itself by as much when only its
+integrator tolerance is tightened -- so at the default tolerance the check compares the FMU with the
+CasADi plant on the FMU's own RK4 step, which isolates the FMU from integration error.
 Also: the master drives any object with the controller interface, and its error paths.
 """
 
@@ -94,6 +96,29 @@ def test_with_the_default_qp_tolerance_only_the_solver_floor_remains(tmp_path_fa
     sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
     assert len(sw_fmu) == len(sw_ref) and np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
     assert input_difference(m, res, ref).max() <= DEFAULT_QP_INPUT_TOLERANCE
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_default_qp_tolerance_against_the_same_integrator(tmp_path_factory, htauv_model, fmi_version):
+    m = htauv_model
+    settings = load_settings(mission={"cycles": 2})
+    path = built_fmu(tmp_path_factory, m, fmi_version, "cs")
+    with FMUPlant(path, instance_name="probe") as probe:
+        step = probe.fixed_step_size
+    assert step == pytest.approx(0.05)
+    ref = run_mission(MpcController(m, settings), noise=True, seed=SEED, rk4_step=step)
+    ctrl = MpcController(m, settings)
+    res = cosimulate(path, ctrl, t_end=settings.mission.max_duration, x0=ctrl.mission.initial_state(),
+                     noise_std=noise_std(settings), seed=SEED)
+    sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
+    assert len(sw_fmu) == len(sw_ref) == 3
+    assert np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
+    assert input_difference(m, res, ref).max() <= INPUT_TOLERANCE
+
+
+def test_rk4_reference_step_must_divide_the_sample_time(htauv_model):
+    with pytest.raises(ParameterError, match=r"'rk4_step' argument must divide the sample time 0\.5 s\. Got 0\.3"):
+        run_mission(MpcController(htauv_model, load_settings(mission={"cycles": 1})), rk4_step=0.3)
 
 
 class HoldController:
