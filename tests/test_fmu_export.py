@@ -101,7 +101,7 @@ def test_shipped_sources_rebuild_with_fmpy(tmp_path_factory, tmp_path, htauv_mod
     from fmpy.build import build_platform_binary
     from fmpy.simulation import simulate_fmu
 
-    assert shutil.which("cmake"), "cmake is needed (.ci/fmu_deps.sh installs it)"
+    assert shutil.which("cmake"), "cmake is needed (.ci/system_deps.sh installs it)"
     src = extract(built_fmu(tmp_path_factory, htauv_model, 2, "cs"), unzipdir=tmp_path / "unzipped")
     lib = Path(src) / "binaries" / "linux64" / "htauv.so"
     original = simulate_fmu(src, stop_time=10.0, output_interval=0.5)

@@ -2,7 +2,7 @@
 
 Each run holds a piecewise input over 0.5 s communication steps and is compared with CasADi's fixed-step
 RK4 run of the same method and step (the CS FMU's solver) within 1e-6 of each output's range.
-Both packages (and ecospy's TBB runtime) are installed by ``.ci/fmu_deps.sh``.
+Both packages are test dependencies (pyproject extra "test"); ecospy's TBB runtime comes from ``.ci/system_deps.sh``.
 """
 
 from __future__ import annotations

@@ -228,7 +228,7 @@ int main(int argc, char **argv)
 
 @pytest.fixture(scope="module")
 def driver(tmp_path_factory):
-    assert shutil.which("valgrind"), "valgrind is needed (.ci/fmu_deps.sh installs it)"
+    assert shutil.which("valgrind"), "valgrind is needed (.ci/system_deps.sh installs it)"
     folder = tmp_path_factory.mktemp("driver")
     (folder / "driver.c").write_text(DRIVER)
     exe = folder / "driver"
