@@ -13,7 +13,6 @@ controller's own log; it writes CSV and computes the summary numbers
 
 from __future__ import annotations
 
-import csv
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,7 +23,7 @@ import numpy as np
 
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
-from plant.simulate import step_function
+from plant.simulate import model_columns, signal_history, step_function, write_columns_csv
 
 from controller.mission import Phase
 from controller.mpc import LOG_COLUMNS
@@ -71,24 +70,16 @@ class MissionResult:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A plant state, input or output, or a controller-log column, by name; shape (n,)."""
-        m = self.model
-        if name == "t":
-            return self.t
-        if name in m.output_names:
-            return self.y[:, m.output_index(name)]
-        if name in m.state_names:
-            return self.x[:, m.state_index(name)]
-        if name in m.input_names:
-            return self.u[:, m.input_index(name)]
+        found = signal_history(self.model, self.t, self.x, self.u, self.y, name)
+        if found is not None:
+            return found
         if name in self.log:
             return self.log[name]
         raise KeyError(f"unknown signal '{name}'")
 
     def columns(self) -> list[tuple[str, str]]:
         """``(name, unit)`` of every CSV column."""
-        m = self.model
-        cols = [("t", "s")] + [(s.name, s.unit) for s in m.states] + [(s.name, s.unit) for s in m.inputs]
-        cols += [(s.name, s.unit) for s in m.outputs if s.name not in m.state_names]
+        cols = model_columns(self.model)
         units = dict(LOG_COLUMNS)
         taken = {n for n, _ in cols}
         cols += [(n, units.get(n, "-")) for n in self.log if n not in taken]
@@ -96,15 +87,7 @@ class MissionResult:
 
     def to_csv(self, path: Union[str, Path]) -> Path:
         """Write every state, input, output and controller-log column per step (SI units)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        data = np.column_stack([self[n] for n, _ in cols])
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([f"{n} [{u}]" for n, u in cols])
-            w.writerows([[repr(float(v)) for v in row] for row in data])
-        return path
+        return write_columns_csv(path, self.columns(), self.__getitem__)
 
     # ------------------------------------------------------------ numbers
     def pitch_error(self) -> np.ndarray:

@@ -468,7 +468,7 @@ class PhaseQP:
 
     def _const_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Parameter-independent parts ``l0, u0`` of the bounds (deviations from the trim)."""
-        dm, nb, nu, ns = self.dm, self.nb, self.nu, self.ns
+        dm, nb, ns = self.dm, self.nb, self.ns
         ut = dm.u_trim
         lo_u = np.array([self.elevator_bounds[0], -self.piston_speed]) - ut
         hi_u = np.array([self.elevator_bounds[1], self.piston_speed]) - ut

@@ -18,7 +18,6 @@ The controller is any object with::
 
 from __future__ import annotations
 
-import csv
 import math
 import shutil
 import time
@@ -35,6 +34,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from plant.errors import FMUError, ParameterError
+from plant.simulate import write_columns_csv
 
 MEASURED = ("z", "theta", "q", "d_p", "delta")
 """Default measured outputs, in the order passed to ``controller.step`` (as the CasADi closed loop)."""
@@ -274,15 +274,7 @@ class CosimResult:
 
     def to_csv(self, path: Union[str, Path]) -> Path:
         """Write every column per step with a ``name [unit]`` header (SI units). Returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        data = np.column_stack([self[n] for n, _ in cols])
-        with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow([f"{n} [{u or '-'}]" for n, u in cols])
-            writer.writerows([[repr(float(v)) for v in row] for row in data])
-        return path
+        return write_columns_csv(path, self.columns(), self.__getitem__)
 
 
 # ---------------------------------------------------------------------------------------------- master

@@ -58,37 +58,21 @@ class SimulationResult:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Time history of an output, state or input by name, shape (n,)."""
-        m = self.model
-        if name == "t":
-            return self.t
-        if name in m.output_names:
-            return self.y[:, m.output_index(name)]
-        if name in m.state_names:
-            return self.x[:, m.state_index(name)]
-        if name in m.input_names:
-            return self.u[:, m.input_index(name)]
-        raise KeyError(f"unknown signal '{name}'; expected t or one of: "
-                       f"{', '.join(dict.fromkeys(m.output_names + m.state_names + m.input_names))}")
+        found = signal_history(self.model, self.t, self.x, self.u, self.y, name)
+        if found is None:
+            m = self.model
+            raise KeyError(f"unknown signal '{name}'; expected t or one of: "
+                           f"{', '.join(dict.fromkeys(m.output_names + m.state_names + m.input_names))}")
+        return found
 
     @property
     def columns(self) -> list[tuple[str, str]]:
         """``(name, unit)`` of every CSV column: time, states, inputs, then outputs not already states."""
-        m = self.model
-        cols = [("t", "s")] + [(s.name, s.unit) for s in m.states] + [(s.name, s.unit) for s in m.inputs]
-        cols += [(s.name, s.unit) for s in m.outputs if s.name not in m.state_names]
-        return cols
+        return model_columns(self.model)
 
     def to_csv(self, path: Union[str, Path]) -> Path:
         """Write the run as CSV with a header ``name [unit]``, SI units. Returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns
-        data = np.column_stack([self[name] for name, _ in cols])
-        with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow([f"{n} [{u}]" for n, u in cols])
-            writer.writerows([[repr(float(v)) for v in row] for row in data])
-        return path
+        return write_columns_csv(path, self.columns, self.__getitem__)
 
     def final(self) -> dict[str, float]:
         """The last sample of every state, input and output, by name."""
@@ -105,6 +89,43 @@ class SimulationResult:
         if path is not None:
             fig.savefig(path, dpi=120)
         return fig
+
+
+def signal_history(model: GliderModel, t: np.ndarray, x: np.ndarray, u: np.ndarray, y: np.ndarray,
+                   name: str) -> Optional[np.ndarray]:
+    """The column of ``t``, an output, a state or an input by name (in that order), or None.
+
+    ``x``, ``u``, ``y`` have shapes (n, nx), (n, nu), (n, ny).
+    """
+    if name == "t":
+        return t
+    if name in model.output_names:
+        return y[:, model.output_index(name)]
+    if name in model.state_names:
+        return x[:, model.state_index(name)]
+    if name in model.input_names:
+        return u[:, model.input_index(name)]
+    return None
+
+
+def model_columns(model: GliderModel) -> list[tuple[str, str]]:
+    """``(name, unit)`` of time, the states, the inputs and the outputs that are not states."""
+    cols = [("t", "s")] + [(s.name, s.unit) for s in model.states] + [(s.name, s.unit) for s in model.inputs]
+    cols += [(s.name, s.unit) for s in model.outputs if s.name not in model.state_names]
+    return cols
+
+
+def write_columns_csv(path: Union[str, Path], columns: list[tuple[str, str]],
+                      get: Callable[[str], np.ndarray]) -> Path:
+    """Write columns ``get(name)`` (each shape (n,)) as CSV with a ``name [unit]`` header, full precision."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = np.column_stack([get(name) for name, _ in columns])
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow([f"{n} [{u or '-'}]" for n, u in columns])
+        writer.writerows([[repr(float(v)) for v in row] for row in data])
+    return path
 
 
 def _check_grid(t_grid: np.ndarray) -> np.ndarray:
