@@ -26,7 +26,7 @@ COMMAND_MODULES = (
     "htauv_cli.cmd_fmu",
     "htauv_cli.cmd_cosim",
 )
-"""Sub-command modules; a module not (yet) present is skipped."""
+"""Sub-command modules, in the order ``htauv --help`` lists them."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -43,13 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+        importlib.import_module(name).register(sub)
     return parser
 
 

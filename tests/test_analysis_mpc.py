@@ -7,11 +7,8 @@ import numpy as np
 import pytest
 
 from controller import analysis as an
+from controller import mpc
 from plant.linearize import linearize_trim
-
-mpc = pytest.importorskip("controller.mpc")
-if not hasattr(mpc.MpcController, "unconstrained_gain"):  # pragma: no cover - depends on controller.mpc
-    pytest.skip("controller.mpc has no unconstrained_gain", allow_module_level=True)
 
 
 @pytest.fixture(scope="module")
