@@ -19,8 +19,6 @@ import sys
 
 import numpy as np
 
-from controller.analysis import analyze_glide, stability_map, zero_deflection_glides
-from controller.report import write_report
 from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, out_dir,
                               positive_float, positive_int, progress_bar)
 from plant.errors import ParameterError
@@ -81,6 +79,10 @@ def default_trim(model: GliderModel, glide_angle: float, speed: float | None, cl
 
 
 def run(args: argparse.Namespace) -> int:
+    # python-control and scipy.signal are imported here, not at start-up of every htauv command.
+    from controller.analysis import analyze_glide, stability_map, zero_deflection_glides
+    from controller.report import write_report
+
     model = load_model(args)
     if not 0.0 < args.glide_angle < 90.0:
         raise ParameterError(f"The '--glide-angle' flag must be in (0, 90) deg. Got {args.glide_angle!r} instead.")
