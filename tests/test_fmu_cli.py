@@ -69,3 +69,12 @@ def test_build_fmu_example_runs(tmp_path):
     # both interfaces end at the same depth to the printed precision
     assert lines[0].split("depth")[1] == lines[1].split("depth")[1]
     assert (tmp_path / "htauv.fmu").is_file()
+
+
+def test_cosim_example_runs(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "cosim_mpc.py"), str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    rel = [float(line.rsplit("(", 1)[1].split()[0]) for line in proc.stdout.splitlines() if "of its range" in line]
+    assert len(rel) == 4 and max(rel) <= 1e-4  # the FMU and the CasADi plant on the same RK4 step agree
+    assert (tmp_path / "cosim_fmu.csv").stat().st_size > 0
