@@ -44,33 +44,38 @@ v3 - q r_p1)`` and ``m_1 = m_s + m_b + m_f1``, ``m_3 = m_s + m_b + m_f3``::
 
 Where this differs from the printed vertical-plane equations (42-53)
 --------------------------------------------------------------------
-1. Eq 46: the Coriolis term is ``+m_1 v1 q`` (from ``(P x omega)_3 = P1 q``),
-   not ``-m_1 v1 q``; with the printed sign the added-mass coupling does work
-   and energy is not conserved.
-2. Eqs 45-47 are written with ``m_1, m_3`` that exclude the moving mass and an
-   inertia ``J2`` that excludes it too, with the moving mass entering only
-   through ``P_p`` and the internal force ``u_p``. Here the moving mass enters
-   through ``T`` directly; the internal force is never needed because the
-   moving mass follows its actuator exactly (its reaction is part of ``dP/dt``).
-3. Eq 47's term ``-(r_p1 P_p1 + r_p3 P_p3) q`` comes from reading
-   ``omega x r_p x P_p`` (eq 40) as ``omega x (r_p x P_p)``; it must be
-   ``(omega x r_p) x P_p``, which in the plane is absorbed in
-   ``P3 v1 - P1 v3``. The printed form breaks energy conservation.
-4. The static-mass CG offset ``r_s`` appears in eq 47 only through the gravity
-   moment ``-m g (r_rx cos(theta) + r_rz sin(theta))``. It also couples surge,
-   heave and pitch inertially (the off-diagonal blocks ``m_s r_s^`` of eq 23,
-   dropped in eqs 31-32): the ``m_s q r_s3`` and ``m_s q r_s1`` terms of
-   ``P1, P3`` and the ``m_s (r_s3 v1 - r_s1 v3)`` term of ``Pi2``. Without them
-   a CG offset pumps energy into the pitch oscillation.
-5. Eq 47's gravity moment uses the total mass ``m`` at one CG; here static and
-   moving mass each contribute at their own position, and the ballast water
-   (at the CB, like the buoyancy) contributes none.
-6. Eq 43 prints ``z_dot = -v1 sin(theta) + v3 cos(theta)``, which is right;
-   eq 42's ``x_dot = v1 cos(theta) + v3 sin(theta)`` is right too.
-7. Eq 57 writes the elevator drag as ``K_Ddelta * delta * V^2``; drag cannot
+The printed equations follow the Leonard-Graver form, in which ``m_1, m_3,
+J2`` exclude the moving mass, the moving mass's momentum ``P_p`` is a state
+and the internal force ``u_p = dP_p/dt`` an input. Here the moving mass enters
+through ``T`` and follows its actuator exactly, so ``u_p`` never appears (its
+effect is part of ``dP/dt``); the two forms are equivalent where the printed
+one is right. The places where it is not, or needs a reading:
+
+1. Eq 46: the Coriolis term is ``+m_1 v1 q`` (from ``((M v + P_p) x omega)_3 =
+   (m_1 v1 + P_p1) q``), not ``-m_1 v1 q``; with the printed sign the added-mass
+   coupling does work and energy is not conserved.
+2. Eq 40's ``omega x r_p x P_p`` must be read ``(omega x r_p) x P_p``; its planar
+   form is eq 47's ``-(r_p1 P_p1 + r_p3 P_p3) q``, which is right. Read as
+   ``omega x (r_p x P_p)`` it vanishes in the plane (both factors lie along y)
+   and energy is not conserved. (In the total-momentum form used here the term
+   is part of ``P3 v1 - P1 v3``.)
+3. The static-mass CG offset ``r_s`` enters eq 47 only through the gravity
+   moment. It also couples surge, heave and pitch inertially (the off-diagonal
+   blocks ``m_s r_s^`` of eq 23, dropped in eqs 31-32): the ``m_s q r_s3`` and
+   ``m_s q r_s1`` terms of ``P1, P3`` and the ``m_s (r_s3 v1 - r_s1 v3)`` term of
+   ``Pi2``. Without them a CG offset pumps energy into the pitch oscillation.
+4. Eq 47's gravity moment ``-m g (r_rx cos(theta) + r_rz sin(theta))`` is right
+   only with ``m r_r`` the first moment of all the masses, the piston at its
+   current position included (``m_s r_s + m_p r_p``; the ballast water, at the
+   CB like the buoyancy, adds none); with eq 40's separate ``m_p g r_p^ R^T k``
+   term the piston would count twice. Here static and moving mass each
+   contribute at their own position.
+5. Eq 57 writes the elevator drag as ``K_Ddelta * delta * V^2``; drag cannot
    change sign with the deflection, so it is ``K_Ddelta * |delta| * V^2``.
-8. A pitch-damping moment ``Kq q V^2`` is added to eq 58 (the CFD tables are
+6. A pitch-damping moment ``Kq q V^2`` is added to eq 58 (the CFD tables are
    steady and cannot show it; without it the pitch mode is barely damped).
+7. Eqs 42-45 and 48-53 are right as printed (eq 43: ``z_dot = -v1 sin(theta) +
+   v3 cos(theta)``, z down).
 
 Actuators
 ---------
