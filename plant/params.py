@@ -238,8 +238,8 @@ def _check_consistency(p: Params) -> None:
     if isinstance(p, HtauvParams):
         ordered("piston.stroke_min", p.piston.stroke_min, "piston.stroke_max", p.piston.stroke_max)
         if not p.piston.stroke_min <= 0.0 <= p.piston.stroke_max:
-            raise ParameterError("The piston stroke [piston.stroke_min, piston.stroke_max] must contain "
-                                 f"d_p = 0. Got [{p.piston.stroke_min!r}, {p.piston.stroke_max!r}] instead.")
+            raise ParameterError("The piston stroke from 'piston.stroke_min' to 'piston.stroke_max' must "
+                                 f"contain d_p = 0. Got [{p.piston.stroke_min!r}, {p.piston.stroke_max!r}] instead.")
     else:
         ordered("sliding_mass.position_min", p.sliding_mass.position_min,
                 "sliding_mass.position_max", p.sliding_mass.position_max)

@@ -7,6 +7,8 @@ Both packages are test dependencies (pyproject extra "test"); ecospy's TBB runti
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -27,6 +29,11 @@ def case(htauv_model):
     return {"x0": x0, "U": U, "Y": Y}
 
 
+@pytest.mark.skipif(sys.version_info < (3, 11),
+                    reason="libcosimpy >= 0.0.6 needs Python >= 3.11; the older releases for Python 3.10 bundle an "
+                           "FMI Library that stops at 'Start attribute is required for this causality, variability "
+                           "and initial combination' on a model description that FMPy's validator and libcosim "
+                           "0.0.6 accept. ecos checks a second importer on every Python; CI (3.11) runs this test")
 def test_libcosim_steps_the_fmi2_cs_fmu(tmp_path_factory, htauv_model, case):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

@@ -15,7 +15,9 @@ from plant.errors import ParameterError, TrimError
 from plant.params import load_params, params_from_dict, params_to_dict
 from plant.trim import TRIM_RESIDUAL_TOL, steady_glide
 
-FAST = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# derandomize: the same examples on every run, so CI is reproducible
+FAST = settings(max_examples=40, deadline=None, derandomize=True,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @FAST
@@ -72,7 +74,8 @@ def test_any_finite_value_is_accepted_or_refused_by_name(key, value):
     try:
         params = params_from_dict(data)
     except ParameterError as exc:
-        assert f"'{sec}." in str(exc) or "'piston." in str(exc)
+        # the key itself, or (for a cross-field check) the pair of keys it belongs to
+        assert f"'{sec}.{name}'" in str(exc) or (sec == "piston" and "'piston.stroke_" in str(exc))
         return
     assert getattr(getattr(params, sec), name) == value
     assert np.isfinite(value)
