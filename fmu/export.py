@@ -41,6 +41,7 @@ import numpy as np
 
 from plant.errors import FMUError, ParameterError
 from plant.model import GliderModel
+from plant.validate import check_vector
 
 DEFAULT_STEP_SIZE = 0.05
 """Fixed internal step (s) of the Co-Simulation RK4 solver."""
@@ -185,18 +186,6 @@ def default_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(trim.x, dtype=float), np.asarray(trim.u, dtype=float)
 
 
-def _vector(name: str, value: Optional[Sequence[float]], default: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
-    if value is None:
-        return np.asarray(default, dtype=float)
-    v = np.asarray(value, dtype=float).ravel()
-    if v.size != len(labels):
-        raise ParameterError(f"{name} must have {len(labels)} entries ({', '.join(labels)}). Got {v.size} instead.")
-    if not np.all(np.isfinite(v)):
-        bad = int(np.argmax(~np.isfinite(v)))
-        raise ParameterError(f"{name} must be finite. Got {float(v[bad])!r} for '{labels[bad]}' instead.")
-    return v
-
-
 def layout(model: GliderModel, *, x0: Optional[Sequence[float]] = None, u0: Optional[Sequence[float]] = None,
            tunable: Optional[Iterable[str]] = None, model_identifier: Optional[str] = None) -> FMULayout:
     """The FMU variables of a model: names, units, value references, causality, start values.
@@ -224,8 +213,8 @@ def layout(model: GliderModel, *, x0: Optional[Sequence[float]] = None, u0: Opti
     if not isinstance(ident, str) or not _IDENTIFIER.match(ident):
         raise ParameterError(f"The 'model_identifier' must be a C identifier. Got {ident!r} instead.")
     x_trim, u_trim = default_start(model) if x0 is None or u0 is None else (None, None)
-    xs = _vector("x0", x0, x_trim, model.state_names)
-    us = _vector("u0", u0, u_trim, model.input_names)
+    xs = x_trim if x0 is None else check_vector("x0", x0, model.nx, model.state_names)
+    us = u_trim if u0 is None else check_vector("u0", u0, model.nu, model.input_names)
     if tunable is None:
         tunable_set = {n for n in model.parameter_names if is_tunable(n)}
     else:

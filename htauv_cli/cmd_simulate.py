@@ -12,7 +12,7 @@ from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_
                               positive_float, print_json)
 from plant.errors import ParameterError
 from plant.input_table import read_input_table, sample_input_table
-from plant.simulate import simulate
+from plant.simulate import level_glide_state, simulate
 
 _TRIM_FLAGS = ("glide_angle", "speed", "net_buoyancy", "piston", "elevator", "slider")
 
@@ -22,10 +22,7 @@ def initial_state(model, args: argparse.Namespace) -> tuple[np.ndarray, np.ndarr
     if any(getattr(args, name) is not None for name in _TRIM_FLAGS):
         trim = trim_from_args(model, args)
         return trim.x, trim.u
-    x0 = np.zeros(model.nx)
-    x0[model.state_index("z")] = args.depth
-    x0[model.state_index("v1")] = 0.1
-    return x0, np.zeros(model.nu)
+    return level_glide_state(model, depth=args.depth), np.zeros(model.nu)
 
 
 def run(args: argparse.Namespace) -> int:

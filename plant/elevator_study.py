@@ -20,7 +20,7 @@ import numpy as np
 from plant.errors import ParameterError
 from plant.model import GliderModel
 from plant.params import HtauvParams
-from plant.simulate import SimulationResult, simulate
+from plant.simulate import SimulationResult, level_glide_state, simulate
 
 DEFAULT_DEFLECTIONS_DEG = (0.0, 5.0, 10.0, 15.0)
 CLIMB_START_DEPTH = 300.0
@@ -41,16 +41,6 @@ class StudyRun:
         return {"climb": self.climb, "elevator": self.elevator, "theta": float(r["theta"][-1]),
                 "zeta": float(r["zeta"][-1]), "V": float(r["V"][-1]), "z": float(r["z"][-1]),
                 "depth_change": float(r["z"][-1] - r["z"][0]), "alpha": float(r["alpha"][-1])}
-
-
-def initial_state(model: GliderModel, piston: float, depth: float, elevator: float) -> np.ndarray:
-    """A slow level glide (0.1 m/s, pitch 0) with the piston already at ``piston`` (m)."""
-    x0 = np.zeros(model.nx)
-    x0[model.state_index("z")] = depth
-    x0[model.state_index("v1")] = 0.1
-    x0[model.state_index("d_p")] = piston
-    x0[model.state_index("delta")] = elevator
-    return x0
 
 
 def run_study(model: GliderModel, *, piston: float = 0.05,
@@ -92,7 +82,8 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
         sign = -1.0 if climb else 1.0
         for deg in deflections_deg:
             delta = sign * math.radians(deg)
-            x0 = initial_state(model, sign * piston, CLIMB_START_DEPTH if climb else 0.0, delta)
+            x0 = level_glide_state(model, depth=CLIMB_START_DEPTH if climb else 0.0, d_p=sign * piston,
+                                   delta=delta)
             result = simulate(model, x0, t, np.array([delta, 0.0]))
             runs.append(StudyRun(climb, delta, result))
     return runs

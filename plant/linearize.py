@@ -23,6 +23,7 @@ import scipy.signal
 
 from plant.errors import LinearizationError, ParameterError
 from plant.model import GliderModel, Signal, SignalNames
+from plant.validate import check_positive
 
 EQUILIBRIUM_TOL = 1e-8
 """Largest state rate (other than the path states x, z) accepted at an equilibrium."""
@@ -75,8 +76,7 @@ class LinearModel(SignalNames):
         """Zero-order-hold discretisation at sample time ``dt`` (s), affine term included."""
         if self.dt is not None:
             raise LinearizationError("the model is already discrete")
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
-            raise ParameterError(f"The 'dt' argument must be a positive number of seconds. Got {dt!r} instead.")
+        check_positive("dt", dt, "seconds")
         nu = self.B.shape[1]
         Bc = np.column_stack([self.B, self.c])
         Ad, Bd, _, _, _ = scipy.signal.cont2discrete((self.A, Bc, self.C, np.zeros((self.C.shape[0], nu + 1))),

@@ -13,7 +13,6 @@ used by closed loops and by the FMU's Co-Simulation step.
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional, Union
@@ -23,6 +22,7 @@ import numpy as np
 
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
+from plant.validate import check_positive, check_vector
 
 InputSpec = Union[np.ndarray, Callable[[float, np.ndarray], np.ndarray]]
 
@@ -91,6 +91,23 @@ class SimulationResult:
         return fig
 
 
+LEVEL_GLIDE_SPEED = 0.1
+"""Surge speed (m/s) of :func:`level_glide_state`: slow, but clear of the model's singularity at V = 0."""
+
+
+def level_glide_state(model: GliderModel, *, depth: float = 0.0, **actuators: float) -> np.ndarray:
+    """A slow level glide (surge 0.1 m/s, pitch 0) at ``depth`` (m), shape (nx,).
+
+    ``actuators`` sets states by name (SI units), e.g. ``d_p=0.05, delta=0.1``.
+    """
+    x0 = np.zeros(model.nx)
+    x0[model.state_index("z")] = depth
+    x0[model.state_index("v1")] = LEVEL_GLIDE_SPEED
+    for name, value in actuators.items():
+        x0[model.state_index(name)] = value
+    return x0
+
+
 def signal_history(model: GliderModel, t: np.ndarray, x: np.ndarray, u: np.ndarray, y: np.ndarray,
                    name: str) -> Optional[np.ndarray]:
     """The column of ``t``, an output, a state or an input by name (in that order), or None.
@@ -139,16 +156,6 @@ def _check_grid(t_grid: np.ndarray) -> np.ndarray:
         raise ParameterError(f"The time grid must be strictly increasing. Got t[{k}] = {float(t[k])!r} "
                              f"then t[{k + 1}] = {float(t[k + 1])!r} instead.")
     return t
-
-
-def _check_vector(name: str, value: np.ndarray, size: int, labels: tuple[str, ...]) -> np.ndarray:
-    v = np.asarray(value, dtype=float).ravel()
-    if v.size != size:
-        raise ParameterError(f"{name} must have {size} entries ({', '.join(labels)}). Got {v.size} instead.")
-    if not np.all(np.isfinite(v)):
-        bad = labels[int(np.argmax(~np.isfinite(v)))]
-        raise ParameterError(f"{name} must be finite. Got {v[labels.index(bad)]!r} for '{bad}' instead.")
-    return v
 
 
 def _integrator(model: GliderModel, t_out: np.ndarray, method: str, rtol: float, atol: float) -> ca.Function:
@@ -203,11 +210,10 @@ def simulate(model: GliderModel, x0: np.ndarray, t_grid: np.ndarray, inputs: Inp
         If the integrator fails.
     """
     t = _check_grid(t_grid)
-    x0 = _check_vector("x0", x0, model.nx, model.state_names)
-    pv = model.p0 if p is None else _check_vector("p", p, model.np, model.parameter_names)
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ParameterError(f"The '{name}' argument must be a positive number. Got {value!r} instead.")
+    x0 = check_vector("x0", x0, model.nx, model.state_names)
+    pv = model.p0 if p is None else check_vector("p", p, model.np, model.parameter_names)
+    check_positive("rtol", rtol)
+    check_positive("atol", atol)
     n = t.size
     if callable(inputs):
         X, U = _simulate_feedback(model, x0, t, inputs, pv, method, rtol, atol, stop_at_surface, progress)
@@ -222,7 +228,7 @@ def simulate(model: GliderModel, x0: np.ndarray, t_grid: np.ndarray, inputs: Inp
 def _input_table(model: GliderModel, inputs: np.ndarray, n: int) -> np.ndarray:
     U = np.asarray(inputs, dtype=float)
     if U.ndim == 1:
-        U = _check_vector("inputs", U, model.nu, model.input_names)
+        U = check_vector("inputs", U, model.nu, model.input_names)
         return np.tile(U, (n, 1))
     if U.ndim != 2 or U.shape[1] != model.nu or U.shape[0] not in (n - 1, n):
         raise ParameterError(f"inputs must have shape ({model.nu},), ({n - 1}, {model.nu}) or ({n}, {model.nu}) "
@@ -265,7 +271,7 @@ def _simulate_feedback(model, x0, t, law, pv, method, rtol, atol, stop_at_surfac
     steps: dict[float, ca.Function] = {}
     last = n - 1
     for k in range(n - 1):
-        U[k] = _check_vector(f"u(t={t[k]:g})", law(float(t[k]), X[k].copy()), model.nu, model.input_names)
+        U[k] = check_vector(f"u(t={t[k]:g})", law(float(t[k]), X[k].copy()), model.nu, model.input_names)
         dt = float(t[k + 1] - t[k])
         key = round(dt, 12)
         if key not in steps:
@@ -308,8 +314,7 @@ def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol
     ``method="rk4"`` gives a fixed-step Runge-Kutta map of ``substeps`` steps built from
     ``model.f`` (pure SX expressions, suitable for C code generation).
     """
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ParameterError(f"The 'dt' argument must be a positive number of seconds. Got {dt!r} instead.")
+    check_positive("dt", dt, "seconds")
     if method == "rk4":
         if not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"The 'substeps' argument must be a positive integer. Got {substeps!r} instead.")

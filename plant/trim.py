@@ -24,6 +24,7 @@ import numpy as np
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
 from plant.params import HtauvParams
+from plant.validate import check_finite
 
 TRIM_RESIDUAL_TOL = 1e-9
 """Largest accepted rate of the velocity, attitude and actuator states at a trim point."""
@@ -139,7 +140,7 @@ def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, cli
     if net_buoyancy is not None and piston is not None:
         raise ParameterError("give 'net_buoyancy' or 'piston', not both: the piston sets the net buoyancy")
     if net_buoyancy is not None:
-        _check_finite("net_buoyancy", net_buoyancy)
+        check_finite("net_buoyancy", net_buoyancy)
         if net_buoyancy == 0.0:
             raise TrimError("no steady glide at zero net buoyancy: the vehicle hovers")
         if (net_buoyancy < 0) != climb:
@@ -152,13 +153,13 @@ def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, cli
         else:
             fixed["m_b"] = net_buoyancy - model.params.net_buoyancy_offset
     if piston is not None:
-        _check_finite("piston", piston)
+        check_finite("piston", piston)
         fixed["d_p"] = piston
     if slider is not None:
-        _check_finite("slider", slider)
+        check_finite("slider", slider)
         fixed["r_p1"] = slider
     if elevator is not None:
-        _check_finite("elevator", elevator)
+        check_finite("elevator", elevator)
         fixed["delta"] = elevator
     if htauv and len(fixed) == 1 and "delta" not in fixed:
         fixed["delta"] = 0.0
@@ -178,14 +179,9 @@ def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, cli
 
 
 def _check_range(name: str, value: float, low: float, high: float, unit: str) -> None:
-    _check_finite(name, value)
+    check_finite(name, value)
     if not low < value < high:
         raise ParameterError(f"The '{name}' argument must be in ({low}, {high}) {unit}. Got {value!r} instead.")
-
-
-def _check_finite(name: str, value: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
-        raise ParameterError(f"The '{name}' argument must be a finite number. Got {value!r} instead.")
 
 
 def min_glide_angle(model: GliderModel, elevator: Optional[float] = None) -> float:

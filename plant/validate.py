@@ -1,0 +1,38 @@
+"""Argument checks shared by the public API: each raises ParameterError naming the argument,
+what was expected and what was found."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from plant.errors import ParameterError
+
+
+def check_finite(name: str, value: Any) -> float:
+    """``value`` as a float if it is a finite real number (not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+        raise ParameterError(f"The '{name}' argument must be a finite number. Got {value!r} instead.")
+    return float(value)
+
+
+def check_positive(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a float if it is a finite number > 0; ``unit`` (e.g. "seconds") names its unit."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float, np.floating)) and math.isfinite(value)
+                                       and value > 0):
+        of = f" of {unit}" if unit else ""
+        raise ParameterError(f"The '{name}' argument must be a positive number{of}. Got {value!r} instead.")
+    return float(value)
+
+
+def check_vector(name: str, value: Any, size: int, labels: Sequence[str]) -> np.ndarray:
+    """``value`` as a finite float vector of ``size`` entries named ``labels``, shape (size,)."""
+    v = np.asarray(value, dtype=float).ravel()
+    if v.size != size:
+        raise ParameterError(f"{name} must have {size} entries ({', '.join(labels)}). Got {v.size} instead.")
+    if not np.all(np.isfinite(v)):
+        bad = int(np.argmax(~np.isfinite(v)))
+        raise ParameterError(f"{name} must be finite. Got {float(v[bad])!r} for '{labels[bad]}' instead.")
+    return v
