@@ -14,12 +14,8 @@ import math
 from pathlib import Path
 from typing import Optional, Sequence, Union
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
-
-from controller.closed_loop import MissionResult  # noqa: E402
+from controller.closed_loop import MissionResult
+from plant.plotting import new_figure
 
 TABLE_ROWS = (
     ("pitch_rms_deg", "pitch RMS error, whole mission [deg]", "{:.3f}"),
@@ -67,7 +63,7 @@ def summary_table(results: Sequence[MissionResult]) -> str:
 
 def plot_missions(results: Sequence[MissionResult], path: Optional[Union[str, Path]] = None, title: str = ""):
     """The standard five-panel mission figure; returns the figure (saved if ``path`` is given)."""
-    fig, axes = plt.subplots(5, 1, figsize=(11, 12), sharex=True)
+    fig, axes = new_figure(5, 1, figsize=(11, 12), sharex=True)
     first = results[0]
     deg = math.degrees(1.0)
     top, bottom = first.depth_envelope
@@ -124,8 +120,7 @@ def write_mission_outputs(results: Sequence[MissionResult], out: Union[str, Path
     for r in results:
         slug = r.name.lower().replace(" ", "_").replace("-", "_")
         paths[f"csv:{r.name}"] = r.to_csv(out / f"mission_{slug}.csv")
-    fig = plot_missions(results, out / "mission.png", title)
-    plt.close(fig)
+    plot_missions(results, out / "mission.png", title)
     paths["figure"] = out / "mission.png"
     table = summary_table(results)
     (out / "summary.md").write_text((f"# {title}\n\n" if title else "") + table + "\n", "utf-8")

@@ -23,14 +23,10 @@ import math
 from pathlib import Path
 from typing import Any, Optional, Sequence, Union
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
-import numpy as np  # noqa: E402
-
-from controller.analysis import (GlideAnalysis, GlideFamily, StabilityMap, bode_data,  # noqa: E402
-                                 pole_zero)
+from controller.analysis import GlideAnalysis, GlideFamily, StabilityMap, bode_data, pole_zero
+from plant.plotting import new_figure
 
 REPORT_FILES = ("analysis.md", "analysis.json", "bode.png", "poles.png", "stability_map.png")
 """Files written by :func:`write_report` (the map figure only when maps are given)."""
@@ -199,7 +195,7 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
 def plot_bode(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
     """Bode diagrams (``control.frequency_response`` data) of the transfer functions."""
     tfs = analysis.transfer_functions
-    fig, axes = plt.subplots(2, len(tfs), figsize=(4.2 * len(tfs), 6), sharex=True, squeeze=False)
+    fig, axes = new_figure(2, len(tfs), figsize=(4.2 * len(tfs), 6), sharex=True, squeeze=False)
     for k, (name, tf) in enumerate(tfs.items()):
         data = bode_data(tf)
         axes[0, k].semilogx(data["omega"], data["magnitude_db"])
@@ -212,14 +208,13 @@ def plot_bode(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
     axes[1, 0].set_ylabel("phase [deg]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 
 def plot_poles(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
     """Pole-zero maps of the transfer functions and the open/closed-loop eigenvalues."""
     tfs = analysis.transfer_functions
-    fig, axes = plt.subplots(1, len(tfs) + 1, figsize=(4.2 * (len(tfs) + 1), 4), squeeze=False)
+    fig, axes = new_figure(1, len(tfs) + 1, figsize=(4.2 * (len(tfs) + 1), 4), squeeze=False)
     for ax, (name, tf) in zip(axes[0], tfs.items()):
         pz = pole_zero(tf)
         ax.plot(pz["poles"].real, pz["poles"].imag, "x", ms=8, label="poles")
@@ -241,7 +236,6 @@ def plot_poles(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
     axes[0, 0].set_ylabel("imaginary [1/s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 
@@ -251,7 +245,7 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
 
     ``point`` = (glide angle rad, speed m/s, climb) marks the analysed glide.
     """
-    fig, axes = plt.subplots(1, len(maps), figsize=(5.5 * len(maps), 4.5), squeeze=False)
+    fig, axes = new_figure(1, len(maps), figsize=(5.5 * len(maps), 4.5), squeeze=False)
     finite = [m.damping[m.feasible] for m in maps] + [f.damping for f in families]
     values = np.concatenate([v.ravel() for v in finite]) if finite else np.array([])
     values = values[np.isfinite(values)]
@@ -282,7 +276,6 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
     if image is not None:
         fig.colorbar(image, ax=axes[0].tolist(), label="damping ratio")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 

@@ -108,9 +108,9 @@ def format_table(runs: Sequence[StudyRun]) -> str:
 
 def plot_study(runs: Sequence[StudyRun], path: Union[str, Path, None] = None):
     """Pitch, glide speed and depth over time, dive (left) and climb (right). Returns the figure."""
-    from plant.plotting import plt
+    from plant.plotting import new_figure
 
-    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    fig, axes = new_figure(3, 2, figsize=(11, 8), sharex=True)
     for run in runs:
         col = 1 if run.climb else 0
         r = run.result

@@ -1,14 +1,16 @@
-"""The standard figure of a glide run (matplotlib, non-interactive backend)."""
+"""Figures of the toolkit: the standard figure of a glide run, and :func:`new_figure` for all.
+
+Figures are made as :class:`matplotlib.figure.Figure` objects, not through pyplot, so plotting never
+changes the caller's backend or keeps figures alive in pyplot's registry; they save with
+``fig.savefig`` and display in notebooks as usual.
+"""
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 # (output name, axis label, scale from SI to the plotted unit)
 _PANELS_HTAUV = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", np.degrees(1.0)),
@@ -16,6 +18,12 @@ _PANELS_HTAUV = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", np.degrees(1.
                  ("delta", "elevator [deg]", np.degrees(1.0)), ("d_p", "piston d_p [mm]", 1000.0))
 _PANELS_SLOCUM = _PANELS_HTAUV[:4] + (("r_p1", "sliding mass r_p1 [cm]", 100.0),
                                       ("m_0", "net buoyancy m_0 [kg]", 1.0))
+
+
+def new_figure(nrows: int, ncols: int, *, figsize: tuple[float, float], **subplots: Any) -> tuple[Figure, Any]:
+    """A figure and its grid of axes, ``Figure(figsize).subplots(nrows, ncols, **subplots)``."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **subplots)
 
 
 def plot_runs(runs: Sequence[tuple[str, "object"]], fig=None, title: str = ""):
@@ -32,7 +40,7 @@ def plot_runs(runs: Sequence[tuple[str, "object"]], fig=None, title: str = ""):
     model = runs[0][1].model
     panels = _PANELS_HTAUV if model.kind == "htauv" else _PANELS_SLOCUM
     if fig is None:
-        fig, _ = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+        fig, _ = new_figure(3, 2, figsize=(11, 8), sharex=True)
     axes = fig.axes
     for label, res in runs:
         for ax, (name, ylabel, scale) in zip(axes, panels):
