@@ -23,7 +23,8 @@ import numpy as np
 
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
-from plant.simulate import model_columns, signal_history, step_function, write_columns_csv
+from plant.simulate import signal_columns as model_columns, signal_history, step_function
+from plant.tables import write_columns_csv
 
 from controller.mission import Phase
 from controller.mpc import LOG_COLUMNS
@@ -181,10 +182,10 @@ def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
         An object with ``model``, ``mission``, ``settings``, ``sample_time``, ``reset()``,
         ``step(t, y) -> u``, ``done`` and ``log()`` (:class:`controller.mpc.MpcController`, the
         baselines of :mod:`controller.baselines`).
-    plant_params : numpy.ndarray, shape (np,), optional
+    plant_params : numpy.ndarray, shape (n_params,), optional
         Plant parameter vector (defaults to the controller model's ``p0``).
     disturbance : callable, optional
-        ``p(t) -> (np,)``: a time-varying plant parameter vector; overrides ``plant_params``.
+        ``p(t) -> (n_params,)``: a time-varying plant parameter vector; overrides ``plant_params``.
     noise : bool
         Add Gaussian measurement noise with the estimator's standard deviations.
     seed : int
@@ -213,8 +214,8 @@ def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
     if not (math.isfinite(t_stop) and t_stop > 0):
         raise ParameterError(f"The 't_end' argument must be a positive number of seconds. Got {t_end!r} instead.")
     pv = model.p0 if plant_params is None else np.asarray(plant_params, dtype=float).ravel()
-    if pv.size != model.np:
-        raise ParameterError(f"plant_params must have {model.np} entries. Got {pv.size} instead.")
+    if pv.size != model.n_params:
+        raise ParameterError(f"plant_params must have {model.n_params} entries. Got {pv.size} instead.")
     if rk4_step is None:
         F = step_function(model, Ts)
     else:

@@ -34,7 +34,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from plant.errors import FMUError, ParameterError
-from plant.simulate import write_columns_csv
+from plant.tables import write_columns_csv
 
 MEASURED = ("z", "theta", "q", "d_p", "delta")
 """Default measured outputs, in the order passed to ``controller.step`` (as the CasADi closed loop)."""

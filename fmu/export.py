@@ -41,6 +41,7 @@ import numpy as np
 
 from plant.errors import FMUError, ParameterError
 from plant.model import GliderModel
+from plant.simulate import rk4_step
 from plant.validate import check_vector
 
 DEFAULT_STEP_SIZE = 0.05
@@ -228,7 +229,7 @@ def layout(model: GliderModel, *, x0: Optional[Sequence[float]] = None, u0: Opti
     # Which outputs are states: same name and the very same expression.
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
-    p = ca.SX.sym("p", model.np)
+    p = ca.SX.sym("p", model.n_params)
     y = model.h(x, u, p)
     state_rows = [-1] * model.nx
     for j, name in enumerate(model.output_names):
@@ -312,7 +313,7 @@ def _dependencies(model: GliderModel) -> tuple[list[list[int]], list[list[int]]]
     """Structural dependencies of each derivative and each output row of ``h`` on ``(x, u)`` column indices."""
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
-    p = ca.SX.sym("p", model.np)
+    p = ca.SX.sym("p", model.n_params)
     xu = ca.vertcat(x, u)
     deps = []
     for expr in (model.f(x, u, p), model.h(x, u, p)):
@@ -490,19 +491,16 @@ def build_description(lay: FMULayout, sources: Sequence[str]) -> bytes:
 def casadi_functions(model: GliderModel) -> list[ca.Function]:
     """The CasADi functions compiled into the FMU: ``model_f``, ``model_h``, ``model_step``, ``model_jac``.
 
-    ``model_step(x, u, p, h)`` is one classical RK4 step of length ``h`` with ``u`` held;
+    ``model_step(x, u, p, h)`` is :func:`plant.simulate.rk4_step`, one classical RK4 step of length
+    ``h`` with ``u`` held (the very step of :func:`plant.simulate.step_function`);
     ``model_jac(x, u, p)`` is the dense Jacobian of ``(f, h)`` with respect to ``(x, u)``,
     shape (nx + ny, nx + nu).
     """
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
-    p = ca.SX.sym("p", model.np)
+    p = ca.SX.sym("p", model.n_params)
     h = ca.SX.sym("h")
-    k1 = model.f(x, u, p)
-    k2 = model.f(x + h / 2 * k1, u, p)
-    k3 = model.f(x + h / 2 * k2, u, p)
-    k4 = model.f(x + h * k3, u, p)
-    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x_next = rk4_step(model)(x, u, p, h)
     jac = ca.densify(ca.jacobian(ca.vertcat(model.f(x, u, p), model.h(x, u, p)), ca.vertcat(x, u)))
     return [
         ca.Function("casadi_model_f", [x, u, p], [model.f(x, u, p)]),
@@ -547,7 +545,7 @@ def model_config(model: GliderModel, lay: FMULayout, funcs: Sequence[ca.Function
 #define NX {model.nx}
 #define NU {model.nu}
 #define NY {model.ny}
-#define NP {model.np}
+#define NP {model.n_params}
 #define NYC {len(outputs)}
 
 #define MODEL_SZ_ARG {max(sz["arg"], 1)}

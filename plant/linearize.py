@@ -122,7 +122,7 @@ def jacobian_function(model: GliderModel) -> ca.Function:
     """``(x, u, p) -> (A, B, C, D, f, h)``: exact Jacobians of ``f`` and ``h``, built once per model."""
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
-    p = ca.SX.sym("p", model.np)
+    p = ca.SX.sym("p", model.n_params)
     f = model.f(x, u, p)
     h = model.h(x, u, p)
     return ca.Function("linearization", [x, u, p],
@@ -139,7 +139,7 @@ def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: Optional
     model : GliderModel
     x0 : array_like, shape (nx,)
     u0 : array_like, shape (nu,)
-    p : array_like, shape (np,), optional
+    p : array_like, shape (n_params,), optional
         Defaults to ``model.p0``.
     affine : bool, default False
         Keep the drift ``c = f(x0, u0)`` and accept a non-equilibrium point.

@@ -91,7 +91,6 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Union
 
@@ -99,8 +98,8 @@ import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError
-from plant.hydro import COEFFICIENTS, body_force, force_coefficients
-from plant.params import HtauvParams, Params, SlocumParams, params_to_dict
+from plant.hydro import body_force, force_coefficients
+from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
 
 END_STOP_TIME_CONSTANT = 1.0
 """Time (s) over which a speed command fades out before a stroke end."""
@@ -197,7 +196,7 @@ class GliderModel(SignalNames):
     Attributes
     ----------
     f : casadi.Function
-        ``xdot = f(x, u, p)``, shapes (nx,), (nu,), (np,) -> (nx,).
+        ``xdot = f(x, u, p)``, shapes (nx,), (nu,), (n_params,) -> (nx,).
     h : casadi.Function
         ``y = h(x, u, p)`` -> (ny,).
     energy : casadi.Function
@@ -205,8 +204,10 @@ class GliderModel(SignalNames):
         mass plus the potential energy of gravity and buoyancy (J).
     states, inputs, outputs, parameters : tuple of Signal
         Ordered names, units and descriptions.
+    parameter_specs : tuple of ParameterSpec
+        The parameters with their metadata (range, role, tunability), in the order of ``p``.
     p0 : numpy.ndarray
-        Parameter values of ``params``, shape (np,).
+        Parameter values of ``params``, shape (n_params,).
     """
 
     def __init__(self, params: Params, *, hydrodynamics: bool = True) -> None:
@@ -215,9 +216,9 @@ class GliderModel(SignalNames):
         self.params = params
         self.hydrodynamics = bool(hydrodynamics)
         self.kind = params.kind
-        flat = _flatten(params)
-        self.parameters = tuple(Signal(k, u, d) for k, (_, u, d) in flat.items())
-        self.p0 = np.array([v for v, _, _ in flat.values()], dtype=float)
+        self.parameter_specs: tuple[ParameterSpec, ...] = parameter_specs(params)
+        self.parameters = tuple(Signal(s.name, s.unit, s.description) for s in self.parameter_specs)
+        self.p0 = np.array([s.value for s in self.parameter_specs], dtype=float)
         if self.kind == "htauv":
             self.states, self.inputs, self.outputs = HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS
         else:
@@ -238,7 +239,8 @@ class GliderModel(SignalNames):
         return len(self.outputs)
 
     @property
-    def np(self) -> int:
+    def n_params(self) -> int:
+        """Number of entries of the parameter vector ``p``."""
         return len(self.parameters)
 
     @property
@@ -254,6 +256,27 @@ class GliderModel(SignalNames):
 
     def output_index(self, name: str) -> int:
         return _index(self.output_names, name, "output")
+
+    def parameter_index(self, name: str) -> int:
+        return _index(self.parameter_names, name, "parameter")
+
+    def signal(self, name: str) -> Signal:
+        """The state, input or output of that name (outputs first); ``KeyError`` listing the names."""
+        for group in (self.outputs, self.states, self.inputs):
+            for sig in group:
+                if sig.name == name:
+                    return sig
+        names = dict.fromkeys(self.output_names + self.state_names + self.input_names)
+        raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(names)}")
+
+    def hydro_coefficients(self, p: Union[np.ndarray, None] = None) -> dict[str, float]:
+        """The hydrodynamic coefficients by key (``"KL"``, ``"KD_delta"``, ...) from ``p`` (default ``p0``).
+
+        The coefficients are the parameters whose metadata role is
+        :data:`~plant.params.ROLE_COEFFICIENT`; :func:`plant.hydro.force_coefficients` takes this mapping.
+        """
+        pv = self.p0 if p is None else p
+        return {s.key: float(pv[i]) for i, s in enumerate(self.parameter_specs) if s.role == ROLE_COEFFICIENT}
 
     # ----------------------------------------------------------- actuators
     @property
@@ -287,8 +310,8 @@ class GliderModel(SignalNames):
     def _build(self) -> None:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
-        p = ca.SX.sym("p", self.np)
-        P = {name: p[i] for i, name in enumerate(self.parameter_names)}
+        p = ca.SX.sym("p", self.n_params)
+        P = {name: p[i] for i, name in enumerate(self.parameter_names)}  # parameters by "section.key"
 
         _, z, theta, v1, v3, q = (x[i] for i in range(6))
         g = P["environment.g"]
@@ -323,16 +346,16 @@ class GliderModel(SignalNames):
             actuator_rates = [r_p1_dot, m_b_dot]
         m_0 = m_s + m_p + m_b - m_disp
 
-        # Kinetic energy as a function of generalized velocities nu and internal coordinates s.
-        nu = ca.SX.sym("nu", 3)
+        # Kinetic energy as a function of the generalised velocities w and internal coordinates s.
+        w = ca.SX.sym("w", 3)  # v1, v3, q
         s = ca.SX.sym("s", 3)  # r_p1, r_p1_dot, m_b
-        V1, V3, Q = nu[0], nu[1], nu[2]
+        V1, V3, Q = w[0], w[1], w[2]
         R1, R1d, MB = s[0], s[1], s[2]
         T = (0.5 * (m_s + MB) * (V1 ** 2 + V3 ** 2) + m_s * Q * (r_s3 * V1 - r_s1 * V3)
              + 0.5 * J2 * Q ** 2 + 0.5 * (m_f1 * V1 ** 2 + m_f3 * V3 ** 2)
              + 0.5 * m_p * ((V1 + Q * r_p3 + R1d) ** 2 + (V3 - Q * R1) ** 2))
-        mom = ca.gradient(T, nu)  # (P1, P3, Pi2)
-        inertia = ca.jacobian(mom, nu)
+        mom = ca.gradient(T, w)  # (P1, P3, Pi2)
+        inertia = ca.jacobian(mom, w)
         dmom_ds = ca.jacobian(mom, s)
 
         # Hydrodynamics (seed eqs 54-58 plus pitch damping), as body-frame force and moment.
@@ -340,9 +363,7 @@ class GliderModel(SignalNames):
         V = ca.sqrt(speed_sq)  # output only; the forces use body_force
         alpha = ca.atan2(v3, v1)
         if self.hydrodynamics:
-            k = {name: P[f"hydrodynamics.{name}"] for name in COEFFICIENTS[:7]}
-            if self.kind == "htauv":
-                k.update({name: P[f"elevator.{name}"] for name in COEFFICIENTS[7:]})
+            k = {spec.key: P[spec.name] for spec in self.parameter_specs if spec.role == ROLE_COEFFICIENT}
             CL, CD, CM = force_coefficients(alpha, delta, q, k)
             F1_h, F3_h = body_force(v1, v3, CL, CD)
             M_h = CM * speed_sq
@@ -350,10 +371,10 @@ class GliderModel(SignalNames):
             F1_h = F3_h = M_h = ca.SX(0)
 
         sub_s = ca.vertcat(r_p1, r_p1_dot, m_b)
-        sub_nu = ca.vertcat(v1, v3, q)
-        mom_x = ca.substitute(mom, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
-        inertia_x = ca.substitute(inertia, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
-        dmom_ds_x = ca.substitute(dmom_ds, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        sub_w = ca.vertcat(v1, v3, q)
+        mom_x = ca.substitute(mom, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
+        inertia_x = ca.substitute(inertia, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
+        dmom_ds_x = ca.substitute(dmom_ds, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
         P1, P3 = mom_x[0], mom_x[1]
         sth, cth = ca.sin(theta), ca.cos(theta)
         rhs = ca.vertcat(
@@ -362,13 +383,13 @@ class GliderModel(SignalNames):
             P3 * v1 - P1 * v3 - m_s * g * (r_s1 * cth + r_s3 * sth) - m_p * g * (r_p1 * cth + r_p3 * sth) + M_h,
         )
         s_dot = ca.vertcat(r_p1_dot, accel, m_b_dot)
-        nu_dot = ca.solve(inertia_x, rhs - ca.mtimes(dmom_ds_x, s_dot))
+        w_dot = ca.solve(inertia_x, rhs - ca.mtimes(dmom_ds_x, s_dot))
 
         x_dot = v1 * cth + v3 * sth
         z_dot = -v1 * sth + v3 * cth
-        xdot = ca.vertcat(x_dot, z_dot, q, nu_dot, *actuator_rates)
+        xdot = ca.vertcat(x_dot, z_dot, q, w_dot, *actuator_rates)
 
-        T_x = ca.substitute(T, ca.vertcat(nu, s), ca.vertcat(sub_nu, sub_s))
+        T_x = ca.substitute(T, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
         potential = (-m_0 * g * z
                      - m_s * g * (-r_s1 * sth + r_s3 * cth) - m_p * g * (-r_p1 * sth + r_p3 * cth))
         y = ca.vertcat(x[0], z, theta, q, alpha, theta - alpha, V, z_dot, m_0, x[6], x[7])
@@ -397,15 +418,3 @@ def _index(names: tuple[str, ...], name: str, what: str) -> int:
     except ValueError:
         raise KeyError(f"unknown {what} '{name}'; expected one of: {', '.join(names)}") from None
 
-
-def _flatten(params: Params) -> dict[str, tuple[float, str, str]]:
-    """``{"section.key": (value, unit, description)}`` of every numeric parameter."""
-    out: dict[str, tuple[float, str, str]] = {}
-    data = params_to_dict(params)
-    for sec, table in data.items():
-        if not isinstance(table, dict):
-            continue
-        cls = type(getattr(params, sec))
-        for f in dataclasses.fields(cls):
-            out[f"{sec}.{f.name}"] = (float(table[f.name]), f.metadata["unit"], f.metadata["doc"])
-    return out

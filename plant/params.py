@@ -42,10 +42,42 @@ PRESETS: tuple[str, ...] = ("htauv", "slocum")
 _INF = math.inf
 
 
+ROLE_COEFFICIENT = "coefficient"
+"""Metadata role of a hydrodynamic coefficient (seed eqs 56-58 and the pitch damping)."""
+
+
 def _spec(unit: str, low: float = -_INF, high: float = _INF, *, low_open: bool = False,
-          doc: str = "") -> Any:
-    """A dataclass field carrying its unit and allowed range ``[low, high]``."""
-    return field(metadata={"unit": unit, "low": low, "high": high, "low_open": low_open, "doc": doc})
+          doc: str = "", role: str = "", force: str = "", fitted: bool = False, tunable: bool = False) -> Any:
+    """A dataclass field carrying its metadata.
+
+    Parameters
+    ----------
+    unit : str
+        SI unit of the value.
+    low, high : float
+        Allowed range ``[low, high]`` (``(low, high]`` with ``low_open``).
+    doc : str
+        One-line description, quoted in messages and FMU variable descriptions.
+    role : str
+        What the value is to the rest of the toolkit: :data:`ROLE_COEFFICIENT` for a hydrodynamic
+        coefficient, ``""`` for a physical constant, mass, geometry or actuator limit.
+    force : {"L", "D", "M", ""}
+        The force or moment a coefficient scales (lift, drag, pitching moment).
+    fitted : bool
+        Whether a steady-flow table identifies the coefficient (:mod:`plant.hydro.fit`).
+    tunable : bool
+        Whether the value may change after initialisation (FMU variability "tunable"): what a user
+        fits and re-fits during a run. Masses, geometry, limits and time constants set the structure.
+    """
+    return field(metadata={"unit": unit, "low": low, "high": high, "low_open": low_open, "doc": doc,
+                           "role": role, "force": force, "fitted": fitted, "tunable": tunable})
+
+
+def _coefficient(unit: str, low: float = -_INF, high: float = _INF, *, low_open: bool = False, doc: str,
+                 force: str, fitted: bool = True) -> Any:
+    """A hydrodynamic coefficient: tunable, scaling ``force``, fitted from tables unless said otherwise."""
+    return _spec(unit, low, high, low_open=low_open, doc=doc, role=ROLE_COEFFICIENT, force=force,
+                 fitted=fitted, tunable=True)
 
 
 @dataclass(frozen=True)
@@ -83,23 +115,24 @@ class Hydrodynamics:
     ``M = (KM0 + KM*alpha) V^2 + Kq*q*V^2``.
     """
 
-    KL0: float = _spec("kg/m", doc="lift at zero angle of attack")
-    KL: float = _spec("kg/m/rad", 0.0, low_open=True, doc="lift slope")
-    KD0: float = _spec("kg/m", 0.0, low_open=True, doc="drag at zero angle of attack")
-    KD: float = _spec("kg/m/rad^2", 0.0, doc="induced-drag coefficient")
-    KM0: float = _spec("kg", doc="moment at zero angle of attack")
-    KM: float = _spec("kg/rad", doc="moment slope (negative: nose-down for positive alpha)")
-    Kq: float = _spec("kg s/rad", -_INF, 0.0, doc="pitch damping (times V^2), <= 0")
+    KL0: float = _coefficient("kg/m", doc="lift at zero angle of attack", force="L")
+    KL: float = _coefficient("kg/m/rad", 0.0, low_open=True, doc="lift slope", force="L")
+    KD0: float = _coefficient("kg/m", 0.0, low_open=True, doc="drag at zero angle of attack", force="D")
+    KD: float = _coefficient("kg/m/rad^2", 0.0, doc="induced-drag coefficient", force="D")
+    KM0: float = _coefficient("kg", doc="moment at zero angle of attack", force="M")
+    KM: float = _coefficient("kg/rad", doc="moment slope (negative: nose-down for positive alpha)", force="M")
+    Kq: float = _coefficient("kg s/rad", -_INF, 0.0, doc="pitch damping (times V^2), <= 0", force="M",
+                            fitted=False)
 
 
 @dataclass(frozen=True)
 class Elevator:
     """Tail elevator pair: effectiveness (seed eqs 56-58) and servo."""
 
-    KL_delta: float = _spec("kg/m/rad", doc="lift per elevator angle")
-    KD_delta: float = _spec("kg/m/rad", 0.0, doc="drag per |elevator angle|")
-    KM_delta: float = _spec("kg/rad", doc="moment per elevator angle (negative: trailing edge down "
-                                          "pitches nose down)")
+    KL_delta: float = _coefficient("kg/m/rad", doc="lift per elevator angle", force="L")
+    KD_delta: float = _coefficient("kg/m/rad", 0.0, doc="drag per |elevator angle|", force="D")
+    KM_delta: float = _coefficient("kg/rad", doc="moment per elevator angle (negative: trailing edge down "
+                                                 "pitches nose down)", force="M")
     max_angle: float = _spec("rad", 0.0, math.pi / 2, low_open=True, doc="angle limit |delta|")
     max_rate: float = _spec("rad/s", 0.0, 10.0, low_open=True, doc="rate limit |d delta/dt|")
     time_constant: float = _spec("s", 0.0, 10.0, low_open=True, doc="first-order servo lag")
@@ -312,6 +345,65 @@ def load_params(name_or_path: Union[str, Path]) -> Params:
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{source}: not valid TOML: {exc}") from None
     return params_from_dict(data, source)
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One numeric parameter of a set, with the metadata of its dataclass field.
+
+    Attributes
+    ----------
+    name : str
+        ``"section.key"``, as in the TOML file.
+    value : float
+        Its value in the set (SI units).
+    unit, description : str
+    low, high : float
+        Allowed range; ``low_open`` excludes ``low``.
+    role, force : str
+        See :func:`_spec` (``role == ROLE_COEFFICIENT`` for hydrodynamic coefficients).
+    fitted, tunable : bool
+    """
+
+    name: str
+    value: float
+    unit: str
+    description: str
+    low: float
+    high: float
+    low_open: bool
+    role: str
+    force: str
+    fitted: bool
+    tunable: bool
+
+    @property
+    def section(self) -> str:
+        return self.name.partition(".")[0]
+
+    @property
+    def key(self) -> str:
+        return self.name.partition(".")[2]
+
+
+def parameter_specs(params: Params) -> tuple[ParameterSpec, ...]:
+    """Every numeric parameter of a set with its metadata, in section and field order."""
+    out = []
+    for sec in _SECTIONS[params.kind]:
+        section = getattr(params, sec)
+        for f in dataclasses.fields(section):
+            m = f.metadata
+            out.append(ParameterSpec(f"{sec}.{f.name}", float(getattr(section, f.name)), m["unit"], m["doc"],
+                                     m["low"], m["high"], m["low_open"], m["role"], m["force"], m["fitted"],
+                                     m["tunable"]))
+    return tuple(out)
+
+
+def section_classes(kind: str) -> dict[str, type]:
+    """The section dataclasses of a vehicle kind, ``{section name: class}``, in file order."""
+    if kind not in _SECTIONS:
+        raise ParameterError(f"The 'kind' key must be one of {sorted(_SECTIONS)}. Got {kind!r} instead.")
+    return dict(_SECTIONS[kind])
 
 
 def params_to_dict(params: Params) -> dict[str, Any]:

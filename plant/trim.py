@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError, TrimError
+from plant.hydro import force_coefficients
 from plant.model import GliderModel
 from plant.params import HtauvParams
 from plant.validate import check_finite
@@ -32,6 +33,10 @@ TRIM_RESIDUAL_TOL = 1e-9
 _VARIABLES = {"htauv": ("alpha", "zeta", "V", "d_p", "delta"),
               "slocum": ("alpha", "zeta", "V", "r_p1", "m_b")}
 _ALPHA_SEEDS = (0.03, 0.06, 0.01, 0.1, 0.15)
+_BALANCE_STATES = ("v1", "v3", "q")
+"""States whose rates are the surge, heave and pitch balance of a steady glide."""
+_PATH_STATES = ("x", "z")
+"""States that move along a steady glide."""
 _MIN_SPEED = 1e-3  # m/s: slower roots are the hovering solution V = 0, m_0 = 0
 
 
@@ -184,24 +189,29 @@ def _check_range(name: str, value: float, low: float, high: float, unit: str) ->
         raise ParameterError(f"The '{name}' argument must be in ({low}, {high}) {unit}. Got {value!r} instead.")
 
 
+_ALPHA_GRID = np.linspace(1e-4, 0.5, 2000)
+"""Angles of attack (rad) over which the glide-angle bounds and the trim's first guesses are searched."""
+
+
+def _drag_over_lift(model: GliderModel, delta: np.ndarray) -> np.ndarray:
+    """``D/L`` of the hydrodynamics (:func:`plant.hydro.force_coefficients`) over :data:`_ALPHA_GRID`
+    (rows) and the elevator angles ``delta`` (columns); inf where the lift is not positive."""
+    CL, CD, _ = force_coefficients(_ALPHA_GRID[:, None], delta[None, :], 0.0, model.hydro_coefficients())
+    CL, CD = np.broadcast_arrays(CL, CD)
+    return np.where(CL > 0, CD / np.where(CL > 0, CL, 1.0), np.inf)
+
+
 def min_glide_angle(model: GliderModel, elevator: Optional[float] = None) -> float:
     """Shallowest glide angle magnitude (rad) the hydrodynamics allow: ``atan(min D/L)``.
 
     With ``elevator=None`` the minimum is over every elevator angle within its limit.
     """
-    P = dict(zip(model.parameter_names, model.p0))
-    alpha = np.linspace(1e-4, 0.5, 2000)[:, None]
-    if model.kind == "htauv":
-        lim = P["elevator.max_angle"]
-        delta = np.linspace(-lim, lim, 101)[None, :] if elevator is None else np.array([[elevator]])
-        CL = P["hydrodynamics.KL0"] + P["hydrodynamics.KL"] * alpha + P["elevator.KL_delta"] * delta
-        CD = (P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * alpha ** 2
-              + P["elevator.KD_delta"] * np.abs(delta))
+    if "delta" in model.actuator_state_bounds:
+        lim = model.actuator_state_bounds["delta"][1]
+        delta = np.linspace(-lim, lim, 101) if elevator is None else np.array([elevator])
     else:
-        CL = P["hydrodynamics.KL0"] + P["hydrodynamics.KL"] * alpha
-        CD = P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * alpha ** 2
-    ratio = np.where(CL > 0, CD / np.where(CL > 0, CL, 1.0), np.inf)
-    return float(np.arctan(ratio.min()))
+        delta = np.zeros(1)
+    return float(np.arctan(_drag_over_lift(model, delta).min()))
 
 
 def _check_glide_angle_feasible(model: GliderModel, fixed: dict[str, float], climb: bool) -> None:
@@ -227,17 +237,17 @@ def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Fu
     W = dict(zip(names, (w[i] for i in range(5))))
     alpha, zeta, V = W["alpha"], W["zeta"], W["V"]
     x = ca.SX.zeros(model.nx)
-    x[2] = zeta + alpha
-    x[3] = V * ca.cos(alpha)
-    x[4] = V * ca.sin(alpha)
-    x[6] = w[3]
-    x[7] = w[4]
+    x[model.state_index("theta")] = zeta + alpha
+    x[model.state_index("v1")] = V * ca.cos(alpha)
+    x[model.state_index("v3")] = V * ca.sin(alpha)
+    for name in model.actuator_state_bounds:  # the actuator positions are trim variables
+        x[model.state_index(name)] = W[name]
     u = ca.SX.zeros(model.nu)
-    if model.kind == "htauv":
-        u[0] = W["delta"]
+    if "delta_cmd" in model.input_names:  # the servo holds the elevator at its command
+        u[model.input_index("delta_cmd")] = W["delta"]
     xu = ca.Function("trim_xu", [w], [x, u])
     xdot = model.f(x, u, model.p0)
-    residual = xdot[3:6]
+    residual = ca.vertcat(*(xdot[model.state_index(n)] for n in _BALANCE_STATES))
     free = [n for n in names if n not in fixed_names]
     w_free = ca.vertcat(*(W[n] for n in free))
     w_fixed = ca.vertcat(*(W[n] for n in fixed_names))
@@ -248,38 +258,32 @@ def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Fu
 
 
 def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -> list[dict[str, float]]:
-    """Starting points for Newton's method: force balance in the wind frame gives alpha from the
-    glide angle (small root of the drag/lift quadratic), speed from the net buoyancy."""
-    P = dict(zip(model.parameter_names, model.p0))
+    """Starting points for Newton's method. In the wind frame a steady glide has ``D/L = tan|zeta|``,
+    which gives alpha (the smallest such angle of the hydrodynamics on :data:`_ALPHA_GRID`), and the
+    net buoyancy balances the resultant of lift and drag, which gives the speed."""
     sgn = -1.0 if climb else 1.0
     htauv = model.kind == "htauv"
+    delta = sgn * fixed.get("delta", 0.0)  # the climb mirrors the dive: dive-sign elevator
     guesses = []
     alphas = list(_ALPHA_SEEDS)
     if "zeta" in fixed:
-        t = math.tan(abs(fixed["zeta"]))
-        d = sgn * fixed.get("delta", 0.0)
-        KL0 = P["hydrodynamics.KL0"] + (P["elevator.KL_delta"] * d if htauv else 0.0)
-        KD0 = P["hydrodynamics.KD0"] + (P["elevator.KD_delta"] * abs(d) if htauv else 0.0)
-        KL, KD = P["hydrodynamics.KL"], P["hydrodynamics.KD"]
-        # KD a^2 - t KL a + (KD0 - t KL0) = 0 (dive, alpha > 0)
-        disc = (t * KL) ** 2 - 4 * KD * (KD0 - t * KL0)
-        if KD > 0 and disc >= 0:
-            alphas.insert(0, (t * KL - math.sqrt(disc)) / (2 * KD))
-        elif KD == 0:
-            alphas.insert(0, (KD0 - t * KL0) / (t * KL))
+        ratio = _drag_over_lift(model, np.array([delta]))[:, 0]
+        reach = np.flatnonzero(ratio <= math.tan(abs(fixed["zeta"])))
+        if reach.size:
+            alphas.insert(0, float(_ALPHA_GRID[reach[0]]))
+    k = model.hydro_coefficients()
     for a in alphas:
         g = {"alpha": sgn * a, "zeta": -sgn * 0.4, "V": 0.5}
         if htauv:
-            g.update(d_p=sgn * 0.5 * P["piston.stroke_max"], delta=0.0)
+            g.update(d_p=sgn * 0.5 * model.actuator_state_bounds["d_p"][1], delta=0.0)
         else:
             g.update(r_p1=sgn * 0.01, m_b=-model.params.net_buoyancy_offset + sgn * 0.05)
         g.update(fixed)
         if "zeta" in fixed and "V" not in fixed:
             # speed from |m_0| g = V^2 sqrt(CL^2 + CD^2), with |m_0| either fixed or a guess.
             m0 = abs(model.net_buoyancy(g["d_p"] if htauv else g["m_b"]))
-            CL = P["hydrodynamics.KL"] * a
-            CD = P["hydrodynamics.KD0"] + P["hydrodynamics.KD"] * a * a
-            g["V"] = max(0.05, math.sqrt(max(m0, 1e-3) * P["environment.g"] / math.hypot(CL, CD)))
+            CL, CD, _ = force_coefficients(a, delta, 0.0, k)
+            g["V"] = max(0.05, math.sqrt(max(m0, 1e-3) * model.params.environment.g / math.hypot(CL, CD)))
         guesses.append(g)
     return guesses
 
@@ -313,6 +317,8 @@ def _solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
     free = [n for n in names if n not in fixed]
     w_fixed = np.array([fixed[n] for n in fixed_names])
     sgn = -1.0 if climb else 1.0
+    attitude = [model.state_index(n) for n in ("theta", *_BALANCE_STATES)]
+    steady = [i for i, n in enumerate(model.state_names) if n not in _PATH_STATES]
     best: Optional[TrimPoint] = None
     for guess in _initial_guesses(model, fixed, climb):
         sol = np.asarray(solver(np.array([guess[n] for n in free]), w_fixed)).ravel()
@@ -327,13 +333,13 @@ def _solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
             continue
         w = np.array([values[n] for n in names])
         x, u = (np.asarray(v).ravel() for v in xu(w))
-        x[1] = depth
+        x[model.state_index("z")] = depth
         xdot = model.rhs(x, u)
         # Beyond a stroke end the end stop moves the actuator, so judge the root by the
         # attitude and velocity rates alone; the limit check reports such a root.
-        if np.max(np.abs(xdot[2:6])) > TRIM_RESIDUAL_TOL:
+        if np.max(np.abs(xdot[attitude])) > TRIM_RESIDUAL_TOL:
             continue
-        trim = TrimPoint(model, x, u, model.output(x, u), float(np.max(np.abs(xdot[2:]))), climb)
+        trim = TrimPoint(model, x, u, model.output(x, u), float(np.max(np.abs(xdot[steady]))), climb)
         if (best is None or abs(values["alpha"]) < abs(best["alpha"])):
             best = trim
     return best

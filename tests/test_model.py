@@ -73,7 +73,7 @@ def test_names_and_units_line_up(htauv_model, slocum_model):
     for m in (htauv_model, slocum_model):
         assert len(m.state_names) == m.nx == m.f.size1_out(0)
         assert len(m.output_names) == m.ny == m.h.size1_out(0)
-        assert len(m.parameter_names) == m.np == m.p0.size
+        assert len(m.parameter_names) == m.n_params == m.p0.size
         assert all(s.unit for s in m.states + m.inputs + m.outputs)
     assert htauv_model.input_names == ("delta_cmd", "piston_speed_cmd")
 

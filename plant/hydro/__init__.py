@@ -14,12 +14,29 @@ it; :func:`body_force` turns them into body-frame components (eqs 54-55).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Mapping
 
 import casadi as ca
 
-COEFFICIENTS = ("KL0", "KL", "KD0", "KD", "KM0", "KM", "Kq", "KL_delta", "KD_delta", "KM_delta")
-"""Names of the hydrodynamic coefficients, as in the parameter files."""
+from plant.params import ROLE_COEFFICIENT, Elevator, Hydrodynamics
+
+
+def _coefficient_fields() -> tuple[dataclasses.Field, ...]:
+    return tuple(f for cls in (Hydrodynamics, Elevator) for f in dataclasses.fields(cls)
+                 if f.metadata["role"] == ROLE_COEFFICIENT)
+
+
+COEFFICIENTS: tuple[str, ...] = tuple(f.name for f in _coefficient_fields())
+"""Names of the hydrodynamic coefficients, as in the parameter files (from the parameter metadata)."""
+
+COEFFICIENT_UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in _coefficient_fields()}
+"""SI unit of each coefficient."""
+
+FORCE_COEFFICIENTS: dict[str, tuple[str, ...]] = {
+    force: tuple(f.name for f in _coefficient_fields() if f.metadata["force"] == force and f.metadata["fitted"])
+    for force in ("L", "D", "M")}
+"""The coefficients a steady-flow table identifies, per force they scale (``"L"``, ``"D"``, ``"M"``)."""
 
 
 def _abs(value: Any) -> Any:

@@ -1,0 +1,187 @@
+"""Sampled plants: what a closed loop drives, one sample at a time.
+
+A :class:`Plant` is reset to a state, then advanced one sample at a time with the inputs held
+(zero-order hold), and returns its signals by name. :class:`CasadiPlant` is the nonlinear model
+on CVODES or on fixed-step RK4; :class:`fmu.cosim.FmuPlant` is the exported FMU through FMPy. The
+closed-loop engine (:func:`controller.closed_loop.run_mission`) drives either through this
+interface only::
+
+    values = plant.reset(x0, sample_time)     # SignalValues at t = 0
+    values = plant.advance(u)                 # after one sample with u held
+    values["theta"], values.take(("z", "theta"))
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+from typing import Callable, Optional, Protocol, Sequence
+
+import casadi as ca
+import numpy as np
+
+from plant.errors import ParameterError, SolverError
+from plant.model import GliderModel, Signal
+from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, step_function
+from plant.validate import check_positive, check_vector
+
+
+class SignalValues(Mapping[str, float]):
+    """Values of named signals at one instant: a read-only mapping over one array.
+
+    Parameters
+    ----------
+    names : tuple of str
+        Signal names; a name listed twice (a state that is also an output) keeps its first place.
+    values : numpy.ndarray, shape (len(names),)
+    index : dict, optional
+        ``{name: position}``, shared between the samples of one plant.
+    """
+
+    __slots__ = ("names", "values", "_index")
+
+    def __init__(self, names: tuple[str, ...], values: np.ndarray,
+                 index: Optional[dict[str, int]] = None) -> None:
+        self.names = names
+        self.values = values
+        self._index = index if index is not None else signal_index(names)
+
+    def __getitem__(self, name: str) -> float:
+        try:
+            return float(self.values[self._index[name]])
+        except KeyError:
+            raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(self._index)}") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def take(self, names: Sequence[str]) -> np.ndarray:
+        """The values of ``names``, shape (len(names),)."""
+        return np.array([self[n] for n in names])
+
+
+def signal_index(names: Sequence[str]) -> dict[str, int]:
+    """``{name: first position}`` of a name sequence."""
+    index: dict[str, int] = {}
+    for i, name in enumerate(names):
+        index.setdefault(name, i)
+    return index
+
+
+class Plant(Protocol):
+    """What a closed loop needs of a plant.
+
+    Attributes
+    ----------
+    states, inputs, outputs : tuple of Signal
+        Names, units and descriptions; ``advance`` takes the inputs in this order.
+    """
+
+    states: tuple[Signal, ...]
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+
+    def reset(self, x0: Optional[np.ndarray], sample_time: float) -> SignalValues:
+        """Start at the state ``x0`` (default: the plant's own start) at t = 0, to be advanced in
+        steps of ``sample_time`` seconds; return the states and outputs there."""
+        ...
+
+    def advance(self, u: np.ndarray) -> SignalValues:
+        """Advance one sample with the inputs ``u`` held; return the states and outputs after it."""
+        ...
+
+
+class CasadiPlant:
+    """The nonlinear CasADi model as a sampled plant.
+
+    Parameters
+    ----------
+    model : GliderModel
+    method : {"cvodes", "rk4"}
+        Variable-step CVODES (``rtol``, ``atol``), or fixed-step RK4 of ``rk4_step`` seconds.
+    rk4_step : float, optional
+        Internal RK4 step (s) with ``method="rk4"``; it must divide the sample time. This is the
+        integrator of a Co-Simulation FMU built with that step.
+    params : array_like, shape (n_params,), optional
+        Plant parameter vector (default ``model.p0``); it may differ from a controller's model.
+    disturbance : callable, optional
+        ``p(t) -> (n_params,)``: a time-varying parameter vector, evaluated at the start of each
+        sample; overrides ``params``.
+    """
+
+    def __init__(self, model: GliderModel, *, method: str = "cvodes", rk4_step: Optional[float] = None,
+                 rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, params: Optional[np.ndarray] = None,
+                 disturbance: Optional[Callable[[float], np.ndarray]] = None) -> None:
+        if method not in METHODS:
+            raise ParameterError(f"The 'method' argument must be one of {', '.join(METHODS)}. "
+                                 f"Got {method!r} instead.")
+        if method == "rk4":
+            if rk4_step is None:
+                raise ParameterError("The 'rk4_step' argument is needed with method 'rk4': the internal step "
+                                     "in seconds.")
+            check_positive("rk4_step", rk4_step, "seconds")
+        elif rk4_step is not None:
+            raise ParameterError(f"The 'rk4_step' argument applies to method 'rk4'. Got method {method!r}.")
+        self.model = model
+        self.states, self.inputs, self.outputs = model.states, model.inputs, model.outputs
+        self.method = method
+        self.rk4_step = rk4_step
+        self.rtol = check_positive("rtol", rtol)
+        self.atol = check_positive("atol", atol)
+        self.params = model.p0 if params is None else check_vector("params", params, model.n_params,
+                                                                     model.parameter_names)
+        self.disturbance = disturbance
+        self._names = model.state_names + model.output_names
+        self._index = signal_index(self._names)
+        self._steps: dict[float, ca.Function] = {}
+        self._step: Optional[ca.Function] = None
+        self.sample_time = math.nan
+        self.time = 0.0
+        self.x = np.zeros(model.nx)
+        self.u = np.zeros(model.nu)
+
+    def step_map(self, sample_time: float) -> ca.Function:
+        """The one-sample map ``x_next = F(x, u, p)`` of ``sample_time`` seconds (built once per step)."""
+        Ts = check_positive("sample_time", sample_time, "seconds")
+        if Ts not in self._steps:
+            if self.rk4_step is not None:
+                substeps = round(Ts / self.rk4_step)
+                if substeps < 1 or abs(substeps * self.rk4_step - Ts) > 1e-9 * Ts:
+                    raise ParameterError(f"The 'rk4_step' argument must divide the sample time {Ts!r} s. "
+                                         f"Got {self.rk4_step!r} instead.")
+                self._steps[Ts] = step_function(self.model, Ts, method="rk4", substeps=substeps)
+            else:
+                self._steps[Ts] = step_function(self.model, Ts, rtol=self.rtol, atol=self.atol)
+        return self._steps[Ts]
+
+    def reset(self, x0: Optional[np.ndarray], sample_time: float) -> SignalValues:
+        """Start at ``x0`` (shape (nx,), required) at t = 0; see :class:`Plant`."""
+        if x0 is None:
+            raise ParameterError("The CasADi plant needs a start state x0 (shape (nx,)).")
+        self._step = self.step_map(sample_time)
+        self.sample_time = float(sample_time)
+        self.x = check_vector("x0", x0, self.model.nx, self.model.state_names).copy()
+        self.u = np.zeros(self.model.nu)
+        self.time = 0.0
+        return self._values()
+
+    def advance(self, u: np.ndarray) -> SignalValues:
+        """One sample with ``u`` (shape (nu,)) held; see :class:`Plant`."""
+        if self._step is None:
+            raise ParameterError("reset the plant before advancing it")
+        p = self.disturbance(self.time) if self.disturbance is not None else self.params
+        self.u = np.asarray(u, dtype=float)
+        try:
+            self.x = np.asarray(self._step(self.x, self.u, p)).ravel()
+        except RuntimeError as exc:
+            raise SolverError(f"plant integration failed at t = {self.time:g} s: {exc}") from None
+        self.time += self.sample_time
+        return self._values()
+
+    def _values(self) -> SignalValues:
+        y = self.model.output(self.x, self.u)
+        return SignalValues(self._names, np.concatenate([self.x, y]), self._index)
+

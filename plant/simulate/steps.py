@@ -1,0 +1,84 @@
+"""One-sample maps of the glide model: the RK4 step (written once) and the CVODES step.
+
+:func:`rk4_step` is the classical fourth-order Runge-Kutta step of symbolic length ``h``, built from
+``model.f``; :func:`step_function` composes it into the fixed-step map of one sample, and the FMU
+exports it as its Co-Simulation step (:mod:`fmu.export`), so "FMU vs CasADi RK4" compares one
+step with itself, compiled and interpreted.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from plant.errors import ParameterError
+from plant.model import GliderModel
+from plant.validate import check_positive
+
+DEFAULT_RTOL = 1e-8
+"""Relative tolerance of the CVODES integrator."""
+DEFAULT_ATOL = 1e-10
+"""Absolute tolerance of the CVODES integrator."""
+
+METHODS = ("cvodes", "rk4")
+"""Integrators of :func:`step_function` and :func:`plant.simulate.simulate`."""
+
+
+def rk4_step(model: GliderModel) -> ca.Function:
+    """``x_next = rk4_step(x, u, p, h)``: one classical RK4 step of ``h`` seconds with ``u`` held.
+
+    Pure SX expressions of ``model.f``, so the step can be generated as C code; shapes (nx,),
+    (nu,), (n_params,), scalar -> (nx,).
+    """
+    x = ca.SX.sym("x", model.nx)
+    u = ca.SX.sym("u", model.nu)
+    p = ca.SX.sym("p", model.n_params)
+    h = ca.SX.sym("h")
+    k1 = model.f(x, u, p)
+    k2 = model.f(x + h / 2 * k1, u, p)
+    k3 = model.f(x + h / 2 * k2, u, p)
+    k4 = model.f(x + h * k3, u, p)
+    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("rk4_step", [x, u, p, h], [x_next], ["x", "u", "p", "h"], ["x_next"])
+
+
+def integrator(model: GliderModel, t_out: list[float], method: str, rtol: float, atol: float) -> ca.Function:
+    """CasADi integrator of ``model.f`` from 0 to the output times ``t_out`` (s) with ``u`` held."""
+    x = ca.MX.sym("x", model.nx)
+    u = ca.MX.sym("u", model.nu)
+    p = ca.MX.sym("p", model.n_params)
+    dae = {"x": x, "u": u, "p": p, "ode": model.f(x, u, p)}
+    if method == "cvodes":
+        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+    elif method == "rk4":
+        opts = {"number_of_finite_elements": 4}
+        method = "rk"
+    else:
+        raise ParameterError(f"The 'method' argument must be 'cvodes' or 'rk4'. Got {method!r} instead.")
+    return ca.integrator("sim", method, dae, 0.0, list(t_out), opts)
+
+
+def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
+                  atol: float = DEFAULT_ATOL, substeps: int = 10) -> ca.Function:
+    """The one-sample map ``x_next = F(x, u, p)`` over ``dt`` seconds with ``u`` held.
+
+    ``method="rk4"`` gives ``substeps`` steps of :func:`rk4_step` of ``dt / substeps`` each (pure SX
+    expressions, suitable for C code generation); ``"cvodes"`` the variable-step BDF integrator.
+    """
+    check_positive("dt", dt, "seconds")
+    if method == "rk4":
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"The 'substeps' argument must be a positive integer. Got {substeps!r} instead.")
+        one = rk4_step(model)
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        p = ca.SX.sym("p", model.n_params)
+        h = dt / substeps
+        xk = x
+        for _ in range(substeps):
+            xk = one(xk, u, p, h)
+        return ca.Function("step", [x, u, p], [xk], ["x", "u", "p"], ["x_next"])
+    F = integrator(model, [dt], method, rtol, atol)
+    x = ca.MX.sym("x", model.nx)
+    u = ca.MX.sym("u", model.nu)
+    p = ca.MX.sym("p", model.n_params)
+    return ca.Function("step", [x, u, p], [F(x0=x, u=u, p=p)["xf"]], ["x", "u", "p"], ["x_next"])
