@@ -24,16 +24,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence, Union
+from typing import Optional
 
 import control
 import numpy as np
 
-from plant.errors import SolverError
+from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
 
-from controller.mission import Phase, PhaseSpec, SawtoothMission
-from controller.mpc import MEASUREMENTS, MPC_STATES, DiscreteModel, discrete_model
+from controller.base import Measurement, MissionController
+from controller.mission import PhaseSpec, SawtoothMission
+from controller.phase_model import DiscreteModel, discrete_model
 from controller.settings import Settings, load_settings
 
 PHASE_MARGIN = math.radians(60.0)
@@ -46,9 +47,8 @@ PISTON_GAIN = 0.5
 DEPTH_RATE_FILTER = 0.2
 """Weight of a new finite-difference depth rate in the baselines' first-order filter."""
 
-BASELINE_LOG_COLUMNS = (("t", "s"), ("phase", "-"), ("theta_ref", "rad"), ("d_p_ref", "m"),
-                        ("delta_cmd", "rad"), ("piston_speed_cmd", "m/s"),
-                        ("elevator_low", "rad"), ("elevator_high", "rad"))
+BASELINE_MEASUREMENTS = ("z", "theta", "q", "d_p")
+"""Outputs the baselines need in the measurement set."""
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ _ELEVATOR_LOOP_STATES = ("theta", "v1", "v3", "q", "delta")
 
 def _elevator_plant(dm: DiscreteModel) -> control.StateSpace:
     """Discrete model from the elevator command to (theta, q)."""
-    idx = [MPC_STATES.index(n) for n in _ELEVATOR_LOOP_STATES]
+    idx = [dm.index(n) for n in _ELEVATOR_LOOP_STATES]
     C = np.eye(len(idx))[[_ELEVATOR_LOOP_STATES.index("theta"), _ELEVATOR_LOOP_STATES.index("q")]]
     return control.ss(dm.A[np.ix_(idx, idx)], dm.B[idx, :1], C, np.zeros((2, 1)), dm.dt)
 
@@ -140,54 +140,40 @@ def tune_pid(dm: DiscreteModel) -> PidGains:
                     gain_margin=float(gm))
 
 
-class _Baseline:
-    """Shared mission logic, measurement parsing, piston rule and log of the baselines."""
+class _Baseline(MissionController):
+    """Shared mission logic, piston rule and log of the baselines."""
 
     name = "baseline"
+    failures = 0
 
     def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
                  mission: Optional[SawtoothMission] = None) -> None:
-        self.model = model
-        self.settings = settings if settings is not None else load_settings()
-        self.mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
-        self.sample_time = self.settings.mpc.sample_time
-        self.piston_speed = float(model.input_bounds[1][1])
-        self.elevator_rate = float(model.params.elevator.max_rate)
-        self.stroke = model.actuator_state_bounds["d_p"]
+        super().__init__(model, settings, mission)
+        missing = [n for n in BASELINE_MEASUREMENTS if n not in self.measured]
+        if missing:
+            raise ParameterError(f"the {self.name} baseline needs '{missing[0]}' in 'estimator.measurements' "
+                                 f"(it measures {', '.join(BASELINE_MEASUREMENTS)})")
         self.reset()
-
-    @property
-    def done(self) -> bool:
-        return self.mission.done
-
-    @property
-    def phase(self) -> Phase:
-        return self.mission.phase
-
-    failures = 0
 
     def reset(self) -> None:
         self.mission.reset()
         self._z_prev: Optional[float] = None
         self._z_rate = 0.0
-        self._u_prev = np.zeros(2)
-        self._rows: list[list[float]] = []
+        self._u_prev = np.zeros(self.model.nu)
+        self._rows = []
         self._reset_law()
 
     def _reset_law(self) -> None:
         pass
 
-    def _measure(self, y: Union[np.ndarray, Sequence[float], Mapping[str, float]]) -> dict[str, float]:
-        if isinstance(y, Mapping):
-            return {n: float(y[n]) for n in MEASUREMENTS}
-        arr = np.asarray(y, dtype=float).ravel()
-        if arr.size == self.model.ny:
-            arr = arr[[self.model.output_index(n) for n in MEASUREMENTS]]
-        return dict(zip(MEASUREMENTS, arr))
+    @property
+    def log_columns(self) -> tuple[tuple[str, str], ...]:
+        unit = self.model.signal("delta_cmd").unit
+        return (*self._reference_columns(), ("elevator_low", unit), ("elevator_high", unit))
 
-    def step(self, t: float, y: Union[np.ndarray, Sequence[float], Mapping[str, float]]) -> np.ndarray:
+    def step(self, t: float, y: Measurement) -> np.ndarray:
         """One step: same signature and return value as :meth:`controller.mpc.MpcController.step`."""
-        m = self._measure(y)
+        m = dict(zip(self.measured, self.measurement(y)))
         if self._z_prev is not None:
             rate = (m["z"] - self._z_prev) / self.sample_time
             self._z_rate += DEPTH_RATE_FILTER * (rate - self._z_rate)
@@ -195,21 +181,14 @@ class _Baseline:
         if self.mission.update(m["z"], self._z_rate):
             self._reset_law()
         spec = self.mission.spec
-        delta = self._elevator(m, spec)
-        lo = max(spec.elevator_bounds[0], self._u_prev[0] - self.elevator_rate * self.sample_time)
-        hi = min(spec.elevator_bounds[1], self._u_prev[0] + self.elevator_rate * self.sample_time)
-        if lo > hi:  # at a phase change: the rate counts from the new sign bound
-            lo, hi = spec.elevator_bounds
-        delta = min(max(delta, lo), hi)
-        speed = PISTON_GAIN * (spec.piston_setpoint - m["d_p"])
-        dp = min(max(m["d_p"], self.stroke[0]), self.stroke[1])
-        speed = min(max(speed, -self.piston_speed, (self.stroke[0] - dp) / self.sample_time),
-                    self.piston_speed, (self.stroke[1] - dp) / self.sample_time)
-        u = np.array([delta, speed])
+        command = {"delta_cmd": self._elevator(m, spec),
+                   "piston_speed_cmd": PISTON_GAIN * (spec.piston_setpoint - m["d_p"])}
+        u_raw = np.array([command[n] for n in self.model.input_names])
+        u = self.project(u_raw, self.previous_in_bounds(self._u_prev, spec),
+                         {"d_p": self.clipped_travel("d_p", m["d_p"])}, spec)
         self._after(m, spec, u)
         self._u_prev = u
-        self._rows.append([t, int(self.phase), spec.pitch_reference, spec.piston_setpoint, u[0], u[1],
-                           spec.elevator_bounds[0], spec.elevator_bounds[1]])
+        self._rows.append([*self._reference_row(t, spec, u), *spec.elevator_bounds])
         return u
 
     def _elevator(self, m: dict[str, float], spec: PhaseSpec) -> float:
@@ -217,10 +196,6 @@ class _Baseline:
 
     def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
         pass
-
-    def log(self) -> dict[str, np.ndarray]:
-        data = np.array(self._rows, dtype=float).reshape(-1, len(BASELINE_LOG_COLUMNS))
-        return {name: data[:, i] for i, (name, _) in enumerate(BASELINE_LOG_COLUMNS)}
 
 
 class NoElevatorController(_Baseline):
@@ -257,6 +232,7 @@ class PidController(_Baseline):
     def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
         g = self.gains[spec.phase]
         unclipped = spec.trim["delta_cmd"] + g.kp * (self._error + self._integral / g.ti) - g.kp * g.td * m["q"]
-        saturated = abs(unclipped - u[0]) > 1e-12 and np.sign(g.kp * self._error) == np.sign(unclipped - u[0])
+        applied = u[self.model.input_index("delta_cmd")]
+        saturated = abs(unclipped - applied) > 1e-12 and np.sign(g.kp * self._error) == np.sign(unclipped - applied)
         if not saturated:
             self._integral += self._error * self.sample_time

@@ -1,14 +1,15 @@
-"""Closed-loop missions: a controller against the nonlinear CasADi plant.
+"""Closed-loop missions: the one master loop that runs a controller against any sampled plant.
 
-:func:`run_mission` samples the plant every ``controller.sample_time``
-seconds, adds measurement noise, calls ``controller.step(t, y)``, and
-integrates the nonlinear model over the sample with the input held (CVODES,
-:func:`plant.simulate.step_function`). The plant may use other parameters than
-the controller's model (an unmodelled disturbance), also varying in time.
+:func:`run_mission` drives a controller against a :class:`plant.simulate.Plant` (the nonlinear
+CasADi model, :class:`plant.simulate.CasadiPlant`, by default; the exported FMU through FMPy,
+:class:`fmu.cosim.FmuPlant`): every ``controller.sample_time`` seconds it reads the plant's
+measured outputs, adds measurement noise, calls ``controller.step(t, y)``, and advances the plant
+one sample with the input held. The plant may use other parameters than the controller's model
+(an unmodelled disturbance), also varying in time.
 
-:class:`MissionResult` holds the true states, inputs, outputs and the
-controller's own log; it writes CSV and computes the summary numbers
-(:meth:`MissionResult.summary`).
+:class:`MissionResult` holds the true states, inputs, outputs and the controller's own log; it
+writes CSV and computes the summary numbers (:meth:`MissionResult.summary`). :func:`compare`
+gives the largest differences of two runs.
 """
 
 from __future__ import annotations
@@ -17,31 +18,33 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional, Union
+from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 
-from plant.errors import ParameterError, SolverError
-from plant.model import GliderModel
-from plant.simulate import signal_columns as model_columns, signal_history, step_function
+from plant.errors import ParameterError
+from plant.model import GliderModel, Signal, SignalNames
+from plant.simulate import CasadiPlant, Plant, signal_columns, signal_history, unknown_signal
 from plant.tables import write_columns_csv
 
 from controller.mission import Phase
-from controller.mpc import LOG_COLUMNS
 
-MEASURED_OUTPUTS = ("z", "theta", "q", "d_p", "delta")
 LIMIT_TOL = 1e-9
 """Tolerance of the limit checks in :meth:`MissionResult.summary` (SI units)."""
 
 
 @dataclass
-class MissionResult:
+class MissionResult(SignalNames):
     """One closed-loop mission.
 
     Attributes
     ----------
     name : str
         Controller name.
+    model : GliderModel or None
+        The controller's model: its actuator limits are what :meth:`summary` checks.
+    states, inputs, outputs : tuple of Signal
+        The plant's signals (names, units), the columns of ``x``, ``u`` and ``y``.
     t : numpy.ndarray
         Sample times (s), shape (n,).
     x : numpy.ndarray
@@ -51,39 +54,46 @@ class MissionResult:
     y : numpy.ndarray
         True plant outputs at the samples, shape (n, ny).
     log : dict of numpy.ndarray
-        The controller's per-step log (each shape (n,)).
-    wall_time : float
-        Wall time of the run (s).
+        The controller's per-step log (each shape (n,)); ``log_units`` gives their units.
+    sample_time, wall_time : float
+        Sample time and wall time of the run (s).
+    depth_envelope : tuple of float or None
+        ``(top, bottom)`` of the mission's depth envelope (m).
+    completed : bool
+        True if the controller's mission ended within the run.
     """
 
     name: str
-    model: GliderModel
+    model: Optional[GliderModel]
+    states: tuple[Signal, ...]
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
     y: np.ndarray
     log: dict[str, np.ndarray]
+    log_units: dict[str, str]
     sample_time: float
-    depth_envelope: tuple[float, float]
+    depth_envelope: Optional[tuple[float, float]]
     wall_time: float
     completed: bool
     meta: dict = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A plant state, input or output, or a controller-log column, by name; shape (n,)."""
-        found = signal_history(self.model, self.t, self.x, self.u, self.y, name)
+        found = signal_history(self, self.t, self.x, self.u, self.y, name)
         if found is not None:
             return found
         if name in self.log:
             return self.log[name]
-        raise KeyError(f"unknown signal '{name}'")
+        raise unknown_signal(self, name, tuple(self.log))
 
     def columns(self) -> list[tuple[str, str]]:
         """``(name, unit)`` of every CSV column."""
-        cols = model_columns(self.model)
-        units = dict(LOG_COLUMNS)
+        cols = signal_columns(self)
         taken = {n for n, _ in cols}
-        cols += [(n, units.get(n, "-")) for n in self.log if n not in taken]
+        cols += [(n, self.log_units.get(n, "-")) for n in self.log if n not in taken]
         return cols
 
     def to_csv(self, path: Union[str, Path]) -> Path:
@@ -101,6 +111,9 @@ class MissionResult:
         Violations are how far a signal went past its limit (0 when within); the elevator command
         sign is checked against the phase's sign bound at every sample.
         """
+        if self.model is None or self.depth_envelope is None or "phase" not in self.log:
+            raise ParameterError("the summary needs a mission controller's run (its model, depth envelope and "
+                                 "phase log)")
         m = self.model
         Ts = self.sample_time
         err = self.pitch_error()
@@ -113,17 +126,18 @@ class MissionResult:
         cmd = self["delta_cmd"]
         dive, climb = phase == int(Phase.DIVE), phase == int(Phase.CLIMB)
         out["elevator_sign_violation"] = float(max(0.0, np.max(-cmd[dive], initial=0.0), np.max(cmd[climb], initial=0.0)))
-        max_angle = float(m.input_bounds[1][0])
-        rate = float(m.params.elevator.max_rate)
+        elevator = m.actuator("delta_cmd")
+        max_angle = elevator.high
+        rate = float(elevator.rate_limit or math.inf)
         out["elevator_angle_violation"] = float(max(np.max(np.abs(cmd)) - max_angle,
                                                     np.max(np.abs(self["delta"])) - max_angle, 0.0))
         switch = np.r_[False, phase[1:] != phase[:-1]]
         moves = np.abs(np.diff(cmd))[~switch[1:]]
         out["elevator_cmd_rate_violation"] = float(max(np.max(moves, initial=0.0) / Ts - rate, 0.0))
         out["elevator_rate_violation"] = float(max(np.max(np.abs(np.diff(self["delta"])), initial=0.0) / Ts - rate, 0.0))
-        vmax = float(m.input_bounds[1][1])
-        out["piston_speed_violation"] = float(max(np.max(np.abs(self["piston_speed_cmd"])) - vmax, 0.0))
-        lo, hi = m.actuator_state_bounds["d_p"]
+        piston = m.actuator("piston_speed_cmd")
+        out["piston_speed_violation"] = float(max(np.max(np.abs(self["piston_speed_cmd"])) - piston.high, 0.0))
+        lo, hi = piston.travel
         dp = self["d_p"]
         out["piston_stroke_violation"] = float(max(np.max(dp) - hi, lo - np.min(dp), 0.0))
         top, bottom = self.depth_envelope
@@ -169,94 +183,197 @@ def _rms_deg(e: np.ndarray) -> float:
     return float(np.degrees(np.sqrt(np.mean(e ** 2)))) if e.size else math.nan
 
 
-def run_mission(controller, *, plant_params: Optional[np.ndarray] = None,
-                disturbance: Optional[Callable[[float], np.ndarray]] = None, noise: bool = True,
-                seed: int = 0, x0: Optional[np.ndarray] = None, t_end: Optional[float] = None,
-                stop_when_done: bool = True, rk4_step: Optional[float] = None,
+def _sample_time(controller: Any) -> float:
+    Ts = getattr(controller, "sample_time", None)
+    if isinstance(Ts, bool) or not isinstance(Ts, (int, float)) or not (math.isfinite(Ts) and Ts > 0):
+        raise ParameterError(f"The controller's 'sample_time' must be a positive number of seconds. "
+                             f"Got {Ts!r} instead.")
+    return float(Ts)
+
+
+def _measured(controller: Any, measured: Optional[Sequence[str]]) -> tuple[str, ...]:
+    if measured is not None:
+        return tuple(measured)
+    names = getattr(controller, "measured", None)
+    if names is None:
+        raise ParameterError("run_mission needs the measured outputs: the controller has no 'measured' "
+                             "names; pass measured=(...)")
+    return tuple(names)
+
+
+def _noise(controller: Any, measured: tuple[str, ...], noise: bool,
+           noise_std: Optional[Sequence[float]]) -> np.ndarray:
+    if not noise:
+        return np.zeros(len(measured))
+    given = noise_std if noise_std is not None else getattr(controller, "noise_std", None)
+    std = np.zeros(len(measured)) if given is None else np.asarray(given, dtype=float).ravel()
+    if std.size != len(measured) or not np.all(np.isfinite(std)) or np.any(std < 0):
+        raise ParameterError(f"noise_std must have {len(measured)} finite non-negative entries "
+                             f"({', '.join(measured)}). Got {std.tolist()} instead.")
+    return std
+
+
+def _default_plant(model: Optional[GliderModel], plant_params: Optional[np.ndarray],
+                   disturbance: Optional[Callable[[float], np.ndarray]], rk4_step: Optional[float]) -> CasadiPlant:
+    if model is None:
+        raise ParameterError("run_mission needs a plant: the controller has no 'model' to simulate; pass plant=...")
+    pv = None if plant_params is None else np.asarray(plant_params, dtype=float).ravel()
+    if pv is not None and pv.size != model.n_params:
+        raise ParameterError(f"plant_params must have {model.n_params} entries. Got {pv.size} instead.")
+    return CasadiPlant(model, method="cvodes" if rk4_step is None else "rk4", rk4_step=rk4_step, params=pv,
+                       disturbance=disturbance)
+
+
+def _check_plant(plant: Plant, model: Optional[GliderModel], measured: tuple[str, ...]) -> None:
+    outputs = {s.name for s in plant.outputs} | {s.name for s in plant.states}
+    missing = [n for n in measured if n not in outputs]
+    if missing:
+        raise ParameterError(f"the plant has no output '{missing[0]}' to measure; it has: "
+                             f"{', '.join(s.name for s in plant.outputs)}")
+    if model is not None:
+        names = tuple(s.name for s in plant.inputs)
+        if names != model.input_names:
+            raise ParameterError(f"the plant's inputs ({', '.join(names)}) are not the controller model's "
+                                 f"({', '.join(model.input_names)})")
+
+
+def run_mission(controller: Any, plant: Optional[Plant] = None, *, plant_params: Optional[np.ndarray] = None,
+                disturbance: Optional[Callable[[float], np.ndarray]] = None, rk4_step: Optional[float] = None,
+                noise: bool = True, noise_std: Optional[Sequence[float]] = None,
+                measured: Optional[Sequence[str]] = None, seed: int = 0, x0: Optional[np.ndarray] = None,
+                t_end: Optional[float] = None, stop_when_done: bool = True,
                 progress: Optional[Callable[[float], None]] = None) -> MissionResult:
-    """Run a controller over its mission against the nonlinear plant.
+    """Run a controller over its mission against a sampled plant: the one closed-loop master.
 
     Parameters
     ----------
     controller
-        An object with ``model``, ``mission``, ``settings``, ``sample_time``, ``reset()``,
-        ``step(t, y) -> u``, ``done`` and ``log()`` (:class:`controller.mpc.MpcController`, the
-        baselines of :mod:`controller.baselines`).
+        An object with ``sample_time`` and ``step(t, y) -> u`` (``u`` over the plant's inputs), and
+        optionally ``reset()``, ``done``, ``log()``, ``log_columns``, ``measured``, ``noise_std``,
+        ``model`` and ``mission`` (:class:`controller.mpc.MpcController`, the baselines of
+        :mod:`controller.baselines`; see :mod:`controller.base`).
+    plant : Plant, optional
+        The plant (:class:`plant.simulate.CasadiPlant`, :class:`fmu.cosim.FmuPlant`). Default: the
+        controller model on CVODES (or on RK4 of ``rk4_step``) with ``plant_params`` or ``disturbance``.
     plant_params : numpy.ndarray, shape (n_params,), optional
-        Plant parameter vector (defaults to the controller model's ``p0``).
+        Parameter vector of the default plant (defaults to the controller model's ``p0``).
     disturbance : callable, optional
-        ``p(t) -> (n_params,)``: a time-varying plant parameter vector; overrides ``plant_params``.
+        ``p(t) -> (n_params,)``: a time-varying parameter vector of the default plant.
+    rk4_step : float, optional
+        Integrate the default plant with fixed-step RK4 of this step (s), which must divide the
+        sample time, instead of CVODES: the integrator of a Co-Simulation FMU built with that step,
+        so that a comparison with it isolates the FMU from integration error.
     noise : bool
-        Add Gaussian measurement noise with the estimator's standard deviations.
+        Add Gaussian measurement noise (standard deviations ``noise_std``, default the controller's).
+    noise_std : array_like, optional
+        Noise standard deviation of each measured output.
+    measured : sequence of str, optional
+        Outputs passed to ``controller.step``, in this order (default ``controller.measured``).
     seed : int
-        Seed of the noise generator (the same seed gives the same noise for every controller).
+        Seed of the noise generator (the same seed gives the same noise for every controller and plant).
     x0 : numpy.ndarray, shape (nx,), optional
-        Initial plant state; defaults to the mission's.
+        Initial plant state; defaults to the mission's (or the plant's own start).
     t_end : float, optional
         Stop at this time (s); defaults to the mission's ``max_duration``.
     stop_when_done : bool
-        End when the mission's last climb has turned.
-    rk4_step : float, optional
-        Integrate the plant with fixed-step RK4 of this step (s), which must divide the sample time,
-        instead of CVODES: the integrator of a Co-Simulation FMU built with that step, so that a
-        comparison with it isolates the FMU from integration error.
+        End when ``controller.done`` becomes true.
     progress : callable, optional
         Called with the fraction of ``t_end`` done.
 
     Returns
     -------
     MissionResult
+
+    Raises
+    ------
+    ParameterError
+        For a bad argument, a plant that lacks a measured output, or a controller output of the
+        wrong size.
+    SolverError, FMUError
+        If the plant fails to advance.
     """
-    model: GliderModel = controller.model
-    Ts = float(controller.sample_time)
-    mission = controller.mission
-    t_stop = float(mission.settings.max_duration if t_end is None else t_end)
-    if not (math.isfinite(t_stop) and t_stop > 0):
-        raise ParameterError(f"The 't_end' argument must be a positive number of seconds. Got {t_end!r} instead.")
-    pv = model.p0 if plant_params is None else np.asarray(plant_params, dtype=float).ravel()
-    if pv.size != model.n_params:
-        raise ParameterError(f"plant_params must have {model.n_params} entries. Got {pv.size} instead.")
-    if rk4_step is None:
-        F = step_function(model, Ts)
-    else:
-        substeps = round(Ts / rk4_step) if rk4_step > 0 else 0
-        if substeps < 1 or abs(substeps * rk4_step - Ts) > 1e-9 * Ts:
-            raise ParameterError(f"The 'rk4_step' argument must divide the sample time {Ts!r} s. "
-                                 f"Got {rk4_step!r} instead.")
-        F = step_function(model, Ts, method="rk4", substeps=substeps)
-    controller.reset()
-    x = mission.initial_state() if x0 is None else np.asarray(x0, dtype=float).copy()
-    e = controller.settings.estimator
-    std = np.array([e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]) if noise else np.zeros(5)
+    Ts = _sample_time(controller)
+    model: Optional[GliderModel] = getattr(controller, "model", None)
+    mission = getattr(controller, "mission", None)
+    t_stop = t_end if t_end is not None else (mission.settings.max_duration if mission is not None else None)
+    if isinstance(t_stop, bool) or not isinstance(t_stop, (int, float)) or not (math.isfinite(t_stop)
+                                                                             and t_stop >= Ts):
+        raise ParameterError(f"The 't_end' argument must be at least one sample time ({Ts:g} s). "
+                             f"Got {t_end!r} instead.")
+    names = _measured(controller, measured)
+    std = _noise(controller, names, noise, noise_std)
+    if plant is None:
+        plant = _default_plant(model, plant_params, disturbance, rk4_step)
+    elif plant_params is not None or disturbance is not None or rk4_step is not None:
+        raise ParameterError("plant_params, disturbance and rk4_step configure the default CasADi plant; "
+                             "with plant=... give them to the plant instead")
+    _check_plant(plant, model, names)
+    if x0 is None and mission is not None:
+        x0 = mission.initial_state()
+    if hasattr(controller, "reset"):
+        controller.reset()
+    values = plant.reset(x0, Ts)
+    meas_pos = values.positions(names)
+    state_pos = values.positions([s.name for s in plant.states])
+    output_pos = values.positions([s.name for s in plant.outputs])
+    nu = len(plant.inputs)
     rng = np.random.default_rng(seed)
-    meas_idx = [model.output_index(n) for n in MEASURED_OUTPUTS]
     n_max = int(math.floor(t_stop / Ts + 1e-9))
     T, X, U, Y = [], [], [], []
-    u = np.zeros(model.nu)
     start = time.perf_counter()
     completed = False
     for k in range(n_max):
         t = k * Ts
-        y = model.output(x, u)
-        u = np.asarray(controller.step(t, y[meas_idx] + std * rng.standard_normal(5)), dtype=float)
+        v = values.values
+        u = np.asarray(controller.step(t, v[meas_pos] + std * rng.standard_normal(len(names))), dtype=float).ravel()
+        if u.size != nu or not np.all(np.isfinite(u)):
+            raise ParameterError(f"controller.step must return {nu} finite inputs "
+                                 f"({', '.join(s.name for s in plant.inputs)}). Got {u.tolist()} at t = {t:g} s instead.")
         T.append(t)
-        X.append(x)
+        X.append(v[state_pos])
         U.append(u)
-        Y.append(y)
-        p = disturbance(t) if disturbance is not None else pv
-        try:
-            x = np.asarray(F(x, u, p)).ravel()
-        except RuntimeError as exc:
-            raise SolverError(f"plant integration failed at t = {t:g} s: {exc}") from None
+        Y.append(v[output_pos])
+        values = plant.advance(u)
         if progress is not None and k % 20 == 0:
             progress(t / t_stop)
-        if stop_when_done and controller.done:
+        if stop_when_done and getattr(controller, "done", False):
             completed = True
             break
     if progress is not None:
         progress(1.0)
     wall = time.perf_counter() - start
-    log = controller.log()
+    log = dict(controller.log()) if hasattr(controller, "log") else {}
     return MissionResult(name=getattr(controller, "name", type(controller).__name__), model=model,
-                         t=np.array(T), x=np.array(X), u=np.array(U), y=np.array(Y), log=log, sample_time=Ts,
-                         depth_envelope=mission.depth_envelope, wall_time=wall, completed=completed)
+                         states=tuple(plant.states), inputs=tuple(plant.inputs), outputs=tuple(plant.outputs),
+                         t=np.array(T), x=np.array(X).reshape(-1, len(plant.states)), u=np.array(U).reshape(-1, nu),
+                         y=np.array(Y).reshape(-1, len(plant.outputs)), log=log,
+                         log_units=dict(getattr(controller, "log_columns", ())), sample_time=Ts,
+                         depth_envelope=getattr(mission, "depth_envelope", None), wall_time=wall,
+                         completed=completed)
+
+
+def compare(result: MissionResult, reference: MissionResult, names: Sequence[str]) -> dict[str, float]:
+    """Largest difference of each named signal between two runs on their common samples.
+
+    Returns
+    -------
+    dict
+        ``{name: max |difference|}`` (SI units) over the first ``min(len)`` samples, plus
+        ``{name + "_rel": difference / range of the reference}``.
+
+    Raises
+    ------
+    ParameterError
+        If the runs do not share their sample times.
+    """
+    n = min(result.t.size, reference.t.size)
+    if n == 0 or not np.allclose(result.t[:n], reference.t[:n], rtol=0, atol=1e-9):
+        raise ParameterError("the runs must share their sample times to be compared")
+    out: dict[str, float] = {}
+    for name in names:
+        a, b = result[name][:n], reference[name][:n]
+        diff = float(np.max(np.abs(a - b)))
+        span = float(np.ptp(b)) or 1.0
+        out[name] = diff
+        out[f"{name}_rel"] = diff / span
+    return out

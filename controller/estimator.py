@@ -1,13 +1,13 @@
 """Steady-state Kalman filter with disturbance augmentation (offset-free output feedback).
 
 The filter runs on the phase's discrete affine model (deviations from its trim)
-augmented with two constant disturbances ``d``::
+augmented with the constant disturbances ``d`` of :mod:`controller.disturbances`::
 
-    x[k+1] = A x[k] + B u[k] + c + B_d d[k],    d[k+1] = d[k],    y[k] = C x[k] + v[k]
+    x[k+1] = A x[k] + B u[k] + c + B_d d[k],    d[k+1] = d[k],    y[k] = C x[k] + y_0 + v[k]
 
-- ``d[0]``: an unmodelled pitch acceleration (rad/s^2), entering the pitch rate ``q``;
-- ``d[1]``: a buoyancy / trim error expressed as an equivalent piston offset (m), entering
-  the velocities and pitch rate as a piston displacement would.
+- ``pitch_acceleration`` (rad/s^2): an unmodelled pitch acceleration, entering the pitch rate ``q``;
+- ``buoyancy_offset`` (m): a buoyancy / trim error expressed as an equivalent piston offset,
+  entering the velocities and pitch rate as a piston displacement would.
 
 Two disturbances for the two measurements whose steady values the model does not
 reproduce by itself (depth rate and pitch; the pitch rate is zero in any steady
@@ -16,14 +16,16 @@ steady state the innovations then vanish, which makes the pitch tracking
 offset-free. A third one (e.g. a depth-rate offset) would make the augmented model
 undetectable.
 
-The gain is the steady-state solution of ``control.dlqe`` on the phase's
+The measured outputs are the settings' measurement set: any model output, as the exact
+Jacobian ``C`` of the outputs at the phase trim and the offset ``y_0`` (zero for an output that
+is a state). The gain is the steady-state solution of ``control.dlqe`` on the phase's
 linear model. The time update can use the nonlinear model's one-sample map
 instead of the linear one (``step`` argument of the filter): the large
 transients at a phase change then do not show up as spurious disturbance
 estimates; but the steady state is then no longer exactly offset-free, since
 the MPC predicts with the linear model (measured: ~0.1 deg under a 1.6 N m
 moment, against < 1e-6 deg with the linear time update). The measurement
-update is the filtered (current) form ``x_hat = x_pred + M (y - C x_pred)`` with
+update is the filtered (current) form ``x_hat = x_pred + M (y - C x_pred - y_0)`` with
 ``M = P C' (C P C' + R)^-1`` (``P`` the a-priori covariance), so the controller
 acts on the estimate of the current sample.
 """
@@ -33,13 +35,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-import control
 import numpy as np
 
 from plant.errors import SolverError
-
-DISTURBANCES = ("pitch_acceleration", "buoyancy_offset")
-"""Names of the disturbance states (units rad/s^2 and m)."""
 
 
 @dataclass(frozen=True)
@@ -49,11 +47,14 @@ class FilterModel:
     Attributes
     ----------
     A, B, c, Bd, C : numpy.ndarray
-        Shapes (n, n), (n, nu), (n,), (n, 2), (ny, n); deviations from ``x_trim``, ``u_trim``.
+        Shapes (n, n), (n, nu), (n,), (n, nd), (ny, n); deviations from ``x_trim``, ``u_trim``
+        (``C`` maps absolute states to outputs).
+    y_offset : numpy.ndarray
+        ``y = C x + y_offset`` to first order, shape (ny,) (zero for outputs that are states).
     x_trim, u_trim : numpy.ndarray
         Operating point, shapes (n,), (nu,).
     M : numpy.ndarray
-        Filter gain on the augmented state ``(x, d)``, shape (n + 2, ny).
+        Filter gain on the augmented state ``(x, d)``, shape (n + nd, ny).
     """
 
     A: np.ndarray
@@ -61,19 +62,20 @@ class FilterModel:
     c: np.ndarray
     Bd: np.ndarray
     C: np.ndarray
+    y_offset: np.ndarray
     x_trim: np.ndarray
     u_trim: np.ndarray
     M: np.ndarray
 
 
 def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C: np.ndarray,
-                 x_trim: np.ndarray, u_trim: np.ndarray, process_std: np.ndarray,
+                 y_offset: np.ndarray, x_trim: np.ndarray, u_trim: np.ndarray, process_std: np.ndarray,
                  measurement_std: np.ndarray) -> FilterModel:
     """Steady-state gain of the disturbance-augmented model.
 
     Parameters
     ----------
-    process_std : array_like, shape (n + 2,)
+    process_std : array_like, shape (n + nd,)
         Per-sample standard deviation of the noise on each state and disturbance.
     measurement_std : array_like, shape (ny,)
 
@@ -82,6 +84,8 @@ def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C:
     SolverError
         If the augmented model is not detectable from the measurements.
     """
+    import control  # deferred: the settings import this package's light modules
+
     n, nd = A.shape[0], Bd.shape[1]
     Aa = np.block([[A, Bd], [np.zeros((nd, n)), np.eye(nd)]])
     Ca = np.hstack([C, np.zeros((C.shape[0], nd))])
@@ -93,7 +97,7 @@ def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C:
         raise SolverError(f"no steady-state Kalman filter for the disturbance model: {exc}") from None
     P = np.asarray(P)
     M = P @ Ca.T @ np.linalg.inv(Ca @ P @ Ca.T + Rn)
-    return FilterModel(A, B, c, Bd, C, x_trim, u_trim, M)
+    return FilterModel(A, B, c, Bd, C, np.asarray(y_offset, dtype=float), x_trim, u_trim, M)
 
 
 class DisturbanceKalmanFilter:
@@ -130,7 +134,7 @@ class DisturbanceKalmanFilter:
     def correct(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Measurement update with the absolute measurement ``y`` (ny,). Returns ``(x_hat, d_hat)``."""
         m = self.model
-        innovation = y - m.C @ self.x_pred
+        innovation = y - m.C @ self.x_pred - m.y_offset
         n = m.A.shape[0]
         gain = m.M @ innovation
         self.x_hat = self.x_pred + gain[:n]

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plant.errors import TrimError
-from plant.model import GliderModel
+from plant.model import Actuator, GliderModel
 from plant.trim import TrimPoint, steady_glide
 
 from controller.settings import MissionSettings
@@ -41,26 +41,44 @@ class Phase(enum.IntEnum):
 
 @dataclass(frozen=True)
 class PhaseSpec:
-    """Everything phase-specific: trim, elevator sign bounds, set points.
+    """Everything phase-specific: trim, input bounds, set points.
 
     Attributes
     ----------
     phase : Phase
     trim : TrimPoint
         Steady glide at the mission's glide angle with the piston at its set point.
-    elevator_bounds : tuple of float
-        ``(low, high)`` of the elevator command in this phase (rad).
-    piston_setpoint : float
-        Piston displacement the phase drives to (m).
-    pitch_reference : float
-        Pitch of the phase's steady glide (rad).
+    input_bounds : dict of str to (float, float)
+        ``(low, high)`` of the inputs this phase restricts beyond their actuator limits (the
+        elevator's sign bound), by input name.
+    setpoints : dict of str to float
+        The states the phase holds in steady state and their values (pitch of the steady glide,
+        piston set point), by state name.
     """
 
     phase: Phase
     trim: TrimPoint
-    elevator_bounds: tuple[float, float]
-    piston_setpoint: float
-    pitch_reference: float
+    input_bounds: dict[str, tuple[float, float]]
+    setpoints: dict[str, float]
+
+    def bounds(self, actuator: Actuator) -> tuple[float, float]:
+        """``(low, high)`` of an actuator's input in this phase."""
+        return self.input_bounds.get(actuator.input, (actuator.low, actuator.high))
+
+    @property
+    def elevator_bounds(self) -> tuple[float, float]:
+        """``(low, high)`` of the elevator command in this phase (rad)."""
+        return self.input_bounds["delta_cmd"]
+
+    @property
+    def piston_setpoint(self) -> float:
+        """Piston displacement the phase drives to (m)."""
+        return self.setpoints["d_p"]
+
+    @property
+    def pitch_reference(self) -> float:
+        """Pitch of the phase's steady glide (rad)."""
+        return self.setpoints["theta"]
 
 
 class SawtoothMission:
@@ -90,13 +108,14 @@ class SawtoothMission:
             if not lo < value < hi:
                 raise TrimError(f"The '{key}' set point must lie inside the piston stroke ({lo}, {hi}) m "
                                 f"(not at an end stop). Got {value!r} instead.")
-        max_angle = float(model.input_bounds[1][0])
+        max_angle = model.actuator("delta_cmd").high
         self.phases: dict[Phase, PhaseSpec] = {}
         for phase, piston, bounds in ((Phase.DIVE, settings.piston_dive, (0.0, max_angle)),
                                       (Phase.CLIMB, settings.piston_climb, (-max_angle, 0.0))):
             trim = steady_glide(model, glide_angle=settings.glide_angle, climb=phase is Phase.CLIMB,
                                 piston=piston)
-            self.phases[phase] = PhaseSpec(phase, trim, bounds, piston, trim["theta"])
+            self.phases[phase] = PhaseSpec(phase, trim, {"delta_cmd": bounds},
+                                           {"theta": trim["theta"], "d_p": piston})
         self.reset()
 
     def reset(self) -> None:

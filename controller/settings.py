@@ -16,6 +16,10 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
 from plant.errors import ParameterError
+from plant.model import known_signals
+from plant.units import inverse_square_unit
+
+from controller.disturbances import DISTURBANCES
 
 try:
     import tomllib
@@ -44,20 +48,45 @@ def _bool() -> Any:
     return field(metadata={"kind": bool})
 
 
-@dataclass(frozen=True)
-class Weights:
-    """Stage-cost weights (SI units): Q on the states, R on the inputs, S on the input moves."""
+def _mapping(names: str, low: float, *, low_open: bool) -> Any:
+    """A table whose keys are signal names (``names``: which signals, see :func:`signal_unit`) and
+    whose values are numbers in ``[low, inf]`` (``(low, inf]`` with ``low_open``)."""
+    return field(metadata={"kind": dict, "names": names, "low": low, "high": _INF, "low_open": low_open})
 
-    theta: float = _num(0.0, unit="1/rad^2")
-    v1: float = _num(0.0, unit="s^2/m^2")
-    v3: float = _num(0.0, unit="s^2/m^2")
-    q: float = _num(0.0, unit="s^2/rad^2")
-    d_p: float = _num(0.0, unit="1/m^2")
-    delta: float = _num(0.0, unit="1/rad^2")
-    delta_cmd: float = _num(0.0, unit="1/rad^2")
-    piston_speed_cmd: float = _num(0.0, unit="s^2/m^2")
-    delta_cmd_move: float = _num(0.0, unit="1/rad^2")
-    piston_speed_cmd_move: float = _num(0.0, unit="s^2/m^2")
+
+MOVE_SUFFIX = "_move"
+"""A weight named ``<input>_move`` penalises that input's change from one step to the next."""
+
+PATH_STATES = ("x", "z")
+"""States no stage cost weighs: they advance along every glide (the depth has its envelope instead)."""
+
+
+def signal_unit(names: str, key: str) -> Optional[str]:
+    """The SI unit of the value of ``key`` in a table of ``names``, or None if ``key`` names nothing there.
+
+    ``names`` is ``"weights"`` (states but the path states, inputs and ``<input>_move``: the unit
+    of a weight on the square of the signal), ``"measurements"`` (outputs: the unit of a noise
+    standard deviation) or ``"process_noise"`` (states but ``x``, and the disturbances of
+    :mod:`controller.disturbances`).
+    """
+    states, inputs, outputs = known_signals("states"), known_signals("inputs"), known_signals("outputs")
+    if names == "weights":
+        base = key[:-len(MOVE_SUFFIX)] if key.endswith(MOVE_SUFFIX) and key[:-len(MOVE_SUFFIX)] in inputs else key
+        sig = inputs.get(base) or (states.get(key) if key not in PATH_STATES else None)
+        return None if sig is None else inverse_square_unit(sig.unit)
+    if names == "measurements":
+        sig = outputs.get(key)
+        return None if sig is None else sig.unit
+    disturbances = {d.name: d for d in DISTURBANCES}
+    sig = disturbances.get(key) or (states.get(key) if key != "x" else None)
+    return None if sig is None else sig.unit
+
+
+_EXPECTED_NAMES = {
+    "weights": "a state other than x and z (Q), an input (R) or an input followed by '_move' (S)",
+    "measurements": "a model output",
+    "process_noise": "a state other than x, or a disturbance (" + ", ".join(d.name for d in DISTURBANCES) + ")",
+}
 
 
 @dataclass(frozen=True)
@@ -94,25 +123,29 @@ class MpcSettings:
     blocks: int = _int(1, 1000)
     soft_stride: int = _int(1, 1000)
     mode: str = _choice("lti", "ltv")
-    weights: Weights = None  # type: ignore[assignment]
+    weights: dict[str, float] = _mapping("weights", 0.0, low_open=False)
+    """Stage-cost weights by signal name (SI units): Q on states, R on inputs, S on ``<input>_move``."""
     envelope: Envelope = None  # type: ignore[assignment]
     osqp: OsqpSettings = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
 class EstimatorSettings:
-    """Time-update model and noise levels of the steady-state Kalman filter (std. deviations, SI units)."""
+    """Time-update model, measurement set and noise levels of the steady-state Kalman filter.
+
+    Attributes
+    ----------
+    prediction : {"linear", "nonlinear"}
+    measurements : dict of str to float
+        The measured outputs, in the order the controller receives them, and the standard
+        deviation of each one's noise (SI units); also the closed loop's noise generator.
+    process_noise : dict of str to float
+        Per-sample standard deviation of the noise on each predicted state and disturbance.
+    """
 
     prediction: str = _choice("linear", "nonlinear")
-    std_z: float = _num(0.0, low_open=True, unit="m")
-    std_theta: float = _num(0.0, low_open=True, unit="rad")
-    std_q: float = _num(0.0, low_open=True, unit="rad/s")
-    std_d_p: float = _num(0.0, low_open=True, unit="m")
-    std_delta: float = _num(0.0, low_open=True, unit="rad")
-    std_velocity: float = _num(0.0, low_open=True, unit="m/s")
-    std_pitch_rate: float = _num(0.0, low_open=True, unit="rad/s")
-    std_pitch_moment: float = _num(0.0, low_open=True, unit="rad/s^2")
-    std_buoyancy: float = _num(0.0, low_open=True, unit="m")
+    measurements: dict[str, float] = _mapping("measurements", 0.0, low_open=True)
+    process_noise: dict[str, float] = _mapping("process_noise", 0.0, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -139,7 +172,14 @@ class Settings:
     mission: MissionSettings
 
 
-_NESTED = {"weights": Weights, "envelope": Envelope, "osqp": OsqpSettings}
+_NESTED = {"envelope": Envelope, "osqp": OsqpSettings}
+
+_RENAMED = {f"estimator.std_{n}": f"estimator.measurements.{n}" for n in ("z", "theta", "q", "d_p", "delta")}
+_RENAMED.update({"estimator.std_velocity": "estimator.process_noise.v1 and .v3",
+                 "estimator.std_pitch_rate": "estimator.process_noise.q",
+                 "estimator.std_pitch_moment": "estimator.process_noise.pitch_acceleration",
+                 "estimator.std_buoyancy": "estimator.process_noise.buoyancy_offset"})
+"""Keys of earlier settings files and where their values live now (named in the error)."""
 
 
 def _range_text(meta: Mapping[str, Any]) -> str:
@@ -151,7 +191,10 @@ def _range_text(meta: Mapping[str, Any]) -> str:
 
 
 def _value(f: dataclasses.Field, value: Any, key: str) -> Any:
-    meta = f.metadata
+    return _value_of(f.metadata, value, key)
+
+
+def _value_of(meta: Mapping[str, Any], value: Any, key: str) -> Any:
     kind = meta["kind"]
     if kind is bool:
         if not isinstance(value, bool):
@@ -177,13 +220,30 @@ def _value(f: dataclasses.Field, value: Any, key: str) -> Any:
     return number
 
 
+def _build_mapping(f: dataclasses.Field, table: Any, where: str) -> dict[str, float]:
+    """A table of numbers by signal name (see :func:`_mapping`), each checked against its unit's range."""
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"The '{where}' settings must be a table. Got {type(table).__name__} instead.")
+    names = f.metadata["names"]
+    out = {}
+    for key, value in table.items():
+        unit = signal_unit(names, key)
+        if unit is None:
+            raise ParameterError(f"unknown setting '{where}.{key}': expected {_EXPECTED_NAMES[names]}")
+        meta = dict(f.metadata, kind=float, unit=unit)
+        out[key] = _value_of(meta, value, f"{where}.{key}")
+    return out
+
+
 def _build(cls: type, table: Any, where: str) -> Any:
     if not isinstance(table, dict):
         raise ParameterError(f"The '{where}' settings must be a table. Got {type(table).__name__} instead.")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(table) - set(fields))
     if unknown:
-        raise ParameterError(f"unknown setting '{where}.{unknown[0]}'; expected one of: {', '.join(fields)}")
+        key = f"{where}.{unknown[0]}"
+        moved = f" (now '{_RENAMED[key]}')" if key in _RENAMED else ""
+        raise ParameterError(f"unknown setting '{key}'{moved}; expected one of: {', '.join(fields)}")
     values = {}
     for name, f in fields.items():
         key = f"{where}.{name}"
@@ -191,9 +251,15 @@ def _build(cls: type, table: Any, where: str) -> Any:
             raise ParameterError(f"missing setting '{key}'")
         if name in _NESTED:
             values[name] = _build(_NESTED[name], table[name], key)
+        elif f.metadata["kind"] is dict:
+            values[name] = _build_mapping(f, table[name], key)
         else:
             values[name] = _value(f, table[name], key)
     return cls(**values)
+
+
+_OPEN_TABLES = ("mpc.weights", "estimator.measurements", "estimator.process_noise")
+"""Tables keyed by signal name: a user file may add keys to them (checked when they are built)."""
 
 
 def _merge(base: dict[str, Any], update: Mapping[str, Any], where: str = "") -> dict[str, Any]:
@@ -201,7 +267,11 @@ def _merge(base: dict[str, Any], update: Mapping[str, Any], where: str = "") -> 
     for key, value in update.items():
         name = f"{where}{key}"
         if key not in out:
-            raise ParameterError(f"unknown setting '{name}'; expected one of: {', '.join(out)}")
+            if where.rstrip(".") in _OPEN_TABLES:
+                out[key] = value
+                continue
+            moved = f" (now '{_RENAMED[name]}')" if name in _RENAMED else ""
+            raise ParameterError(f"unknown setting '{name}'{moved}; expected one of: {', '.join(out)}")
         if isinstance(out[key], dict):
             if not isinstance(value, Mapping):
                 raise ParameterError(f"The '{name}' settings must be a table. Got {value!r} instead.")
@@ -245,10 +315,10 @@ def _check_consistency(s: Settings) -> None:
     if not m.envelope.pitch_min < m.envelope.pitch_max:
         raise ParameterError("The 'mpc.envelope.pitch_min' setting must be below 'mpc.envelope.pitch_max'. "
                              f"Got {m.envelope.pitch_min!r} and {m.envelope.pitch_max!r} (reversed).")
-    if w.delta_cmd + w.delta_cmd_move <= 0 or w.piston_speed_cmd + w.piston_speed_cmd_move <= 0:
-        raise ParameterError("each input needs a positive weight: 'mpc.weights.delta_cmd' or "
-                             "'mpc.weights.delta_cmd_move', and 'mpc.weights.piston_speed_cmd' or "
-                             "'mpc.weights.piston_speed_cmd_move'. Got all zero for one input.")
+    for name in w:
+        if name in known_signals("inputs") and w[name] + w.get(name + MOVE_SUFFIX, 0.0) <= 0:
+            raise ParameterError(f"each input needs a positive weight: 'mpc.weights.{name}' or "
+                                 f"'mpc.weights.{name}{MOVE_SUFFIX}'. Got both zero for '{name}'.")
     if not e.surface_depth <= e.shallow_depth < e.deep_depth:
         raise ParameterError("The depth range must satisfy mission.surface_depth <= mission.shallow_depth < "
                              f"mission.deep_depth. Got {e.surface_depth!r}, {e.shallow_depth!r}, "

@@ -1,8 +1,8 @@
 """The MPC against the plant FMU, co-simulated with FMPy, compared with the CasADi closed loop.
 
 Builds an FMI 2.0 Co-Simulation FMU of the HTAUV, flies one short sawtooth cycle with the MPC
-against it and against the CasADi plant on the FMU's own RK4 step, and prints how far apart the
-two runs are.
+against it and against the CasADi plant on the FMU's own RK4 step -- the same closed-loop master
+over two plants -- and prints how far apart the two runs are.
 
     python examples/cosim_mpc.py [OUT_DIR]
 """
@@ -13,23 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.closed_loop import run_mission
+from controller.closed_loop import compare, run_mission
 from controller.mpc import MpcController
 from controller.settings import load_settings
-from fmu.cosim import FMUPlant, compare, cosimulate
+from fmu.cosim import FmuPlant
 from fmu.export import build_fmu
 from plant import GliderModel, load_params
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/example_cosim")
 model = GliderModel(load_params("htauv"))
 fmu = build_fmu(model, out / "htauv_cs.fmu", fmi_version=2, interface="cs")
-with FMUPlant(fmu) as plant:
-    step = plant.fixed_step_size  # the FMU's internal RK4 step (s)
 
 settings = load_settings(mission={"cycles": 1, "shallow_depth": 3.0, "deep_depth": 20.0,
                                   "glide_angle": math.radians(25.0)})
-mpc = MpcController(model, settings)
-against_fmu = cosimulate(fmu, mpc, t_end=settings.mission.max_duration, x0=mpc.mission.initial_state())
+with FmuPlant(fmu) as plant:
+    step = plant.fixed_step_size  # the FMU's internal RK4 step (s)
+    against_fmu = run_mission(MpcController(model, settings), plant=plant, noise=False)
 against_casadi = run_mission(MpcController(model, settings), noise=False, rk4_step=step)
 
 against_fmu.to_csv(out / "cosim_fmu.csv")

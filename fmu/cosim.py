@@ -1,29 +1,21 @@
-"""Co-simulation of a controller against a Co-Simulation FMU through FMPy's low-level API.
+"""The plant FMU as a sampled plant: one Co-Simulation instance through FMPy's low-level API.
 
-:class:`FMUPlant` is one Co-Simulation instance of an FMI 2.0 or 3.0 FMU (FMPy's ``FMU2Slave`` or
-``FMU3Slave``), addressed by variable name. :func:`cosimulate` is the master: every
-``controller.sample_time`` seconds it reads the FMU's outputs, optionally adds measurement noise,
-calls ``controller.step(t, y_measured)``, sets the returned inputs and advances the FMU by one sample,
-logging like the CasADi closed loop (:func:`controller.closed_loop.run_mission`): the same sample
-order, the same noise draws for the same seed, the controller's own log.
+:class:`FmuPlant` is one Co-Simulation instance of an FMI 2.0 or 3.0 FMU (FMPy's ``FMU2Slave`` or
+``FMU3Slave``), addressed by variable name. It implements the sampled-plant interface of
+:class:`plant.simulate.Plant` (``reset(x0, sample_time)``, ``advance(u)``, signals by name), so the
+one closed-loop master, :func:`controller.closed_loop.run_mission`, drives a controller against the
+FMU exactly as against the CasADi plant::
 
-The controller is any object with::
-
-    sample_time : float                  # s
-    reset() -> None                      # optional
-    step(t: float, y: numpy.ndarray) -> numpy.ndarray   # y over `measured`, returns u over the FMU inputs
-    done : bool                          # optional: end the run when True
-    log() -> dict[str, numpy.ndarray]    # optional: per-step columns
+    with FmuPlant("htauv.fmu") as plant:
+        result = run_mission(MpcController(model), plant=plant)
 """
 
 from __future__ import annotations
 
 import math
 import shutil
-import time
 import xml.etree.ElementTree as ET
 import zipfile
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
@@ -34,15 +26,12 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from plant.errors import FMUError, ParameterError
-from plant.tables import write_columns_csv
-
-MEASURED = ("z", "theta", "q", "d_p", "delta")
-"""Default measured outputs, in the order passed to ``controller.step`` (as the CasADi closed loop)."""
-
-_ERROR = 3
+from plant.model import Signal
+from plant.simulate import SignalValues, signal_index
+from plant.validate import check_positive
 
 
-class FMUPlant:
+class FmuPlant:
     """One Co-Simulation instance of an FMU, driven through FMPy's low-level API.
 
     Parameters
@@ -51,6 +40,8 @@ class FMUPlant:
         The ``.fmu`` file (FMI 2.0 or 3.0 with a CoSimulation interface).
     instance_name : str
         Name of the instance (appears in the FMU's log messages).
+    parameters : mapping of str to float, optional
+        Parameter start values by name (fixed or tunable), set before every initialisation.
 
     Attributes
     ----------
@@ -61,6 +52,8 @@ class FMUPlant:
         ``htauv`` vendor annotation), None when it declares none.
     input_names, output_names, state_names, parameter_names : tuple of str
         Variables by causality (states: variables with a derivative), in value-reference order.
+    states, inputs, outputs : tuple of Signal
+        The same with their units and descriptions (the :class:`plant.simulate.Plant` interface).
     units : dict of str
         Unit of each variable by name (``""`` when dimensionless).
     messages : list of str
@@ -72,7 +65,8 @@ class FMUPlant:
         If the file is not an FMU with a Co-Simulation interface, or the instance cannot be created.
     """
 
-    def __init__(self, path: Union[str, Path], *, instance_name: str = "plant") -> None:
+    def __init__(self, path: Union[str, Path], *, instance_name: str = "plant",
+                 parameters: Optional[Mapping[str, float]] = None) -> None:
         path = Path(path)
         if not path.is_file():
             raise FMUError(f"FMU file '{path}' does not exist")
@@ -93,6 +87,17 @@ class FMUPlant:
         self.state_names = tuple(v.derivative.name for v in md.modelVariables if v.derivative is not None)
         self.parameter_names = tuple(v.name for v in md.modelVariables if v.causality == "parameter")
         self.descriptions = {v.name: (v.description or "") for v in md.modelVariables}
+        self.states = tuple(self._signal(n) for n in self.state_names)
+        self.inputs = tuple(self._signal(n) for n in self.input_names)
+        self.outputs = tuple(self._signal(n) for n in self.output_names)
+        self._names = tuple(dict.fromkeys(self.state_names + self.output_names))
+        self._index = signal_index(self._names)
+        self.parameters = dict(parameters or {})
+        unknown = [n for n in self.parameters if n not in self.parameter_names]
+        if unknown:
+            raise FMUError(f"the FMU has no parameter '{unknown[0]}'; expected one of: {', '.join(self.parameter_names)}")
+        self.sample_time = math.nan
+        self._initialized = False
         self.fixed_step_size = _fixed_step_size(path, md)
         self._unzipped = extract(str(path))
         cls = FMU2Slave if self.fmi_version == "2.0" else FMU3Slave
@@ -113,7 +118,41 @@ class FMUPlant:
         self.time = math.nan
         self._open = True
 
+    # ------------------------------------------------------------------ Plant interface
+    def reset(self, x0: Optional[Sequence[float]], sample_time: float) -> SignalValues:
+        """Start at the states ``x0`` (over :attr:`state_names`, SI units; default the FMU's start
+        values) at t = 0 with the construction's parameters, to be advanced in steps of
+        ``sample_time`` seconds; returns the states and outputs there.
+
+        A second call resets the instance (``fmi2Reset`` / ``fmi3Reset``) and initialises it again.
+        """
+        self.sample_time = check_positive("sample_time", sample_time, "seconds")
+        start = dict(self.parameters)
+        if x0 is not None:
+            xv = np.asarray(x0, dtype=float).ravel()
+            if xv.size != len(self.state_names):
+                raise ParameterError(f"x0 must have {len(self.state_names)} entries "
+                                     f"({', '.join(self.state_names)}). Got {xv.size} instead.")
+            start.update(zip(self.state_names, xv))
+        if self._initialized:
+            self._call("reset", self._fmu.reset)
+        self.start(start_values=start)
+        self._initialized = True
+        return self._values()
+
+    def advance(self, u: Sequence[float]) -> SignalValues:
+        """Set the inputs ``u`` (over :attr:`input_names`) and advance one sample; see :class:`plant.simulate.Plant`."""
+        self.set(self.input_names, u)
+        self.do_step(self.sample_time)
+        return self._values()
+
+    def _values(self) -> SignalValues:
+        return SignalValues(self._names, self.get(self._names), self._index)
+
     # ------------------------------------------------------------------ helpers
+    def _signal(self, name: str) -> Signal:
+        return Signal(name, self.units.get(name, ""), self.descriptions.get(name, ""))
+
     def _record(self, status: int, category: bytes, message: bytes) -> None:
         if status >= 1:
             self.messages.append((message or b"").decode(errors="replace"))
@@ -183,7 +222,7 @@ class FMUPlant:
     def _cleanup(self) -> None:
         shutil.rmtree(self._unzipped, ignore_errors=True)
 
-    def __enter__(self) -> "FMUPlant":
+    def __enter__(self) -> "FmuPlant":
         return self
 
     def __exit__(self, *exc) -> None:
@@ -215,197 +254,3 @@ def _fmi2_callbacks(record: Callable[[int, bytes, bytes], None]):
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     addLoggerProxy(ctypes.byref(cb))
     return cb
-
-
-# ---------------------------------------------------------------------------------------------- result
-@dataclass
-class CosimResult:
-    """One co-simulation run.
-
-    Attributes
-    ----------
-    name : str
-        Controller name.
-    t : numpy.ndarray
-        Sample times (s), shape (n,).
-    u : numpy.ndarray
-        Inputs held from ``t[k]`` to ``t[k] + sample_time``, shape (n, nu), columns ``input_names``.
-    values : dict of numpy.ndarray
-        True FMU states and outputs at the samples by name, each shape (n,).
-    log : dict of numpy.ndarray
-        The controller's per-step log.
-    """
-
-    name: str
-    t: np.ndarray
-    u: np.ndarray
-    values: dict[str, np.ndarray]
-    log: dict[str, np.ndarray]
-    input_names: tuple[str, ...]
-    state_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    units: dict[str, str]
-    sample_time: float
-    wall_time: float
-    completed: bool
-    meta: dict = field(default_factory=dict)
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        """A state, output, input or controller-log column by name, shape (n,)."""
-        if name == "t":
-            return self.t
-        if name in self.values:
-            return self.values[name]
-        if name in self.input_names:
-            return self.u[:, self.input_names.index(name)]
-        if name in self.log:
-            return self.log[name]
-        raise KeyError(f"unknown signal '{name}'; expected t or one of: "
-                       f"{', '.join([*self.values, *self.input_names, *self.log])}")
-
-    def columns(self) -> list[tuple[str, str]]:
-        """``(name, unit)`` of the CSV columns: t, states, inputs, outputs that are not states, controller log."""
-        cols = [("t", "s")] + [(n, self.units.get(n, "")) for n in self.state_names]
-        cols += [(n, self.units.get(n, "")) for n in self.input_names]
-        cols += [(n, self.units.get(n, "")) for n in self.output_names if n not in self.state_names]
-        taken = {n for n, _ in cols}
-        cols += [(n, self.meta.get("log_units", {}).get(n, "-")) for n in self.log if n not in taken]
-        return cols
-
-    def to_csv(self, path: Union[str, Path]) -> Path:
-        """Write every column per step with a ``name [unit]`` header (SI units). Returns the path."""
-        return write_columns_csv(path, self.columns(), self.__getitem__)
-
-
-# ---------------------------------------------------------------------------------------------- master
-def cosimulate(fmu: Union[str, Path], controller: Any, *, t_end: float, x0: Optional[Sequence[float]] = None,
-               measured: Sequence[str] = MEASURED, noise_std: Optional[Sequence[float]] = None, seed: int = 0,
-               parameters: Optional[Mapping[str, float]] = None, stop_when_done: bool = True,
-               progress: Optional[Callable[[float], None]] = None) -> CosimResult:
-    """Run a controller against a Co-Simulation FMU at the controller's sample time.
-
-    Parameters
-    ----------
-    fmu : str or Path
-        The FMU (FMI 2.0 or 3.0, Co-Simulation).
-    controller
-        See the module docstring (e.g. :class:`controller.mpc.MpcController`).
-    t_end : float
-        Longest run (s).
-    x0 : array_like, optional
-        Start state over the FMU's states (SI units); default the FMU's start values.
-    measured : sequence of str
-        FMU outputs passed to ``controller.step``, in this order.
-    noise_std : array_like, optional
-        Standard deviations of Gaussian measurement noise per measured output; none if omitted.
-        Drawn like the CasADi closed loop: ``numpy.random.default_rng(seed).standard_normal``
-        once per step.
-    seed : int
-        Seed of the noise generator.
-    parameters : mapping, optional
-        Parameter start values by name (fixed or tunable), set before initialisation.
-    stop_when_done : bool
-        End the run when ``controller.done`` becomes true.
-    progress : callable, optional
-        Called with the fraction of ``t_end`` done.
-
-    Returns
-    -------
-    CosimResult
-
-    Raises
-    ------
-    ParameterError
-        For a bad ``t_end``, ``x0``, ``noise_std``, sample time or controller output.
-    FMUError
-        If the FMU refuses a call (the message carries the FMU's logged error).
-    """
-    Ts = float(getattr(controller, "sample_time", math.nan))
-    if not (math.isfinite(Ts) and Ts > 0):
-        raise ParameterError(f"The controller's 'sample_time' must be a positive number of seconds. "
-                             f"Got {getattr(controller, 'sample_time', None)!r} instead.")
-    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end >= Ts):
-        raise ParameterError(f"The 't_end' argument must be at least one sample time ({Ts:g} s). Got {t_end!r} instead.")
-    measured = tuple(measured)
-    std = np.zeros(len(measured)) if noise_std is None else np.asarray(noise_std, dtype=float).ravel()
-    if std.size != len(measured) or not np.all(np.isfinite(std)) or np.any(std < 0):
-        raise ParameterError(f"noise_std must have {len(measured)} finite non-negative entries "
-                             f"({', '.join(measured)}). Got {std.tolist()} instead.")
-    with FMUPlant(fmu) as plant:
-        start = dict(parameters or {})
-        if x0 is not None:
-            xv = np.asarray(x0, dtype=float).ravel()
-            if xv.size != len(plant.state_names):
-                raise ParameterError(f"x0 must have {len(plant.state_names)} entries "
-                                     f"({', '.join(plant.state_names)}). Got {xv.size} instead.")
-            start.update(zip(plant.state_names, xv))
-        plant.vr(measured)
-        plant.start(start_values=start)
-        names = tuple(dict.fromkeys(plant.state_names + plant.output_names))
-        nu = len(plant.input_names)
-        if hasattr(controller, "reset"):
-            controller.reset()
-        rng = np.random.default_rng(seed)
-        n_max = int(math.floor(t_end / Ts + 1e-9))
-        T, U, V = [], [], []
-        completed = False
-        began = time.perf_counter()
-        for k in range(n_max):
-            t = k * Ts
-            v = plant.get(names)
-            y = v[[names.index(n) for n in measured]]
-            u = np.asarray(controller.step(t, y + std * rng.standard_normal(len(measured))), dtype=float).ravel()
-            if u.size != nu or not np.all(np.isfinite(u)):
-                raise ParameterError(f"controller.step must return {nu} finite inputs "
-                                     f"({', '.join(plant.input_names)}). Got {u.tolist()} at t = {t:g} s instead.")
-            T.append(t)
-            U.append(u)
-            V.append(v)
-            plant.set(plant.input_names, u)
-            plant.do_step(Ts)
-            if progress is not None and k % 20 == 0:
-                progress(t / t_end)
-            if stop_when_done and getattr(controller, "done", False):
-                completed = True
-                break
-        if progress is not None:
-            progress(1.0)
-        wall = time.perf_counter() - began
-        values = np.array(V)
-        log = controller.log() if hasattr(controller, "log") else {}
-        return CosimResult(name=getattr(controller, "name", type(controller).__name__), t=np.array(T),
-                           u=np.array(U).reshape(-1, nu), values={n: values[:, i] for i, n in enumerate(names)},
-                           log=dict(log), input_names=plant.input_names, state_names=plant.state_names,
-                           output_names=plant.output_names, units=dict(plant.units), sample_time=Ts,
-                           wall_time=wall, completed=completed, meta={"fmu": str(plant.path),
-                                                                      "fmi_version": plant.fmi_version})
-
-
-def compare(result: CosimResult, reference: Any, names: Sequence[str]) -> dict[str, float]:
-    """Largest difference of each named signal between two runs on their common samples.
-
-    Parameters
-    ----------
-    result : CosimResult
-    reference
-        Any run indexable by name with a ``t`` array (e.g. the CasADi closed loop's ``MissionResult``).
-    names : sequence of str
-        Signals to compare.
-
-    Returns
-    -------
-    dict
-        ``{name: max |difference|}`` (SI units) over the first ``min(len)`` samples, plus
-        ``{name + "_rel": difference / range of the reference}``.
-    """
-    n = min(result.t.size, reference.t.size)
-    if n == 0 or not np.allclose(result.t[:n], reference.t[:n], rtol=0, atol=1e-9):
-        raise ParameterError("the runs must share their sample times to be compared")
-    out: dict[str, float] = {}
-    for name in names:
-        a, b = result[name][:n], reference[name][:n]
-        diff = float(np.max(np.abs(a - b)))
-        span = float(np.ptp(b)) or 1.0
-        out[name] = diff
-        out[f"{name}_rel"] = diff / span
-    return out

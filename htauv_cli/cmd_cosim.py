@@ -50,62 +50,54 @@ def _switch_times(t: np.ndarray, phase: np.ndarray) -> list[float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from controller.closed_loop import MissionResult, run_mission
+    from controller.closed_loop import compare, run_mission
     from controller.mission_report import summary_table, write_mission_outputs
-    from controller.mpc import LOG_COLUMNS, MpcController
+    from controller.mpc import MpcController
     from controller.settings import load_settings
 
-    from fmu.cosim import FMUPlant, compare, cosimulate
+    from fmu.cosim import FmuPlant
 
     if not Path(args.fmu).is_file():
         raise FMUError(f"FMU file '{args.fmu}' does not exist")
     model = load_model(args)
-    with FMUPlant(args.fmu, instance_name="check") as probe:
+    with FmuPlant(args.fmu, instance_name="check") as probe:
         fmu_step = probe.fixed_step_size
         missing = [n for n in model.state_names + model.input_names + model.output_names
                    if n not in probe.state_names + probe.input_names + probe.output_names]
     if missing:
         raise FMUError(f"the FMU '{args.fmu}' does not match the '{model.params.name}' model: it lacks "
                        f"{', '.join(missing)}")
+    if args.reference == "rk4" and fmu_step is None:
+        raise FMUError(f"the FMU '{args.fmu}' declares no fixed internal step; use --reference cvodes")
     mpc = {} if args.qp_tol is None else {"osqp": {"eps_abs": args.qp_tol, "eps_rel": args.qp_tol}}
     settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles}, mpc=mpc)
     out = out_dir(args)
-    e = settings.estimator
-    std = None if args.no_noise else [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]
 
     ctrl = MpcController(model, settings)
-    cos = cosimulate(args.fmu, ctrl, t_end=settings.mission.max_duration, x0=ctrl.mission.initial_state(),
-                     noise_std=std, seed=args.seed, progress=progress_bar("MPC vs FMU   "))
-    cos.meta["log_units"] = dict(LOG_COLUMNS)
-    fmu_run = MissionResult(name="MPC vs FMU", model=model, t=cos.t,
-                            x=np.column_stack([cos[n] for n in model.state_names]), u=cos.u,
-                            y=np.column_stack([cos[n] for n in model.output_names]), log=cos.log,
-                            sample_time=cos.sample_time, depth_envelope=ctrl.mission.depth_envelope,
-                            wall_time=cos.wall_time, completed=cos.completed)
+    with FmuPlant(args.fmu) as plant:
+        fmu_run = run_mission(ctrl, plant=plant, noise=not args.no_noise, seed=args.seed,
+                              progress=progress_bar("MPC vs FMU   "))
+    fmu_run.name = "MPC vs FMU"
     rk4_step = fmu_step if args.reference == "rk4" else None
-    if args.reference == "rk4" and fmu_step is None:
-        raise FMUError(f"the FMU '{args.fmu}' declares no fixed internal step; use --reference cvodes")
     reference = run_mission(MpcController(model, settings), noise=not args.no_noise, seed=args.seed,
                             rk4_step=rk4_step, progress=progress_bar("MPC vs CasADi"))
     reference.name = "MPC vs CasADi"
 
-    diff = compare(cos, reference, COMPARED)
-    lo, hi = model.input_bounds
-    input_rel = {n: diff[n] / float(hi[i] - lo[i]) for i, n in enumerate(model.input_names)}
-    switches = {"fmu": _switch_times(cos.t, cos.log["phase"]), "casadi": _switch_times(reference.t,
-                                                                                       reference.log["phase"])}
+    diff = compare(fmu_run, reference, COMPARED)
+    input_rel = {a.input: diff[a.input] / (a.high - a.low) for a in model.actuators}
+    switches = {"fmu": _switch_times(fmu_run.t, fmu_run.log["phase"]),
+                "casadi": _switch_times(reference.t, reference.log["phase"])}
     report = {"max_difference": {n: diff[n] for n in COMPARED},
               "max_difference_of_input_range": input_rel,
               "phase_switch_times": switches,
-              "steps": {"fmu": int(cos.t.size), "casadi": int(reference.t.size)},
-              "sample_time": cos.sample_time}
+              "steps": {"fmu": int(fmu_run.t.size), "casadi": int(reference.t.size)},
+              "sample_time": fmu_run.sample_time}
     title = f"{model.params.name}: {ctrl.mission.describe()}; plant FMU {Path(args.fmu).name} vs CasADi"
     paths = write_mission_outputs([fmu_run, reference], out, title)
     (out / "difference.json").write_text(json.dumps(report, indent=2) + "\n", "utf-8")
     lines = ["", "| difference FMU - CasADi | largest absolute | of the range |", "|---|---|---|"]
     for name in COMPARED:
-        unit = model.outputs[model.output_index(name)].unit if name in model.output_names else \
-            model.inputs[model.input_index(name)].unit
+        unit = model.signal(name).unit
         lines.append(f"| {name} [{unit}] | {diff[name]:.3e} | {diff[name + '_rel']:.2e} |")
     same = switches["fmu"] == switches["casadi"]
     lines.append(f"\nphase switches at {', '.join(f'{v:g}' for v in switches['fmu'])} s (FMU) and "

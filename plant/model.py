@@ -92,7 +92,7 @@ commands held constant between samples, as a zero-order hold gives).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
+from typing import Optional, Union
 
 import casadi as ca
 import numpy as np
@@ -112,6 +112,40 @@ class Signal:
     name: str
     unit: str
     description: str
+
+
+POSITION, RATE = "position", "rate"
+"""Kinds of :class:`Actuator`: a position command the state follows (servo), or the state's rate."""
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """One input of the model and the actuator state it drives, with their limits (SI units).
+
+    Attributes
+    ----------
+    input : str
+        Input name (e.g. ``delta_cmd``).
+    state : str
+        The state the input drives (e.g. ``delta``).
+    kind : {"position", "rate"}
+        ``"position"``: the state follows the command (a servo); ``"rate"``: the input is the
+        state's rate (a piston, pump or sliding-mass drive, faded out at the travel ends).
+    low, high : float
+        Limits of the input.
+    travel : tuple of float
+        ``(low, high)`` limits of the state.
+    rate_limit : float or None
+        Largest rate of the state (position kind: the servo's rate limit), per second.
+    """
+
+    input: str
+    state: str
+    kind: str
+    low: float
+    high: float
+    travel: tuple[float, float]
+    rate_limit: Optional[float] = None
 
 
 _KINEMATIC_STATES = (
@@ -153,6 +187,24 @@ SLOCUM_INPUTS = (
     Signal("ballast_rate_cmd", "kg/s", "ballast pump rate command"),
 )
 SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
+
+
+VEHICLE_SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]] = {
+    "htauv": (HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS),
+    "slocum": (SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS),
+}
+"""``(states, inputs, outputs)`` of each vehicle kind."""
+
+
+def known_signals(role: str) -> dict[str, Signal]:
+    """Every state, input or output (``role`` = ``"states"``, ``"inputs"`` or ``"outputs"``) of any
+    vehicle kind, by name: what a settings file may name before the model is known."""
+    position = {"states": 0, "inputs": 1, "outputs": 2}[role]
+    out: dict[str, Signal] = {}
+    for tables in VEHICLE_SIGNALS.values():
+        for sig in tables[position]:
+            out.setdefault(sig.name, sig)
+    return out
 
 
 class SignalNames:
@@ -219,10 +271,7 @@ class GliderModel(SignalNames):
         self.parameter_specs: tuple[ParameterSpec, ...] = parameter_specs(params)
         self.parameters = tuple(Signal(s.name, s.unit, s.description) for s in self.parameter_specs)
         self.p0 = np.array([s.value for s in self.parameter_specs], dtype=float)
-        if self.kind == "htauv":
-            self.states, self.inputs, self.outputs = HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS
-        else:
-            self.states, self.inputs, self.outputs = SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS
+        self.states, self.inputs, self.outputs = VEHICLE_SIGNALS[self.kind]
         self._build()
 
     # ----------------------------------------------------------------- names
@@ -280,24 +329,42 @@ class GliderModel(SignalNames):
 
     # ----------------------------------------------------------- actuators
     @property
-    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper limits of the inputs, each shape (nu,)."""
+    def actuators(self) -> tuple[Actuator, ...]:
+        """The actuators in input order: each input, the state it drives and their limits."""
         p = self.params
         if isinstance(p, HtauvParams):
-            hi = np.array([p.elevator.max_angle, p.piston.max_speed])
-        else:
-            hi = np.array([p.sliding_mass.max_speed, p.ballast.max_rate])
-        return -hi, hi
+            e, pis = p.elevator, p.piston
+            return (Actuator("delta_cmd", "delta", POSITION, -e.max_angle, e.max_angle,
+                             (-e.max_angle, e.max_angle), e.max_rate),
+                    Actuator("piston_speed_cmd", "d_p", RATE, -pis.max_speed, pis.max_speed,
+                             (pis.stroke_min, pis.stroke_max)))
+        s, b = p.sliding_mass, p.ballast
+        return (Actuator("slider_speed_cmd", "r_p1", RATE, -s.max_speed, s.max_speed,
+                         (s.position_min, s.position_max)),
+                Actuator("ballast_rate_cmd", "m_b", RATE, -b.max_rate, b.max_rate, (b.mass_min, b.mass_max)))
+
+    def actuator(self, name: str) -> Actuator:
+        """The actuator of an input or actuator state by name; ``KeyError`` listing them if unknown."""
+        for a in self.actuators:
+            if name in (a.input, a.state):
+                return a
+        raise KeyError(f"unknown actuator '{name}'; expected one of: "
+                       f"{', '.join(n for a in self.actuators for n in (a.input, a.state))}")
+
+    @property
+    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits of the inputs, each shape (nu,)."""
+        return (np.array([a.low for a in self.actuators]), np.array([a.high for a in self.actuators]))
 
     @property
     def actuator_state_bounds(self) -> dict[str, tuple[float, float]]:
-        """Travel limits of the actuator states, by state name."""
-        p = self.params
-        if isinstance(p, HtauvParams):
-            return {"d_p": (p.piston.stroke_min, p.piston.stroke_max),
-                    "delta": (-p.elevator.max_angle, p.elevator.max_angle)}
-        return {"r_p1": (p.sliding_mass.position_min, p.sliding_mass.position_max),
-                "m_b": (p.ballast.mass_min, p.ballast.mass_max)}
+        """Travel limits of the actuator states, by state name, in state order."""
+        return {a.state: a.travel for a in sorted(self.actuators, key=lambda a: self.state_index(a.state))}
+
+    @property
+    def buoyancy_state(self) -> str:
+        """The actuator state that sets the net buoyancy (``d_p`` of the htauv, ``m_b`` of the Slocum)."""
+        return "d_p" if isinstance(self.params, HtauvParams) else "m_b"
 
     def net_buoyancy(self, actuator: float) -> float:
         """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum)."""

@@ -18,7 +18,7 @@ def controller(htauv_model):
 
 def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
     # the gain acts on the cost states and the previous inputs (move penalty): u - u_s = -K xi
-    cols = tuple(mpc.COST_STATES) + tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
+    cols = controller.phase_qp(controller.phase).cost_states + tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
     for phase, spec in controller.mission.phases.items():
         K = controller.unconstrained_gain(phase)
         disc = linearize_trim(htauv_model, spec.trim).discretize(controller.sample_time)

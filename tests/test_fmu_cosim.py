@@ -7,7 +7,9 @@ early termination amplifies the plants' integration differences (RK4 at the FMU'
 to a few 1e-4 of the input range -- the CasADi closed loop differs from itself by as much when only its
 integrator tolerance is tightened -- so at the default tolerance the check compares the FMU with the
 CasADi plant on the FMU's own RK4 step, which isolates the FMU from integration error.
-Also: the master drives any object with the controller interface, and its error paths.
+Both closed loops are the one master loop (:func:`controller.closed_loop.run_mission`) over two plants;
+on the RK4 plant of the FMU's own step they produce identical logs. Also: the master drives any object
+with the controller interface, and its error paths.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ import json
 import numpy as np
 import pytest
 
-from controller.closed_loop import run_mission
+from controller.closed_loop import compare, run_mission
 from controller.mpc import MpcController
 from controller.settings import load_settings
-from fmu.cosim import FMUPlant, compare, cosimulate
+from fmu.cosim import FmuPlant
 from htauv_cli.main import main
 from plant.errors import FMUError, ParameterError
 from test_fmu_helpers import built_fmu
@@ -48,9 +50,10 @@ def casadi_run(htauv_model, settings):
     return run_mission(MpcController(htauv_model, settings), noise=True, seed=SEED)
 
 
-def noise_std(settings):
-    e = settings.estimator
-    return [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]
+def fmu_run(path, ctrl, **kwargs):
+    """The controller against the FMU through the one closed-loop master."""
+    with FmuPlant(path) as plant:
+        return run_mission(ctrl, plant=plant, **kwargs)
 
 
 def switch_times(t, phase):
@@ -68,8 +71,7 @@ def test_mpc_against_the_fmu_reproduces_the_casadi_closed_loop(tmp_path_factory,
                                                                 casadi_run, fmi_version):
     m = htauv_model
     ctrl = MpcController(m, settings)
-    res = cosimulate(built_fmu(tmp_path_factory, m, fmi_version, "cs"), ctrl, t_end=settings.mission.max_duration,
-                     x0=ctrl.mission.initial_state(), noise_std=noise_std(settings), seed=SEED)
+    res = fmu_run(built_fmu(tmp_path_factory, m, fmi_version, "cs"), ctrl, seed=SEED)
     ref = casadi_run
     assert res.completed and ref.completed
     assert abs(res.t.size - ref.t.size) <= 1
@@ -87,12 +89,8 @@ def test_mpc_against_the_fmu_reproduces_the_casadi_closed_loop(tmp_path_factory,
 def test_with_the_default_qp_tolerance_only_the_solver_floor_remains(tmp_path_factory, htauv_model):
     m = htauv_model
     settings = load_settings(mission={"cycles": 2})
-    e = settings.estimator
-    std = [e.std_z, e.std_theta, e.std_q, e.std_d_p, e.std_delta]
     ref = run_mission(MpcController(m, settings), noise=True, seed=SEED)
-    ctrl = MpcController(m, settings)
-    res = cosimulate(built_fmu(tmp_path_factory, m, 2, "cs"), ctrl, t_end=settings.mission.max_duration,
-                     x0=ctrl.mission.initial_state(), noise_std=std, seed=SEED)
+    res = fmu_run(built_fmu(tmp_path_factory, m, 2, "cs"), MpcController(m, settings), seed=SEED)
     sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
     assert len(sw_fmu) == len(sw_ref) and np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
     assert input_difference(m, res, ref).max() <= DEFAULT_QP_INPUT_TOLERANCE
@@ -103,17 +101,35 @@ def test_default_qp_tolerance_against_the_same_integrator(tmp_path_factory, htau
     m = htauv_model
     settings = load_settings(mission={"cycles": 2})
     path = built_fmu(tmp_path_factory, m, fmi_version, "cs")
-    with FMUPlant(path, instance_name="probe") as probe:
+    with FmuPlant(path, instance_name="probe") as probe:
         step = probe.fixed_step_size
     assert step == pytest.approx(0.05)
     ref = run_mission(MpcController(m, settings), noise=True, seed=SEED, rk4_step=step)
-    ctrl = MpcController(m, settings)
-    res = cosimulate(path, ctrl, t_end=settings.mission.max_duration, x0=ctrl.mission.initial_state(),
-                     noise_std=noise_std(settings), seed=SEED)
+    res = fmu_run(path, MpcController(m, settings), seed=SEED)
     sw_fmu, sw_ref = switch_times(res.t, res.log["phase"]), switch_times(ref.t, ref.log["phase"])
     assert len(sw_fmu) == len(sw_ref) == 3
     assert np.max(np.abs(sw_fmu - sw_ref)) <= ref.sample_time
     assert input_difference(m, res, ref).max() <= INPUT_TOLERANCE
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_one_master_loop_gives_identical_logs_on_the_fmu_and_its_rk4_step(tmp_path_factory, htauv_model,
+                                                                         fmi_version):
+    """The FMU's Co-Simulation step is the CasADi RK4 step compiled, and both closed loops are the one
+    master loop: the same controller against either plant logs the same numbers (all but wall time)."""
+    m = htauv_model
+    settings = load_settings(mission={"cycles": 1, "shallow_depth": 3.0, "deep_depth": 15.0})
+    path = built_fmu(tmp_path_factory, m, fmi_version, "cs")
+    ref = run_mission(MpcController(m, settings), seed=SEED, rk4_step=0.05)
+    res = fmu_run(path, MpcController(m, settings), seed=SEED)
+    assert res.completed and ref.completed and res.t.size == ref.t.size
+    np.testing.assert_array_equal(res.u, ref.u)
+    for name in ("z", "theta", "q", "V", "d_p", "delta"):
+        np.testing.assert_array_equal(res[name], ref[name], err_msg=name)
+    assert set(res.log) == set(ref.log)
+    for name in res.log:
+        if name != "solve_time":
+            np.testing.assert_array_equal(res.log[name], ref.log[name], err_msg=name)
 
 
 def test_rk4_reference_step_must_divide_the_sample_time(htauv_model):
@@ -141,7 +157,7 @@ class HoldController:
 def test_master_drives_any_controller_and_writes_csv(tmp_path_factory, tmp_path, htauv_model):
     path = built_fmu(tmp_path_factory, htauv_model, 2, "cs")
     ctrl = HoldController([0.1, 0.001])
-    res = cosimulate(path, ctrl, t_end=100.0, measured=("theta", "V"))
+    res = fmu_run(path, ctrl, t_end=100.0, measured=("theta", "V"))
     assert res.completed and res.t.tolist() == [0.5 * k for k in range(20)]
     assert np.allclose(res.u, [0.1, 0.001])
     assert ctrl.seen[3][1].tolist() == [res["theta"][3], res["V"][3]]
@@ -153,13 +169,13 @@ def test_master_drives_any_controller_and_writes_csv(tmp_path_factory, tmp_path,
 
 def test_plant_errors_name_the_problem(tmp_path_factory, tmp_path, htauv_model):
     with pytest.raises(FMUError, match="does not exist"):
-        FMUPlant(tmp_path / "missing.fmu")
+        FmuPlant(tmp_path / "missing.fmu")
     (tmp_path / "junk.fmu").write_bytes(b"not a zip")
     with pytest.raises(FMUError, match="is not a readable FMU"):
-        FMUPlant(tmp_path / "junk.fmu")
+        FmuPlant(tmp_path / "junk.fmu")
     with pytest.raises(FMUError, match="has no Co-Simulation interface"):
-        FMUPlant(built_fmu(tmp_path_factory, htauv_model, 2, "me"))
-    with FMUPlant(built_fmu(tmp_path_factory, htauv_model, 3, "cs")) as plant:
+        FmuPlant(built_fmu(tmp_path_factory, htauv_model, 2, "me"))
+    with FmuPlant(built_fmu(tmp_path_factory, htauv_model, 3, "cs")) as plant:
         with pytest.raises(FMUError, match="has no variable 'nope'"):
             plant.get(["nope"])
         plant.start()
@@ -169,21 +185,26 @@ def test_plant_errors_name_the_problem(tmp_path_factory, tmp_path, htauv_model):
 
 def test_master_refuses_bad_arguments(tmp_path_factory, htauv_model):
     path = built_fmu(tmp_path_factory, htauv_model, 2, "cs")
+    measured = ("z", "theta", "q", "d_p", "delta")
     with pytest.raises(ParameterError, match="'t_end' argument must be at least one sample time"):
-        cosimulate(path, HoldController([0.0, 0.0]), t_end=0.1)
+        fmu_run(path, HoldController([0.0, 0.0]), t_end=0.1, measured=measured)
     with pytest.raises(ParameterError, match="noise_std must have 5 finite non-negative entries"):
-        cosimulate(path, HoldController([0.0, 0.0]), t_end=10.0, noise_std=[1.0])
+        fmu_run(path, HoldController([0.0, 0.0]), t_end=10.0, measured=measured, noise_std=[1.0])
     with pytest.raises(ParameterError, match="controller.step must return 2 finite inputs"):
-        cosimulate(path, HoldController([0.0, float("nan")]), t_end=10.0)
+        fmu_run(path, HoldController([0.0, float("nan")]), t_end=10.0, measured=measured)
     with pytest.raises(ParameterError, match="x0 must have 8 entries"):
-        cosimulate(path, HoldController([0.0, 0.0]), t_end=10.0, x0=[0.0])
+        fmu_run(path, HoldController([0.0, 0.0]), t_end=10.0, measured=measured, x0=[0.0])
+    with pytest.raises(ParameterError, match="needs the measured outputs"):
+        fmu_run(path, HoldController([0.0, 0.0]), t_end=10.0)
+    with pytest.raises(ParameterError, match="the plant has no output 'nope'"):
+        fmu_run(path, HoldController([0.0, 0.0]), t_end=10.0, measured=("nope",))
 
     class NoSample:
         def step(self, t, y):
             return [0.0, 0.0]
 
     with pytest.raises(ParameterError, match="'sample_time' must be a positive number"):
-        cosimulate(path, NoSample(), t_end=10.0)
+        fmu_run(path, NoSample(), t_end=10.0, measured=measured)
 
 
 def test_cosim_command_writes_csv_figure_summary_and_difference(tmp_path_factory, tmp_path, htauv_model, capsys):

@@ -16,8 +16,8 @@ from plant import GliderModel, load_params
 from plant.errors import ParameterError, TrimError
 from controller.closed_loop import run_mission
 from controller.mission import Phase, SawtoothMission
-from controller.mpc import (FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MEASUREMENTS, MPC_STATES, MpcController,
-                            block_lengths)
+from controller.condensed import block_lengths
+from controller.mpc import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
 
 QP_MATCH_TOL = 1e-5
@@ -56,18 +56,19 @@ def _random_parameters(qp, rng: np.random.Generator) -> np.ndarray:
     """A random feasible start: state near the trim, piston inside its stroke, previous
     elevator command inside the phase's bounds, random disturbance estimate."""
     dm = qp.dm
-    dx0 = np.zeros(len(MPC_STATES))
-    dx0[MPC_STATES.index("z")] = rng.uniform(-5, 5)
-    dx0[MPC_STATES.index("theta")] = rng.uniform(-0.3, 0.3)
-    dx0[MPC_STATES.index("v1")] = rng.uniform(-0.2, 0.1)
-    dx0[MPC_STATES.index("v3")] = rng.uniform(-0.05, 0.05)
-    dx0[MPC_STATES.index("q")] = rng.uniform(-0.1, 0.1)
-    dp = rng.uniform(qp.stroke[0], qp.stroke[1])
-    dx0[MPC_STATES.index("d_p")] = dp - dm.x_trim[MPC_STATES.index("d_p")]
-    dx0[MPC_STATES.index("delta")] = rng.uniform(-0.2, 0.2)
+    states = dm.states
+    dx0 = np.zeros(len(states))
+    dx0[states.index("z")] = rng.uniform(-5, 5)
+    dx0[states.index("theta")] = rng.uniform(-0.3, 0.3)
+    dx0[states.index("v1")] = rng.uniform(-0.2, 0.1)
+    dx0[states.index("v3")] = rng.uniform(-0.05, 0.05)
+    dx0[states.index("q")] = rng.uniform(-0.1, 0.1)
+    dp = rng.uniform(*next(a.travel for a in qp.actuators if a.state == "d_p"))
+    dx0[states.index("d_p")] = dp - dm.x_trim[states.index("d_p")]
+    dx0[states.index("delta")] = rng.uniform(-0.2, 0.2)
     d = rng.normal(0.0, [0.01, 0.002])
     xs, us = qp.target(d)
-    u_prev = np.array([rng.uniform(*qp.elevator_bounds), rng.uniform(-qp.piston_speed, qp.piston_speed)])
+    u_prev = np.array([rng.uniform(*qp.input_bounds["delta_cmd"]), rng.uniform(*qp.input_bounds["piston_speed_cmd"])])
     return qp.parameters(dx0, d, xs, us, u_prev - dm.u_trim)
 
 
@@ -113,7 +114,7 @@ def test_move_blocking_changes_the_law_and_lengths_cover_the_horizon(model, sett
 
 def _trim_measurement(ctrl: MpcController, **changes: float) -> dict[str, float]:
     trim = ctrl.mission.spec.trim
-    y = {n: trim[n] for n in MEASUREMENTS}
+    y = {n: trim[n] for n in ctrl.measured}
     y.update(changes)
     return y
 
@@ -128,7 +129,7 @@ def test_start_outside_pitch_envelope_returns_input_with_slack(model, settings):
     assert log["status"][0] == 1 and log["fallback"][0] == FALLBACK_NONE
     assert log["slack_pitch"][0] > 1e-3
     lo, hi = ctrl.mission.spec.elevator_bounds
-    assert lo <= u[0] <= hi and abs(u[1]) <= ctrl.piston_speed
+    assert lo <= u[0] <= hi and abs(u[1]) <= model.actuator("piston_speed_cmd").high
 
 
 def test_solver_failure_falls_back_and_is_counted(model, settings):
@@ -176,17 +177,17 @@ def test_projection_keeps_hard_limits(model, settings):
             u = rng.normal(0, [1.0, 0.01])
             prev = np.array([rng.uniform(*spec.elevator_bounds), 0.0])
             dp = rng.uniform(-0.06, 0.06)
-            v = ctrl.project(u, prev, dp, spec)
+            v = ctrl.project(u, prev, {"d_p": dp}, spec)
             assert spec.elevator_bounds[0] <= v[0] <= spec.elevator_bounds[1]
-            assert abs(v[0] - prev[0]) <= ctrl.elevator_rate * ctrl.sample_time + 1e-15
-            assert abs(v[1]) <= ctrl.piston_speed
+            assert abs(v[0] - prev[0]) <= model.actuator("delta_cmd").rate_limit * ctrl.sample_time + 1e-15
+            assert abs(v[1]) <= model.actuator("piston_speed_cmd").high
             assert -0.06 - 1e-15 <= dp + v[1] * ctrl.sample_time <= 0.06 + 1e-15
 
 
 def test_measurement_forms_and_errors(model, settings):
     ctrl = MpcController(model, settings)
     y = _trim_measurement(ctrl)
-    arr = np.array([y[n] for n in MEASUREMENTS])
+    arr = np.array([y[n] for n in ctrl.measured])
     full = model.output(ctrl.mission.spec.trim.x, ctrl.mission.spec.trim.u)
     assert np.allclose(ctrl.measurement(y), arr)
     assert np.allclose(ctrl.measurement(full), arr)

@@ -14,7 +14,8 @@ from controller.baselines import PHASE_MARGIN, NoElevatorController, PidControll
 from controller.closed_loop import LIMIT_TOL, run_mission
 from controller.mission import Phase
 from controller.mission_report import summary_table, write_mission_outputs
-from controller.mpc import LOG_COLUMNS, MpcController, discrete_model
+from controller.mpc import MpcController
+from controller.phase_model import discrete_model
 from controller.settings import load_settings
 
 SIGN_TOL = 1e-6
@@ -109,7 +110,7 @@ def test_pid_tuned_by_the_documented_rule(model, runs):
 
 def test_logs_csv_figure_and_table(runs, tmp_path):
     mpc = runs["MPC"]
-    for name, _ in LOG_COLUMNS:
+    for name, _ in MpcController(mpc.model).log_columns:
         assert mpc.log[name].shape == mpc.t.shape
     paths = write_mission_outputs(list(runs.values()), tmp_path, "three cycles")
     with open(paths["csv:MPC"], newline="") as fh:

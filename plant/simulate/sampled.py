@@ -60,7 +60,14 @@ class SignalValues(Mapping[str, float]):
 
     def take(self, names: Sequence[str]) -> np.ndarray:
         """The values of ``names``, shape (len(names),)."""
-        return np.array([self[n] for n in names])
+        return self.values[self.positions(names)]
+
+    def positions(self, names: Sequence[str]) -> np.ndarray:
+        """Positions of ``names`` in :attr:`values` (to index many samples of one plant at once)."""
+        try:
+            return np.array([self._index[n] for n in names], dtype=int)
+        except KeyError as exc:
+            raise KeyError(f"unknown signal {exc}; expected one of: {', '.join(self._index)}") from None
 
 
 def signal_index(names: Sequence[str]) -> dict[str, int]:

@@ -1,0 +1,168 @@
+"""What every mission controller shares: settings and mission defaults, the measurement set,
+projection onto the actuator limits, and the per-step log.
+
+The interface a closed-loop master drives (:func:`controller.closed_loop.run_mission`, any FMI
+master)::
+
+    ctrl.sample_time                    # s: hold each input this long
+    ctrl.measured                       # names of the measured outputs, the order of y
+    ctrl.noise_std                      # their noise standard deviations (the closed loop's noise)
+    ctrl.reset()                        # restart mission, estimator and log
+    u = ctrl.step(t, y)                 # y over `measured` (array), the plant outputs, or a mapping
+    ctrl.done                           # True once the mission is over
+    ctrl.log(), ctrl.log_columns        # per-step arrays and their (name, unit)
+
+``u`` is over the model's inputs, in their order (htauv: ``delta_cmd [rad]``,
+``piston_speed_cmd [m/s]``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Optional, Sequence, Union
+
+import numpy as np
+
+from plant.errors import ParameterError
+from plant.model import POSITION, RATE, GliderModel
+
+from controller.mission import Phase, PhaseSpec, SawtoothMission
+from controller.settings import Settings, load_settings
+
+Measurement = Union[np.ndarray, Sequence[float], Mapping[str, float]]
+"""A measurement: an array over the measured names, the plant's full output vector, or a mapping."""
+
+
+class MissionController:
+    """Base of the MPC and the baselines.
+
+    Parameters
+    ----------
+    model : GliderModel
+        The controller's model (the plant may differ).
+    settings : Settings, optional
+        Defaults to :func:`controller.settings.load_settings`.
+    mission : SawtoothMission, optional
+        Built from ``settings.mission`` if not given.
+
+    Raises
+    ------
+    ParameterError
+        If the settings' measurement set names an output the model does not have.
+    """
+
+    name = "controller"
+
+    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
+                 mission: Optional[SawtoothMission] = None) -> None:
+        self.model = model
+        self.settings = settings if settings is not None else load_settings()
+        self.mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
+        self.sample_time = self.settings.mpc.sample_time
+        measurements = self.settings.estimator.measurements
+        for name in measurements:
+            if name not in model.output_names:
+                raise ParameterError(f"The 'estimator.measurements.{name}' setting names no output of the "
+                                     f"'{model.params.name}' model; expected one of: {', '.join(model.output_names)}")
+        self.measured: tuple[str, ...] = tuple(measurements)
+        self.noise_std = np.array([measurements[n] for n in self.measured])
+        self.actuators = model.actuators
+        self._output_rows = [model.output_index(n) for n in self.measured]
+        self._rows: list[list[float]] = []
+
+    # ------------------------------------------------------------------ state
+    @property
+    def phase(self) -> Phase:
+        return self.mission.phase
+
+    @property
+    def done(self) -> bool:
+        """True once the mission's last climb has turned at the shallow depth."""
+        return self.mission.done
+
+    @property
+    def log_columns(self) -> tuple[tuple[str, str], ...]:
+        """``(name, unit)`` of the per-step log, units from the model's tables."""
+        return ()
+
+    def log(self) -> dict[str, np.ndarray]:
+        """The per-step log as ``{column: array (n_steps,)}``, columns :attr:`log_columns`."""
+        cols = self.log_columns
+        data = np.array(self._rows, dtype=float).reshape(-1, len(cols))
+        return {name: data[:, i] for i, (name, _) in enumerate(cols)}
+
+    def _reference_columns(self) -> list[tuple[str, str]]:
+        """Log columns shared by every controller: time, phase, references, the inputs applied."""
+        m = self.model
+        cols = [("t", "s"), ("phase", "-")]
+        cols += [(f"{n}_ref", m.signal(n).unit) for n in self.mission.spec.setpoints]
+        cols += [(s.name, s.unit) for s in m.inputs]
+        return cols
+
+    def _reference_row(self, t: float, spec: PhaseSpec, u: np.ndarray) -> list[float]:
+        return [t, int(self.phase), *spec.setpoints.values(), *u]
+
+    # ------------------------------------------------------------------ measurement
+    def measurement(self, y: Measurement) -> np.ndarray:
+        """The measurement vector over :attr:`measured` from any accepted form of ``y``.
+
+        Raises
+        ------
+        ParameterError
+            If a mapping lacks a measured name, an array has neither the measurement's size nor the
+            plant's output size, or a value is not finite.
+        """
+        if isinstance(y, Mapping):
+            missing = [n for n in self.measured if n not in y]
+            if missing:
+                raise ParameterError(f"the measurement mapping lacks '{missing[0]}'; expected keys "
+                                     f"{', '.join(self.measured)}")
+            v = np.array([float(y[n]) for n in self.measured])
+        else:
+            arr = np.asarray(y, dtype=float).ravel()
+            if arr.size == len(self.measured):
+                v = arr
+            elif arr.size == self.model.ny:
+                v = arr[self._output_rows]
+            else:
+                raise ParameterError(f"the measurement must have {len(self.measured)} entries "
+                                     f"({', '.join(self.measured)}) or {self.model.ny} (the plant outputs). "
+                                     f"Got {arr.size} instead.")
+        if not np.all(np.isfinite(v)):
+            raise ParameterError(f"the measurement must be finite. Got {v.tolist()} instead.")
+        return v
+
+    # ------------------------------------------------------------------ limits
+    def previous_in_bounds(self, u_prev: np.ndarray, spec: PhaseSpec) -> np.ndarray:
+        """The previous command inside the phase's input bounds: across a phase change the
+        command-rate limit counts from the new bound (the servo's own rate limit carries the
+        actual elevator through zero)."""
+        out = np.asarray(u_prev, dtype=float).copy()
+        for j, a in enumerate(self.actuators):
+            lo, hi = spec.bounds(a)
+            out[j] = min(max(out[j], lo), hi)
+        return out
+
+    def project(self, u: np.ndarray, u_prev: np.ndarray, states: Mapping[str, float], spec: PhaseSpec) -> np.ndarray:
+        """Projection onto the hard limits: each input within the phase's bounds, a rate-limited
+        command within one sample's rate of ``u_prev``, and a rate-driven actuator within the travel
+        its state (``states[actuator.state]``) can reach in one sample. Boxes, so clipping is the
+        exact projection; shape (nu,)."""
+        dt = self.sample_time
+        out = np.empty(len(self.actuators))
+        for j, a in enumerate(self.actuators):
+            lo, hi = spec.bounds(a)
+            if a.kind == POSITION and a.rate_limit is not None:
+                lo = max(lo, u_prev[j] - a.rate_limit * dt)
+                hi = min(hi, u_prev[j] + a.rate_limit * dt)
+            elif a.kind == RATE:
+                s = states[a.state]
+                lo = max(lo, (a.travel[0] - s) / dt)
+                hi = min(hi, (a.travel[1] - s) / dt)
+            out[j] = min(max(float(u[j]), lo), hi)
+        return out
+
+    def clipped_travel(self, name: str, value: float) -> float:
+        """An actuator state clipped to its travel (a noisy estimate may lie past an end stop)."""
+        lo, hi = self.model.actuator(name).travel
+        return min(max(value, lo), hi)
