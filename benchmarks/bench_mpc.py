@@ -45,7 +45,8 @@ import numpy as np  # noqa: E402
 from plant import GliderModel, load_params  # noqa: E402
 from controller.closed_loop import run_mission  # noqa: E402
 from controller.mission import Phase  # noqa: E402
-from controller.mpc import MpcController, PhaseQP  # noqa: E402
+from controller.mpc import MpcController  # noqa: E402
+from controller.qp import PhaseQP  # noqa: E402
 from controller.settings import Settings, load_settings, replace_settings  # noqa: E402
 
 ACCURACY = 1e-3
@@ -161,7 +162,8 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
         B[:nx, :nu] = dm.B
         B[nx:nx + nu, :nu] = np.eye(nu)
         sys = control.ss(A, B, np.eye(nx + 3), 0, dm.dt)
-        xs7 = np.r_[0.0, xs]
+        xs7 = np.zeros(nx)
+        xs7[qp.cost_idx] = xs
 
         def stage(x, u):
             e = x[:nx] - xs7
@@ -172,12 +174,11 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
                     + env.pitch_penalty * s[0] + env.depth_penalty * s[1] + env.slack_weight * (s @ s) / 2)
 
         def terminal(x, u):
-            xi = np.r_[x[1:nx] - xs, x[nx:nx + nu] - us]
+            xi = np.r_[x[qp.cost_idx] - xs, x[nx:nx + nu] - us]
             return xi @ qp.P_aug @ xi
 
-        ith, iz, idp = 1, 0, 5
-        lo_u = np.array([qp.elevator_bounds[0], -qp.piston_speed]) - dm.u_trim
-        hi_u = np.array([qp.elevator_bounds[1], qp.piston_speed]) - dm.u_trim
+        ith, iz, idp = dm.index("theta"), dm.index("z"), dm.index("d_p")
+        lo_u, hi_u = _input_box(qp)
         rows, lb, ub = [], [], []
 
         def row(xc, uc, lo, hi):
@@ -200,8 +201,9 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
 
         row([], [(0, 1)], lo_u[0], hi_u[0])
         row([], [(1, 1)], lo_u[1], hi_u[1])
-        row([(nx, -1)], [(0, 1)], -qp.rate_step, qp.rate_step)
-        row(*next_state(idp), qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp])
+        row([(nx, -1)], [(0, 1)], -qp.rate_steps["delta_cmd"], qp.rate_steps["delta_cmd"])
+        stroke = _travel(qp, "d_p")
+        row(*next_state(idp), stroke[0] - dm.x_trim[idp], stroke[1] - dm.x_trim[idp])
         row(*next_state(ith, 2, -1.0), -np.inf, env.pitch_max - dm.x_trim[ith])
         row(*next_state(ith, 2, 1.0), env.pitch_min - dm.x_trim[ith], np.inf)
         row(*next_state(iz, 3, -1.0), -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
@@ -217,6 +219,18 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
         times[j] = time.perf_counter() - start
         first[j] = np.asarray(res.inputs)[:nu, 0] + dm.u_trim
     return first, times
+
+
+def _input_box(qp: PhaseQP) -> tuple[np.ndarray, np.ndarray]:
+    """The phase's input bounds in deviations from the trim, in input order."""
+    lo = np.array([qp.input_bounds[n][0] for n in qp.dm.inputs]) - qp.dm.u_trim
+    hi = np.array([qp.input_bounds[n][1] for n in qp.dm.inputs]) - qp.dm.u_trim
+    return lo, hi
+
+
+def _travel(qp: PhaseQP, state: str) -> tuple[float, float]:
+    """Travel limits of an actuator state."""
+    return next(a.travel for a in qp.actuators if a.state == state)
 
 
 def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
@@ -248,12 +262,13 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     w, xs, us = model.tvp["w"], model.tvp["xs"], model.tvp["us"]
     x_next = ca.DM(dm.A) @ x + ca.DM(dm.B) @ u[:2] + w
     Q, R, S, P = (ca.DM(m) for m in (qp.Q, qp.R, qp.S, qp.P_aug))
-    e = x - ca.vertcat(0.0, xs)
+    cost = ca.DM(np.eye(dm.A.shape[0])[qp.cost_idx])  # picks the cost states (all but the depth)
+    e = x - cost.T @ xs
     v = u[:2] - us
     mv = u[:2] - up
     lterm = (e.T @ Q @ e + v.T @ R @ v + mv.T @ S @ mv + env.pitch_penalty * u[2] + env.depth_penalty * u[3]
              + env.slack_weight * (u[2] ** 2 + u[3] ** 2) / 2)
-    xi = ca.vertcat(x[1:] - xs, up - us)
+    xi = ca.vertcat(cost @ x - xs, up - us)
     mpc = do_mpc.controller.MPC(model)
     mpc.settings.n_horizon = N
     mpc.settings.t_step = dm.dt
@@ -261,17 +276,17 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "ipopt.tol": 1e-10, "print_time": 0,
                                 "ipopt.sb": "yes"}
     mpc.set_objective(lterm=lterm, mterm=xi.T @ P @ xi)
-    lo_u = np.array([qp.elevator_bounds[0], -qp.piston_speed]) - dm.u_trim
-    hi_u = np.array([qp.elevator_bounds[1], qp.piston_speed]) - dm.u_trim
+    lo_u, hi_u = _input_box(qp)
     mpc.bounds["lower", "_u", "u"] = np.r_[lo_u, 0.0, 0.0]
     mpc.bounds["upper", "_u", "u"] = np.r_[hi_u, np.inf, np.inf]
-    idp, ith, iz = 5, 1, 0
+    idp, ith, iz = dm.index("d_p"), dm.index("theta"), dm.index("z")
     lo_x, hi_x = np.full(7, -np.inf), np.full(7, np.inf)
-    lo_x[idp], hi_x[idp] = qp.stroke[0] - dm.x_trim[idp], qp.stroke[1] - dm.x_trim[idp]
+    stroke = _travel(qp, "d_p")
+    lo_x[idp], hi_x[idp] = stroke[0] - dm.x_trim[idp], stroke[1] - dm.x_trim[idp]
     mpc.bounds["lower", "_x", "x"] = lo_x
     mpc.bounds["upper", "_x", "x"] = hi_x
-    mpc.set_nl_cons("rate_hi", u[0] - up[0], ub=qp.rate_step)
-    mpc.set_nl_cons("rate_lo", up[0] - u[0], ub=qp.rate_step)
+    mpc.set_nl_cons("rate_hi", u[0] - up[0], ub=qp.rate_steps["delta_cmd"])
+    mpc.set_nl_cons("rate_lo", up[0] - u[0], ub=qp.rate_steps["delta_cmd"])
     mpc.set_nl_cons("pitch_hi", x_next[ith] - u[2], ub=env.pitch_max - dm.x_trim[ith])
     mpc.set_nl_cons("pitch_lo", -x_next[ith] - u[2], ub=-(env.pitch_min - dm.x_trim[ith]))
     mpc.set_nl_cons("depth_hi", x_next[iz] - u[3], ub=qp.depth_envelope[1] - dm.x_trim[iz])

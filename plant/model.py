@@ -91,8 +91,7 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional, Union
+from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -100,131 +99,18 @@ import numpy as np
 from plant.errors import ParameterError
 from plant.hydro import body_force, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
+from plant.signals import (HTAUV_INPUTS, HTAUV_OUTPUTS, HTAUV_STATES, POSITION, RATE, SLOCUM_INPUTS,
+                           SLOCUM_OUTPUTS, SLOCUM_STATES, VEHICLE_SIGNALS, Actuator, Signal, SignalNames,
+                           known_signals, name_index)
+
+__all__ = [
+    "END_STOP_TIME_CONSTANT", "HTAUV_INPUTS", "HTAUV_OUTPUTS", "HTAUV_STATES", "POSITION", "RATE",
+    "SLOCUM_INPUTS", "SLOCUM_OUTPUTS", "SLOCUM_STATES", "VEHICLE_SIGNALS", "Actuator", "GliderModel", "Signal",
+    "SignalNames", "known_signals",
+]
 
 END_STOP_TIME_CONSTANT = 1.0
 """Time (s) over which a speed command fades out before a stroke end."""
-
-
-@dataclass(frozen=True)
-class Signal:
-    """A named model signal (state, input, output or parameter)."""
-
-    name: str
-    unit: str
-    description: str
-
-
-POSITION, RATE = "position", "rate"
-"""Kinds of :class:`Actuator`: a position command the state follows (servo), or the state's rate."""
-
-
-@dataclass(frozen=True)
-class Actuator:
-    """One input of the model and the actuator state it drives, with their limits (SI units).
-
-    Attributes
-    ----------
-    input : str
-        Input name (e.g. ``delta_cmd``).
-    state : str
-        The state the input drives (e.g. ``delta``).
-    kind : {"position", "rate"}
-        ``"position"``: the state follows the command (a servo); ``"rate"``: the input is the
-        state's rate (a piston, pump or sliding-mass drive, faded out at the travel ends).
-    low, high : float
-        Limits of the input.
-    travel : tuple of float
-        ``(low, high)`` limits of the state.
-    rate_limit : float or None
-        Largest rate of the state (position kind: the servo's rate limit), per second.
-    """
-
-    input: str
-    state: str
-    kind: str
-    low: float
-    high: float
-    travel: tuple[float, float]
-    rate_limit: Optional[float] = None
-
-
-_KINEMATIC_STATES = (
-    Signal("x", "m", "horizontal position (earth frame)"),
-    Signal("z", "m", "depth, positive down"),
-    Signal("theta", "rad", "pitch angle, positive nose-up"),
-    Signal("v1", "m/s", "surge velocity (body x)"),
-    Signal("v3", "m/s", "heave velocity (body z, down)"),
-    Signal("q", "rad/s", "pitch rate"),
-)
-_COMMON_OUTPUTS = (
-    Signal("x", "m", "horizontal position"),
-    Signal("z", "m", "depth, positive down"),
-    Signal("theta", "rad", "pitch angle"),
-    Signal("q", "rad/s", "pitch rate"),
-    Signal("alpha", "rad", "angle of attack"),
-    Signal("zeta", "rad", "glide angle theta - alpha (negative diving)"),
-    Signal("V", "m/s", "glide speed"),
-    Signal("z_dot", "m/s", "depth rate, positive down"),
-    Signal("m_0", "kg", "net buoyancy (positive heavy)"),
-)
-
-HTAUV_STATES = _KINEMATIC_STATES + (
-    Signal("d_p", "m", "piston displacement (positive takes in water)"),
-    Signal("delta", "rad", "elevator angle, positive trailing edge down"),
-)
-HTAUV_INPUTS = (
-    Signal("delta_cmd", "rad", "elevator angle command"),
-    Signal("piston_speed_cmd", "m/s", "piston speed command"),
-)
-HTAUV_OUTPUTS = _COMMON_OUTPUTS + (HTAUV_STATES[6], HTAUV_STATES[7])
-
-SLOCUM_STATES = _KINEMATIC_STATES + (
-    Signal("r_p1", "m", "sliding-mass x position"),
-    Signal("m_b", "kg", "ballast mass"),
-)
-SLOCUM_INPUTS = (
-    Signal("slider_speed_cmd", "m/s", "sliding-mass speed command"),
-    Signal("ballast_rate_cmd", "kg/s", "ballast pump rate command"),
-)
-SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
-
-
-VEHICLE_SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]] = {
-    "htauv": (HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS),
-    "slocum": (SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS),
-}
-"""``(states, inputs, outputs)`` of each vehicle kind."""
-
-
-def known_signals(role: str) -> dict[str, Signal]:
-    """Every state, input or output (``role`` = ``"states"``, ``"inputs"`` or ``"outputs"``) of any
-    vehicle kind, by name: what a settings file may name before the model is known."""
-    position = {"states": 0, "inputs": 1, "outputs": 2}[role]
-    out: dict[str, Signal] = {}
-    for tables in VEHICLE_SIGNALS.values():
-        for sig in tables[position]:
-            out.setdefault(sig.name, sig)
-    return out
-
-
-class SignalNames:
-    """Name look-ups for a class with ``states``, ``inputs`` and ``outputs`` tuples of :class:`Signal`."""
-
-    states: tuple[Signal, ...]
-    inputs: tuple[Signal, ...]
-    outputs: tuple[Signal, ...]
-
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.states)
-
-    @property
-    def input_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.inputs)
-
-    @property
-    def output_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.outputs)
 
 
 def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> ca.SX:
@@ -298,16 +184,16 @@ class GliderModel(SignalNames):
 
     def state_index(self, name: str) -> int:
         """Index of a state by name; ``KeyError`` listing the names if unknown."""
-        return _index(self.state_names, name, "state")
+        return name_index(self.state_names, name, "state")
 
     def input_index(self, name: str) -> int:
-        return _index(self.input_names, name, "input")
+        return name_index(self.input_names, name, "input")
 
     def output_index(self, name: str) -> int:
-        return _index(self.output_names, name, "output")
+        return name_index(self.output_names, name, "output")
 
     def parameter_index(self, name: str) -> int:
-        return _index(self.parameter_names, name, "parameter")
+        return name_index(self.parameter_names, name, "parameter")
 
     def signal(self, name: str) -> Signal:
         """The state, input or output of that name (outputs first); ``KeyError`` listing the names."""
@@ -477,11 +363,3 @@ class GliderModel(SignalNames):
     def with_params(self, params: Params) -> "GliderModel":
         """A model of the same structure with another parameter set."""
         return GliderModel(params, hydrodynamics=self.hydrodynamics)
-
-
-def _index(names: tuple[str, ...], name: str, what: str) -> int:
-    try:
-        return names.index(name)
-    except ValueError:
-        raise KeyError(f"unknown {what} '{name}'; expected one of: {', '.join(names)}") from None
-

@@ -1,0 +1,141 @@
+"""Signal and actuator tables of the vehicles: names, units and descriptions, written once.
+
+Every name and unit the toolkit shows -- CSV columns, plot axes, python-control signal names,
+FMU variables, settings keys -- comes from these tables through :class:`plant.model.GliderModel`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named model signal (state, input, output or parameter)."""
+
+    name: str
+    unit: str
+    description: str
+
+
+POSITION, RATE = "position", "rate"
+"""Kinds of :class:`Actuator`: a position command the state follows (servo), or the state's rate."""
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """One input of the model and the actuator state it drives, with their limits (SI units).
+
+    Attributes
+    ----------
+    input : str
+        Input name (e.g. ``delta_cmd``).
+    state : str
+        The state the input drives (e.g. ``delta``).
+    kind : {"position", "rate"}
+        ``"position"``: the state follows the command (a servo); ``"rate"``: the input is the
+        state's rate (a piston, pump or sliding-mass drive, faded out at the travel ends).
+    low, high : float
+        Limits of the input.
+    travel : tuple of float
+        ``(low, high)`` limits of the state.
+    rate_limit : float or None
+        Largest rate of the state (position kind: the servo's rate limit), per second.
+    """
+
+    input: str
+    state: str
+    kind: str
+    low: float
+    high: float
+    travel: tuple[float, float]
+    rate_limit: Optional[float] = None
+
+
+_KINEMATIC_STATES = (
+    Signal("x", "m", "horizontal position (earth frame)"),
+    Signal("z", "m", "depth, positive down"),
+    Signal("theta", "rad", "pitch angle, positive nose-up"),
+    Signal("v1", "m/s", "surge velocity (body x)"),
+    Signal("v3", "m/s", "heave velocity (body z, down)"),
+    Signal("q", "rad/s", "pitch rate"),
+)
+_COMMON_OUTPUTS = (
+    Signal("x", "m", "horizontal position"),
+    Signal("z", "m", "depth, positive down"),
+    Signal("theta", "rad", "pitch angle"),
+    Signal("q", "rad/s", "pitch rate"),
+    Signal("alpha", "rad", "angle of attack"),
+    Signal("zeta", "rad", "glide angle theta - alpha (negative diving)"),
+    Signal("V", "m/s", "glide speed"),
+    Signal("z_dot", "m/s", "depth rate, positive down"),
+    Signal("m_0", "kg", "net buoyancy (positive heavy)"),
+)
+
+HTAUV_STATES = _KINEMATIC_STATES + (
+    Signal("d_p", "m", "piston displacement (positive takes in water)"),
+    Signal("delta", "rad", "elevator angle, positive trailing edge down"),
+)
+HTAUV_INPUTS = (
+    Signal("delta_cmd", "rad", "elevator angle command"),
+    Signal("piston_speed_cmd", "m/s", "piston speed command"),
+)
+HTAUV_OUTPUTS = _COMMON_OUTPUTS + (HTAUV_STATES[6], HTAUV_STATES[7])
+
+SLOCUM_STATES = _KINEMATIC_STATES + (
+    Signal("r_p1", "m", "sliding-mass x position"),
+    Signal("m_b", "kg", "ballast mass"),
+)
+SLOCUM_INPUTS = (
+    Signal("slider_speed_cmd", "m/s", "sliding-mass speed command"),
+    Signal("ballast_rate_cmd", "kg/s", "ballast pump rate command"),
+)
+SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
+
+
+VEHICLE_SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]] = {
+    "htauv": (HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS),
+    "slocum": (SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS),
+}
+"""``(states, inputs, outputs)`` of each vehicle kind."""
+
+
+def known_signals(role: str) -> dict[str, Signal]:
+    """Every state, input or output (``role`` = ``"states"``, ``"inputs"`` or ``"outputs"``) of any
+    vehicle kind, by name: what a settings file may name before the model is known."""
+    position = {"states": 0, "inputs": 1, "outputs": 2}[role]
+    out: dict[str, Signal] = {}
+    for tables in VEHICLE_SIGNALS.values():
+        for sig in tables[position]:
+            out.setdefault(sig.name, sig)
+    return out
+
+
+class SignalNames:
+    """Name look-ups for a class with ``states``, ``inputs`` and ``outputs`` tuples of :class:`Signal`."""
+
+    states: tuple[Signal, ...]
+    inputs: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.outputs)
+
+
+def name_index(names: tuple[str, ...], name: str, what: str) -> int:
+    """Position of ``name`` in ``names``; ``KeyError`` listing them if unknown (``what``: their kind)."""
+    try:
+        return names.index(name)
+    except ValueError:
+        raise KeyError(f"unknown {what} '{name}'; expected one of: {', '.join(names)}") from None
+
