@@ -114,13 +114,13 @@ def test_input_table_round_trip(htauv_model, tmp_path):
 
 @pytest.mark.parametrize("text, match", [
     ("", "empty"),
-    ("t,delta_cmd\n0,1\n", r"missing \['piston_speed_cmd'\]"),
+    ("t,delta_cmd\n0,1\n", r"line 1: header lacks column\(s\) piston_speed_cmd"),
     ("t,delta_cmd,piston_speed_cmd,elevator\n0,0,0,0\n", r"unknown \['elevator'\]"),
     ("t,delta_cmd,piston_speed_cmd\n", "no data rows"),
-    ("t,delta_cmd,piston_speed_cmd\n0,abc,0\n", r"row 2, column 'delta_cmd': expected a number, got 'abc'"),
-    ("t,delta_cmd,piston_speed_cmd\n0,nan,0\n", r"row 2, column 'delta_cmd': expected a finite number"),
-    ("t,delta_cmd,piston_speed_cmd\n0,0\n", "row 2 has 2 cells, expected 3"),
-    ("t,delta_cmd,piston_speed_cmd\n5,0,0\n1,0,0\n", "strictly increasing; row 3 has t = 1.0 after t = 5.0"),
+    ("t,delta_cmd,piston_speed_cmd\n0,abc,0\n", r"line 2, column 'delta_cmd': expected a number, got 'abc'"),
+    ("t,delta_cmd,piston_speed_cmd\n0,nan,0\n", r"line 2, column 'delta_cmd': value 'nan' is not finite"),
+    ("t,delta_cmd,piston_speed_cmd\n0,0\n", "line 2: 2 cells, expected 3"),
+    ("t,delta_cmd,piston_speed_cmd\n5,0,0\n1,0,0\n", "strictly increasing; line 3 has t = 1.0 after t = 5.0"),
 ])
 def test_input_table_errors(htauv_model, tmp_path, text, match):
     path = tmp_path / "u.csv"
