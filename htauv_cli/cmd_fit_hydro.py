@@ -7,7 +7,8 @@ from pathlib import Path
 
 from htauv_cli.common import add_out_flag, print_json
 from plant.errors import ParameterError
-from plant.hydro.fit import (COEFFICIENT_UNITS, FORCE_UNITS, WEIGHTINGS, HydroFit, fit_hydro, plot_fit,
+from plant.hydro import COEFFICIENTS, FORCES
+from plant.hydro.fit import (COEFFICIENT_UNITS, FITTED, FORCE_UNITS, WEIGHTINGS, HydroFit, fit_hydro, plot_fit,
                              read_hydro_table)
 
 TOML_NAME = "hydro_fit.toml"
@@ -21,7 +22,7 @@ def format_fit(fit: HydroFit) -> str:
         lines.append(f"{name:<10} {value:12.5g} {fit.std_errors[name]:11.3g}  {COEFFICIENT_UNITS[name]}")
     lines.append("")
     lines.append(f"{'force':<10} {'R^2':>12} {'RMS resid.':>11}  unit")
-    for force in ("L", "D", "M"):
+    for force in FORCES:
         lines.append(f"{force:<10} {fit.r2[force]:12.6f} {fit.rms[force]:11.3g}  {FORCE_UNITS[force]}")
     lines.append("Kq (pitch damping) is not fitted: a steady table has no pitch rate.")
     return "\n".join(lines)
@@ -50,13 +51,14 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("fit-hydro", help="fit the hydrodynamic coefficients to a CSV table",
-                            description="Fit KL0 KL KD0 KD KM0 KM KL_delta KD_delta KM_delta (seed eqs 56-58) "
+                            description=f"Fit {' '.join(c for c in COEFFICIENTS if c in FITTED)} (seed eqs 56-58) "
                                         "by least squares to a steady-flow CSV table with a header naming "
-                                        "V, alpha, delta, L, D, M in SI units (m/s, rad, rad, N, N, N m; a "
-                                        "unit suffix such as 'alpha [rad]' is allowed, degrees are refused). "
+                                        "V, alpha, delta, L, D, M in SI units (m/s, rad, rad, N, N, N m) or in "
+                                        "units the header names, converted to SI ('alpha [deg]', 'V [km/h]'). "
                                         "Prints the coefficients with standard errors and writes "
                                         f"{TOML_NAME} (a parameter-file fragment) and {PNG_NAME}.")
-    parser.add_argument("table", metavar="TABLE.csv", help="the CSV table (SI units; angles in rad)")
+    parser.add_argument("table", metavar="TABLE.csv",
+                        help="the CSV table (SI units unless a header names its unit)")
     parser.add_argument("--weighting", choices=WEIGHTINGS, default="force",
                         help="least-squares residuals: 'force' fits L, D, M as they are (default); "
                              "'coefficient' divides each row by V^2 first, for errors proportional "

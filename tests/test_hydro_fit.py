@@ -172,6 +172,26 @@ def test_header_forms_and_extra_columns(tmp_path):
     assert max(relative_errors(fit).values()) < EXACT_TOL
 
 
+def write_rows(path: Path, header: str, rows) -> Path:
+    lines = [header] + [",".join(repr(float(x)) for x in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def test_table_in_degrees_fits_as_the_table_in_rad(tmp_path):
+    """A header unit other than SI is converted (it was refused before the one reader): the same
+    grid in deg (and km/h, kN, kN*m) fits to the coefficients of the table in rad."""
+    V, alpha, delta = grid(SPEEDS[:3], ALPHAS[::2], DELTAS[::2])
+    L, D, M = lift_drag_moment(V, alpha, delta, KNOWN)
+    in_rad = write_rows(tmp_path / "rad.csv", "V,alpha [rad],delta,L,D,M", zip(V, alpha, delta, L, D, M))
+    in_deg = write_rows(tmp_path / "deg.csv", "V [km/h],alpha [deg],delta (deg),L [kN],D [N],M [kN*m]",
+                        zip(V * 3.6, np.degrees(alpha), np.degrees(delta), L / 1e3, D, M / 1e3))
+    rad, deg = read_hydro_table(in_rad), read_hydro_table(in_deg)
+    np.testing.assert_allclose(deg.alpha, rad.alpha, rtol=1e-15, atol=1e-17)
+    np.testing.assert_allclose(deg.V, rad.V, rtol=1e-15)
+    assert fit_hydro(deg).coefficients == pytest.approx(fit_hydro(rad).coefficients, rel=1e-9)
+
+
 HEADER = "V,alpha,delta,L,D,M"
 ROW = "1.0,0.1,0.0,30.0,7.0,-12.0"
 
@@ -184,13 +204,14 @@ ROW = "1.0,0.1,0.0,30.0,7.0,-12.0"
     ("V,alpha,delta,L,D\n1,0,0,1,1\n", r"line 1: header lacks column\(s\) M; expected V, alpha"),
     ("speed,alpha,L,D,M\n1,0,1,1,1\n", r"header lacks column\(s\) V, delta"),
     ("V,alpha,delta,L,D,M,alpha\n" + ROW + ",0\n", r"column 'alpha' appears twice"),
-    ("V,alpha [deg],delta,L,D,M\n" + ROW + "\n", r"column 'alpha \[deg\]' has unit 'deg'; .* SI units"),
-    ("V (km/h),alpha,delta,L,D,M\n" + ROW + "\n", r"unit 'km/h'.*'V \[m/s\]'"),
+    ("V,alpha [furlong],delta,L,D,M\n" + ROW + "\n",
+     r"line 1: column 'alpha \[furlong\]' has unit 'furlong'; it cannot be converted to the SI unit 'rad'"),
+    ("V (km/s),alpha,delta,L,D,M\n" + ROW + "\n", r"unit 'km/s'.*'V \[m/s\]'"),
     (HEADER + "\n" + ROW + "\n1.0,0.1,0.0,abc,7.0,-12.0\n", r"line 3, column 'L': expected a number, got 'abc'"),
     (HEADER + "\n1.0,0.1,0.0,30.0,nan,-12.0\n", r"line 2, column 'D': value 'nan' is not finite"),
     (HEADER + "\n1.0,0.1,0.0,30.0,7.0,-inf\n", r"line 2, column 'M': value '-inf' is not finite"),
     (HEADER + "\n1.0,,0.0,30.0,7.0,-12.0\n", r"line 2, column 'alpha': empty cell"),
-    (HEADER + "\n" + ROW + "\n1.0,0.1,0.0\n", r"line 3: 3 cells, expected at least 6"),
+    (HEADER + "\n" + ROW + "\n1.0,0.1,0.0\n", r"line 3: 3 cells, expected 6 \(as the header\)"),
     (HEADER + "\n" + ROW + "\n" + ROW + "\n0.0,0.1,0.0,30.0,7.0,-12.0\n",
      r"line 4, column 'V': speed must be > 0 m/s, got 0.0"),
     (HEADER + "\n-0.5,0.1,0.0,30.0,7.0,-12.0\n", r"line 2, column 'V': speed must be > 0 m/s, got -0.5"),

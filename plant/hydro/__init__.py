@@ -33,9 +33,12 @@ COEFFICIENTS: tuple[str, ...] = tuple(f.name for f in _coefficient_fields())
 COEFFICIENT_UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in _coefficient_fields()}
 """SI unit of each coefficient."""
 
+FORCES: tuple[str, ...] = ("L", "D", "M")
+"""Lift, drag and pitching moment, in the order :func:`lift_drag_moment` returns them."""
+
 FORCE_COEFFICIENTS: dict[str, tuple[str, ...]] = {
     force: tuple(f.name for f in _coefficient_fields() if f.metadata["force"] == force and f.metadata["fitted"])
-    for force in ("L", "D", "M")}
+    for force in FORCES}
 """The coefficients a steady-flow table identifies, per force they scale (``"L"``, ``"D"``, ``"M"``)."""
 
 

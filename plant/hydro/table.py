@@ -1,0 +1,172 @@
+"""Steady-flow tables of lift, drag and pitching moment, the input of :mod:`plant.hydro.fit`.
+
+Table format
+------------
+A CSV file read by :func:`plant.tables.read_table` (see :mod:`plant.tables`):
+
+* UTF-8; lines starting with ``#`` are comments, before the header or between rows; blank lines are
+  skipped.
+* The first other line is the header. It must name the columns ``V``, ``alpha``, ``delta``, ``L``,
+  ``D`` and ``M`` in any order (case-insensitive); other columns are allowed and ignored.
+* A header name may carry a unit in brackets or parentheses, ``alpha [rad]`` or ``L (N)``. A column
+  without one is in its SI unit (:data:`COLUMN_UNITS`); another unit is converted when
+  :data:`plant.tables.UNITS` knows it (``alpha [deg]``, ``V [km/h]``, ``M [kN m]``) and refused otherwise.
+* Every row has one cell per header name; every cell of the six columns is a finite number; ``V``
+  must be > 0 and ``|alpha|``, ``|delta|`` at most pi/2 rad (larger angles mean a column in degrees
+  whose header does not say so).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import numpy as np
+
+from plant.errors import DataError
+from plant.hydro import FORCES
+from plant.tables import Column, read_table, write_columns_csv
+
+COLUMN_UNITS: dict[str, str] = {"V": "m/s", "alpha": "rad", "delta": "rad", "L": "N", "D": "N", "M": "N m"}
+"""The columns of a table, in the order of :class:`HydroTable`'s arrays, and their SI units."""
+
+COLUMNS: tuple[str, ...] = tuple(COLUMN_UNITS)
+"""Required columns of a table, in the order of :class:`HydroTable`'s arrays."""
+
+FORCE_UNITS: dict[str, str] = {force: COLUMN_UNITS[force] for force in FORCES}
+"""SI unit of each force column (``"L"``, ``"D"``, ``"M"``)."""
+
+MAX_ANGLE = math.pi / 2
+"""Largest |alpha| or |delta| (rad) a table may hold; larger values mean the column is in degrees."""
+
+
+@dataclass(frozen=True, eq=False)
+class HydroTable:
+    """A steady-flow table of lift, drag and moment.
+
+    Attributes
+    ----------
+    V, alpha, delta : ndarray, shape (n,)
+        Speed (m/s, > 0), angle of attack (rad) and elevator angle (rad, positive trailing edge down).
+    L, D, M : ndarray, shape (n,)
+        Lift (N), drag (N) and pitching moment (N m).
+    source : str
+        Where the table came from (a file path or ``"<arrays>"``), quoted in messages.
+    lines : ndarray of int, shape (n,)
+        Line number of each row in the source file (1-based), or the row number (1-based) for
+        arrays.
+
+    Build one with :func:`read_hydro_table` or :meth:`from_arrays`, which check the values.
+    """
+
+    V: np.ndarray
+    alpha: np.ndarray
+    delta: np.ndarray
+    L: np.ndarray
+    D: np.ndarray
+    M: np.ndarray
+    source: str = "<arrays>"
+    lines: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        if self.lines is None:
+            object.__setattr__(self, "lines", np.arange(1, np.size(self.V) + 1))
+
+    @classmethod
+    def from_arrays(cls, V: Any, alpha: Any, delta: Any, L: Any, D: Any, M: Any,
+                    source: str = "<arrays>") -> "HydroTable":
+        """Build a table from six equally long 1-D arrays (SI units), checking them as a file is.
+
+        Raises
+        ------
+        DataError
+            If the arrays differ in length or are not 1-D, or a value is non-finite, an angle
+            exceeds :data:`MAX_ANGLE` or a speed is not positive.
+        """
+        arrays = {}
+        for name, value in zip(COLUMNS, (V, alpha, delta, L, D, M)):
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim != 1:
+                raise DataError(f"{source}: column '{name}' must be 1-D, got shape {arr.shape}")
+            arrays[name] = arr
+        n = arrays["V"].size
+        for name, arr in arrays.items():
+            if arr.size != n:
+                raise DataError(f"{source}: column '{name}' has {arr.size} values, expected {n} (as V)")
+        for name, arr in arrays.items():
+            bad = np.flatnonzero(~np.isfinite(arr))
+            if bad.size:
+                raise DataError(f"{source}: row {bad[0] + 1}, column '{name}': "
+                                f"value {float(arr[bad[0]])!r} is not finite")
+        table = cls(**arrays, source=source)
+        table._check_ranges("row")
+        return table
+
+    def __len__(self) -> int:
+        return int(self.V.size)
+
+    def _check_ranges(self, where: str) -> None:
+        bad = np.flatnonzero(self.V <= 0.0)
+        if bad.size:
+            raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column 'V': speed must be "
+                            f"> 0 m/s, got {float(self.V[bad[0]])!r}")
+        for name in ("alpha", "delta"):
+            values = getattr(self, name)
+            bad = np.flatnonzero(np.abs(values) > MAX_ANGLE)
+            if bad.size:
+                raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column '{name}': "
+                                f"|{name}| = {float(abs(values[bad[0]]))!r} exceeds pi/2 rad; the table must "
+                                f"be in rad, not degrees, unless its header says so ('{name} [deg]')")
+
+    def to_csv(self, path: Union[str, Path], comment: str = "") -> Path:
+        """Write the table as CSV with an SI-unit header (``V [m/s]``, ``alpha [rad]``, ...).
+
+        Written by :func:`plant.tables.write_columns_csv`, so :func:`read_hydro_table` reads it back
+        exactly.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file; missing directories are created.
+        comment : str
+            Text written first as ``#`` comment lines (one per line of the text).
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        return write_columns_csv(path, list(COLUMN_UNITS.items()), lambda name: getattr(self, name),
+                                 comment=comment)
+
+
+def read_hydro_table(path: Union[str, Path]) -> HydroTable:
+    """Read a steady-flow table of lift, drag and moment from a CSV file.
+
+    The format is described in the module docstring: a header naming ``V, alpha, delta, L, D, M``
+    (optionally with unit suffixes, converted to SI), ``#`` comment lines allowed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+
+    Returns
+    -------
+    HydroTable
+        The six columns as arrays of shape (n,), SI units, with the file line of each row.
+
+    Raises
+    ------
+    DataError
+        If the file is missing, unreadable or empty, the header lacks a column or gives a unit that
+        cannot be converted, a row has a different number of cells than the header, a cell is not a
+        finite number, an angle is beyond pi/2 rad or a speed is not > 0. The message names the
+        file, the line and the column.
+    """
+    table = read_table(path, [Column(name, unit) for name, unit in COLUMN_UNITS.items()], extra_columns=True)
+    hydro = HydroTable(*(table[name] for name in COLUMNS), source=table.source, lines=table.lines)
+    hydro._check_ranges("line")
+    return hydro
