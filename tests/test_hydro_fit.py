@@ -133,6 +133,13 @@ def test_to_toml_is_a_parameter_fragment_without_kq():
     assert applied.hydrodynamics.Kq == load_params("htauv").hydrodynamics.Kq
 
 
+def test_apply_to_a_kind_without_elevator_is_refused():
+    fit = fit_hydro(synthetic_table())
+    with pytest.raises(ParameterError, match=r"'slocum' \(kind 'slocum'\) has no parameter KL_delta, KD_delta, "
+                                             r"KM_delta; the fitted coefficients need a kind 'htauv'"):
+        fit.apply_to(load_params("slocum"))
+
+
 def test_as_dict_is_json_ready():
     fit = fit_hydro(synthetic_table(relative=0.005, seed=2))
     data = json.loads(json.dumps(fit.as_dict(), allow_nan=False))

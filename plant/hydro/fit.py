@@ -38,6 +38,7 @@ parameter set.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional, Sequence
@@ -49,10 +50,10 @@ from plant.errors import DataError, ParameterError
 from plant.hydro import COEFFICIENT_UNITS, COEFFICIENTS, FORCE_COEFFICIENTS, FORCES, lift_drag_moment
 from plant.hydro.plot import plot_fit
 from plant.hydro.table import COLUMN_UNITS, COLUMNS, FORCE_UNITS, MAX_ANGLE, HydroTable, read_hydro_table
-from plant.params import Params, replace_params
+from plant.params import ROLE_COEFFICIENT, Params, replace_params, section_classes
 
 __all__ = ["COEFFICIENT_UNITS", "COLUMNS", "COLUMN_UNITS", "FITTED", "FORCE_COEFFICIENTS", "FORCE_UNITS",
-           "MAX_ANGLE", "WEIGHTINGS", "HydroFit", "HydroTable", "fit_hydro", "plot_fit",
+           "MAX_ANGLE", "TOML_KIND", "WEIGHTINGS", "HydroFit", "HydroTable", "fit_hydro", "plot_fit",
            "read_hydro_table"]
 
 FITTED: tuple[str, ...] = tuple(name for names in FORCE_COEFFICIENTS.values() for name in names)
@@ -62,9 +63,25 @@ metadata says ``fitted``)."""
 WEIGHTINGS: tuple[str, ...] = ("force", "coefficient")
 """Accepted values of :func:`fit_hydro`'s ``weighting``."""
 
+TOML_KIND = "htauv"
+"""The vehicle kind whose parameter-file layout :meth:`HydroFit.to_toml` follows."""
+
 _RANK_TOL = 1e-9
 """A regressor whose (normalised) distance to the span of the others is below this cannot be
 identified."""
+
+
+def _coefficient_sections(kind: str) -> dict[str, tuple[dataclasses.Field, ...]]:
+    """The coefficient fields of each section of a kind's parameter set, in file order, from the metadata.
+
+    Sections without coefficients are left out.
+    """
+    sections = {}
+    for section, cls in section_classes(kind).items():
+        fields = tuple(f for f in dataclasses.fields(cls) if f.metadata["role"] == ROLE_COEFFICIENT)
+        if fields:
+            sections[section] = fields
+    return sections
 
 
 @dataclass(frozen=True)
@@ -152,17 +169,16 @@ class HydroFit:
             "# A fragment: merge it into a complete parameter file.",
             "",
         ]
-        out += [
-            "[hydrodynamics]",
-            *(line(name) for name in FORCE_COEFFICIENTS["L"][:2] + FORCE_COEFFICIENTS["D"][:2]
-              + FORCE_COEFFICIENTS["M"][:2]),
-            "# Kq (pitch damping) is not fitted: a steady-flow table has no pitch rate, so keep",
-            "# the parameter set's value or identify it from a dynamic test.",
-            "",
-            "[elevator]",
-            *(line(name) for name in ("KL_delta", "KD_delta", "KM_delta")),
-            "",
-        ]
+        for section, fields in _coefficient_sections(TOML_KIND).items():
+            out.append(f"[{section}]")
+            out += [line(f.name) for f in fields if f.metadata["fitted"]]
+            for f in fields:
+                if not f.metadata["fitted"]:
+                    # the coefficients a steady table cannot identify are the pitch-rate terms
+                    label = f.metadata["doc"].partition(" (")[0]
+                    out += [f"# {f.name} ({label}) is not fitted: a steady-flow table has no pitch rate, so keep",
+                            "# the parameter set's value or identify it from a dynamic test."]
+            out.append("")
         return "\n".join(out)
 
     def apply_to(self, params: Params) -> Params:
@@ -172,11 +188,18 @@ class HydroFit:
         ------
         ParameterError
             If a fitted value is outside the parameter's allowed range (for example a negative
-            lift slope), or the parameter set has no elevator.
+            lift slope), or the parameter set has no parameter for a fitted coefficient (a kind
+            without an elevator). Each coefficient's section is the one whose dataclass holds it.
         """
-        hydro = {name: self.coefficients[name] for name in ("KL0", "KL", "KD0", "KD", "KM0", "KM")}
-        elev = {name: self.coefficients[name] for name in ("KL_delta", "KD_delta", "KM_delta")}
-        return replace_params(params, hydrodynamics=hydro, elevator=elev)
+        changes = {section: {f.name: self.coefficients[f.name] for f in fields if f.name in self.coefficients}
+                   for section, fields in _coefficient_sections(params.kind).items()}
+        placed = {name for values in changes.values() for name in values}
+        missing = [name for name in self.coefficients if name not in placed]
+        if missing:
+            raise ParameterError(f"The parameter set '{params.name}' (kind '{params.kind}') has no parameter "
+                                 f"{', '.join(missing)}; the fitted coefficients need a kind "
+                                 f"'{TOML_KIND}' parameter set.")
+        return replace_params(params, **{section: values for section, values in changes.items() if values})
 
 
 def _regressors(table: HydroTable) -> dict[str, np.ndarray]:
