@@ -108,15 +108,16 @@ class HydroTable:
         return int(self.V.size)
 
     def _check_ranges(self, where: str) -> None:
+        lines = np.asarray(self.lines)
         bad = np.flatnonzero(self.V <= 0.0)
         if bad.size:
-            raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column 'V': speed must be "
+            raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column 'V': speed must be "
                             f"> 0 m/s, got {float(self.V[bad[0]])!r}")
         for name in ("alpha", "delta"):
             values = getattr(self, name)
             bad = np.flatnonzero(np.abs(values) > MAX_ANGLE)
             if bad.size:
-                raise DataError(f"{self.source}: {where} {self.lines[bad[0]]}, column '{name}': "
+                raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column '{name}': "
                                 f"|{name}| = {float(abs(values[bad[0]]))!r} exceeds pi/2 rad; the table must "
                                 f"be in rad, not degrees, unless its header says so ('{name} [deg]')")
 
@@ -167,6 +168,7 @@ def read_hydro_table(path: Union[str, Path]) -> HydroTable:
         file, the line and the column.
     """
     table = read_table(path, [Column(name, unit) for name, unit in COLUMN_UNITS.items()], extra_columns=True)
-    hydro = HydroTable(*(table[name] for name in COLUMNS), source=table.source, lines=table.lines)
+    hydro = HydroTable(V=table["V"], alpha=table["alpha"], delta=table["delta"], L=table["L"], D=table["D"],
+                       M=table["M"], source=table.source, lines=table.lines)
     hydro._check_ranges("line")
     return hydro
