@@ -186,8 +186,8 @@ def write_rows(path: Path, header: str, rows) -> Path:
 
 
 def test_table_in_degrees_fits_as_the_table_in_rad(tmp_path):
-    """A header unit other than SI is converted (it was refused before the one reader): the same
-    grid in deg (and km/h, kN, kN*m) fits to the coefficients of the table in rad."""
+    """A header unit other than SI is converted: the same grid in deg (and km/h, kN, kN*m) fits to
+    the coefficients of the table in rad."""
     V, alpha, delta = grid(SPEEDS[:3], ALPHAS[::2], DELTAS[::2])
     L, D, M = lift_drag_moment(V, alpha, delta, KNOWN)
     in_rad = write_rows(tmp_path / "rad.csv", "V,alpha [rad],delta,L,D,M", zip(V, alpha, delta, L, D, M))
