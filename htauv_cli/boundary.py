@@ -1,0 +1,170 @@
+"""The command line's error boundary: every failure becomes one line on stderr and an exit status.
+
+:func:`run_guarded` runs one sub-command with the libraries' own printouts (CasADi, CVODES, OSQP,
+FMPy, compilers: C-level writes to the process's stdout and stderr) and Python warnings captured,
+so that stdout holds only the command's results and stderr only its progress and its one-line
+error. ``--verbose`` shows what was captured; ``--debug`` shows the traceback of an unexpected error.
+
+Exit statuses: 0 success, 1 a run that failed on its own terms (e.g. a mission that ended early)
+or an unexpected internal error, 2 a bad flag, file or request, 130 interrupted (Ctrl-C),
+141 the reader of stdout went away.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import tempfile
+import traceback
+import warnings
+from collections.abc import Iterator
+from typing import Callable
+
+from plant.errors import HtauvError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
+
+MAX_MESSAGE = 600
+"""Longest error message printed (characters); a longer one (a compiler's output) is cut."""
+
+
+def one_line(text: str) -> str:
+    """A message as one line: line breaks become ' | ', runs of blanks one space, at most
+    :data:`MAX_MESSAGE` characters."""
+    parts = [" ".join(line.split()) for line in str(text).splitlines()]
+    line = " | ".join(p for p in parts if p)
+    return line if len(line) <= MAX_MESSAGE else line[:MAX_MESSAGE - 25] + " ... (cut; see --verbose)"
+
+
+def describe_os_error(exc: OSError) -> str:
+    """An operating-system error with the path(s) it concerns and its reason, without the errno."""
+    reason = exc.strerror or type(exc).__name__
+    if exc.filename is not None and exc.filename2 is not None:
+        return f"'{exc.filename}' -> '{exc.filename2}': {reason}"
+    if exc.filename is not None:
+        return f"'{exc.filename}': {reason}"
+    return one_line(str(exc)) or reason
+
+
+class _Captured:
+    """Text the libraries wrote to stdout/stderr and the warnings they raised during a command."""
+
+    def __init__(self) -> None:
+        self.output = ""
+        self.warnings: list[str] = []
+
+    def report(self) -> str:
+        lines = [f"warning: {w}" for w in self.warnings]
+        if self.output.strip():
+            lines.append(self.output.rstrip())
+        return "\n".join(lines)
+
+
+def _real_fd(stream: object) -> int:
+    """The file descriptor behind a stream, or -1 if it has none (e.g. a test's capture buffer)."""
+    try:
+        return int(stream.fileno())  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+        return -1
+
+
+@contextlib.contextmanager
+def captured_library_output(enabled: bool) -> Iterator[_Captured]:
+    """Redirect the process's stdout and stderr file descriptors into a temporary file while the
+    Python streams keep writing where they did, and record Python warnings.
+
+    C libraries write to the descriptors 1 and 2 directly; the command's own ``print`` and progress
+    go through ``sys.stdout`` / ``sys.stderr``, which are re-opened on copies of the original
+    descriptors when they are the process's own streams.
+    """
+    captured = _Captured()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if not enabled:
+            yield captured
+            captured.warnings = [one_line(f"{w.category.__name__}: {w.message}") for w in caught]
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        sink = tempfile.TemporaryFile(mode="w+b")
+        saved = {fd: os.dup(fd) for fd in (1, 2)}
+        streams = {"stdout": sys.stdout, "stderr": sys.stderr}
+        try:
+            for fd in (1, 2):
+                os.dup2(sink.fileno(), fd)
+            for name, fd in (("stdout", 1), ("stderr", 2)):
+                if _real_fd(streams[name]) == fd:
+                    original = streams[name]
+                    setattr(sys, name, io.TextIOWrapper(os.fdopen(os.dup(saved[fd]), "wb", buffering=0),
+                                                        encoding=getattr(original, "encoding", None) or "utf-8",
+                                                        errors="replace", line_buffering=True,
+                                                        write_through=True))
+            yield captured
+        finally:
+            for name in ("stdout", "stderr"):
+                current = getattr(sys, name)
+                current.flush()
+                if current is not streams[name]:
+                    current.close()
+                    setattr(sys, name, streams[name])
+            for fd in (1, 2):
+                os.dup2(saved[fd], fd)
+                os.close(saved[fd])
+            sink.seek(0)
+            captured.output = sink.read().decode("utf-8", errors="replace")
+            sink.close()
+            captured.warnings = [one_line(f"{w.category.__name__}: {w.message}") for w in caught]
+
+
+def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, verbose: bool = False) -> int:
+    """Run ``func`` (one sub-command) behind the boundary; return its exit status.
+
+    Parameters
+    ----------
+    command : str
+        The sub-command's name, quoted as ``htauv COMMAND: error: ...``.
+    func : callable
+        Returns the command's exit status.
+    debug : bool
+        Print the traceback of an unexpected error.
+    verbose : bool
+        Let the libraries' printouts through, and print the warnings raised.
+    """
+    prefix = f"htauv {command}"
+    status: int
+    message = ""
+    with captured_library_output(not verbose) as captured:
+        try:
+            status = int(func() or 0)
+        except HtauvError as exc:
+            status, message = EXIT_BAD_INPUT, f"{prefix}: error: {one_line(str(exc))}"
+        except OSError as exc:
+            if isinstance(exc, BrokenPipeError):
+                status = EXIT_BROKEN_PIPE
+            else:
+                status, message = EXIT_BAD_INPUT, f"{prefix}: error: {describe_os_error(exc)}"
+        except KeyboardInterrupt:
+            status, message = EXIT_INTERRUPTED, f"{prefix}: interrupted; nothing was written"
+        except MemoryError:
+            status, message = EXIT_BAD_INPUT, f"{prefix}: error: out of memory: the request is too large"
+        except Exception as exc:  # the boundary: anything unexpected still becomes one line
+            status = EXIT_FAILED
+            if debug:
+                message = traceback.format_exc().rstrip()
+            else:
+                message = (f"{prefix}: internal error: {type(exc).__name__}: {one_line(str(exc))} "
+                           "(please report it; --debug shows the traceback)")
+    if status == EXIT_BROKEN_PIPE:
+        # The reader (e.g. `| head`) went away: stop quietly, as Unix tools do.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return status
+    if verbose:
+        report = captured.report()
+        if report:
+            print(report, file=sys.stderr)
+    if message:
+        print(message, file=sys.stderr)
+    return status
