@@ -221,6 +221,9 @@ _SECTIONS: dict[str, dict[str, type]] = {
 }
 _CLASSES: dict[str, type] = {"htauv": HtauvParams, "slocum": SlocumParams}
 
+KINDS: tuple[str, ...] = tuple(_SECTIONS)
+"""The vehicle kinds (the ``kind`` key of a parameter file)."""
+
 
 def _range_text(meta: dict[str, Any]) -> str:
     lo = "(" if meta["low_open"] else "["

@@ -2,7 +2,7 @@
 
 :func:`rk4_step` is the classical fourth-order Runge-Kutta step of symbolic length ``h``, built from
 ``model.f``; :func:`step_function` composes it into the fixed-step map of one sample, and the FMU
-exports it as its Co-Simulation step (:mod:`fmu.export`), so "FMU vs CasADi RK4" compares one
+exports it as its Co-Simulation step (:mod:`fmu.codegen`), so "FMU vs CasADi RK4" compares one
 step with itself, compiled and interpreted.
 """
 
