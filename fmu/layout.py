@@ -2,7 +2,8 @@
 
 Everything here derives from the :class:`~plant.model.GliderModel`: the names, units and descriptions of
 its states, inputs and outputs, and the parameter metadata of ``model.parameter_specs`` (range and
-tunability). Value references (the same in FMI 2.0 and 3.0)::
+tunability). Value references (the same in FMI 2.0 and 3.0), one contiguous range per kind in this
+order, which the FMI layer in ``fmu/c`` relies on (:meth:`FMULayout.value_reference_ranges`)::
 
     0                       time (independent variable)
     1 .. nx                 states (causality output when the state is also a model output)
@@ -99,6 +100,38 @@ class FMULayout:
             if v.name == name:
                 return v.vr
         raise FMUError(f"unknown FMU variable '{name}'; expected one of: {', '.join(v.name for v in self.variables)}")
+
+    def value_reference_ranges(self) -> dict[str, tuple[int, int]]:
+        """``{kind: (first, end)}``: the half-open value-reference range of each kind of :data:`VARIABLE_KINDS`.
+
+        The ranges tile ``0 .. end`` of the last kind in the order of :data:`VARIABLE_KINDS` (an empty
+        kind starts and ends where the previous one ends): the FMI layer in ``fmu/c`` tells the kind of
+        a value reference by comparing it with the first value reference of each kind.
+
+        Raises
+        ------
+        FMUError
+            If a kind is not one contiguous range, starts elsewhere than where the previous kind
+            ends, or a variable has a kind not in :data:`VARIABLE_KINDS`.
+        """
+        unknown = sorted({v.kind for v in self.variables} - set(VARIABLE_KINDS))
+        if unknown:
+            raise FMUError(f"FMU variable kind '{unknown[0]}' is not one of {', '.join(VARIABLE_KINDS)}")
+        ranges = {}
+        end = 0
+        previous = "the start"
+        for kind in VARIABLE_KINDS:
+            vrs = sorted(v.vr for v in self.variables if v.kind == kind)
+            if vrs and vrs[0] != end:
+                raise FMUError(f"the value references of kind '{kind}' must start at {end}, right after "
+                               f"{previous}; got {vrs[0]}")
+            if vrs != list(range(end, end + len(vrs))):
+                raise FMUError(f"the value references of kind '{kind}' must be one contiguous range "
+                               f"{end}..{end + len(vrs) - 1}; got {', '.join(map(str, vrs))}")
+            ranges[kind] = (end, end + len(vrs))
+            end += len(vrs)
+            previous = f"those of kind '{kind}'"
+        return ranges
 
 
 def parse_unit(unit: str) -> dict[str, int]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import re
 import zipfile
 from pathlib import Path
 
@@ -9,8 +11,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, default_start, derivative_unit, find_compiler, is_tunable,
-                        layout, parse_unit)
+from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, casadi_functions, default_start, derivative_unit,
+                        find_compiler, is_tunable, layout, model_config, parse_unit)
 from plant.errors import FMUError, ParameterError
 from test_fmu_helpers import built_fmu
 
@@ -176,3 +178,50 @@ def test_layout_refuses_an_output_named_like_a_state_that_is_not_it():
     model.outputs = tuple(outputs)
     with pytest.raises(FMUError, match="output 'theta' has the name of a state but is not that state"):
         layout(model, x0=x0, u0=u0)
+
+
+@pytest.mark.parametrize("model_fixture", ["htauv_model", "slocum_model"])
+def test_value_reference_macros_are_the_layouts_first_value_references(request, model_fixture):
+    model = request.getfixturevalue(model_fixture)
+    lay = layout(model)
+    header, _ = model_config(model, lay, casadi_functions(model), interface="both", step_size=DEFAULT_STEP_SIZE,
+                             token="{token}")
+    macros = dict(re.findall(r"^#define (VR_\w+) (\d+)u$", header, flags=re.MULTILINE))
+    assert int(macros["VR_TIME"]) == lay.vr("time") == 0
+    for kind in ("state", "derivative", "input", "output", "parameter"):
+        assert int(macros[f"VR_{kind.upper()}0"]) == lay.by_kind(kind)[0].vr
+    assert int(macros["VR_COUNT"]) == len(lay.variables) == lay.variables[-1].vr + 1
+
+
+def test_a_layout_whose_kinds_are_not_contiguous_is_refused(htauv_model):
+    lay = layout(htauv_model)
+    funcs = casadi_functions(htauv_model)
+    v = list(lay.variables)
+    v[2], v[9] = dataclasses.replace(v[2], vr=9), dataclasses.replace(v[9], vr=2)  # swap the second state and der(x)
+    with pytest.raises(FMUError, match=r"'state' must be one contiguous range 1\.\.8; got 1, 3, 4, 5, 6, 7, 8, 9$"):
+        model_config(htauv_model, dataclasses.replace(lay, variables=tuple(v)), funcs, interface="cs",
+                     step_size=DEFAULT_STEP_SIZE, token="{token}")
+    shifted = tuple(dataclasses.replace(x, vr=x.vr + 1) if x.kind == "parameter" else x for x in lay.variables)
+    with pytest.raises(FMUError, match=r"'parameter' must start at 24, right after those of kind 'output'; got 25$"):
+        model_config(htauv_model, dataclasses.replace(lay, variables=shifted), funcs, interface="cs",
+                     step_size=DEFAULT_STEP_SIZE, token="{token}")
+
+
+def test_tunability_is_the_parameter_metadata(htauv_model, slocum_model):
+    for model in (htauv_model, slocum_model):
+        lay = layout(model)
+        for spec, v in zip(model.parameter_specs, lay.by_kind("parameter")):
+            assert is_tunable(spec.name) == spec.tunable
+            assert v.variability == ("tunable" if spec.tunable else "fixed")
+            assert (v.minimum, v.maximum, v.min_open) == (spec.low, spec.high, spec.low_open)
+    assert is_tunable("hydrodynamics.Kq") and not is_tunable("ballast.max_rate")
+
+
+@pytest.mark.parametrize("name,match", [
+    ("hull.KL", r"unknown parameter 'hull.KL': expected 'section.key' with a section among environment, body"),
+    ("elevator.gain", r"unknown parameter 'elevator.gain': section 'elevator' has the keys KL_delta, KD_delta"),
+    ("KL", r"unknown parameter 'KL'"),
+])
+def test_is_tunable_refuses_unknown_names(name, match):
+    with pytest.raises(ParameterError, match=match):
+        is_tunable(name)
