@@ -14,16 +14,15 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from test_fmu_helpers import (DT, LogCapture, built_fmu, free, get_real, initialize, open_instance, set_real,
-                              vrs)
+from fmu_support import DT, LogCapture, fmi2_callbacks, free, get_real, initialize, open_instance, set_real, vrs
 
 FMI_ERROR = 3
 N_STEPS = 60
 
 
 @pytest.fixture(params=(2, 3), ids=("fmi2", "fmi3"))
-def fmu_path(request, tmp_path_factory, htauv_model):
-    return built_fmu(tmp_path_factory, htauv_model, request.param, "both")
+def fmu_path(request, built_fmu, htauv_model):
+    return built_fmu(htauv_model, request.param, "both")
 
 
 @pytest.fixture
@@ -158,8 +157,6 @@ def test_wrong_token_is_refused_with_a_message(fmu_path):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
-
-    from test_fmu_helpers import fmi2_callbacks
 
     md = read_model_description(fmu_path)
     log = LogCapture()

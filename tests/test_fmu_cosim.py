@@ -24,7 +24,7 @@ from controller.settings import load_settings
 from fmu.cosim import FMUPlant, compare, cosimulate
 from htauv_cli.main import main
 from plant.errors import FMUError, ParameterError
-from test_fmu_helpers import built_fmu
+from fmu_support import fmu_variant as built_fmu
 
 INPUT_TOLERANCE = 1e-4
 """Largest input difference, as a fraction of each input's range (acceptance check 4)."""

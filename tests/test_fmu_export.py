@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
 import zipfile
@@ -14,14 +15,13 @@ from fmpy.validation import validate_fmu
 from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, casadi_functions, default_start, derivative_unit,
                         find_compiler, is_tunable, layout, model_config, parse_unit)
 from plant.errors import FMUError, ParameterError
-from test_fmu_helpers import built_fmu
 
 VARIANTS = [(v, i) for v in (2, 3) for i in ("cs", "me", "both")]
 
 
 @pytest.mark.parametrize("fmi_version,interface", VARIANTS)
-def test_every_variant_validates_without_problems(tmp_path_factory, htauv_model, fmi_version, interface):
-    path = built_fmu(tmp_path_factory, htauv_model, fmi_version, interface)
+def test_every_variant_validates_without_problems(built_fmu, htauv_model, fmi_version, interface):
+    path = built_fmu(htauv_model, fmi_version, interface)
     assert validate_fmu(str(path)) == []
     md = read_model_description(path)
     assert md.fmiVersion == f"{fmi_version}.0"
@@ -29,8 +29,8 @@ def test_every_variant_validates_without_problems(tmp_path_factory, htauv_model,
     assert (md.modelExchange is not None) == (interface in ("me", "both"))
 
 
-def test_slocum_preset_exports_with_its_own_names(tmp_path_factory, slocum_model):
-    path = built_fmu(tmp_path_factory, slocum_model, 3, "cs")
+def test_slocum_preset_exports_with_its_own_names(built_fmu, slocum_model):
+    path = built_fmu(slocum_model, 3, "cs")
     assert validate_fmu(str(path)) == []
     names = {v.name for v in read_model_description(path).modelVariables}
     assert {"r_p1", "m_b", "der(m_b)", "slider_speed_cmd", "ballast_rate_cmd"} <= names
@@ -38,9 +38,9 @@ def test_slocum_preset_exports_with_its_own_names(tmp_path_factory, slocum_model
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_variables_follow_the_model_names_units_and_parameters(tmp_path_factory, htauv_model, fmi_version):
+def test_variables_follow_the_model_names_units_and_parameters(built_fmu, htauv_model, fmi_version):
     m = htauv_model
-    md = read_model_description(built_fmu(tmp_path_factory, m, fmi_version, "both"))
+    md = read_model_description(built_fmu(m, fmi_version, "both"))
     by_name = {v.name: v for v in md.modelVariables}
     x0, u0 = default_start(m)
     for i, s in enumerate(m.states):
@@ -73,17 +73,17 @@ def test_variables_follow_the_model_names_units_and_parameters(tmp_path_factory,
         assert all(dep.causality != "input" for dep in unknown.dependencies)
 
 
-def test_fixed_internal_step_is_declared(tmp_path_factory, htauv_model):
-    md3 = read_model_description(built_fmu(tmp_path_factory, htauv_model, 3, "both"))
+def test_fixed_internal_step_is_declared(built_fmu, htauv_model):
+    md3 = read_model_description(built_fmu(htauv_model, 3, "both"))
     assert float(md3.coSimulation.fixedInternalStepSize) == DEFAULT_STEP_SIZE
-    with zipfile.ZipFile(built_fmu(tmp_path_factory, htauv_model, 2, "both")) as zf:
+    with zipfile.ZipFile(built_fmu(htauv_model, 2, "both")) as zf:
         xml = zf.read("modelDescription.xml").decode()
     assert f'fixedInternalStepSize="{DEFAULT_STEP_SIZE!r}"' in xml
 
 
 @pytest.mark.parametrize("fmi_version,platform", ((2, "linux64"), (3, "x86_64-linux")))
-def test_fmu_ships_binary_sources_and_build_description(tmp_path_factory, htauv_model, fmi_version, platform):
-    path = built_fmu(tmp_path_factory, htauv_model, fmi_version, "both")
+def test_fmu_ships_binary_sources_and_build_description(built_fmu, htauv_model, fmi_version, platform):
+    path = built_fmu(htauv_model, fmi_version, "both")
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
     assert f"binaries/{platform}/htauv.so" in names
@@ -95,7 +95,7 @@ def test_fmu_ships_binary_sources_and_build_description(tmp_path_factory, htauv_
     assert f"sources/fmi{fmi_version}Functions.h" in names  # the headers FMPy ships
 
 
-def test_shipped_sources_rebuild_with_fmpy(tmp_path_factory, tmp_path, htauv_model):
+def test_shipped_sources_rebuild_with_fmpy(built_fmu, tmp_path, htauv_model):
     """The sources and buildDescription.xml suffice to rebuild the binary (FMPy's CMake build)."""
     import shutil
 
@@ -104,7 +104,7 @@ def test_shipped_sources_rebuild_with_fmpy(tmp_path_factory, tmp_path, htauv_mod
     from fmpy.simulation import simulate_fmu
 
     assert shutil.which("cmake"), "cmake is needed (.ci/system_deps.sh installs it)"
-    src = extract(built_fmu(tmp_path_factory, htauv_model, 2, "cs"), unzipdir=tmp_path / "unzipped")
+    src = extract(built_fmu(htauv_model, 2, "cs"), unzipdir=tmp_path / "unzipped")
     lib = Path(src) / "binaries" / "linux64" / "htauv.so"
     original = simulate_fmu(src, stop_time=10.0, output_interval=0.5)
     lib.unlink()
@@ -167,11 +167,10 @@ def test_units_parse_to_base_units():
         parse_unit("furlong")
 
 
-def test_layout_refuses_an_output_named_like_a_state_that_is_not_it():
-    from plant import GliderModel, load_params
+def test_layout_refuses_an_output_named_like_a_state_that_is_not_it(htauv_model):
     from plant.model import Signal
 
-    model = GliderModel(load_params("htauv"))
+    model = copy.copy(htauv_model)  # its own outputs: the session's model stays as it is
     x0, u0 = default_start(model)
     outputs = list(model.outputs)
     outputs[4] = Signal("theta", "rad", "not the state")  # alpha renamed to a state's name

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from test_fmu_helpers import DT, built_fmu, open_loop_case, reference_rk4, relative_deviation, vrs
+from fmu_support import DT, reference_rk4, relative_deviation, vrs
 
 TOLERANCE = 1e-6
 """Largest deviation from the CasADi run, as a fraction of each output's range (acceptance check 3)."""
@@ -22,8 +22,8 @@ N_STEPS = 400
 
 
 @pytest.fixture(scope="module")
-def case(htauv_model):
-    t, x0, U = open_loop_case(htauv_model)
+def case(htauv_model, htauv_open_loop):
+    t, x0, U = htauv_open_loop
     U = U[:N_STEPS]
     _, Y = reference_rk4(htauv_model, x0, U)
     return {"x0": x0, "U": U, "Y": Y}
@@ -34,7 +34,7 @@ def case(htauv_model):
                            "FMI Library that stops at 'Start attribute is required for this causality, variability "
                            "and initial combination' on a model description that FMPy's validator and libcosim "
                            "0.0.6 accept. ecos checks a second importer on every Python; CI (3.11) runs this test")
-def test_libcosim_steps_the_fmi2_cs_fmu(tmp_path_factory, htauv_model, case):
+def test_libcosim_steps_the_fmi2_cs_fmu(built_fmu, htauv_model, case):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimManipulator import CosimManipulator
@@ -42,7 +42,7 @@ def test_libcosim_steps_the_fmi2_cs_fmu(tmp_path_factory, htauv_model, case):
     from libcosimpy.CosimSlave import CosimLocalSlave
 
     m = htauv_model
-    path = built_fmu(tmp_path_factory, m, 2, "cs")
+    path = built_fmu(m, 2, "cs")
     vr = vrs(path)
     log_output_level(CosimLogLevel.ERROR)
     execution = CosimExecution.from_step_size(int(round(DT * 1e9)))  # ns
@@ -69,10 +69,10 @@ def test_libcosim_steps_the_fmi2_cs_fmu(tmp_path_factory, htauv_model, case):
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_ecos_steps_the_cs_fmu(tmp_path_factory, htauv_model, case, fmi_version):
+def test_ecos_steps_the_cs_fmu(built_fmu, htauv_model, case, fmi_version):
     import ecospy
     m = htauv_model
-    path = built_fmu(tmp_path_factory, m, fmi_version, "cs")
+    path = built_fmu(m, fmi_version, "cs")
     structure = ecospy.EcosSimulationStructure()
     structure.add_model("plant", str(path))
     structure.add_parameter_set("start", {f"plant::{n}": float(v) for n, v in zip(m.state_names, case["x0"])})

@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from test_fmu_helpers import (DT, T_OPEN_LOOP, built_fmu, fmpy_input, free, get_real, initialize,
-                              open_instance, open_loop_case, reference_cvodes, reference_rk4,
-                              relative_deviation, set_real, vrs, LogCapture)
+from fmu_support import (DT, T_OPEN_LOOP, LogCapture, fmpy_input, free, get_real, initialize, open_instance,
+                         reference_cvodes, reference_rk4, relative_deviation, set_real, vrs)
 
 TOLERANCE = 1e-6
 """Largest deviation from the CasADi run, as a fraction of each output's range (acceptance check 2)."""
@@ -27,8 +26,8 @@ CVODE_RTOL = 1e-10
 
 
 @pytest.fixture(scope="module")
-def case(htauv_model):
-    t, x0, U = open_loop_case(htauv_model)
+def case(htauv_model, htauv_open_loop):
+    t, x0, U = htauv_open_loop
     return {"t": t, "x0": x0, "U": U, "input": fmpy_input(htauv_model, t, U),
             "rk4": reference_rk4(htauv_model, x0, U)[1], "cvodes": reference_cvodes(htauv_model, x0, t, U)}
 
@@ -44,21 +43,21 @@ def run_fmpy(model, path, fmi_type, case):
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_cs_matches_casadi_rk4_of_the_same_step(tmp_path_factory, htauv_model, case, fmi_version):
-    Y = run_fmpy(htauv_model, built_fmu(tmp_path_factory, htauv_model, fmi_version), "CoSimulation", case)
+def test_cs_matches_casadi_rk4_of_the_same_step(built_fmu, htauv_model, case, fmi_version):
+    Y = run_fmpy(htauv_model, built_fmu(htauv_model, fmi_version), "CoSimulation", case)
     dev = relative_deviation(Y, case["rk4"])
     assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_me_matches_casadi_cvodes(tmp_path_factory, htauv_model, case, fmi_version):
-    Y = run_fmpy(htauv_model, built_fmu(tmp_path_factory, htauv_model, fmi_version), "ModelExchange", case)
+def test_me_matches_casadi_cvodes(built_fmu, htauv_model, case, fmi_version):
+    Y = run_fmpy(htauv_model, built_fmu(htauv_model, fmi_version), "ModelExchange", case)
     dev = relative_deviation(Y, case["cvodes"])
     assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
 
 
-def test_cs_with_a_fine_step_matches_casadi_cvodes(tmp_path_factory, htauv_model, case):
-    path = built_fmu(tmp_path_factory, htauv_model, 3, "cs", step_size=FINE_STEP)
+def test_cs_with_a_fine_step_matches_casadi_cvodes(built_fmu, htauv_model, case):
+    path = built_fmu(htauv_model, 3, "cs", step_size=FINE_STEP)
     Y = run_fmpy(htauv_model, path, "CoSimulation", case)
     dev = relative_deviation(Y, case["cvodes"])
     assert dev.max() <= TOLERANCE, dict(zip(htauv_model.output_names, dev))
@@ -74,13 +73,13 @@ def test_the_run_exercises_the_actuator_limits(htauv_model, case):
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_directional_derivatives_match_the_casadi_jacobian(tmp_path_factory, htauv_model, fmi_version):
+def test_directional_derivatives_match_the_casadi_jacobian(built_fmu, htauv_model, htauv_open_loop, fmi_version):
     import casadi as ca
 
     m = htauv_model
-    path = built_fmu(tmp_path_factory, m, fmi_version)
+    path = built_fmu(m, fmi_version)
     vr = vrs(path)
-    t, x0, U = open_loop_case(m)
+    t, x0, U = htauv_open_loop
     x = ca.SX.sym("x", m.nx)
     u = ca.SX.sym("u", m.nu)
     jac = ca.Function("j", [x, u], [ca.jacobian(ca.vertcat(m.f(x, u, m.p0), m.h(x, u, m.p0)), ca.vertcat(x, u))])
@@ -104,13 +103,14 @@ def test_directional_derivatives_match_the_casadi_jacobian(tmp_path_factory, hta
         free(fmu)
 
 
-def test_a_step_that_is_not_a_multiple_of_the_fixed_step_ends_with_a_shorter_one(tmp_path_factory, htauv_model):
+def test_a_step_that_is_not_a_multiple_of_the_fixed_step_ends_with_a_shorter_one(built_fmu, htauv_model,
+                                                                                  htauv_open_loop):
     from plant.simulate import step_function
 
     m = htauv_model
-    path = built_fmu(tmp_path_factory, m, 2, "cs")
+    path = built_fmu(m, 2, "cs")
     vr = vrs(path)
-    t, x0, U = open_loop_case(m)
+    t, x0, U = htauv_open_loop
     fmu = open_instance(path, "cs", LogCapture())
     try:
         initialize(fmu)

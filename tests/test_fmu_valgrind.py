@@ -18,7 +18,7 @@ import pytest
 from fmpy import read_model_description
 
 from fmu.export import fmi_header_dir
-from test_fmu_helpers import built_fmu, vrs
+from fmu_support import vrs
 
 DRIVER = r"""
 #include <dlfcn.h>
@@ -239,8 +239,8 @@ def driver(tmp_path_factory):
 
 
 @pytest.mark.parametrize("fmi_version,platform", ((2, "linux64"), (3, "x86_64-linux")))
-def test_driver_runs_clean_under_valgrind(tmp_path_factory, tmp_path, htauv_model, driver, fmi_version, platform):
-    path = built_fmu(tmp_path_factory, htauv_model, fmi_version, "both")
+def test_driver_runs_clean_under_valgrind(built_fmu, tmp_path, htauv_model, driver, fmi_version, platform):
+    path = built_fmu(htauv_model, fmi_version, "both")
     with zipfile.ZipFile(path) as zf:
         zf.extractall(tmp_path)
     lib = tmp_path / "binaries" / platform / "htauv.so"

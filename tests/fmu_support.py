@@ -1,13 +1,15 @@
-"""Shared helpers of the FMU tests (no tests here): FMUs built once per session, reference runs, loggers.
+"""Helpers of the FMU tests: FMU variants built once per session, reference runs, FMPy low-level calls.
 
-Every FMU variant is built at most once per test session (``built_fmu`` caches by variant in a
-session-scoped temporary folder), whichever test module asks first.
+Every FMU variant is built at most once per test session (:func:`fmu_variant` caches by variant in the
+session's temporary folder), whichever test asks first; tests reach it through the ``built_fmu``
+fixture of ``conftest.py``.
 """
 
 from __future__ import annotations
 
 import ctypes
 from pathlib import Path
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -28,10 +30,10 @@ T_OPEN_LOOP = 300.0
 _BUILT: dict[tuple, Path] = {}
 
 
-def built_fmu(factory: pytest.TempPathFactory, model: GliderModel, fmi_version: int, interface: str = "both",
-              step_size: float = DEFAULT_STEP_SIZE) -> Path:
-    """The FMU of a variant, built on first use in this session."""
-    key = (model.params.name, fmi_version, interface, step_size)
+def fmu_variant(factory: pytest.TempPathFactory, model: GliderModel, fmi_version: int, interface: str = "both",
+                step_size: float = DEFAULT_STEP_SIZE) -> Path:
+    """The FMU of a model and variant, built on first use in this session (``factory``: the session's)."""
+    key = (model.params, model.hydrodynamics, fmi_version, interface, step_size)
     if key not in _BUILT:
         folder = factory.mktemp(f"fmu_{model.params.name}_{fmi_version}_{interface}")
         _BUILT[key] = build_fmu(model, folder / f"{model.params.name}.fmu", fmi_version=fmi_version,
