@@ -1,9 +1,10 @@
-"""Shared fixtures, each built once per test session: the two preset models, the FMU variants and the
-open-loop case of the FMU checks."""
+"""Shared fixtures, each built once per test session: the two preset models, their 25 deg glides, the
+FMU variants and the open-loop case of the FMU checks."""
 
 from __future__ import annotations
 
 import functools
+import math
 from pathlib import Path
 from typing import Callable
 
@@ -11,6 +12,16 @@ import numpy as np
 import pytest
 
 from plant import GliderModel, load_params
+from plant.trim import TrimPoint, steady_glide
+
+GLIDE_ANGLE = math.radians(25.0)
+"""Glide angle of the shared trims (rad)."""
+
+PISTON_SET_POINT = 0.048
+"""HTAUV piston displacement of the shared trims (m): 0.8 of the 0.06 m half stroke, away from the end-stop kink."""
+
+SLOCUM_SPEED = 0.3
+"""Slocum glide speed of the shared trims (m/s): the published 25 deg dive of the Leonard-Graver glider."""
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +32,19 @@ def htauv_model() -> GliderModel:
 @pytest.fixture(scope="session")
 def slocum_model() -> GliderModel:
     return GliderModel(load_params("slocum"))
+
+
+@pytest.fixture(scope="session")
+def glide_trims(htauv_model, slocum_model) -> dict[str, tuple[GliderModel, TrimPoint]]:
+    """``{"htauv-dive" | "htauv-climb" | "slocum-dive" | "slocum-climb": (model, trim)}``: 25 deg glides."""
+    return {
+        "htauv-dive": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE_ANGLE, piston=PISTON_SET_POINT)),
+        "htauv-climb": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE_ANGLE, piston=-PISTON_SET_POINT,
+                                                  climb=True)),
+        "slocum-dive": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE_ANGLE, speed=SLOCUM_SPEED)),
+        "slocum-climb": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE_ANGLE, speed=SLOCUM_SPEED,
+                                                    climb=True)),
+    }
 
 
 @pytest.fixture(scope="session")

@@ -13,9 +13,6 @@ from plant import LinearizationError, ParameterError
 from plant.linearize import linearize_trim
 from plant.trim import steady_glide
 
-GLIDE = math.radians(25.0)
-PISTON_SET_POINT = 0.048  # m, 0.8 of the half stroke
-
 LQR_PHASE_MARGIN_DEG = 60.0
 """Issue 3, check 5: guaranteed phase margin of a continuous-time LQR with diagonal R."""
 
@@ -29,19 +26,8 @@ PADE_ORDER = 8
 
 
 @pytest.fixture(scope="module")
-def trims(htauv_model, slocum_model):
-    return {
-        "htauv-dive": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE, piston=PISTON_SET_POINT)),
-        "htauv-climb": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE, piston=-PISTON_SET_POINT,
-                                                  climb=True)),
-        "slocum-dive": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE, speed=0.3)),
-        "slocum-climb": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE, speed=0.3, climb=True)),
-    }
-
-
-@pytest.fixture(scope="module")
-def dive(trims):
-    model, trim = trims["htauv-dive"]
+def dive(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     return linearize_trim(model, trim)
 
 
@@ -54,8 +40,8 @@ def test_htauv_dive_modes_are_named(dive):
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
-def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(trims, case):
-    model, trim = trims[case]
+def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(glide_trims, case):
+    model, trim = glide_trims[case]
     lin = linearize_trim(model, trim)
     ms = an.modes(lin)
     listed = []
@@ -122,8 +108,8 @@ def _frequency_response(lin, u: str, y: str, w: float) -> complex:
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "slocum-dive"])
-def test_standard_transfer_functions_match_the_state_space_model(trims, case):
-    model, trim = trims[case]
+def test_standard_transfer_functions_match_the_state_space_model(glide_trims, case):
+    model, trim = glide_trims[case]
     lin = linearize_trim(model, trim)
     tfs = an.standard_transfer_functions(lin)
     pitch, buoy = an.pitch_input(lin), an.buoyancy_input(lin)
@@ -155,8 +141,8 @@ def test_piston_transfer_functions_integrate(dive):
         assert np.sum(np.abs(poles) < 1e-9) == 1  # the piston position integrates its speed
 
 
-def test_slocum_has_no_elevator_so_the_slider_takes_its_role(trims):
-    model, trim = trims["slocum-dive"]
+def test_slocum_has_no_elevator_so_the_slider_takes_its_role(glide_trims):
+    model, trim = glide_trims["slocum-dive"]
     lin = linearize_trim(model, trim)
     assert an.pitch_input(lin) == "slider_speed_cmd" and an.buoyancy_input(lin) == "ballast_rate_cmd"
     with pytest.raises(ParameterError, match="no pitch-actuator input: expected one of delta_cmd"):
@@ -181,8 +167,8 @@ def _independent_loop(lin, K, states, inputs, broken: str) -> control.StateSpace
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
-def test_lqr_margins_equal_control_stability_margins(trims, case):
-    model, trim = trims[case]
+def test_lqr_margins_equal_control_stability_margins(glide_trims, case):
+    model, trim = glide_trims[case]
     lin = linearize_trim(model, trim)
     design = an.design_lqr(lin)
     assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R
@@ -366,8 +352,8 @@ def test_slocum_zero_slider_glides(slocum_model):
     assert np.all(family.damping > 0)
 
 
-def test_analyze_glide_bundles_everything(trims):
-    model, trim = trims["htauv-dive"]
+def test_analyze_glide_bundles_everything(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     extra = an.design_lqr(linearize_trim(model, trim), R=[1.0, 1e6])
     result = an.analyze_glide(model, trim, gains={"custom": (extra.K, extra.states, extra.inputs)})
     assert set(result.margins) == {"lqr", "custom"}

@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import math
-
 import control
 import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from plant import GliderModel, LinearizationError, ParameterError, load_params
+from plant import GliderModel, LinearizationError, ParameterError
 from plant.linearize import jacobian_function, linearize, linearize_trim
 from plant.simulate import simulate
-from plant.trim import steady_glide
 
 JACOBIAN_RTOL = 1e-6
 """Issue 3, check 1: CasADi Jacobians vs central finite differences, relative to the largest entry."""
@@ -33,30 +30,6 @@ ZOH_TOL = 1e-9
 """Issue 3, check 4: |eig(Ad) - exp(lambda Ts)|."""
 
 SAMPLE_TIME = 0.5
-
-HTAUV_GLIDE = math.radians(25.0)
-PISTON_SET_POINT = 0.048  # m: 0.8 of the 0.06 m half stroke, away from the end-stop kink
-
-
-@pytest.fixture(scope="module")
-def htauv() -> GliderModel:
-    return GliderModel(load_params("htauv"))
-
-
-@pytest.fixture(scope="module")
-def slocum() -> GliderModel:
-    return GliderModel(load_params("slocum"))
-
-
-@pytest.fixture(scope="module")
-def trims(htauv, slocum):
-    return {
-        "htauv-dive": (htauv, steady_glide(htauv, glide_angle=HTAUV_GLIDE, piston=PISTON_SET_POINT)),
-        "htauv-climb": (htauv, steady_glide(htauv, glide_angle=HTAUV_GLIDE, piston=-PISTON_SET_POINT,
-                                            climb=True)),
-        "slocum-dive": (slocum, steady_glide(slocum, glide_angle=HTAUV_GLIDE, speed=0.3)),
-        "slocum-climb": (slocum, steady_glide(slocum, glide_angle=HTAUV_GLIDE, speed=0.3, climb=True)),
-    }
 
 
 def _central_differences(fun, x0: np.ndarray) -> np.ndarray:
@@ -84,22 +57,22 @@ def _assert_jacobians(model: GliderModel, x0: np.ndarray, u0: np.ndarray, lin) -
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
-def test_jacobians_match_central_differences_at_trim(trims, case):
-    model, trim = trims[case]
+def test_jacobians_match_central_differences_at_trim(glide_trims, case):
+    model, trim = glide_trims[case]
     _assert_jacobians(model, trim.x, trim.u, linearize_trim(model, trim))
 
 
-def test_jacobians_match_central_differences_off_equilibrium(htauv, trims):
-    _, trim = trims["htauv-dive"]
+def test_jacobians_match_central_differences_off_equilibrium(htauv_model, glide_trims):
+    _, trim = glide_trims["htauv-dive"]
     # An interior point with every rate non-zero but no limiter active (elevator error 0.02 rad
     # asks 0.1 rad/s, below the 0.1745 rad/s rate limit; piston far from its stroke ends).
     x0 = trim.x + np.array([0.0, 0.0, 0.03, -0.02, 0.01, 0.02, -0.004, -0.01])
     u0 = trim.u + np.array([0.01, 0.0005])
-    _assert_jacobians(htauv, x0, u0, linearize(htauv, x0, u0, affine=True))
+    _assert_jacobians(htauv_model, x0, u0, linearize(htauv_model, x0, u0, affine=True))
 
 
-def test_jacobian_function_is_built_once_per_model(htauv):
-    assert jacobian_function(htauv) is jacobian_function(htauv)
+def test_jacobian_function_is_built_once_per_model(htauv_model):
+    assert jacobian_function(htauv_model) is jacobian_function(htauv_model)
 
 
 def _step_response_errors(model: GliderModel, trim, input_name: str) -> dict[str, float]:
@@ -126,42 +99,42 @@ def _step_response_errors(model: GliderModel, trim, input_name: str) -> dict[str
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb"])
 @pytest.mark.parametrize("input_name", ["delta_cmd", "piston_speed_cmd"])
-def test_linear_step_response_matches_nonlinear(trims, case, input_name):
-    model, trim = trims[case]
+def test_linear_step_response_matches_nonlinear(glide_trims, case, input_name):
+    model, trim = glide_trims[case]
     errors = _step_response_errors(model, trim, input_name)
     assert {"theta", "q", "V", "z_dot"} <= set(errors)
     worst = max(errors, key=errors.get)
     assert errors[worst] < RESPONSE_RTOL, f"{worst}: {errors[worst]:.2%} of the response"
 
 
-def test_non_equilibrium_point_is_refused(htauv, trims):
-    _, trim = trims["htauv-dive"]
+def test_non_equilibrium_point_is_refused(htauv_model, glide_trims):
+    _, trim = glide_trims["htauv-dive"]
     x = trim.x.copy()
-    x[htauv.state_index("q")] += 0.01
+    x[htauv_model.state_index("q")] += 0.01
     with pytest.raises(LinearizationError, match=r"not an equilibrium: d(v1|v3|q|theta)/dt = .*affine=True"):
-        linearize(htauv, x, trim.u)
+        linearize(htauv_model, x, trim.u)
 
 
-def test_affine_form_keeps_the_drift(htauv, trims):
-    _, trim = trims["htauv-dive"]
+def test_affine_form_keeps_the_drift(htauv_model, glide_trims):
+    _, trim = glide_trims["htauv-dive"]
     x = trim.x.copy()
-    x[htauv.state_index("q")] += 0.01
-    lin = linearize(htauv, x, trim.u, affine=True)
-    f = htauv.rhs(x, trim.u)
-    f[[htauv.state_index("x"), htauv.state_index("z")]] = 0.0  # the glide path's own motion
+    x[htauv_model.state_index("q")] += 0.01
+    lin = linearize(htauv_model, x, trim.u, affine=True)
+    f = htauv_model.rhs(x, trim.u)
+    f[[htauv_model.state_index("x"), htauv_model.state_index("z")]] = 0.0  # the glide path's own motion
     np.testing.assert_allclose(lin.c, f, rtol=0, atol=1e-15)
-    assert abs(lin.c[htauv.state_index("theta")] - 0.01) < 1e-15
+    assert abs(lin.c[htauv_model.state_index("theta")] - 0.01) < 1e-15
 
 
-def test_trim_linearisation_has_no_drift(trims):
-    model, trim = trims["htauv-dive"]
+def test_trim_linearisation_has_no_drift(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     assert np.all(linearize_trim(model, trim).c == 0.0)
 
 
-def test_wrong_sizes_are_refused(htauv, trims):
-    _, trim = trims["htauv-dive"]
+def test_wrong_sizes_are_refused(htauv_model, glide_trims):
+    _, trim = glide_trims["htauv-dive"]
     with pytest.raises(ParameterError, match="x0 must have 8 entries and u0 2. Got 7 and 2 instead"):
-        linearize(htauv, trim.x[:7], trim.u)
+        linearize(htauv_model, trim.x[:7], trim.u)
 
 
 def _matched_distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -171,8 +144,8 @@ def _matched_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive"])
-def test_zoh_eigenvalues_are_exp_of_continuous(trims, case):
-    model, trim = trims[case]
+def test_zoh_eigenvalues_are_exp_of_continuous(glide_trims, case):
+    model, trim = glide_trims[case]
     lin = linearize_trim(model, trim)
     disc = lin.discretize(SAMPLE_TIME)
     assert disc.dt == SAMPLE_TIME
@@ -180,8 +153,8 @@ def test_zoh_eigenvalues_are_exp_of_continuous(trims, case):
     assert _matched_distance(np.linalg.eigvals(disc.A), expected) < ZOH_TOL
 
 
-def test_zoh_matches_python_control(trims):
-    model, trim = trims["htauv-dive"]
+def test_zoh_matches_python_control(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     lin = linearize_trim(model, trim)
     disc = lin.discretize(SAMPLE_TIME)
     ref = control.sample_system(lin.to_statespace(), SAMPLE_TIME, method="zoh")
@@ -190,19 +163,19 @@ def test_zoh_matches_python_control(trims):
     assert disc.to_statespace().dt == SAMPLE_TIME
 
 
-def test_zoh_of_affine_model_discretises_the_drift(htauv, trims):
-    _, trim = trims["htauv-dive"]
+def test_zoh_of_affine_model_discretises_the_drift(htauv_model, glide_trims):
+    _, trim = glide_trims["htauv-dive"]
     x = trim.x.copy()
-    x[htauv.state_index("q")] += 0.01
-    lin = linearize(htauv, x, trim.u, affine=True)
+    x[htauv_model.state_index("q")] += 0.01
+    lin = linearize(htauv_model, x, trim.u, affine=True)
     disc = lin.discretize(SAMPLE_TIME)
     # the drift is an extra constant input: its ZOH column equals B_d for a unit input along c
     as_input = control.sample_system(control.ss(lin.A, lin.c[:, None], np.eye(8), 0), SAMPLE_TIME, method="zoh")
     np.testing.assert_allclose(disc.c, np.asarray(as_input.B).ravel(), atol=1e-12)
 
 
-def test_discretize_refuses_bad_sample_times(trims):
-    model, trim = trims["htauv-dive"]
+def test_discretize_refuses_bad_sample_times(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     lin = linearize_trim(model, trim)
     with pytest.raises(ParameterError, match="'dt' argument must be a positive number of seconds. Got -1"):
         lin.discretize(-1.0)
@@ -210,16 +183,16 @@ def test_discretize_refuses_bad_sample_times(trims):
         lin.discretize(SAMPLE_TIME).discretize(SAMPLE_TIME)
 
 
-def test_statespace_carries_the_signal_names(trims):
-    model, trim = trims["htauv-dive"]
+def test_statespace_carries_the_signal_names(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     sys = linearize_trim(model, trim).to_statespace()
     assert sys.state_labels == list(model.state_names)
     assert sys.input_labels == ["delta_cmd", "piston_speed_cmd"]
     assert sys.output_labels == list(model.output_names)
 
 
-def test_select_refuses_to_drop_a_coupled_state(trims):
-    model, trim = trims["htauv-dive"]
+def test_select_refuses_to_drop_a_coupled_state(glide_trims):
+    model, trim = glide_trims["htauv-dive"]
     lin = linearize_trim(model, trim)
     with pytest.raises(LinearizationError, match=r"cannot drop states \[.*'d_p'\]: kept states depend on them"):
         lin.select(states=["theta", "v1", "v3", "q", "delta"], outputs=["theta"])

@@ -57,8 +57,8 @@ def test_energy_conserved_slocum_offset_moving_mass():
     assert energy_drift(model, x0) < ENERGY_REL_TOL
 
 
-def test_hydrodynamics_dissipate():
-    model = GliderModel(load_params("htauv"))
+def test_hydrodynamics_dissipate(htauv_model):
+    model = htauv_model
     x0 = np.zeros(model.nx)
     x0[model.state_index("v1")] = 0.5
     x0[model.state_index("q")] = 0.1

@@ -3,7 +3,6 @@ and parameter validation of any corrupted value."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -12,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from plant.errors import ParameterError, TrimError
-from plant.params import load_params, params_from_dict, params_to_dict
+from plant.params import load_params, parameter_specs, params_from_dict, params_to_dict
 from plant.trim import TRIM_RESIDUAL_TOL, steady_glide
 
 # derandomize: the same examples on every run, so CI is reproducible
@@ -50,15 +49,14 @@ def test_slocum_glides_meet_their_own_balance(slocum_model, speed, glide_deg):
     assert abs(trim["m_0"]) * slocum_model.params.environment.g == pytest.approx(math.hypot(lift, drag), rel=1e-9)
 
 
-_NUMERIC_KEYS = [(sec, f.name) for sec, table in params_to_dict(load_params("htauv")).items()
-                 if isinstance(table, dict) for f in dataclasses.fields(type(getattr(load_params("htauv"), sec)))]
+_NUMERIC_KEYS = [(s.section, s.key) for s in parameter_specs(load_params("htauv"))]
 
 
 @FAST
 @given(key=st.sampled_from(_NUMERIC_KEYS),
        bad=st.sampled_from([math.nan, math.inf, -math.inf, "1.0", None, True, [1.0]]))
-def test_any_corrupted_value_names_its_key(key, bad):
-    data = params_to_dict(load_params("htauv"))
+def test_any_corrupted_value_names_its_key(htauv_model, key, bad):
+    data = params_to_dict(htauv_model.params)
     sec, name = key
     data[sec][name] = bad
     with pytest.raises(ParameterError, match=rf"'{sec}\.{name}'"):
@@ -67,8 +65,8 @@ def test_any_corrupted_value_names_its_key(key, bad):
 
 @FAST
 @given(key=st.sampled_from(_NUMERIC_KEYS), value=st.floats(allow_nan=False, allow_infinity=False))
-def test_any_finite_value_is_accepted_or_refused_by_name(key, value):
-    data = params_to_dict(load_params("htauv"))
+def test_any_finite_value_is_accepted_or_refused_by_name(htauv_model, key, value):
+    data = params_to_dict(htauv_model.params)
     sec, name = key
     data[sec][name] = value
     try:

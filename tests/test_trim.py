@@ -68,14 +68,14 @@ def test_slocum_beyond_ballast_raises_named_limit(slocum_model):
         steady_glide(slocum_model, glide_angle=math.radians(45), speed=1.5)
 
 
-def test_slocum_published_equilibrium(slocum_model):
+def test_slocum_published_equilibrium(glide_trims):
     # Leonard-Graver Slocum-like glider, 25 deg dive at 0.3 m/s.
-    trim = steady_glide(slocum_model, glide_angle=math.radians(25), speed=0.3)
+    _, trim = glide_trims["slocum-dive"]
     assert math.degrees(trim["alpha"]) == pytest.approx(2.023, rel=SLOCUM_REL_TOL)
     assert trim["m_0"] == pytest.approx(0.0473, rel=SLOCUM_REL_TOL)
     assert math.degrees(trim["theta"]) == pytest.approx(-22.98, rel=SLOCUM_REL_TOL)
     assert trim["r_p1"] * 100 == pytest.approx(1.983, rel=SLOCUM_REL_TOL)
-    climb = steady_glide(slocum_model, glide_angle=math.radians(25), speed=0.3, climb=True)
+    _, climb = glide_trims["slocum-climb"]
     for name in ("alpha", "m_0", "theta", "r_p1", "zeta"):
         assert climb[name] == pytest.approx(-trim[name], rel=1e-9)
 
