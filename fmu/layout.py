@@ -251,9 +251,12 @@ def layout(model: GliderModel, *, x0: Optional[Sequence[float]] = None, u0: Opti
     ident = model_identifier if model_identifier is not None else re.sub(r"\W", "_", model.params.name)
     if not isinstance(ident, str) or not _IDENTIFIER.match(ident):
         raise ParameterError(f"The 'model_identifier' must be a C identifier. Got {ident!r} instead.")
-    x_trim, u_trim = default_start(model) if x0 is None or u0 is None else (None, None)
-    xs = x_trim if x0 is None else check_vector("x0", x0, model.nx, model.state_names)
-    us = u_trim if u0 is None else check_vector("u0", u0, model.nu, model.input_names)
+    xs = None if x0 is None else check_vector("x0", x0, model.nx, model.state_names)
+    us = None if u0 is None else check_vector("u0", u0, model.nu, model.input_names)
+    if xs is None or us is None:
+        x_trim, u_trim = default_start(model)
+        xs = x_trim if xs is None else xs
+        us = u_trim if us is None else us
     if tunable is None:
         tunable_set = {s.name for s in model.parameter_specs if s.tunable}
     else:

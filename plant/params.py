@@ -196,7 +196,6 @@ class HtauvParams(_BuoyancyOffset):
         return 2.0 * self.environment.rho * math.pi * self.piston.radius ** 2
 
 
-
 @dataclass(frozen=True)
 class SlocumParams(_BuoyancyOffset):
     """Slocum-like reference glider: sliding mass and ballast pump, no elevator."""
@@ -208,7 +207,6 @@ class SlocumParams(_BuoyancyOffset):
     sliding_mass: SlidingMass
     ballast: Ballast
     kind: str = "slocum"
-
 
 
 Params = Union[HtauvParams, SlocumParams]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import re
 
 import numpy as np
 import pytest
@@ -44,7 +45,7 @@ def expect_error(log: LogCapture, call, *args, match: str) -> None:
     with pytest.raises(FMICallException) as info:
         call(*args)
     assert info.value.status == FMI_ERROR
-    assert any(__import__("re").search(match, m) for m in log.errors()), log.errors()
+    assert any(re.search(match, m) for m in log.errors()), log.errors()
 
 
 def test_unknown_value_reference(cs):
