@@ -196,7 +196,6 @@ class HtauvParams(_BuoyancyOffset):
         return 2.0 * self.environment.rho * math.pi * self.piston.radius ** 2
 
 
-
 @dataclass(frozen=True)
 class SlocumParams(_BuoyancyOffset):
     """Slocum-like reference glider: sliding mass and ballast pump, no elevator."""
@@ -210,7 +209,6 @@ class SlocumParams(_BuoyancyOffset):
     kind: str = "slocum"
 
 
-
 Params = Union[HtauvParams, SlocumParams]
 
 _SECTIONS: dict[str, dict[str, type]] = {
@@ -220,6 +218,9 @@ _SECTIONS: dict[str, dict[str, type]] = {
                "sliding_mass": SlidingMass, "ballast": Ballast},
 }
 _CLASSES: dict[str, type] = {"htauv": HtauvParams, "slocum": SlocumParams}
+
+KINDS: tuple[str, ...] = tuple(_SECTIONS)
+"""The vehicle kinds (the ``kind`` key of a parameter file)."""
 
 
 def _range_text(meta: dict[str, Any]) -> str:

@@ -1,10 +1,27 @@
-"""Shared fixtures: the two preset models, built once per test session."""
+"""Shared fixtures, each built once per test session: the two preset models, their 25 deg glides, the
+FMU variants and the open-loop case of the FMU checks."""
 
 from __future__ import annotations
 
+import functools
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
 import pytest
 
 from plant import GliderModel, load_params
+from plant.trim import TrimPoint, steady_glide
+
+GLIDE_ANGLE = math.radians(25.0)
+"""Glide angle of the shared trims (rad)."""
+
+PISTON_SET_POINT = 0.048
+"""HTAUV piston displacement of the shared trims (m): 0.8 of the 0.06 m half stroke, away from the end-stop kink."""
+
+SLOCUM_SPEED = 0.3
+"""Slocum glide speed of the shared trims (m/s): the published 25 deg dive of the Leonard-Graver glider."""
 
 
 @pytest.fixture(scope="session")
@@ -15,3 +32,33 @@ def htauv_model() -> GliderModel:
 @pytest.fixture(scope="session")
 def slocum_model() -> GliderModel:
     return GliderModel(load_params("slocum"))
+
+
+@pytest.fixture(scope="session")
+def glide_trims(htauv_model, slocum_model) -> dict[str, tuple[GliderModel, TrimPoint]]:
+    """``{"htauv-dive" | "htauv-climb" | "slocum-dive" | "slocum-climb": (model, trim)}``: 25 deg glides."""
+    return {
+        "htauv-dive": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE_ANGLE, piston=PISTON_SET_POINT)),
+        "htauv-climb": (htauv_model, steady_glide(htauv_model, glide_angle=GLIDE_ANGLE, piston=-PISTON_SET_POINT,
+                                                  climb=True)),
+        "slocum-dive": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE_ANGLE, speed=SLOCUM_SPEED)),
+        "slocum-climb": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE_ANGLE, speed=SLOCUM_SPEED,
+                                                    climb=True)),
+    }
+
+
+@pytest.fixture(scope="session")
+def built_fmu(tmp_path_factory) -> Callable[..., Path]:
+    """``built_fmu(model, fmi_version, interface="both", step_size=...)``: the path of that FMU variant,
+    built at most once per session (:func:`fmu_support.fmu_variant`)."""
+    from fmu_support import fmu_variant  # FMPy and the FMU export only for the tests that ask
+
+    return functools.partial(fmu_variant, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def htauv_open_loop(htauv_model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, x0, U)`` of the HTAUV open-loop FMU checks (:func:`fmu_support.open_loop_case`)."""
+    from fmu_support import open_loop_case
+
+    return open_loop_case(htauv_model)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import re
 import zipfile
 from pathlib import Path
 
@@ -9,17 +12,16 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, default_start, derivative_unit, find_compiler, is_tunable,
-                        layout, parse_unit)
+from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, casadi_functions, default_start, derivative_unit,
+                        find_compiler, is_tunable, layout, model_config, parse_unit)
 from plant.errors import FMUError, ParameterError
-from test_fmu_helpers import built_fmu
 
 VARIANTS = [(v, i) for v in (2, 3) for i in ("cs", "me", "both")]
 
 
 @pytest.mark.parametrize("fmi_version,interface", VARIANTS)
-def test_every_variant_validates_without_problems(tmp_path_factory, htauv_model, fmi_version, interface):
-    path = built_fmu(tmp_path_factory, htauv_model, fmi_version, interface)
+def test_every_variant_validates_without_problems(built_fmu, htauv_model, fmi_version, interface):
+    path = built_fmu(htauv_model, fmi_version, interface)
     assert validate_fmu(str(path)) == []
     md = read_model_description(path)
     assert md.fmiVersion == f"{fmi_version}.0"
@@ -27,8 +29,8 @@ def test_every_variant_validates_without_problems(tmp_path_factory, htauv_model,
     assert (md.modelExchange is not None) == (interface in ("me", "both"))
 
 
-def test_slocum_preset_exports_with_its_own_names(tmp_path_factory, slocum_model):
-    path = built_fmu(tmp_path_factory, slocum_model, 3, "cs")
+def test_slocum_preset_exports_with_its_own_names(built_fmu, slocum_model):
+    path = built_fmu(slocum_model, 3, "cs")
     assert validate_fmu(str(path)) == []
     names = {v.name for v in read_model_description(path).modelVariables}
     assert {"r_p1", "m_b", "der(m_b)", "slider_speed_cmd", "ballast_rate_cmd"} <= names
@@ -36,9 +38,9 @@ def test_slocum_preset_exports_with_its_own_names(tmp_path_factory, slocum_model
 
 
 @pytest.mark.parametrize("fmi_version", (2, 3))
-def test_variables_follow_the_model_names_units_and_parameters(tmp_path_factory, htauv_model, fmi_version):
+def test_variables_follow_the_model_names_units_and_parameters(built_fmu, htauv_model, fmi_version):
     m = htauv_model
-    md = read_model_description(built_fmu(tmp_path_factory, m, fmi_version, "both"))
+    md = read_model_description(built_fmu(m, fmi_version, "both"))
     by_name = {v.name: v for v in md.modelVariables}
     x0, u0 = default_start(m)
     for i, s in enumerate(m.states):
@@ -71,17 +73,17 @@ def test_variables_follow_the_model_names_units_and_parameters(tmp_path_factory,
         assert all(dep.causality != "input" for dep in unknown.dependencies)
 
 
-def test_fixed_internal_step_is_declared(tmp_path_factory, htauv_model):
-    md3 = read_model_description(built_fmu(tmp_path_factory, htauv_model, 3, "both"))
+def test_fixed_internal_step_is_declared(built_fmu, htauv_model):
+    md3 = read_model_description(built_fmu(htauv_model, 3, "both"))
     assert float(md3.coSimulation.fixedInternalStepSize) == DEFAULT_STEP_SIZE
-    with zipfile.ZipFile(built_fmu(tmp_path_factory, htauv_model, 2, "both")) as zf:
+    with zipfile.ZipFile(built_fmu(htauv_model, 2, "both")) as zf:
         xml = zf.read("modelDescription.xml").decode()
     assert f'fixedInternalStepSize="{DEFAULT_STEP_SIZE!r}"' in xml
 
 
 @pytest.mark.parametrize("fmi_version,platform", ((2, "linux64"), (3, "x86_64-linux")))
-def test_fmu_ships_binary_sources_and_build_description(tmp_path_factory, htauv_model, fmi_version, platform):
-    path = built_fmu(tmp_path_factory, htauv_model, fmi_version, "both")
+def test_fmu_ships_binary_sources_and_build_description(built_fmu, htauv_model, fmi_version, platform):
+    path = built_fmu(htauv_model, fmi_version, "both")
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
     assert f"binaries/{platform}/htauv.so" in names
@@ -93,7 +95,7 @@ def test_fmu_ships_binary_sources_and_build_description(tmp_path_factory, htauv_
     assert f"sources/fmi{fmi_version}Functions.h" in names  # the headers FMPy ships
 
 
-def test_shipped_sources_rebuild_with_fmpy(tmp_path_factory, tmp_path, htauv_model):
+def test_shipped_sources_rebuild_with_fmpy(built_fmu, tmp_path, htauv_model):
     """The sources and buildDescription.xml suffice to rebuild the binary (FMPy's CMake build)."""
     import shutil
 
@@ -102,7 +104,7 @@ def test_shipped_sources_rebuild_with_fmpy(tmp_path_factory, tmp_path, htauv_mod
     from fmpy.simulation import simulate_fmu
 
     assert shutil.which("cmake"), "cmake is needed (.ci/system_deps.sh installs it)"
-    src = extract(built_fmu(tmp_path_factory, htauv_model, 2, "cs"), unzipdir=tmp_path / "unzipped")
+    src = extract(built_fmu(htauv_model, 2, "cs"), unzipdir=tmp_path / "unzipped")
     lib = Path(src) / "binaries" / "linux64" / "htauv.so"
     original = simulate_fmu(src, stop_time=10.0, output_interval=0.5)
     lib.unlink()
@@ -165,14 +167,60 @@ def test_units_parse_to_base_units():
         parse_unit("furlong")
 
 
-def test_layout_refuses_an_output_named_like_a_state_that_is_not_it():
-    from plant import GliderModel, load_params
+def test_layout_refuses_an_output_named_like_a_state_that_is_not_it(htauv_model):
     from plant.model import Signal
 
-    model = GliderModel(load_params("htauv"))
+    model = copy.copy(htauv_model)  # its own outputs: the session's model stays as it is
     x0, u0 = default_start(model)
     outputs = list(model.outputs)
     outputs[4] = Signal("theta", "rad", "not the state")  # alpha renamed to a state's name
     model.outputs = tuple(outputs)
     with pytest.raises(FMUError, match="output 'theta' has the name of a state but is not that state"):
         layout(model, x0=x0, u0=u0)
+
+
+@pytest.mark.parametrize("model_fixture", ["htauv_model", "slocum_model"])
+def test_value_reference_macros_are_the_layouts_first_value_references(request, model_fixture):
+    model = request.getfixturevalue(model_fixture)
+    lay = layout(model)
+    header, _ = model_config(model, lay, casadi_functions(model), interface="both", step_size=DEFAULT_STEP_SIZE,
+                             token="{token}")
+    macros = dict(re.findall(r"^#define (VR_\w+) (\d+)u$", header, flags=re.MULTILINE))
+    assert int(macros["VR_TIME"]) == lay.vr("time") == 0
+    for kind in ("state", "derivative", "input", "output", "parameter"):
+        assert int(macros[f"VR_{kind.upper()}0"]) == lay.by_kind(kind)[0].vr
+    assert int(macros["VR_COUNT"]) == len(lay.variables) == lay.variables[-1].vr + 1
+
+
+def test_a_layout_whose_kinds_are_not_contiguous_is_refused(htauv_model):
+    lay = layout(htauv_model)
+    funcs = casadi_functions(htauv_model)
+    v = list(lay.variables)
+    v[2], v[9] = dataclasses.replace(v[2], vr=9), dataclasses.replace(v[9], vr=2)  # swap the second state and der(x)
+    with pytest.raises(FMUError, match=r"'state' must be one contiguous range 1\.\.8; got 1, 3, 4, 5, 6, 7, 8, 9$"):
+        model_config(htauv_model, dataclasses.replace(lay, variables=tuple(v)), funcs, interface="cs",
+                     step_size=DEFAULT_STEP_SIZE, token="{token}")
+    shifted = tuple(dataclasses.replace(x, vr=x.vr + 1) if x.kind == "parameter" else x for x in lay.variables)
+    with pytest.raises(FMUError, match=r"'parameter' must start at 24, right after those of kind 'output'; got 25$"):
+        model_config(htauv_model, dataclasses.replace(lay, variables=shifted), funcs, interface="cs",
+                     step_size=DEFAULT_STEP_SIZE, token="{token}")
+
+
+def test_tunability_is_the_parameter_metadata(htauv_model, slocum_model):
+    for model in (htauv_model, slocum_model):
+        lay = layout(model)
+        for spec, v in zip(model.parameter_specs, lay.by_kind("parameter")):
+            assert is_tunable(spec.name) == spec.tunable
+            assert v.variability == ("tunable" if spec.tunable else "fixed")
+            assert (v.minimum, v.maximum, v.min_open) == (spec.low, spec.high, spec.low_open)
+    assert is_tunable("hydrodynamics.Kq") and not is_tunable("ballast.max_rate")
+
+
+@pytest.mark.parametrize("name,match", [
+    ("hull.KL", r"unknown parameter 'hull.KL': expected 'section.key' with a section among environment, body"),
+    ("elevator.gain", r"unknown parameter 'elevator.gain': section 'elevator' has the keys KL_delta, KD_delta"),
+    ("KL", r"unknown parameter 'KL'"),
+])
+def test_is_tunable_refuses_unknown_names(name, match):
+    with pytest.raises(ParameterError, match=match):
+        is_tunable(name)
