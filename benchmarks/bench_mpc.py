@@ -35,19 +35,19 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import importlib.util  # noqa: E402
-import time  # noqa: E402
-import warnings  # noqa: E402
+import argparse
+import importlib.util
+import time
+import warnings
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from plant import GliderModel, load_params  # noqa: E402
-from controller.closed_loop import run_mission  # noqa: E402
-from controller.mission import Phase  # noqa: E402
-from controller.mpc import MpcController  # noqa: E402
-from controller.qp import PhaseQP  # noqa: E402
-from controller.settings import Settings, load_settings, replace_settings  # noqa: E402
+from controller.closed_loop import run_mission
+from controller.mission import Phase
+from controller.mpc import MpcController
+from controller.qp import PhaseQP
+from controller.settings import Settings, load_settings, replace_settings
+from plant import GliderModel, load_params
 
 ACCURACY = 1e-3
 REFERENCE_TOL = 1e-10

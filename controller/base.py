@@ -18,16 +18,15 @@ master)::
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Optional, Sequence, Union
+from collections.abc import Mapping, Sequence
+from typing import Union
 
 import numpy as np
 
-from plant.errors import ParameterError
-from plant.model import POSITION, RATE, GliderModel
-
 from controller.mission import Phase, PhaseSpec, SawtoothMission
 from controller.settings import Settings, load_settings
+from plant.errors import ParameterError
+from plant.model import POSITION, RATE, GliderModel
 
 Measurement = Union[np.ndarray, Sequence[float], Mapping[str, float]]
 """A measurement: an array over the measured names, the plant's full output vector, or a mapping."""
@@ -53,8 +52,8 @@ class MissionController:
 
     name = "controller"
 
-    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
-                 mission: Optional[SawtoothMission] = None) -> None:
+    def __init__(self, model: GliderModel, settings: Settings | None = None,
+                 mission: SawtoothMission | None = None) -> None:
         self.model = model
         self.settings = settings if settings is not None else load_settings()
         self.mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)

@@ -24,18 +24,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import control
 import numpy as np
-
-from plant.errors import ParameterError, SolverError
-from plant.model import GliderModel
 
 from controller.base import Measurement, MissionController
 from controller.mission import PhaseSpec, SawtoothMission
 from controller.phase_model import DiscreteModel, discrete_model
 from controller.settings import Settings, load_settings
+from plant.errors import ParameterError, SolverError
+from plant.model import GliderModel
 
 PHASE_MARGIN = math.radians(60.0)
 """Phase margin the PID rule tunes for (rad)."""
@@ -146,8 +144,8 @@ class _Baseline(MissionController):
     name = "baseline"
     failures = 0
 
-    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
-                 mission: Optional[SawtoothMission] = None) -> None:
+    def __init__(self, model: GliderModel, settings: Settings | None = None,
+                 mission: SawtoothMission | None = None) -> None:
         super().__init__(model, settings, mission)
         missing = [n for n in BASELINE_MEASUREMENTS if n not in self.measured]
         if missing:
@@ -157,7 +155,7 @@ class _Baseline(MissionController):
 
     def reset(self) -> None:
         self.mission.reset()
-        self._z_prev: Optional[float] = None
+        self._z_prev: float | None = None
         self._z_rate = 0.0
         self._u_prev = np.zeros(self.model.nu)
         self._rows = []
@@ -212,8 +210,8 @@ class PidController(_Baseline):
 
     name = "PID"
 
-    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
-                 mission: Optional[SawtoothMission] = None) -> None:
+    def __init__(self, model: GliderModel, settings: Settings | None = None,
+                 mission: SawtoothMission | None = None) -> None:
         s = settings if settings is not None else load_settings()
         m = mission if mission is not None else SawtoothMission(model, s.mission)
         self.gains = {phase: tune_pid(discrete_model(model, spec.trim, s.mpc.sample_time))

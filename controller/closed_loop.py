@@ -16,18 +16,18 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any
 
 import numpy as np
 
+from controller.mission import Phase
 from plant.errors import ParameterError
 from plant.model import GliderModel, Signal, SignalNames
 from plant.simulate import CasadiPlant, Plant, signal_columns, signal_history, unknown_signal
 from plant.tables import write_columns_csv
-
-from controller.mission import Phase
 
 LIMIT_TOL = 1e-9
 """Tolerance of the limit checks in :meth:`MissionResult.summary` (SI units)."""
@@ -64,7 +64,7 @@ class MissionResult(SignalNames):
     """
 
     name: str
-    model: Optional[GliderModel]
+    model: GliderModel | None
     states: tuple[Signal, ...]
     inputs: tuple[Signal, ...]
     outputs: tuple[Signal, ...]
@@ -75,7 +75,7 @@ class MissionResult(SignalNames):
     log: dict[str, np.ndarray]
     log_units: dict[str, str]
     sample_time: float
-    depth_envelope: Optional[tuple[float, float]]
+    depth_envelope: tuple[float, float] | None
     wall_time: float
     completed: bool
     meta: dict = field(default_factory=dict)
@@ -96,7 +96,7 @@ class MissionResult(SignalNames):
         cols += [(n, self.log_units.get(n, "-")) for n in self.log if n not in taken]
         return cols
 
-    def to_csv(self, path: Union[str, Path]) -> Path:
+    def to_csv(self, path: str | Path) -> Path:
         """Write every state, input, output and controller-log column per step (SI units)."""
         return write_columns_csv(path, self.columns(), self.__getitem__)
 
@@ -191,7 +191,7 @@ def _sample_time(controller: Any) -> float:
     return float(Ts)
 
 
-def _measured(controller: Any, measured: Optional[Sequence[str]]) -> tuple[str, ...]:
+def _measured(controller: Any, measured: Sequence[str] | None) -> tuple[str, ...]:
     if measured is not None:
         return tuple(measured)
     names = getattr(controller, "measured", None)
@@ -202,7 +202,7 @@ def _measured(controller: Any, measured: Optional[Sequence[str]]) -> tuple[str, 
 
 
 def _noise(controller: Any, measured: tuple[str, ...], noise: bool,
-           noise_std: Optional[Sequence[float]]) -> np.ndarray:
+           noise_std: Sequence[float] | None) -> np.ndarray:
     if not noise:
         return np.zeros(len(measured))
     given = noise_std if noise_std is not None else getattr(controller, "noise_std", None)
@@ -213,8 +213,8 @@ def _noise(controller: Any, measured: tuple[str, ...], noise: bool,
     return std
 
 
-def _default_plant(model: Optional[GliderModel], plant_params: Optional[np.ndarray],
-                   disturbance: Optional[Callable[[float], np.ndarray]], rk4_step: Optional[float]) -> CasadiPlant:
+def _default_plant(model: GliderModel | None, plant_params: np.ndarray | None,
+                   disturbance: Callable[[float], np.ndarray] | None, rk4_step: float | None) -> CasadiPlant:
     if model is None:
         raise ParameterError("run_mission needs a plant: the controller has no 'model' to simulate; pass plant=...")
     pv = None if plant_params is None else np.asarray(plant_params, dtype=float).ravel()
@@ -224,7 +224,7 @@ def _default_plant(model: Optional[GliderModel], plant_params: Optional[np.ndarr
                        disturbance=disturbance)
 
 
-def _check_plant(plant: Plant, model: Optional[GliderModel], measured: tuple[str, ...]) -> None:
+def _check_plant(plant: Plant, model: GliderModel | None, measured: tuple[str, ...]) -> None:
     outputs = {s.name for s in plant.outputs} | {s.name for s in plant.states}
     missing = [n for n in measured if n not in outputs]
     if missing:
@@ -237,12 +237,12 @@ def _check_plant(plant: Plant, model: Optional[GliderModel], measured: tuple[str
                                  f"({', '.join(model.input_names)})")
 
 
-def run_mission(controller: Any, plant: Optional[Plant] = None, *, plant_params: Optional[np.ndarray] = None,
-                disturbance: Optional[Callable[[float], np.ndarray]] = None, rk4_step: Optional[float] = None,
-                noise: bool = True, noise_std: Optional[Sequence[float]] = None,
-                measured: Optional[Sequence[str]] = None, seed: int = 0, x0: Optional[np.ndarray] = None,
-                t_end: Optional[float] = None, stop_when_done: bool = True,
-                progress: Optional[Callable[[float], None]] = None) -> MissionResult:
+def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np.ndarray | None = None,
+                disturbance: Callable[[float], np.ndarray] | None = None, rk4_step: float | None = None,
+                noise: bool = True, noise_std: Sequence[float] | None = None,
+                measured: Sequence[str] | None = None, seed: int = 0, x0: np.ndarray | None = None,
+                t_end: float | None = None, stop_when_done: bool = True,
+                progress: Callable[[float], None] | None = None) -> MissionResult:
     """Run a controller over its mission against a sampled plant: the one closed-loop master.
 
     Parameters
@@ -293,7 +293,7 @@ def run_mission(controller: Any, plant: Optional[Plant] = None, *, plant_params:
         If the plant fails to advance.
     """
     Ts = _sample_time(controller)
-    model: Optional[GliderModel] = getattr(controller, "model", None)
+    model: GliderModel | None = getattr(controller, "model", None)
     mission = getattr(controller, "mission", None)
     t_stop = t_end if t_end is not None else (mission.settings.max_duration if mission is not None else None)
     if isinstance(t_stop, bool) or not isinstance(t_stop, (int, float)) or not (math.isfinite(t_stop)

@@ -8,17 +8,14 @@ owns the solver. The decision-vector and constraint-row orders are documented in
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from plant.errors import ParameterError
-from plant.model import RATE, Actuator
-
 from controller.phase_model import DiscreteModel
 from controller.settings import MpcSettings
+from plant.errors import ParameterError
+from plant.model import RATE, Actuator
 
 
 def block_lengths(horizon: int, blocks: int) -> list[int]:
@@ -245,7 +242,7 @@ class Condensing:
         return np.concatenate([ps[:nx], E, ps[nx + nd:-1]])
 
     def _predict_states(self, ps: np.ndarray, dU: np.ndarray, lti_pred: tuple[np.ndarray, ...],
-                        ltv: Optional[tuple]) -> np.ndarray:
+                        ltv: tuple | None) -> np.ndarray:
         """Predicted absolute prediction states, stages 1..N, shape (N, nx)."""
         nx, nu = self.nx, self.nu
         x = ps[:nx].copy()

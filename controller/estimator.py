@@ -32,8 +32,8 @@ acts on the estimate of the current sample.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -116,7 +116,7 @@ class DisturbanceKalmanFilter:
     """
 
     def __init__(self, model: FilterModel, x0: np.ndarray,
-                 step: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None) -> None:
+                 step: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
         self.model = model
         self.step = step
         self.reset(x0)

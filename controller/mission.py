@@ -25,11 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controller.settings import MissionSettings
 from plant.errors import TrimError
 from plant.model import Actuator, GliderModel
 from plant.trim import TrimPoint, steady_glide
-
-from controller.settings import MissionSettings
 
 
 class Phase(enum.IntEnum):

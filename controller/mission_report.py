@@ -11,8 +11,8 @@ Angles are shown in degrees (plot axes and table only).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Optional, Sequence, Union
 
 from controller.closed_loop import MissionResult
 from plant.plotting import new_figure
@@ -61,7 +61,7 @@ def summary_table(results: Sequence[MissionResult]) -> str:
     return "\n".join(lines)
 
 
-def plot_missions(results: Sequence[MissionResult], path: Optional[Union[str, Path]] = None, title: str = ""):
+def plot_missions(results: Sequence[MissionResult], path: str | Path | None = None, title: str = ""):
     """The standard five-panel mission figure; returns the figure (saved if ``path`` is given)."""
     fig, axes = new_figure(5, 1, figsize=(11, 12), sharex=True)
     first = results[0]
@@ -109,7 +109,7 @@ def plot_missions(results: Sequence[MissionResult], path: Optional[Union[str, Pa
     return fig
 
 
-def write_mission_outputs(results: Sequence[MissionResult], out: Union[str, Path], title: str = "") -> dict[str, Path]:
+def write_mission_outputs(results: Sequence[MissionResult], out: str | Path, title: str = "") -> dict[str, Path]:
     """CSV per run, the figure and the summary table (Markdown) into one directory.
 
     Returns the written paths by role (``csv:<name>``, ``figure``, ``summary``).

@@ -33,14 +33,9 @@ carries the actual elevator through zero.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import casadi as ca
 import numpy as np
-
-from plant.errors import ParameterError
-from plant.model import RATE, GliderModel
-from plant.simulate import step_function
 
 from controller.base import Measurement, MissionController
 from controller.disturbances import DISTURBANCE_NAMES, DISTURBANCES
@@ -49,6 +44,9 @@ from controller.mission import Phase, PhaseSpec, SawtoothMission
 from controller.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
 from controller.qp import PhaseQP, QpSolution
 from controller.settings import MOVE_SUFFIX, PATH_STATES, Settings
+from plant.errors import ParameterError
+from plant.model import RATE, GliderModel
+from plant.simulate import step_function
 
 FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_LQR = 0, 1, 2
 """Values of the ``fallback`` log column: QP solution, shifted previous plan, clipped LQR law."""
@@ -71,7 +69,7 @@ def _check_names(model: GliderModel, settings: Settings) -> None:
     weighted = set(model.state_names) - set(PATH_STATES)
     inputs = set(model.input_names)
     for key in settings.mpc.weights:
-        base = key[:-len(MOVE_SUFFIX)] if key.endswith(MOVE_SUFFIX) else key
+        base = key.removesuffix(MOVE_SUFFIX)
         if key not in weighted and key not in inputs and base not in inputs:
             raise ParameterError(f"The 'mpc.weights.{key}' setting names no state or input of the "
                                  f"'{model.params.name}' model; expected one of: "
@@ -112,8 +110,8 @@ class MpcController(MissionController):
 
     name = "MPC"
 
-    def __init__(self, model: GliderModel, settings: Optional[Settings] = None,
-                 mission: Optional[SawtoothMission] = None) -> None:
+    def __init__(self, model: GliderModel, settings: Settings | None = None,
+                 mission: SawtoothMission | None = None) -> None:
         super().__init__(model, settings, mission)
         _check_names(model, self.settings)
         s = self.settings.mpc
@@ -145,17 +143,17 @@ class MpcController(MissionController):
         """The QP of a phase (for analysis and benchmarks)."""
         return self._phases[phase].qp
 
-    def unconstrained_gain(self, phase: Optional[Phase] = None) -> np.ndarray:
+    def unconstrained_gain(self, phase: Phase | None = None) -> np.ndarray:
         """The LQR-equivalent law of a phase's QP (see :meth:`PhaseQP.unconstrained_gain`)."""
         return self._phases[self.phase if phase is None else phase].qp.unconstrained_gain()
 
     def reset(self) -> None:
         """Restart the mission logic, the estimator, the plan and the log."""
         self.mission.reset()
-        self._filter: Optional[DisturbanceKalmanFilter] = None
+        self._filter: DisturbanceKalmanFilter | None = None
         self._u_prev = self._phases[self.phase].spec.trim.u.copy()
-        self._plan: Optional[np.ndarray] = None
-        self._plan_states: Optional[np.ndarray] = None
+        self._plan: np.ndarray | None = None
+        self._plan_states: np.ndarray | None = None
         self._plan_age = 0
         self._failures = 0
         self._rows = []

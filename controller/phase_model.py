@@ -8,18 +8,17 @@ nominal glide path, for the depth envelope. The constant disturbances of
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import scipy.signal
 
+from controller.disturbances import DISTURBANCE_NAMES
 from plant.errors import ParameterError
 from plant.linearize import linearize_trim
 from plant.model import GliderModel
 from plant.trim import TrimPoint
-
-from controller.disturbances import DISTURBANCE_NAMES
 
 UNPREDICTED_STATES = ("x",)
 """States the phase model leaves out."""

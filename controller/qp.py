@@ -37,19 +37,18 @@ Constraint-row order (OSQP ``A``)::
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping, Optional
 
 import numpy as np
 import osqp
 import scipy.linalg
 
-from plant.errors import ParameterError, SolverError
-from plant.model import POSITION, Actuator
-
 from controller.condensed import Condensing, block_lengths, csc, pattern
 from controller.phase_model import DiscreteModel
 from controller.settings import MOVE_SUFFIX, PATH_STATES, MpcSettings
+from plant.errors import ParameterError, SolverError
+from plant.model import POSITION, Actuator
 
 STATUS_SOLVED = int(osqp.SolverStatus.OSQP_SOLVED)
 _OSQP_INF = float(osqp.constant("OSQP_INFTY"))
@@ -148,7 +147,7 @@ class PhaseQP(Condensing):
         self._H_lti = H
         self._Fq_lti = Fq
         self._setup_osqp(H, Arows)
-        self.last: Optional[QpSolution] = None
+        self.last: QpSolution | None = None
 
     # ------------------------------------------------------------ cost pieces
     def _setup_weights(self) -> None:
@@ -288,7 +287,7 @@ class PhaseQP(Condensing):
         result = self.solver.solve(raise_error=False)  # the status is checked by the caller
         return int(result.info.status_val), int(result.info.iter), np.array(result.x, dtype=float)
 
-    def solve(self, ps: np.ndarray, ltv: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None) -> QpSolution:
+    def solve(self, ps: np.ndarray, ltv: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> QpSolution:
         """Update the vectors (and in LTV mode the matrices), warm-start and solve.
 
         Parameters

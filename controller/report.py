@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence, Union
+from typing import Any
 
 import numpy as np
 
@@ -192,7 +193,7 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
 
 
 # ------------------------------------------------------------------- figures
-def plot_bode(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
+def plot_bode(analysis: GlideAnalysis, path: str | Path) -> Path:
     """Bode diagrams (``control.frequency_response`` data) of the transfer functions."""
     tfs = analysis.transfer_functions
     fig, axes = new_figure(2, len(tfs), figsize=(4.2 * len(tfs), 6), sharex=True, squeeze=False)
@@ -211,7 +212,7 @@ def plot_bode(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
     return Path(path)
 
 
-def plot_poles(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
+def plot_poles(analysis: GlideAnalysis, path: str | Path) -> Path:
     """Pole-zero maps of the transfer functions and the open/closed-loop eigenvalues."""
     tfs = analysis.transfer_functions
     fig, axes = new_figure(1, len(tfs) + 1, figsize=(4.2 * (len(tfs) + 1), 4), squeeze=False)
@@ -240,7 +241,7 @@ def plot_poles(analysis: GlideAnalysis, path: Union[str, Path]) -> Path:
 
 
 def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFamily],
-                       path: Union[str, Path], point: Optional[tuple[float, float, bool]] = None) -> Path:
+                       path: str | Path, point: tuple[float, float, bool] | None = None) -> Path:
     """Damping ratio of the least-damped eigenvalue over glide angle and speed, one panel per map.
 
     ``point`` = (glide angle rad, speed m/s, climb) marks the analysed glide.
@@ -280,7 +281,7 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
 
 
 # -------------------------------------------------------------------- writer
-def write_report(analysis: GlideAnalysis, out_dir: Union[str, Path], *, maps: Sequence[StabilityMap] = (),
+def write_report(analysis: GlideAnalysis, out_dir: str | Path, *, maps: Sequence[StabilityMap] = (),
                  families: Sequence[GlideFamily] = ()) -> dict[str, Path]:
     """Write the Markdown report, the JSON file and the PNG figures.
 

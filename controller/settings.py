@@ -11,15 +11,15 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any
 
+from controller.disturbances import DISTURBANCES
 from plant.errors import ParameterError
 from plant.model import known_signals
 from plant.units import inverse_square_unit
-
-from controller.disturbances import DISTURBANCES
 
 try:
     import tomllib
@@ -61,7 +61,7 @@ PATH_STATES = ("x", "z")
 """States no stage cost weighs: they advance along every glide (the depth has its envelope instead)."""
 
 
-def signal_unit(names: str, key: str) -> Optional[str]:
+def signal_unit(names: str, key: str) -> str | None:
     """The SI unit of the value of ``key`` in a table of ``names``, or None if ``key`` names nothing there.
 
     ``names`` is ``"weights"`` (states but the path states, inputs and ``<input>_move``: the unit
@@ -325,7 +325,7 @@ def _check_consistency(s: Settings) -> None:
                              f"{e.deep_depth!r} m instead (range reversed?).")
 
 
-def load_settings(path: Optional[Union[str, Path]] = None, **overrides: Mapping[str, Any]) -> Settings:
+def load_settings(path: str | Path | None = None, **overrides: Mapping[str, Any]) -> Settings:
     """Load the defaults, merge a user TOML file on top, then keyword overrides.
 
     Parameters

@@ -6,12 +6,12 @@ Run: ``python examples/mpc_mission.py [OUT_DIR]`` (default ``out/example_mpc``).
 import math
 import sys
 
-from plant import GliderModel, load_params
 from controller.baselines import PidController
 from controller.closed_loop import run_mission
 from controller.mission_report import summary_table, write_mission_outputs
 from controller.mpc import MpcController
 from controller.settings import load_settings
+from plant import GliderModel, load_params
 
 out = sys.argv[1] if len(sys.argv) > 1 else "out/example_mpc"
 

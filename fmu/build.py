@@ -16,8 +16,8 @@ import subprocess
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Optional, Sequence, Union
 
 import casadi as ca
 
@@ -47,7 +47,7 @@ COMPILED_SOURCES = ("model_config.c", "model_casadi.c", "model.c", "instance.c")
 """C files compiled into every binary (generated, then hand-written), before the FMI layer's file."""
 
 
-def find_compiler(compiler: Optional[str] = None) -> str:
+def find_compiler(compiler: str | None = None) -> str:
     """Path of the C compiler: ``compiler``, else ``$CC``, else the first of cc, gcc, clang on PATH.
 
     Raises
@@ -92,7 +92,7 @@ def _library_suffix() -> str:
     return fmpy.sharedLibraryExtension
 
 
-def compile_binary(source_dir: Path, sources: Sequence[str], output: Path, compiler: Optional[str] = None) -> None:
+def compile_binary(source_dir: Path, sources: Sequence[str], output: Path, compiler: str | None = None) -> None:
     """Compile the FMU's shared library with warnings as errors.
 
     Each source is compiled with :data:`CFLAGS`; the CasADi-generated file additionally with
@@ -140,10 +140,10 @@ def _check_options(fmi_version: int, interface: str, step_size: float) -> None:
         raise ParameterError(f"The 'step_size' must be a positive number of seconds. Got {step_size!r} instead.")
 
 
-def build_fmu(model: GliderModel, path: Union[str, Path], *, fmi_version: int = 2, interface: str = "both",
-              step_size: float = DEFAULT_STEP_SIZE, x0: Optional[Sequence[float]] = None,
-              u0: Optional[Sequence[float]] = None, tunable: Optional[Iterable[str]] = None,
-              model_identifier: Optional[str] = None, compiler: Optional[str] = None) -> Path:
+def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, interface: str = "both",
+              step_size: float = DEFAULT_STEP_SIZE, x0: Sequence[float] | None = None,
+              u0: Sequence[float] | None = None, tunable: Iterable[str] | None = None,
+              model_identifier: str | None = None, compiler: str | None = None) -> Path:
     """Generate, compile and package the FMU of a model.
 
     Parameters

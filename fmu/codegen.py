@@ -9,14 +9,13 @@ references, start values, parameter ranges and tunability, names) from ``model_c
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import casadi as ca
 
 from fmu.layout import VARIABLE_KINDS, FMULayout
 from plant.model import GliderModel
 from plant.simulate import rk4_step
-
 
 _RANGE_CHECK = """/* The FMI layer indexes the state, derivative, input, output and parameter arrays by value reference
    minus the first of its kind: each range must be exactly as long as its array (else this fails to compile). */

@@ -16,8 +16,9 @@ import math
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Optional, Sequence, Union
+from typing import Any
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -65,8 +66,8 @@ class FmuPlant:
         If the file is not an FMU with a Co-Simulation interface, or the instance cannot be created.
     """
 
-    def __init__(self, path: Union[str, Path], *, instance_name: str = "plant",
-                 parameters: Optional[Mapping[str, float]] = None) -> None:
+    def __init__(self, path: str | Path, *, instance_name: str = "plant",
+                 parameters: Mapping[str, float] | None = None) -> None:
         path = Path(path)
         if not path.is_file():
             raise FMUError(f"FMU file '{path}' does not exist")
@@ -119,7 +120,7 @@ class FmuPlant:
         self._open = True
 
     # ------------------------------------------------------------------ Plant interface
-    def reset(self, x0: Optional[Sequence[float]], sample_time: float) -> SignalValues:
+    def reset(self, x0: Sequence[float] | None, sample_time: float) -> SignalValues:
         """Start at the states ``x0`` (over :attr:`state_names`, SI units; default the FMU's start
         values) at t = 0 with the construction's parameters, to be advanced in steps of
         ``sample_time`` seconds; returns the states and outputs there.
@@ -174,8 +175,8 @@ class FmuPlant:
         return out
 
     # ------------------------------------------------------------------ run
-    def start(self, *, start_time: float = 0.0, stop_time: Optional[float] = None,
-              start_values: Optional[Mapping[str, float]] = None) -> None:
+    def start(self, *, start_time: float = 0.0, stop_time: float | None = None,
+              start_values: Mapping[str, float] | None = None) -> None:
         """Set start values (states, inputs, parameters by name), initialise and enter step mode."""
         values = dict(start_values or {})
         bad = [n for n, v in values.items() if not math.isfinite(float(v))]
@@ -222,14 +223,14 @@ class FmuPlant:
     def _cleanup(self) -> None:
         shutil.rmtree(self._unzipped, ignore_errors=True)
 
-    def __enter__(self) -> "FmuPlant":
+    def __enter__(self) -> FmuPlant:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
 
-def _fixed_step_size(path: Path, md) -> Optional[float]:
+def _fixed_step_size(path: Path, md) -> float | None:
     """The fixed internal step of a Co-Simulation FMU, from its model description."""
     if md.coSimulation.fixedInternalStepSize is not None:
         return float(md.coSimulation.fixedInternalStepSize)
@@ -244,8 +245,12 @@ def _fmi2_callbacks(record: Callable[[int, bytes, bytes], None]):
     import ctypes
 
     from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
     from fmpy.logging import addLoggerProxy
 
     cb = fmi2CallbackFunctions()

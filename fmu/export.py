@@ -16,19 +16,66 @@ This module is the public entry point; the work is done in
 * :mod:`fmu.build` -- compiler discovery, compilation and packaging (:func:`build_fmu`).
 """
 
-from fmu.build import (CFLAGS, COMPILED_SOURCES, DEFAULT_STEP_SIZE, FMI_HEADERS, FMI_SOURCES, FMI_VERSIONS,
-                       GENERATED_CFLAGS, HAND_WRITTEN_SOURCES, INTERFACES, binary_dir, build_fmu, c_source_dir,
-                       compile_binary, find_compiler, fmi_header_dir)
+from fmu.build import (
+                       CFLAGS,
+                       COMPILED_SOURCES,
+                       DEFAULT_STEP_SIZE,
+                       FMI_HEADERS,
+                       FMI_SOURCES,
+                       FMI_VERSIONS,
+                       GENERATED_CFLAGS,
+                       HAND_WRITTEN_SOURCES,
+                       INTERFACES,
+                       binary_dir,
+                       build_fmu,
+                       c_source_dir,
+                       compile_binary,
+                       find_compiler,
+                       fmi_header_dir,
+)
 from fmu.codegen import casadi_functions, model_config
-from fmu.layout import (DEFAULT_GLIDE_ANGLE_DEG, VARIABLE_KINDS, FMULayout, Variable, default_start, derivative_unit,
-                        is_tunable, layout, parse_unit)
-from fmu.model_description import (DEFAULT_COMMUNICATION_STEP, DEFAULT_STOP_TIME, build_description,
-                                   model_description)
+from fmu.layout import (
+                       DEFAULT_GLIDE_ANGLE_DEG,
+                       VARIABLE_KINDS,
+                       FMULayout,
+                       Variable,
+                       default_start,
+                       derivative_unit,
+                       is_tunable,
+                       layout,
+                       parse_unit,
+)
+from fmu.model_description import DEFAULT_COMMUNICATION_STEP, DEFAULT_STOP_TIME, build_description, model_description
 
 __all__ = [
-    "CFLAGS", "COMPILED_SOURCES", "DEFAULT_COMMUNICATION_STEP", "DEFAULT_GLIDE_ANGLE_DEG", "DEFAULT_STEP_SIZE",
-    "DEFAULT_STOP_TIME", "FMI_HEADERS", "FMI_SOURCES", "FMI_VERSIONS", "FMULayout", "GENERATED_CFLAGS",
-    "HAND_WRITTEN_SOURCES", "INTERFACES", "VARIABLE_KINDS", "Variable", "binary_dir", "build_description",
-    "build_fmu", "c_source_dir", "casadi_functions", "compile_binary", "default_start", "derivative_unit",
-    "find_compiler", "fmi_header_dir", "is_tunable", "layout", "model_config", "model_description", "parse_unit",
+                       "CFLAGS",
+                       "COMPILED_SOURCES",
+                       "DEFAULT_COMMUNICATION_STEP",
+                       "DEFAULT_GLIDE_ANGLE_DEG",
+                       "DEFAULT_STEP_SIZE",
+                       "DEFAULT_STOP_TIME",
+                       "FMI_HEADERS",
+                       "FMI_SOURCES",
+                       "FMI_VERSIONS",
+                       "GENERATED_CFLAGS",
+                       "HAND_WRITTEN_SOURCES",
+                       "INTERFACES",
+                       "VARIABLE_KINDS",
+                       "FMULayout",
+                       "Variable",
+                       "binary_dir",
+                       "build_description",
+                       "build_fmu",
+                       "c_source_dir",
+                       "casadi_functions",
+                       "compile_binary",
+                       "default_start",
+                       "derivative_unit",
+                       "find_compiler",
+                       "fmi_header_dir",
+                       "is_tunable",
+                       "layout",
+                       "model_config",
+                       "model_description",
+                       "parse_unit",
 ]

@@ -18,8 +18,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Optional, Sequence
 
 import casadi as ca
 import numpy as np
@@ -72,7 +72,7 @@ class Variable:
     kind: str
     causality: str
     variability: str
-    start: Optional[float]
+    start: float | None
     index: int
     minimum: float = -math.inf
     maximum: float = math.inf
@@ -224,8 +224,8 @@ def _state_output_rows(model: GliderModel) -> tuple[list[int], list[int]]:
     return state_rows, output_rows
 
 
-def layout(model: GliderModel, *, x0: Optional[Sequence[float]] = None, u0: Optional[Sequence[float]] = None,
-           tunable: Optional[Iterable[str]] = None, model_identifier: Optional[str] = None) -> FMULayout:
+def layout(model: GliderModel, *, x0: Sequence[float] | None = None, u0: Sequence[float] | None = None,
+           tunable: Iterable[str] | None = None, model_identifier: str | None = None) -> FMULayout:
     """The FMU variables of a model: names, units, value references, causality, start values.
 
     Parameters

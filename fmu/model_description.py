@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from datetime import datetime, timezone
-from typing import Sequence
 
 import casadi as ca
 

@@ -19,8 +19,7 @@ import sys
 import tempfile
 import traceback
 import warnings
-from collections.abc import Iterator
-from typing import Callable
+from collections.abc import Callable, Iterator
 
 from plant.errors import HtauvError
 

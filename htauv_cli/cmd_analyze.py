@@ -19,8 +19,16 @@ import sys
 
 import numpy as np
 
-from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, out_dir,
-                              positive_float, positive_int, progress_bar)
+from htauv_cli.common import (
+    add_out_flag,
+    add_params_flag,
+    finite_float,
+    load_model,
+    out_dir,
+    positive_float,
+    positive_int,
+    progress_bar,
+)
 from plant.errors import ParameterError
 from plant.model import GliderModel
 from plant.trim import TrimPoint, steady_glide

@@ -16,8 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from htauv_cli.common import (add_out_flag, add_params_flag, load_model, out_dir, positive_float, positive_int,
-                              progress_bar)
+from htauv_cli.common import (
+    add_out_flag,
+    add_params_flag,
+    load_model,
+    out_dir,
+    positive_float,
+    positive_int,
+    progress_bar,
+)
 from plant.errors import FMUError
 
 COMPARED = ("delta_cmd", "piston_speed_cmd", "z", "theta", "q", "V", "d_p", "delta")
@@ -54,7 +61,6 @@ def run(args: argparse.Namespace) -> int:
     from controller.mission_report import summary_table, write_mission_outputs
     from controller.mpc import MpcController
     from controller.settings import load_settings
-
     from fmu.cosim import FmuPlant
 
     if not Path(args.fmu).is_file():

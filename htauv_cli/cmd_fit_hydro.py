@@ -8,8 +8,16 @@ from pathlib import Path
 from htauv_cli.common import add_out_flag, print_json
 from plant.errors import ParameterError
 from plant.hydro import COEFFICIENTS, FORCES
-from plant.hydro.fit import (COEFFICIENT_UNITS, FITTED, FORCE_UNITS, WEIGHTINGS, HydroFit, fit_hydro, plot_fit,
-                             read_hydro_table)
+from plant.hydro.fit import (
+    COEFFICIENT_UNITS,
+    FITTED,
+    FORCE_UNITS,
+    WEIGHTINGS,
+    HydroFit,
+    fit_hydro,
+    plot_fit,
+    read_hydro_table,
+)
 
 TOML_NAME = "hydro_fit.toml"
 PNG_NAME = "hydro_fit.png"

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
 from fmu.export import DEFAULT_STEP_SIZE, build_fmu, layout
+from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
 
 
 def run_build(args: argparse.Namespace) -> int:

@@ -11,9 +11,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from plant.errors import ParameterError
-
 from htauv_cli.common import add_out_flag, add_params_flag, finite_float, load_model, out_dir, progress_bar
+from plant.errors import ParameterError
 
 
 def _depth_range(text: str) -> tuple[float, float]:

@@ -8,8 +8,15 @@ import math
 import numpy as np
 
 from htauv_cli.cmd_trim import add_trim_flags, trim_from_args
-from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, out_dir,
-                              positive_float, print_json)
+from htauv_cli.common import (
+    add_out_flag,
+    add_params_flag,
+    finite_float,
+    load_model,
+    out_dir,
+    positive_float,
+    print_json,
+)
 from plant.errors import ParameterError
 from plant.input_table import read_input_table, sample_input_table
 from plant.simulate import level_glide_state, simulate

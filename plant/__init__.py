@@ -1,7 +1,6 @@
 """The HTAUV glide plant: parameters, CasADi model, hydrodynamics, trim, simulation, linearisation."""
 
-from plant.errors import (DataError, FMUError, HtauvError, LinearizationError, ParameterError,
-                          SolverError, TrimError)
+from plant.errors import DataError, FMUError, HtauvError, LinearizationError, ParameterError, SolverError, TrimError
 from plant.model import GliderModel, Signal
 from plant.params import HtauvParams, SlocumParams, load_params
 

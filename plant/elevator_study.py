@@ -11,9 +11,9 @@ deflected -- comes out of the model rather than being assumed.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence, Union
 
 import numpy as np
 
@@ -106,7 +106,7 @@ def format_table(runs: Sequence[StudyRun]) -> str:
     return "\n".join(lines)
 
 
-def plot_study(runs: Sequence[StudyRun], path: Union[str, Path, None] = None):
+def plot_study(runs: Sequence[StudyRun], path: str | Path | None = None):
     """Pitch, glide speed and depth over time, dive (left) and climb (right). Returns the figure."""
     from plant.plotting import new_figure
 

@@ -11,7 +11,6 @@ input name cannot be silently ignored.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Union
 
 import numpy as np
 
@@ -25,7 +24,7 @@ def _columns(model: GliderModel) -> tuple[Column, ...]:
     return (Column("t", "s"), *(Column(s.name, s.unit) for s in model.inputs))
 
 
-def read_input_table(path: Union[str, Path], model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
+def read_input_table(path: str | Path, model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
     """Read an input table.
 
     Returns

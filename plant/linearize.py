@@ -13,9 +13,9 @@ over many trim points are cheap.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import Optional, Sequence
 
 import casadi as ca
 import numpy as np
@@ -62,7 +62,7 @@ class LinearModel(SignalNames):
     states: tuple[Signal, ...]
     inputs: tuple[Signal, ...]
     outputs: tuple[Signal, ...]
-    dt: Optional[float] = None
+    dt: float | None = None
 
     def to_statespace(self):
         """A ``control.StateSpace`` with named states, inputs and outputs (ignores ``c``)."""
@@ -72,7 +72,7 @@ class LinearModel(SignalNames):
                           states=list(self.state_names), inputs=list(self.input_names),
                           outputs=list(self.output_names))
 
-    def discretize(self, dt: float) -> "LinearModel":
+    def discretize(self, dt: float) -> LinearModel:
         """Zero-order-hold discretisation at sample time ``dt`` (s), affine term included."""
         if self.dt is not None:
             raise LinearizationError("the model is already discrete")
@@ -83,8 +83,8 @@ class LinearModel(SignalNames):
                                                      dt, method="zoh")
         return replace(self, A=Ad, B=Bd[:, :nu], c=Bd[:, nu], dt=float(dt))
 
-    def select(self, states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None,
-               outputs: Optional[Sequence[str]] = None) -> "LinearModel":
+    def select(self, states: Sequence[str] | None = None, inputs: Sequence[str] | None = None,
+               outputs: Sequence[str] | None = None) -> LinearModel:
         """A model restricted to some states, inputs and outputs (by name, in the given order).
 
         Dropping a state is exact only when no kept state depends on it (as for ``x``); this is
@@ -106,7 +106,7 @@ class LinearModel(SignalNames):
                        outputs=tuple(self.outputs[i] for i in oi))
 
 
-def _indices(names: tuple[str, ...], wanted: Optional[Sequence[str]], what: str) -> list[int]:
+def _indices(names: tuple[str, ...], wanted: Sequence[str] | None, what: str) -> list[int]:
     if wanted is None:
         return list(range(len(names)))
     out = []
@@ -130,7 +130,7 @@ def jacobian_function(model: GliderModel) -> ca.Function:
                        ["x", "u", "p"], ["A", "B", "C", "D", "f", "h"])
 
 
-def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: Optional[np.ndarray] = None,
+def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarray | None = None,
               affine: bool = False, tol: float = EQUILIBRIUM_TOL) -> LinearModel:
     """Linearise the model at ``(x0, u0)``.
 

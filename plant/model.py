@@ -91,17 +91,28 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
-from typing import Union
-
 import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError
 from plant.hydro import body_force, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
-from plant.signals import (HTAUV_INPUTS, HTAUV_OUTPUTS, HTAUV_STATES, POSITION, RATE, SLOCUM_INPUTS,
-                           SLOCUM_OUTPUTS, SLOCUM_STATES, VEHICLE_SIGNALS, Actuator, Signal, SignalNames,
-                           known_signals, name_index)
+from plant.signals import (
+    HTAUV_INPUTS,
+    HTAUV_OUTPUTS,
+    HTAUV_STATES,
+    POSITION,
+    RATE,
+    SLOCUM_INPUTS,
+    SLOCUM_OUTPUTS,
+    SLOCUM_STATES,
+    VEHICLE_SIGNALS,
+    Actuator,
+    Signal,
+    SignalNames,
+    known_signals,
+    name_index,
+)
 
 __all__ = [
     "END_STOP_TIME_CONSTANT", "HTAUV_INPUTS", "HTAUV_OUTPUTS", "HTAUV_STATES", "POSITION", "RATE",
@@ -204,7 +215,7 @@ class GliderModel(SignalNames):
         names = dict.fromkeys(self.output_names + self.state_names + self.input_names)
         raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(names)}")
 
-    def hydro_coefficients(self, p: Union[np.ndarray, None] = None) -> dict[str, float]:
+    def hydro_coefficients(self, p: np.ndarray | None = None) -> dict[str, float]:
         """The hydrodynamic coefficients by key (``"KL"``, ``"KD_delta"``, ...) from ``p`` (default ``p0``).
 
         The coefficients are the parameters whose metadata role is
@@ -352,14 +363,14 @@ class GliderModel(SignalNames):
         self.energy = ca.Function("energy", [x, u, p], [T_x + potential], ["x", "u", "p"], ["E"])
 
     # -------------------------------------------------------------- numeric
-    def rhs(self, x: np.ndarray, u: np.ndarray, p: Union[np.ndarray, None] = None) -> np.ndarray:
+    def rhs(self, x: np.ndarray, u: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """``f(x, u, p)`` evaluated numerically, shape (nx,); ``p`` defaults to ``p0``."""
         return np.asarray(self.f(x, u, self.p0 if p is None else p)).ravel()
 
-    def output(self, x: np.ndarray, u: np.ndarray, p: Union[np.ndarray, None] = None) -> np.ndarray:
+    def output(self, x: np.ndarray, u: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """``h(x, u, p)`` evaluated numerically, shape (ny,)."""
         return np.asarray(self.h(x, u, self.p0 if p is None else p)).ravel()
 
-    def with_params(self, params: Params) -> "GliderModel":
+    def with_params(self, params: Params) -> GliderModel:
         """A model of the same structure with another parameter set."""
         return GliderModel(params, hydrodynamics=self.hydrodynamics)

@@ -318,7 +318,7 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
         raise ParameterError(f"{source}: {exc}") from None
 
 
-def load_params(name_or_path: Union[str, Path]) -> Params:
+def load_params(name_or_path: str | Path) -> Params:
     """Load a preset by name (``"htauv"``, ``"slocum"``) or a TOML parameter file by path.
 
     Raises

@@ -7,7 +7,8 @@ changes the caller's backend or keeps figures alive in pyplot's registry; they s
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -26,7 +27,7 @@ def new_figure(nrows: int, ncols: int, *, figsize: tuple[float, float], **subplo
     return fig, fig.subplots(nrows, ncols, **subplots)
 
 
-def plot_runs(runs: Sequence[tuple[str, "object"]], fig=None, title: str = ""):
+def plot_runs(runs: Sequence[tuple[str, object]], fig=None, title: str = ""):
     """Plot one or more :class:`~plant.simulate.SimulationResult` on the standard six panels.
 
     Parameters

@@ -7,7 +7,6 @@ FMU variables, settings keys -- comes from these tables through :class:`plant.mo
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 
 @dataclass(frozen=True)
@@ -50,7 +49,7 @@ class Actuator:
     low: float
     high: float
     travel: tuple[float, float]
-    rate_limit: Optional[float] = None
+    rate_limit: float | None = None
 
 
 _KINEMATIC_STATES = (

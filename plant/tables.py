@@ -25,10 +25,10 @@ from __future__ import annotations
 import csv
 import math
 import re
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from types import MappingProxyType
 from pathlib import Path
-from typing import Callable, Iterator, Mapping, Optional, Sequence, Union
+from types import MappingProxyType
 
 import numpy as np
 
@@ -116,7 +116,7 @@ _MAX_QUOTED = 40
 """Longest cell text quoted in a message (a longer one is cut)."""
 
 
-def _split_header(cell: str) -> tuple[str, Optional[str]]:
+def _split_header(cell: str) -> tuple[str, str | None]:
     """``"alpha [rad]" -> ("alpha", "rad")``, ``"L (N)" -> ("L", "N")``; ``"V"`` and ``"V []"`` -> ``("V", None)``."""
     text = cell.strip()
     match = _UNIT_SUFFIX.match(text)
@@ -138,7 +138,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _unit_factor(column: Column, unit: Optional[str], cell: str, source: str, line: int) -> float:
+def _unit_factor(column: Column, unit: str | None, cell: str, source: str, line: int) -> float:
     """The factor from the header's unit to the column's SI unit, or a DataError naming both."""
     if unit is None or unit == column.unit:
         return 1.0
@@ -177,8 +177,7 @@ def _decode(data: bytes, source: str) -> str:
 def _rows(text: str, source: str) -> Iterator[tuple[int, list[str]]]:
     """``(line number, cells)`` of every line that is neither blank nor a comment."""
     for number, line in enumerate(text.split("\n"), start=1):
-        if line.endswith("\r"):
-            line = line[:-1]
+        line = line.removesuffix("\r")
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         if "\r" in line:
@@ -237,7 +236,7 @@ def _value(cells: Sequence[str], index: int, factor: float, name: str, source: s
     return value
 
 
-def read_table(path: Union[str, Path], columns: Sequence[Column], *, extra_columns: bool = False,
+def read_table(path: str | Path, columns: Sequence[Column], *, extra_columns: bool = False,
                what: str = "file") -> Table:
     """Read the expected columns of a CSV table (format in the module docstring), in SI units.
 
@@ -282,7 +281,7 @@ def read_table(path: Union[str, Path], columns: Sequence[Column], *, extra_colum
     except OSError as exc:
         raise DataError(f"{source}: cannot read table: {exc.strerror}") from None
 
-    wanted: Optional[list[tuple[str, int, float]]] = None  # (name, index in the row, unit factor)
+    wanted: list[tuple[str, int, float]] | None = None  # (name, index in the row, unit factor)
     width = 0
     values: list[list[float]] = []
     lines: list[int] = []
@@ -307,7 +306,7 @@ def read_table(path: Union[str, Path], columns: Sequence[Column], *, extra_colum
                  lines=np.array(lines, dtype=int))
 
 
-def write_columns_csv(path: Union[str, Path], columns: Sequence[tuple[str, str]],
+def write_columns_csv(path: str | Path, columns: Sequence[tuple[str, str]],
                       get: Callable[[str], np.ndarray], comment: str = "") -> Path:
     """Write columns as a CSV table that :func:`read_table` reads back exactly.
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -88,10 +87,10 @@ class TrimPoint:
         return out
 
 
-def steady_glide(model: GliderModel, *, glide_angle: Optional[float] = None, climb: bool = False,
-                 speed: Optional[float] = None, net_buoyancy: Optional[float] = None,
-                 piston: Optional[float] = None, elevator: Optional[float] = None,
-                 slider: Optional[float] = None, depth: float = 0.0) -> TrimPoint:
+def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb: bool = False,
+                 speed: float | None = None, net_buoyancy: float | None = None,
+                 piston: float | None = None, elevator: float | None = None,
+                 slider: float | None = None, depth: float = 0.0) -> TrimPoint:
     """Solve for a steady glide with two of its quantities fixed.
 
     Parameters
@@ -201,7 +200,7 @@ def _drag_over_lift(model: GliderModel, delta: np.ndarray) -> np.ndarray:
     return np.where(CL > 0, CD / np.where(CL > 0, CL, 1.0), np.inf)
 
 
-def min_glide_angle(model: GliderModel, elevator: Optional[float] = None) -> float:
+def min_glide_angle(model: GliderModel, elevator: float | None = None) -> float:
     """Shallowest glide angle magnitude (rad) the hydrodynamics allow: ``atan(min D/L)``.
 
     With ``elevator=None`` the minimum is over every elevator angle within its limit.
@@ -309,7 +308,7 @@ def _solve(model: GliderModel, fixed: dict[str, float], climb: bool, depth: floa
 
 
 def _solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
-                     depth: float) -> Optional[TrimPoint]:
+                     depth: float) -> TrimPoint | None:
     """The forward-glide root of smallest |alpha|, ignoring actuator limits, or None."""
     names = _VARIABLES[model.kind]
     fixed_names = tuple(n for n in names if n in fixed)
@@ -319,7 +318,7 @@ def _solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
     sgn = -1.0 if climb else 1.0
     attitude = [model.state_index(n) for n in ("theta", *_BALANCE_STATES)]
     steady = [i for i, n in enumerate(model.state_names) if n not in _PATH_STATES]
-    best: Optional[TrimPoint] = None
+    best: TrimPoint | None = None
     for guess in _initial_guesses(model, fixed, climb):
         sol = np.asarray(solver(np.array([guess[n] for n in free]), w_fixed)).ravel()
         if not solver.stats().get("success", False) or not np.all(np.isfinite(sol)):
@@ -378,7 +377,7 @@ def _boundary(model: GliderModel, fixed: dict[str, float], climb: bool) -> str:
     return text
 
 
-def _violated_limit(model: GliderModel, trim: TrimPoint) -> Optional[tuple[str, float, float, float]]:
+def _violated_limit(model: GliderModel, trim: TrimPoint) -> tuple[str, float, float, float] | None:
     for name, (lo, hi) in model.actuator_state_bounds.items():
         value = trim[name]
         if not lo - 1e-12 <= value <= hi + 1e-12:

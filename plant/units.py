@@ -8,7 +8,7 @@ denominator factors, each ``name`` or ``name^power``: ``"kg/m/rad^2"``, ``"kg m^
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 from plant.errors import ParameterError
 

@@ -14,7 +14,6 @@ import re
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-
 from fmu_support import DT, LogCapture, fmi2_callbacks, free, get_real, initialize, open_instance, set_real, vrs
 
 FMI_ERROR = 3

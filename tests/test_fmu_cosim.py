@@ -19,6 +19,7 @@ import json
 
 import numpy as np
 import pytest
+from fmu_support import fmu_variant as built_fmu
 
 from controller.closed_loop import compare, run_mission
 from controller.mpc import MpcController
@@ -26,7 +27,6 @@ from controller.settings import load_settings
 from fmu.cosim import FmuPlant
 from htauv_cli.main import main
 from plant.errors import FMUError, ParameterError
-from fmu_support import fmu_variant as built_fmu
 
 INPUT_TOLERANCE = 1e-4
 """Largest input difference, as a fraction of each input's range (acceptance check 4)."""

@@ -12,8 +12,18 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from fmu.export import (DEFAULT_STEP_SIZE, build_fmu, casadi_functions, default_start, derivative_unit,
-                        find_compiler, is_tunable, layout, model_config, parse_unit)
+from fmu.export import (
+    DEFAULT_STEP_SIZE,
+    build_fmu,
+    casadi_functions,
+    default_start,
+    derivative_unit,
+    find_compiler,
+    is_tunable,
+    layout,
+    model_config,
+    parse_unit,
+)
 from plant.errors import FMUError, ParameterError
 
 VARIANTS = [(v, i) for v in (2, 3) for i in ("cs", "me", "both")]

@@ -11,7 +11,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from fmu_support import DT, reference_rk4, relative_deviation, vrs
 
 TOLERANCE = 1e-6

@@ -11,9 +11,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-
-from fmu_support import (DT, T_OPEN_LOOP, LogCapture, fmpy_input, free, get_real, initialize, open_instance,
-                         reference_cvodes, reference_rk4, relative_deviation, set_real, vrs)
+from fmu_support import (
+    DT,
+    T_OPEN_LOOP,
+    LogCapture,
+    fmpy_input,
+    free,
+    get_real,
+    initialize,
+    open_instance,
+    reference_cvodes,
+    reference_rk4,
+    relative_deviation,
+    set_real,
+    vrs,
+)
 
 TOLERANCE = 1e-6
 """Largest deviation from the CasADi run, as a fraction of each output's range (acceptance check 2)."""

@@ -16,9 +16,9 @@ import zipfile
 
 import pytest
 from fmpy import read_model_description
+from fmu_support import vrs
 
 from fmu.export import fmi_header_dir
-from fmu_support import vrs
 
 DRIVER = r"""
 #include <dlfcn.h>

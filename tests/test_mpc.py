@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from plant import GliderModel, load_params
-from plant.errors import ParameterError, TrimError
 from controller.closed_loop import run_mission
-from controller.mission import Phase, SawtoothMission
 from controller.condensed import block_lengths
+from controller.mission import Phase, SawtoothMission
 from controller.mpc import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
+from plant import GliderModel, load_params
+from plant.errors import ParameterError, TrimError
 
 QP_MATCH_TOL = 1e-5
 """Check 1: first input within this fraction of each input's range of Clarabel's."""

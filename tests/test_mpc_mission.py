@@ -9,7 +9,6 @@ import math
 import numpy as np
 import pytest
 
-from plant import GliderModel, load_params
 from controller.baselines import PHASE_MARGIN, NoElevatorController, PidController, tune_pid
 from controller.closed_loop import LIMIT_TOL, run_mission
 from controller.mission import Phase
@@ -17,6 +16,7 @@ from controller.mission_report import summary_table, write_mission_outputs
 from controller.mpc import MpcController
 from controller.phase_model import discrete_model
 from controller.settings import load_settings
+from plant import GliderModel, load_params
 
 SIGN_TOL = 1e-6
 """rad: elevator command sign tolerance per phase (issue 4, check 3)."""

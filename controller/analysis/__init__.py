@@ -43,11 +43,24 @@ others, whose block of ``A`` carries every remaining eigenvalue (the matrix is
 block triangular), and the stability map uses only those.
 """
 
-from ._common import (BUOYANCY_INPUTS, DEFAULT_MEASURED, DOMINANT_SHARE, PITCH_INPUTS, buoyancy_input,
-                      dynamic_states, pitch_input)
+from ._common import (
+                      BUOYANCY_INPUTS,
+                      DEFAULT_MEASURED,
+                      DOMINANT_SHARE,
+                      PITCH_INPUTS,
+                      buoyancy_input,
+                      dynamic_states,
+                      pitch_input,
+)
 from .eigenmodes import Mode, least_damped, modes, participation_factors
-from .frequency import (NUM_NOISE, bode_data, default_frequencies, pole_zero, standard_transfer_functions,
-                        transfer_function)
+from .frequency import (
+                      NUM_NOISE,
+                      bode_data,
+                      default_frequencies,
+                      pole_zero,
+                      standard_transfer_functions,
+                      transfer_function,
+)
 from .glide import JSON_BODE_POINTS, GlideAnalysis, analyze_glide
 from .lqr import DEFAULT_MAX_INPUT, DEFAULT_MAX_STATE, LqrDesign, design_lqr
 from .maps import GlideFamily, StabilityMap, buoyancy_state, pitch_state, stability_map, zero_deflection_glides

@@ -9,7 +9,7 @@ eigenvalues.
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -69,13 +69,13 @@ def dynamic_states(lin: LinearModel) -> tuple[str, ...]:
     return tuple(keep)
 
 
-def _is_stable(eigs: np.ndarray, dt: Optional[float]) -> bool:
+def _is_stable(eigs: np.ndarray, dt: float | None) -> bool:
     if dt is None:
         return bool(np.all(eigs.real < 0.0))
     return bool(np.all(np.abs(eigs) < 1.0))
 
 
-def _continuous_eigs(eigs: np.ndarray, dt: Optional[float]) -> np.ndarray:
+def _continuous_eigs(eigs: np.ndarray, dt: float | None) -> np.ndarray:
     """Map discrete eigenvalues to the s-plane (``log(z)/dt``) so damping reads the same."""
     if dt is None:
         return eigs

@@ -8,7 +8,6 @@ functions elevator -> pitch, piston -> pitch and piston -> depth rate
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import control
 import numpy as np
@@ -62,13 +61,13 @@ def standard_transfer_functions(lin: LinearModel) -> dict[str, control.TransferF
     return {f"{u}->{y}": transfer_function(lin, u, y) for u, y in pairs}
 
 
-def default_frequencies(dt: Optional[float] = None, n: int = 400) -> np.ndarray:
+def default_frequencies(dt: float | None = None, n: int = 400) -> np.ndarray:
     """Log-spaced frequencies (rad/s) from 1e-4 to 1e2, or to the Nyquist frequency of ``dt``."""
     hi = 2.0 if dt is None else math.log10(0.999 * math.pi / dt)
     return np.logspace(-4.0, hi, n)
 
 
-def bode_data(sys: control.LTI, omega: Optional[np.ndarray] = None) -> dict[str, np.ndarray]:
+def bode_data(sys: control.LTI, omega: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Frequency response of a SISO system from ``control.frequency_response``.
 
     Returns

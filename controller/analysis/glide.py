@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import control
 import numpy as np
@@ -83,12 +83,12 @@ class GlideAnalysis:
         }
 
 
-def _finite_or_none(v: float) -> Optional[float]:
+def _finite_or_none(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
 def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str] = DEFAULT_MEASURED,
-                  gains: Optional[dict[str, tuple[np.ndarray, Sequence[str], Sequence[str]]]] = None) -> GlideAnalysis:
+                  gains: dict[str, tuple[np.ndarray, Sequence[str], Sequence[str]]] | None = None) -> GlideAnalysis:
     """Modes, controllability, observability, transfer functions, LQR and loop margins at one glide.
 
     Parameters

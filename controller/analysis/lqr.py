@@ -7,8 +7,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import control
 import numpy as np
@@ -66,8 +66,8 @@ def _square(name: str, M: object, size: int) -> np.ndarray:
     return arr
 
 
-def design_lqr(lin: LinearModel, Q: Optional[np.ndarray] = None, R: Optional[np.ndarray] = None, *,
-               states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None) -> LqrDesign:
+def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | None = None, *,
+               states: Sequence[str] | None = None, inputs: Sequence[str] | None = None) -> LqrDesign:
     """Continuous-time LQR (``control.lqr``) on the pitch/speed/actuator states.
 
     Parameters

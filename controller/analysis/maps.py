@@ -8,8 +8,8 @@ grid of steady glides, or along the glides with the pitch actuator at zero; only
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
 
 import numpy as np
 
@@ -19,6 +19,7 @@ from plant.model import GliderModel
 from plant.trim import steady_glide
 
 from .eigenmodes import least_damped
+
 
 # -------------------------------------------------------------- stability map
 @dataclass(frozen=True)
@@ -112,7 +113,7 @@ def buoyancy_state(model: GliderModel) -> str:
 
 
 def stability_map(model: GliderModel, glide_angles: Sequence[float], speeds: Sequence[float], *,
-                  climb: bool = False, progress: Optional[Callable[[float], None]] = None) -> StabilityMap:
+                  climb: bool = False, progress: Callable[[float], None] | None = None) -> StabilityMap:
     """Trim, linearise and take the least-damped eigenvalue at every (glide angle, speed).
 
     Every point fixes glide angle and speed, so the pitch actuator (elevator or sliding mass)
@@ -159,7 +160,7 @@ def stability_map(model: GliderModel, glide_angles: Sequence[float], speeds: Seq
 
 
 def zero_deflection_glides(model: GliderModel, *, climb: bool = False, n: int = 15,
-                           progress: Optional[Callable[[float], None]] = None) -> GlideFamily:
+                           progress: Callable[[float], None] | None = None) -> GlideFamily:
     """The glides with the pitch actuator at zero, swept over the buoyancy actuator's stroke.
 
     With the elevator (htauv) or the sliding mass (Slocum) held at 0, a glide is fixed by one

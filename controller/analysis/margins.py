@@ -9,8 +9,8 @@ LQR from :func:`~controller.analysis.design_lqr`, or any gain a caller passes);
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import control
 import numpy as np
@@ -86,8 +86,8 @@ class _Feedback:
     memory: tuple[str, ...]
 
 
-def _feedback(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
-              inputs: Optional[Sequence[str]]) -> _Feedback:
+def _feedback(lin: LinearModel, K: np.ndarray, states: Sequence[str] | None,
+              inputs: Sequence[str] | None) -> _Feedback:
     st = tuple(lin.state_names if states is None else states)
     ins = tuple(lin.input_names if inputs is None else inputs)
     K = np.atleast_2d(np.asarray(K, dtype=float))
@@ -117,8 +117,8 @@ def _feedback(lin: LinearModel, K: np.ndarray, states: Optional[Sequence[str]],
     return _Feedback(Kx, Kp, ins, memory)
 
 
-def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Optional[Sequence[str]] = None,
-                      inputs: Optional[Sequence[str]] = None) -> np.ndarray:
+def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Sequence[str] | None = None,
+                      inputs: Sequence[str] | None = None) -> np.ndarray:
     """Eigenvalues of the closed loop ``du = -K (dx, p)`` (continuous: 1/s; discrete: z-plane).
 
     Shape (nx + number of previous-input columns,); arguments as in :func:`broken_loop`.
@@ -130,9 +130,9 @@ def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Optional[Seque
     return np.linalg.eigvals(A_cl)
 
 
-def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
-                states: Optional[Sequence[str]] = None,
-                inputs: Optional[Sequence[str]] = None) -> control.StateSpace:
+def broken_loop(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
+                states: Sequence[str] | None = None,
+                inputs: Sequence[str] | None = None) -> control.StateSpace:
     """Loop transfer ``L`` of the state feedback ``du = -K dx`` broken at one input.
 
     With the feedback of every other input of ``inputs`` closed, ``L = K_e (sI - A + B_o K_o)^-1 B_e``
@@ -194,7 +194,7 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
                       inputs=[e], outputs=[f"{e}_fb"], states=[names[k] for k in keep], name=f"loop@{e}")
 
 
-def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optional[bool] = None) -> Margins:
+def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | None = None) -> Margins:
     """Gain, phase and delay margins and ``|S|max`` of a SISO loop transfer ``L`` (negative feedback).
 
     Parameters
@@ -235,8 +235,8 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: Optiona
                    bool(closed_loop_stable))
 
 
-def loop_margins(lin: LinearModel, K: np.ndarray, input: Optional[str] = None, *,
-                 states: Optional[Sequence[str]] = None, inputs: Optional[Sequence[str]] = None) -> Margins:
+def loop_margins(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
+                 states: Sequence[str] | None = None, inputs: Sequence[str] | None = None) -> Margins:
     """Margins of the state-feedback loop ``du = -K dx`` broken at ``input`` (default: the elevator).
 
     Any linear state-feedback gain works (an LQR from :func:`design_lqr`, the unconstrained

@@ -7,8 +7,8 @@ matrices, and the modes (PBH test) that an input set cannot reach or an output s
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Optional, Sequence
 
 import control
 import numpy as np
@@ -97,7 +97,7 @@ def _rank_test(kind: str, K: np.ndarray, A: np.ndarray, M: np.ndarray, state_nam
     return RankTest(kind, tuple(signals), rank, n, cond, float(sv[-1]), missing)
 
 
-def controllability(lin: LinearModel, inputs: Optional[Sequence[str]] = None) -> RankTest:
+def controllability(lin: LinearModel, inputs: Sequence[str] | None = None) -> RankTest:
     """Controllability of the full state from an input set (default: all inputs).
 
     Parameters

@@ -15,7 +15,8 @@ it; :func:`body_force` turns them into body-frame components (eqs 54-55).
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import casadi as ca
 

@@ -40,8 +40,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -128,7 +129,7 @@ class HydroFit:
 
     def as_dict(self) -> dict[str, Any]:
         """Plain-data form (JSON-ready; non-finite numbers become None), SI units."""
-        def clean(d: Mapping[str, float]) -> dict[str, Optional[float]]:
+        def clean(d: Mapping[str, float]) -> dict[str, float | None]:
             return {k: (float(v) if math.isfinite(v) else None) for k, v in d.items()}
 
         return {

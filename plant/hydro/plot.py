@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,8 +16,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only; plant.hydro.fit imports thi
 _FORCE_NAMES = {"L": "lift", "D": "drag", "M": "pitching moment"}
 
 
-def plot_fit(fit: "HydroFit", table: HydroTable, path: Union[str, Path, None] = None,
-             speed: Optional[float] = None) -> Any:
+def plot_fit(fit: HydroFit, table: HydroTable, path: str | Path | None = None,
+             speed: float | None = None) -> Any:
     """Plot the table against the fitted model: L, D and M vs alpha, one curve per delta.
 
     Parameters

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any
 
 import numpy as np
 
@@ -68,7 +68,7 @@ class HydroTable:
     D: np.ndarray
     M: np.ndarray
     source: str = "<arrays>"
-    lines: Optional[np.ndarray] = None
+    lines: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.lines is None:
@@ -76,7 +76,7 @@ class HydroTable:
 
     @classmethod
     def from_arrays(cls, V: Any, alpha: Any, delta: Any, L: Any, D: Any, M: Any,
-                    source: str = "<arrays>") -> "HydroTable":
+                    source: str = "<arrays>") -> HydroTable:
         """Build a table from six equally long 1-D arrays (SI units), checking them as a file is.
 
         Raises
@@ -121,7 +121,7 @@ class HydroTable:
                                 f"|{name}| = {float(abs(values[bad[0]]))!r} exceeds pi/2 rad; the table must "
                                 f"be in rad, not degrees, unless its header says so ('{name} [deg]')")
 
-    def to_csv(self, path: Union[str, Path], comment: str = "") -> Path:
+    def to_csv(self, path: str | Path, comment: str = "") -> Path:
         """Write the table as CSV with an SI-unit header (``V [m/s]``, ``alpha [rad]``, ...).
 
         Written by :func:`plant.tables.write_columns_csv`, so :func:`read_hydro_table` reads it back
@@ -143,7 +143,7 @@ class HydroTable:
                                  comment=comment)
 
 
-def read_hydro_table(path: Union[str, Path]) -> HydroTable:
+def read_hydro_table(path: str | Path) -> HydroTable:
     """Read a steady-flow table of lift, drag and moment from a CSV file.
 
     The format is described in the module docstring: a header naming ``V, alpha, delta, L, D, M``

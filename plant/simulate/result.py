@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +13,7 @@ from plant.tables import write_columns_csv
 
 
 def signal_history(names: SignalNames, t: np.ndarray, x: np.ndarray, u: np.ndarray, y: np.ndarray,
-                   name: str) -> Optional[np.ndarray]:
+                   name: str) -> np.ndarray | None:
     """The column of ``t``, an output, a state or an input by name (in that order), or None.
 
     ``x``, ``u``, ``y`` have shapes (n, nx), (n, nu), (n, ny) in the order of ``names``' states,
@@ -81,7 +81,7 @@ class SimulationResult:
         """``(name, unit)`` of every CSV column: time, states, inputs, then outputs not already states."""
         return signal_columns(self.model)
 
-    def to_csv(self, path: Union[str, Path]) -> Path:
+    def to_csv(self, path: str | Path) -> Path:
         """Write the run as CSV with a header ``name [unit]``, SI units. Returns the path."""
         return write_columns_csv(path, self.columns, self.__getitem__)
 
@@ -89,7 +89,7 @@ class SimulationResult:
         """The last sample of every state, input and output, by name."""
         return {name: float(self[name][-1]) for name, _ in self.columns}
 
-    def plot(self, path: Optional[Union[str, Path]] = None, *, label: str = "", fig: Any = None) -> Any:
+    def plot(self, path: str | Path | None = None, *, label: str = "", fig: Any = None) -> Any:
         """Standard multi-panel figure: depth, pitch, speed, angle of attack, elevator, piston/buoyancy.
 
         Passing the ``fig`` of an earlier call overlays this run on it. Returns the figure.

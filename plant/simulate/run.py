@@ -9,7 +9,8 @@ while rising (depth <= 0 and depth rate < 0) after the start.
 
 from __future__ import annotations
 
-from typing import Callable, Optional, Union
+from collections.abc import Callable
+from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -54,9 +55,9 @@ def _check_grid(t_grid: np.ndarray) -> np.ndarray:
 
 
 def simulate(model: GliderModel, x0: np.ndarray, t_grid: np.ndarray, inputs: InputSpec, *,
-             p: Optional[np.ndarray] = None, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
+             p: np.ndarray | None = None, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
              atol: float = DEFAULT_ATOL, stop_at_surface: bool = True,
-             progress: Optional[Callable[[float], None]] = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Integrate the model over a time grid.
 
     Parameters

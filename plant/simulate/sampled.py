@@ -14,8 +14,8 @@ interface only::
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
-from typing import Callable, Optional, Protocol, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
@@ -38,10 +38,10 @@ class SignalValues(Mapping[str, float]):
         ``{name: position}``, shared between the samples of one plant.
     """
 
-    __slots__ = ("names", "values", "_index")
+    __slots__ = ("_index", "names", "values")
 
     def __init__(self, names: tuple[str, ...], values: np.ndarray,
-                 index: Optional[dict[str, int]] = None) -> None:
+                 index: dict[str, int] | None = None) -> None:
         self.names = names
         self.values = values
         self._index = index if index is not None else signal_index(names)
@@ -91,7 +91,7 @@ class Plant(Protocol):
     inputs: tuple[Signal, ...]
     outputs: tuple[Signal, ...]
 
-    def reset(self, x0: Optional[np.ndarray], sample_time: float) -> SignalValues:
+    def reset(self, x0: np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at the state ``x0`` (default: the plant's own start) at t = 0, to be advanced in
         steps of ``sample_time`` seconds; return the states and outputs there."""
         ...
@@ -119,9 +119,9 @@ class CasadiPlant:
         sample; overrides ``params``.
     """
 
-    def __init__(self, model: GliderModel, *, method: str = "cvodes", rk4_step: Optional[float] = None,
-                 rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, params: Optional[np.ndarray] = None,
-                 disturbance: Optional[Callable[[float], np.ndarray]] = None) -> None:
+    def __init__(self, model: GliderModel, *, method: str = "cvodes", rk4_step: float | None = None,
+                 rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, params: np.ndarray | None = None,
+                 disturbance: Callable[[float], np.ndarray] | None = None) -> None:
         if method not in METHODS:
             raise ParameterError(f"The 'method' argument must be one of {', '.join(METHODS)}. "
                                  f"Got {method!r} instead.")
@@ -144,7 +144,7 @@ class CasadiPlant:
         self._names = model.state_names + model.output_names
         self._index = signal_index(self._names)
         self._steps: dict[float, ca.Function] = {}
-        self._step: Optional[ca.Function] = None
+        self._step: ca.Function | None = None
         self.sample_time = math.nan
         self.time = 0.0
         self.x = np.zeros(model.nx)
@@ -164,7 +164,7 @@ class CasadiPlant:
                 self._steps[Ts] = step_function(self.model, Ts, rtol=self.rtol, atol=self.atol)
         return self._steps[Ts]
 
-    def reset(self, x0: Optional[np.ndarray], sample_time: float) -> SignalValues:
+    def reset(self, x0: np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at ``x0`` (shape (nx,), required) at t = 0; see :class:`Plant`."""
         if x0 is None:
             raise ParameterError("The CasADi plant needs a start state x0 (shape (nx,)).")
