@@ -109,6 +109,16 @@ def plot_missions(results: Sequence[MissionResult], path: str | Path | None = No
     return fig
 
 
+def csv_name(name: str) -> str:
+    """File name of a run's CSV: ``mission_<controller name, lower case, words joined by _>.csv``."""
+    return f"mission_{name.lower().replace(' ', '_').replace('-', '_')}.csv"
+
+
+def mission_output_names(runs: Sequence[object]) -> list[str]:
+    """The files :func:`write_mission_outputs` writes for runs (or controllers) with these ``name``s."""
+    return [csv_name(str(getattr(r, "name", ""))) for r in runs] + ["mission.png", "summary.md"]
+
+
 def write_mission_outputs(results: Sequence[MissionResult], out: str | Path, title: str = "") -> dict[str, Path]:
     """CSV per run, the figure and the summary table (Markdown) into one directory.
 
@@ -118,8 +128,7 @@ def write_mission_outputs(results: Sequence[MissionResult], out: str | Path, tit
     out.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     for r in results:
-        slug = r.name.lower().replace(" ", "_").replace("-", "_")
-        paths[f"csv:{r.name}"] = r.to_csv(out / f"mission_{slug}.csv")
+        paths[f"csv:{r.name}"] = r.to_csv(out / csv_name(r.name))
     plot_missions(results, out / "mission.png", title)
     paths["figure"] = out / "mission.png"
     table = summary_table(results)

@@ -23,12 +23,19 @@ import casadi as ca
 
 from fmu.codegen import casadi_functions, model_config
 from fmu.layout import FMULayout, layout
-from fmu.model_description import build_description, model_description
-from plant.errors import FMUError, ParameterError
+from fmu.model_description import DEFAULT_COMMUNICATION_STEP, build_description, model_description
+from plant.errors import FMUError, OutputError, ParameterError
+from plant.files import atomic_file, check_writable_folder
 from plant.model import GliderModel
 
 DEFAULT_STEP_SIZE = 0.05
 """Fixed internal step (s) of the Co-Simulation RK4 solver."""
+
+MAX_INTERNAL_STEPS_PER_COMMUNICATION = 10_000
+"""Most internal RK4 steps per communication step a build may ask for (at the default experiment's step)."""
+
+MIN_STEP_SIZE = DEFAULT_COMMUNICATION_STEP / MAX_INTERNAL_STEPS_PER_COMMUNICATION
+"""Smallest fixed internal step (s) :func:`build_fmu` accepts."""
 
 FMI_VERSIONS = (2, 3)
 INTERFACES = ("cs", "me", "both")
@@ -115,10 +122,24 @@ def compile_binary(source_dir: Path, sources: Sequence[str], output: Path, compi
                   str(source_dir / name)])
             objects.append(str(obj))
         _run([cc, "-shared", "-o", str(output), *objects, "-lm"])
+    _check_library(output, cc)
+
+
+def _check_library(output: Path, compiler: str) -> None:
+    """The linker's output must exist and be a shared library (ELF, Mach-O or PE), not an empty file."""
+    magics = (b"\x7fELF", b"\xcf\xfa\xed\xfe", b"\xce\xfa\xed\xfe", b"\xca\xfe\xba\xbe", b"MZ")
+    head = output.read_bytes()[:4] if output.is_file() else b""
+    if not any(head.startswith(m) for m in magics):
+        found = "no file" if not output.is_file() else f"a file of {output.stat().st_size} bytes that is no library"
+        raise FMUError(f"the C compiler '{compiler}' exited successfully but produced {found} "
+                       f"(expected the shared library {output.name}); name a working compiler with --cc or CC")
 
 
 def _run(cmd: list[str]) -> None:
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    except OSError as exc:
+        raise FMUError(f"cannot run the C compiler '{cmd[0]}': {exc.strerror or exc}") from None
     if proc.returncode != 0:
         raise FMUError(f"compiling the FMU failed (exit {proc.returncode}): {' '.join(cmd)}\n{proc.stderr.strip()}")
 
@@ -136,8 +157,13 @@ def _check_options(fmi_version: int, interface: str, step_size: float) -> None:
         raise ParameterError(f"The 'fmi_version' must be 2 or 3. Got {fmi_version!r} instead.")
     if interface not in INTERFACES:
         raise ParameterError(f"The 'interface' must be one of {', '.join(INTERFACES)}. Got {interface!r} instead.")
-    if not (isinstance(step_size, (int, float)) and math.isfinite(step_size) and step_size > 0):
+    if isinstance(step_size, bool) or not (isinstance(step_size, (int, float)) and math.isfinite(step_size)
+                                           and step_size > 0):
         raise ParameterError(f"The 'step_size' must be a positive number of seconds. Got {step_size!r} instead.")
+    if step_size < MIN_STEP_SIZE:
+        raise ParameterError(f"The 'step_size' must be at least {MIN_STEP_SIZE:g} s: a smaller step takes more than "
+                             f"{MAX_INTERNAL_STEPS_PER_COMMUNICATION} internal RK4 steps per "
+                             f"{DEFAULT_COMMUNICATION_STEP:g} s communication step. Got {step_size!r} instead.")
 
 
 def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, interface: str = "both",
@@ -184,6 +210,9 @@ def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, int
     path = Path(path)
     if path.suffix != ".fmu":
         raise ParameterError(f"The output file must end in '.fmu'. Got {str(path)!r} instead.")
+    if path.is_dir():
+        raise OutputError(f"'{path}' is a folder; cannot write the FMU there")
+    check_writable_folder(path.parent, "the FMU's folder")
     lay = layout(model, x0=x0, u0=u0, tunable=tunable, model_identifier=model_identifier)
     token = _token(model, lay, fmi_version, interface, float(step_size))
     funcs = casadi_functions(model)
@@ -211,8 +240,7 @@ def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, int
         (root / "modelDescription.xml").write_bytes(
             model_description(model, lay, fmi_version=fmi_version, interface=interface, step_size=float(step_size),
                               token=token, sources=sources))
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+        with atomic_file(path, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             for file in sorted(root.rglob("*")):
                 if file.is_file():
                     zf.write(file, file.relative_to(root).as_posix())

@@ -27,6 +27,11 @@ typedef char value_reference_ranges_match_sizes[
 """Compile-time check in ``model_config.c`` that the value-reference macros agree with the array sizes."""
 
 
+MAX_INTERNAL_STEPS_PER_DO_STEP = 1_000_000
+"""Most internal RK4 steps one ``doStep`` of the FMU takes; a longer communication step is refused by the
+FMU with an error (at the default step, 50 000 s of simulated time: a few seconds of computing)."""
+
+
 def casadi_functions(model: GliderModel) -> list[ca.Function]:
     """The CasADi functions compiled into the FMU: ``model_f``, ``model_h``, ``model_step``, ``model_jac``.
 
@@ -117,6 +122,7 @@ def model_config(model: GliderModel, lay: FMULayout, funcs: Sequence[ca.Function
 #define HAS_MODEL_EXCHANGE {int(interface in ("me", "both"))}
 #define HAS_CO_SIMULATION {int(interface in ("cs", "both"))}
 #define FIXED_STEP_SIZE {_c_double(step_size)}
+#define MAX_INTERNAL_STEPS {MAX_INTERNAL_STEPS_PER_DO_STEP}L
 
 #define NX {model.nx}
 #define NU {model.nu}

@@ -26,6 +26,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
+from fmu.codegen import MAX_INTERNAL_STEPS_PER_DO_STEP
 from plant.errors import FMUError, ParameterError
 from plant.model import Signal
 from plant.simulate import SignalValues, signal_index
@@ -128,6 +129,10 @@ class FmuPlant:
         A second call resets the instance (``fmi2Reset`` / ``fmi3Reset``) and initialises it again.
         """
         self.sample_time = check_positive("sample_time", sample_time, "seconds")
+        if self.fixed_step_size is not None and self.sample_time / self.fixed_step_size > MAX_INTERNAL_STEPS_PER_DO_STEP:
+            raise FMUError(f"a sample time of {self.sample_time:g} s needs {self.sample_time / self.fixed_step_size:.3g} "
+                           f"internal steps of the FMU's {self.fixed_step_size:g} s; at most "
+                           f"{MAX_INTERNAL_STEPS_PER_DO_STEP} per doStep")
         start = dict(self.parameters)
         if x0 is not None:
             xv = np.asarray(x0, dtype=float).ravel()

@@ -26,6 +26,8 @@ from fmu.build import (
                        GENERATED_CFLAGS,
                        HAND_WRITTEN_SOURCES,
                        INTERFACES,
+                       MAX_INTERNAL_STEPS_PER_COMMUNICATION,
+                       MIN_STEP_SIZE,
                        binary_dir,
                        build_fmu,
                        c_source_dir,
@@ -33,7 +35,7 @@ from fmu.build import (
                        find_compiler,
                        fmi_header_dir,
 )
-from fmu.codegen import casadi_functions, model_config
+from fmu.codegen import MAX_INTERNAL_STEPS_PER_DO_STEP, casadi_functions, model_config
 from fmu.layout import (
                        DEFAULT_GLIDE_ANGLE_DEG,
                        VARIABLE_KINDS,
@@ -60,6 +62,9 @@ __all__ = [
                        "GENERATED_CFLAGS",
                        "HAND_WRITTEN_SOURCES",
                        "INTERFACES",
+                       "MAX_INTERNAL_STEPS_PER_COMMUNICATION",
+                       "MAX_INTERNAL_STEPS_PER_DO_STEP",
+                       "MIN_STEP_SIZE",
                        "VARIABLE_KINDS",
                        "FMULayout",
                        "Variable",

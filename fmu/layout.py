@@ -42,6 +42,13 @@ _BUOYANCY_ACTUATOR = {"htauv": "d_p", "slocum": "m_b"}
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
+def default_identifier(name: str) -> str:
+    """The FMU's model identifier made from a parameter set's ``name``: every character that is not an
+    ASCII letter, digit or '_' becomes '_', and a leading digit gets an ``m_`` prefix."""
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", name) or "model"
+    return f"m_{ident}" if ident[0].isdigit() else ident
+
+
 @dataclass(frozen=True)
 class Variable:
     """One FMU variable.
@@ -248,9 +255,10 @@ def layout(model: GliderModel, *, x0: Sequence[float] | None = None, u0: Sequenc
     FMUError
         If an output shares a state's name but is not that state.
     """
-    ident = model_identifier if model_identifier is not None else re.sub(r"\W", "_", model.params.name)
+    ident = model_identifier if model_identifier is not None else default_identifier(model.params.name)
     if not isinstance(ident, str) or not _IDENTIFIER.match(ident):
-        raise ParameterError(f"The 'model_identifier' must be a C identifier. Got {ident!r} instead.")
+        raise ParameterError(f"The 'model_identifier' must be a C identifier (letters, digits, '_'; not starting "
+                             f"with a digit). Got {ident!r} instead.")
     xs = None if x0 is None else check_vector("x0", x0, model.nx, model.state_names)
     us = None if u0 is None else check_vector("u0", u0, model.nu, model.input_names)
     if xs is None or us is None:

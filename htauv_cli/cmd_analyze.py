@@ -24,7 +24,7 @@ from htauv_cli.common import (
     add_params_flag,
     finite_float,
     load_model,
-    out_dir,
+    output_folder,
     positive_float,
     positive_int,
     progress_bar,
@@ -45,6 +45,9 @@ DEFAULT_MAP_ANGLES = (15.0, 45.0)
 
 DEFAULT_MAP_SIZE = (13, 15)
 """Grid points of the stability map: glide angles x speeds."""
+
+MAX_MAP_POINTS = 10_000
+"""Most glides of a stability map (each is a trim and a linearisation; 10 000 take about a minute)."""
 
 MAP_SPEED_SPAN = (0.5, 1.5)
 """Default speed range of the map, as fractions of the analysed glide's speed."""
@@ -103,6 +106,11 @@ def run(args: argparse.Namespace) -> int:
     if not 0.0 < lo_deg <= hi_deg < 90.0:
         raise ParameterError(f"The '--map-angles' flag must satisfy 0 < LO <= HI < 90 deg. "
                              f"Got {lo_deg!r} {hi_deg!r} instead.")
+    if not args.no_map and args.map_size[0] * args.map_size[1] > MAX_MAP_POINTS:
+        raise ParameterError(f"The '--map-size' flag asks for {args.map_size[0]} x {args.map_size[1]} = "
+                             f"{args.map_size[0] * args.map_size[1]} glides; at most {MAX_MAP_POINTS} are allowed")
+    names = ["analysis.md", "analysis.json", "bode.png", "poles.png"] + ([] if args.no_map else ["stability_map.png"])
+    out = output_folder(args, names)
     trim = default_trim(model, math.radians(args.glide_angle), args.speed, args.climb)
     analysis = analyze_glide(model, trim, measured=measured)
     maps, families = [], []
@@ -122,7 +130,9 @@ def run(args: argparse.Namespace) -> int:
                                       progress=lambda f, k=k: progress((2 * k + f) / parts)))
             families.append(zero_deflection_glides(model, climb=climb,
                                                    progress=lambda f, k=k: progress((2 * k + 1 + f) / parts)))
-    paths = write_report(analysis, out_dir(args), maps=maps, families=families)
+    with out:
+        written = write_report(analysis, out.folder, maps=maps, families=families)
+    paths = {key: out.final(path.name) for key, path in written.items()}
     margins = analysis.margins["lqr"]
     print(f"{'climb' if trim.climb else 'dive'} at {math.degrees(abs(trim['zeta'])):.2f} deg, "
           f"{trim['V']:.3f} m/s: LQR loop at {margins.input}: phase margin {margins.phase_margin_deg:.1f} deg, "

@@ -20,7 +20,7 @@ from htauv_cli.common import (
     add_out_flag,
     add_params_flag,
     load_model,
-    out_dir,
+    output_folder,
     positive_float,
     positive_int,
     progress_bar,
@@ -52,13 +52,18 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def divides(step: float, sample_time: float) -> bool:
+    """Whether ``sample_time`` is a whole number of ``step``s (to 1e-9 relative)."""
+    n = round(sample_time / step)
+    return n >= 1 and abs(n * step - sample_time) <= 1e-9 * sample_time
+
+
 def _switch_times(t: np.ndarray, phase: np.ndarray) -> list[float]:
     return [float(v) for v in t[1:][phase[1:] != phase[:-1]]]
 
 
 def run(args: argparse.Namespace) -> int:
-    from controller.closed_loop import compare, run_mission
-    from controller.mission_report import summary_table, write_mission_outputs
+    from controller.closed_loop import run_mission
     from controller.mpc import MpcController
     from controller.settings import load_settings
     from fmu.cosim import FmuPlant
@@ -77,17 +82,35 @@ def run(args: argparse.Namespace) -> int:
         raise FMUError(f"the FMU '{args.fmu}' declares no fixed internal step; use --reference cvodes")
     mpc = {} if args.qp_tol is None else {"osqp": {"eps_abs": args.qp_tol, "eps_rel": args.qp_tol}}
     settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles}, mpc=mpc)
-    out = out_dir(args)
-
     ctrl = MpcController(model, settings)
-    with FmuPlant(args.fmu) as plant:
-        fmu_run = run_mission(ctrl, plant=plant, noise=not args.no_noise, seed=args.seed,
-                              progress=progress_bar("MPC vs FMU   "))
-    fmu_run.name = "MPC vs FMU"
     rk4_step = fmu_step if args.reference == "rk4" else None
-    reference = run_mission(MpcController(model, settings), noise=not args.no_noise, seed=args.seed,
-                            rk4_step=rk4_step, progress=progress_bar("MPC vs CasADi"))
-    reference.name = "MPC vs CasADi"
+    if rk4_step is not None and not divides(rk4_step, ctrl.sample_time):
+        raise FMUError(f"the FMU's fixed internal step {rk4_step:g} s does not divide the controller's sample "
+                       f"time {ctrl.sample_time:g} s ('mpc.sample_time'): the CasADi reference cannot take the "
+                       "same steps; rebuild the FMU with a --step-size that divides it, or use --reference cvodes")
+    out = output_folder(args, ["mission_mpc_vs_fmu.csv", "mission_mpc_vs_casadi.csv", "mission.png", "summary.md",
+                               "difference.json"])
+    with out:
+        with FmuPlant(args.fmu) as plant:
+            fmu_run = run_mission(ctrl, plant=plant, noise=not args.no_noise, seed=args.seed,
+                                  progress=progress_bar("MPC vs FMU   "))
+        fmu_run.name = "MPC vs FMU"
+        reference = run_mission(MpcController(model, settings), noise=not args.no_noise, seed=args.seed,
+                                rk4_step=rk4_step, progress=progress_bar("MPC vs CasADi"))
+        reference.name = "MPC vs CasADi"
+        paths = _write(out.folder, model, ctrl, fmu_run, reference, args)
+    print(paths["title"])
+    print(paths["table"])
+    print(paths["lines"])
+    print(f"largest input difference: {paths['worst']:.2e} of the input range; wrote {out.final('mission.png')}, "
+          f"{out.final('summary.md')}, {out.final('difference.json')} and one CSV per run")
+    return 0 if math.isfinite(paths["worst"]) else 1
+
+
+def _write(folder: Path, model, ctrl, fmu_run, reference, args: argparse.Namespace) -> dict:
+    """The two runs' outputs and their difference into ``folder``; the texts to print."""
+    from controller.closed_loop import compare
+    from controller.mission_report import summary_table, write_mission_outputs
 
     diff = compare(fmu_run, reference, COMPARED)
     input_rel = {a.input: diff[a.input] / (a.high - a.low) for a in model.actuators}
@@ -99,8 +122,8 @@ def run(args: argparse.Namespace) -> int:
               "steps": {"fmu": int(fmu_run.t.size), "casadi": int(reference.t.size)},
               "sample_time": fmu_run.sample_time}
     title = f"{model.params.name}: {ctrl.mission.describe()}; plant FMU {Path(args.fmu).name} vs CasADi"
-    paths = write_mission_outputs([fmu_run, reference], out, title)
-    (out / "difference.json").write_text(json.dumps(report, indent=2) + "\n", "utf-8")
+    paths = write_mission_outputs([fmu_run, reference], folder, title)
+    (folder / "difference.json").write_text(json.dumps(report, indent=2) + "\n", "utf-8")
     lines = ["", "| difference FMU - CasADi | largest absolute | of the range |", "|---|---|---|"]
     for name in COMPARED:
         unit = model.signal(name).unit
@@ -111,10 +134,5 @@ def run(args: argparse.Namespace) -> int:
                  f"{'the same' if same else 'different'}")
     with paths["summary"].open("a", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
-    print(title)
-    print(summary_table([fmu_run, reference]))
-    print("\n".join(lines))
-    worst = max(input_rel.values())
-    print(f"largest input difference: {worst:.2e} of the input range; wrote {out}/mission.png, "
-          f"{out}/summary.md, {out}/difference.json and one CSV per run")
-    return 0 if math.isfinite(worst) else 1
+    return {"title": title, "table": summary_table([fmu_run, reference]), "lines": "\n".join(lines),
+            "worst": max(input_rel.values())}

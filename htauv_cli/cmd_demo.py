@@ -6,30 +6,51 @@ import argparse
 import csv
 import math
 
-from htauv_cli.common import add_out_flag, add_params_flag, load_model, out_dir, positive_float, print_json
+from htauv_cli.common import add_out_flag, add_params_flag, load_model, output_folder, positive_float, print_json
 from plant.elevator_study import DEFAULT_DEFLECTIONS_DEG, format_table, plot_study, run_study, summary_rows
+from plant.errors import ParameterError
+from plant.simulate import MAX_SAMPLES
+
+STUDY_SAMPLE_TIME = 1.0
+"""Output sample time (s) of the study's runs."""
+
+
+def _tag(climb: bool, elevator_deg: float) -> str:
+    return f"{'climb' if climb else 'dive'}_{abs(elevator_deg):.0f}deg"
 
 
 def run(args: argparse.Namespace) -> int:
     model = load_model(args)
-    runs = run_study(model, piston=args.piston, deflections_deg=[0.0, *args.deflections], duration=args.duration)
-    folder = out_dir(args)
+    deflections = [0.0, *args.deflections]
+    samples = math.floor(args.duration / STUDY_SAMPLE_TIME) + 1
+    if samples > MAX_SAMPLES:
+        raise ParameterError(f"--duration {args.duration:g} s gives {samples:.3g} samples per run at "
+                             f"{STUDY_SAMPLE_TIME:g} s; at most {MAX_SAMPLES} are allowed")
+    tags = [_tag(False, d) for d in deflections]
+    if len(set(tags)) < len(tags):
+        raise ParameterError(f"--deflections must be distinct whole degrees besides 0 (each run writes "
+                             f"elevator_effect_<phase>_<deg>deg.csv). Got {args.deflections!r} instead.")
+    names = ["elevator_effect.csv", "elevator_effect.png"]
+    names += [f"elevator_effect_{_tag(climb, d)}.csv" for climb in (False, True) for d in deflections]
+    out = output_folder(args, names)
+    runs = run_study(model, piston=args.piston, deflections_deg=deflections, duration=args.duration,
+                     dt=STUDY_SAMPLE_TIME)
     rows = summary_rows(runs)
-    with (folder / "elevator_effect.csv").open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    for run_ in runs:
-        tag = f"{'climb' if run_.climb else 'dive'}_{abs(math.degrees(run_.elevator)):.0f}deg"
-        run_.result.to_csv(folder / f"elevator_effect_{tag}.csv")
-    plot_study(runs, folder / "elevator_effect.png")
+    with out:
+        with out.path("elevator_effect.csv").open("w", newline="", encoding="utf-8") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
+            writer.writeheader()
+            writer.writerows(rows)
+        for run_ in runs:
+            run_.result.to_csv(out.path(f"elevator_effect_{_tag(run_.climb, math.degrees(run_.elevator))}.csv"))
+        plot_study(runs, out.path("elevator_effect.png"))
     if args.json:
         print_json(rows)
     else:
         print(f"Elevator effect at equal net buoyancy (piston d_p = +-{args.piston} m), "
               f"values after {args.duration:g} s:")
         print(format_table(runs))
-        print(f"wrote {folder / 'elevator_effect.png'} and CSV files to {folder}")
+        print(f"wrote {out.final('elevator_effect.png')} and CSV files to {out.destination}")
     return 0
 
 

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from htauv_cli.common import add_out_flag, print_json
-from plant.errors import ParameterError
+from htauv_cli.common import add_out_flag, output_folder, print_json
 from plant.hydro import COEFFICIENTS, FORCES
 from plant.hydro.fit import (
     COEFFICIENT_UNITS,
@@ -37,17 +35,13 @@ def format_fit(fit: HydroFit) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    out = output_folder(args, [TOML_NAME, PNG_NAME])
     table = read_hydro_table(args.table)
     fit = fit_hydro(table, weighting=args.weighting)
-    folder = Path(args.out)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(f"--out {args.out}: cannot create the output directory ({exc.strerror})") from None
-    toml_path = folder / TOML_NAME
-    png_path = folder / PNG_NAME
-    toml_path.write_text(fit.to_toml(), encoding="utf-8")
-    plot_fit(fit, table, png_path)
+    with out:
+        out.path(TOML_NAME).write_text(fit.to_toml(), encoding="utf-8")
+        plot_fit(fit, table, out.path(PNG_NAME))
+    toml_path, png_path = out.final(TOML_NAME), out.final(PNG_NAME)
     if args.json:
         print_json(fit.as_dict() | {"files": {"toml": str(toml_path), "png": str(png_path)}})
     else:

@@ -4,11 +4,33 @@ from __future__ import annotations
 
 import argparse
 
-from fmu.export import DEFAULT_STEP_SIZE, build_fmu, layout
+from pathlib import Path
+
+from fmu.export import (DEFAULT_COMMUNICATION_STEP, DEFAULT_STEP_SIZE, MAX_INTERNAL_STEPS_PER_COMMUNICATION,
+                        MIN_STEP_SIZE, build_fmu, layout)
 from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
+from plant.errors import OutputError, ParameterError
+from plant.files import check_writable_folder
+
+
+def _check_flags(args: argparse.Namespace) -> None:
+    """What the build would refuse after its work, refused first and by flag."""
+    if args.step_size < MIN_STEP_SIZE:
+        raise ParameterError(f"The '--step-size' flag must be at least {MIN_STEP_SIZE:g} s: a smaller step takes "
+                             f"more than {MAX_INTERNAL_STEPS_PER_COMMUNICATION} internal RK4 steps per "
+                             f"{DEFAULT_COMMUNICATION_STEP:g} s communication step. Got {args.step_size!r} instead.")
+    out = Path(args.out)
+    if out.suffix != ".fmu":
+        raise ParameterError(f"The '--out' file must end in '.fmu'. Got {args.out!r} instead.")
+    if out.is_dir():
+        raise OutputError(f"--out '{out}': is a folder; name the FMU file to write")
+    if out.parent.exists() and not out.parent.is_dir():
+        raise OutputError(f"--out '{out}': '{out.parent}' is a file, not a folder")
+    check_writable_folder(out.parent, "--out")
 
 
 def run_build(args: argparse.Namespace) -> int:
+    _check_flags(args)
     model = load_model(args)
     path = build_fmu(model, args.out, fmi_version=args.fmi, interface=args.interface, step_size=args.step_size,
                      compiler=args.cc)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from htauv_cli.common import add_out_flag, add_params_flag, finite_float, load_model, out_dir, progress_bar
+from htauv_cli.common import add_out_flag, add_params_flag, finite_float, load_model, output_folder, progress_bar
 from plant.errors import ParameterError
 
 
@@ -48,7 +48,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from controller.baselines import NoElevatorController, PidController
     from controller.closed_loop import run_mission
-    from controller.mission_report import summary_table, write_mission_outputs
+    from controller.mission_report import mission_output_names, summary_table, write_mission_outputs
     from controller.mpc import MpcController
     from controller.settings import load_settings
 
@@ -74,17 +74,18 @@ def run(args: argparse.Namespace) -> int:
         mpc["blocks"] = min(load_settings(args.settings).mpc.blocks, mpc["horizon"]) if mpc["horizon"] > 0 else 1
     settings = load_settings(args.settings, mission=mission, mpc=mpc)
     model = load_model(args)
-    out = out_dir(args)
     controllers = [MpcController(model, settings)]
     if not args.no_baselines:
         controllers += [PidController(model, settings), NoElevatorController(model, settings)]
+    out = output_folder(args, mission_output_names(controllers))
     results = []
-    for ctrl in controllers:
-        results.append(run_mission(ctrl, seed=args.seed, progress=progress_bar(f"{ctrl.name:12s}")))
-    title = f"{model.params.name}: {controllers[0].mission.describe()}, MPC {settings.mpc.mode.upper()} " \
-            f"N={settings.mpc.horizon}"
-    write_mission_outputs(results, out, title)
+    with out:
+        for ctrl in controllers:
+            results.append(run_mission(ctrl, seed=args.seed, progress=progress_bar(f"{ctrl.name:12s}")))
+        title = f"{model.params.name}: {controllers[0].mission.describe()}, MPC {settings.mpc.mode.upper()} " \
+                f"N={settings.mpc.horizon}"
+        write_mission_outputs(results, out.folder, title)
     print(title)
     print(summary_table(results))
-    print(f"wrote {out}/mission.png, {out}/summary.md and one CSV per controller")
+    print(f"wrote {out.final('mission.png')}, {out.final('summary.md')} and one CSV per controller")
     return 0

@@ -13,13 +13,13 @@ from htauv_cli.common import (
     add_params_flag,
     finite_float,
     load_model,
-    out_dir,
+    output_folder,
     positive_float,
     print_json,
 )
 from plant.errors import ParameterError
 from plant.input_table import read_input_table, sample_input_table
-from plant.simulate import level_glide_state, simulate
+from plant.simulate import MAX_SAMPLES, level_glide_state, simulate
 
 _TRIM_FLAGS = ("glide_angle", "speed", "net_buoyancy", "piston", "elevator", "slider")
 
@@ -36,6 +36,14 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args)
     if args.dt > args.duration:
         raise ParameterError(f"--dt must not exceed --duration. Got dt = {args.dt} s, duration = {args.duration} s.")
+    samples = math.floor(args.duration / args.dt + 0.5) + 1
+    if samples > MAX_SAMPLES:
+        raise ParameterError(f"--duration {args.duration:g} s at --dt {args.dt:g} s gives {samples:.3g} samples; at "
+                             f"most {MAX_SAMPLES} are allowed (a longer --dt or a shorter --duration)")
+    if args.inputs is not None and (args.elevator_cmd is not None or args.piston_speed_cmd is not None):
+        flag = "--elevator-cmd" if args.elevator_cmd is not None else "--piston-speed-cmd"
+        raise ParameterError(f"{flag} cannot be combined with --inputs: the table gives every input")
+    out = output_folder(args, ["simulation.csv", "simulation.png"])
     x0, u_hold = initial_state(model, args)
     t = np.arange(0.0, args.duration + args.dt / 2, args.dt)
     if args.inputs is not None:
@@ -52,10 +60,10 @@ def run(args: argparse.Namespace) -> int:
             if args.piston_speed_cmd is not None:
                 u[model.input_index("piston_speed_cmd")] = args.piston_speed_cmd
         inputs = u
-    result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
-    folder = out_dir(args)
-    result.to_csv(folder / "simulation.csv")
-    result.plot(folder / "simulation.png", label=model.params.name)
+    with out:
+        result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
+        result.to_csv(out.path("simulation.csv"))
+        result.plot(out.path("simulation.png"), label=model.params.name)
     final = result.final()
     final["surfaced"] = result.surfaced
     if args.json:
@@ -64,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"simulated {result.t[-1]:g} s of '{model.params.name}'"
               f"{' (ended at the surface)' if result.surfaced else ''}: final depth {final['z']:.2f} m, "
               f"pitch {math.degrees(final['theta']):.2f} deg, speed {final['V']:.3f} m/s")
-        print(f"wrote {folder / 'simulation.csv'} and {folder / 'simulation.png'}")
+        print(f"wrote {out.final('simulation.csv')} and {out.final('simulation.png')}")
     return 0
 
 

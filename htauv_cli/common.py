@@ -6,9 +6,10 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
+from collections.abc import Sequence
 from typing import Any
 
+from plant.files import OutputFolder
 from plant.model import GliderModel
 from plant.params import PRESETS, load_params
 
@@ -55,10 +56,10 @@ def load_model(args: argparse.Namespace) -> GliderModel:
     return GliderModel(load_params(args.params))
 
 
-def out_dir(args: argparse.Namespace) -> Path:
-    path = Path(args.out)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+def output_folder(args: argparse.Namespace, names: Sequence[str] = ()) -> OutputFolder:
+    """The ``--out`` folder, checked now (before any work): results are written into a temporary
+    folder beside it and moved in at the end of the ``with`` block, or not at all."""
+    return OutputFolder(args.out, names, what="--out")
 
 
 def print_json(data: Any) -> None:

@@ -34,3 +34,7 @@ class DataError(HtauvError, ValueError):
 
 class FMUError(HtauvError, RuntimeError):
     """Building, loading or stepping an FMU failed."""
+
+
+class OutputError(HtauvError, OSError):
+    """A result cannot be written where it was asked to go (a file in the way, no permission)."""

@@ -33,6 +33,7 @@ from types import MappingProxyType
 import numpy as np
 
 from plant.errors import DataError, ParameterError
+from plant.files import atomic_file
 
 
 def _unit_table() -> dict[str, tuple[str, float]]:
@@ -313,7 +314,8 @@ def write_columns_csv(path: str | Path, columns: Sequence[tuple[str, str]],
     Parameters
     ----------
     path : str or Path
-        Output file; missing directories are created.
+        Output file; missing directories are created. It is written beside the destination and
+        renamed into place, so an error leaves no half-written file.
     columns : sequence of (str, str)
         ``(name, SI unit)`` of each column, in file order; the header reads ``name [unit]``
         (``name [-]`` if the unit is ``""``).
@@ -328,9 +330,8 @@ def write_columns_csv(path: str | Path, columns: Sequence[tuple[str, str]],
         The file written (UTF-8, LF line endings).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     data = np.column_stack([np.asarray(get(name), dtype=float) for name, _ in columns])
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_file(path, "w", newline="", encoding="utf-8") as fh:
         for line in comment.splitlines():
             fh.write(f"# {line}".rstrip() + "\n")
         writer = csv.writer(fh, lineterminator="\n")

@@ -359,6 +359,12 @@ Status instance_do_step(Instance *inst, const char *function, double current_poi
         return instance_fail(inst, function, "the step to %.17g s goes past stopTime = %.17g s", end,
                              inst->stop_time);
     }
+    if (step_size / FIXED_STEP_SIZE > (double)MAX_INTERNAL_STEPS) {
+        return instance_fail(inst, function,
+                             "a communication step of %.17g s needs %.17g internal steps of %.17g s; at most %ld per "
+                             "doStep", step_size, ceil(step_size / FIXED_STEP_SIZE), FIXED_STEP_SIZE,
+                             MAX_INTERNAL_STEPS);
+    }
     /* Whole fixed steps, then one shorter step for a remainder (a step size that is not a multiple). */
     n = (long)floor(step_size / FIXED_STEP_SIZE + TIME_TOLERANCE);
     rest = step_size - (double)n * FIXED_STEP_SIZE;

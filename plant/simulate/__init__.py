@@ -9,12 +9,12 @@
 """
 
 from plant.simulate.result import SimulationResult, signal_columns, signal_history, unknown_signal
-from plant.simulate.run import LEVEL_GLIDE_SPEED, InputSpec, level_glide_state, simulate
+from plant.simulate.run import LEVEL_GLIDE_SPEED, MAX_SAMPLES, InputSpec, level_glide_state, simulate
 from plant.simulate.sampled import CasadiPlant, Plant, SignalValues, signal_index
 from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, integrator, rk4_step, step_function
 
 __all__ = [
-    "DEFAULT_ATOL", "DEFAULT_RTOL", "LEVEL_GLIDE_SPEED", "METHODS", "CasadiPlant", "InputSpec", "Plant",
+    "DEFAULT_ATOL", "DEFAULT_RTOL", "LEVEL_GLIDE_SPEED", "MAX_SAMPLES", "METHODS", "CasadiPlant", "InputSpec", "Plant",
     "SignalValues", "SimulationResult", "integrator", "level_glide_state", "rk4_step", "signal_columns",
     "signal_history", "signal_index", "simulate", "step_function", "unknown_signal",
 ]

@@ -41,8 +41,14 @@ def level_glide_state(model: GliderModel, *, depth: float = 0.0, **actuators: fl
     return x0
 
 
+MAX_SAMPLES = 1_000_000
+"""Most output samples of one run (states, inputs and outputs: about 200 MB of results)."""
+
+
 def _check_grid(t_grid: np.ndarray) -> np.ndarray:
     t = np.asarray(t_grid, dtype=float).ravel()
+    if t.size > MAX_SAMPLES:
+        raise ParameterError(f"The time grid must have at most {MAX_SAMPLES} points. Got {t.size} instead.")
     if t.size < 2:
         raise ParameterError(f"The time grid must have at least 2 points. Got {t.size} instead.")
     if not np.all(np.isfinite(t)):
