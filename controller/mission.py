@@ -111,8 +111,13 @@ class SawtoothMission:
         self.phases: dict[Phase, PhaseSpec] = {}
         for phase, piston, bounds in ((Phase.DIVE, settings.piston_dive, (0.0, max_angle)),
                                       (Phase.CLIMB, settings.piston_climb, (-max_angle, 0.0))):
-            trim = steady_glide(model, glide_angle=settings.glide_angle, climb=phase is Phase.CLIMB,
-                                piston=piston)
+            key = "mission.piston_dive" if phase is Phase.DIVE else "mission.piston_climb"
+            try:
+                trim = steady_glide(model, glide_angle=settings.glide_angle, climb=phase is Phase.CLIMB,
+                                    piston=piston)
+            except TrimError as exc:
+                raise TrimError(f"the {phase.name.lower()} phase ('mission.glide_angle' "
+                                f"{math.degrees(settings.glide_angle):.4g} deg, '{key}' {piston:g} m): {exc}") from None
             self.phases[phase] = PhaseSpec(phase, trim, {"delta_cmd": bounds},
                                            {"theta": trim["theta"], "d_p": piston})
         self.reset()
