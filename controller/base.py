@@ -18,6 +18,7 @@ master)::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Union
 
@@ -68,6 +69,8 @@ class MissionController:
         self.actuators = model.actuators
         self._output_rows = [model.output_index(n) for n in self.measured]
         self._rows: list[list[float]] = []
+        self._dropouts = 0
+        self._step_dropouts = 0
 
     # ------------------------------------------------------------------ state
     @property
@@ -93,43 +96,48 @@ class MissionController:
     def _reference_columns(self) -> list[tuple[str, str]]:
         """Log columns shared by every controller: time, phase, references, the inputs applied."""
         m = self.model
-        cols = [("t", "s"), ("phase", "-")]
+        cols = [("t", "s"), ("phase", "-"), ("dropouts", "-")]
         cols += [(f"{n}_ref", m.signal(n).unit) for n in self.mission.spec.setpoints]
         cols += [(s.name, s.unit) for s in m.inputs]
         return cols
 
     def _reference_row(self, t: float, spec: PhaseSpec, u: np.ndarray) -> list[float]:
-        return [t, int(self.phase), *spec.setpoints.values(), *u]
+        return [t, int(self.phase), self._step_dropouts, *spec.setpoints.values(), *u]
 
     # ------------------------------------------------------------------ measurement
     def measurement(self, y: Measurement) -> np.ndarray:
         """The measurement vector over :attr:`measured` from any accepted form of ``y``.
 
+        A non-finite value, or a name a mapping lacks, is a sensor dropout: it stays NaN in the
+        vector (the estimator then predicts that signal) and counts in :attr:`dropouts`.
+
         Raises
         ------
         ParameterError
-            If a mapping lacks a measured name, an array has neither the measurement's size nor the
-            plant's output size, or a value is not finite.
+            If an array has neither the measurement's size nor the plant's output size.
         """
         if isinstance(y, Mapping):
-            missing = [n for n in self.measured if n not in y]
-            if missing:
-                raise ParameterError(f"the measurement mapping lacks '{missing[0]}'; expected keys "
-                                     f"{', '.join(self.measured)}")
-            v = np.array([float(y[n]) for n in self.measured])
+            v = np.array([float(y[n]) if n in y else math.nan for n in self.measured])
         else:
             arr = np.asarray(y, dtype=float).ravel()
             if arr.size == len(self.measured):
-                v = arr
+                v = arr.copy()
             elif arr.size == self.model.ny:
                 v = arr[self._output_rows]
             else:
                 raise ParameterError(f"the measurement must have {len(self.measured)} entries "
                                      f"({', '.join(self.measured)}) or {self.model.ny} (the plant outputs). "
                                      f"Got {arr.size} instead.")
-        if not np.all(np.isfinite(v)):
-            raise ParameterError(f"the measurement must be finite. Got {v.tolist()} instead.")
+        missing = ~np.isfinite(v)
+        v[missing] = math.nan
+        self._step_dropouts = int(missing.sum())
+        self._dropouts += self._step_dropouts
         return v
+
+    @property
+    def dropouts(self) -> int:
+        """Measurements missing (non-finite) since the last reset (sensor dropouts)."""
+        return self._dropouts
 
     # ------------------------------------------------------------------ limits
     def previous_in_bounds(self, u_prev: np.ndarray, spec: PhaseSpec) -> np.ndarray:

@@ -159,6 +159,8 @@ class _Baseline(MissionController):
         self._z_rate = 0.0
         self._u_prev = np.zeros(self.model.nu)
         self._rows = []
+        self._last: dict[str, float] = {}
+        self._dropouts = 0
         self._reset_law()
 
     def _reset_law(self) -> None:
@@ -171,7 +173,7 @@ class _Baseline(MissionController):
 
     def step(self, t: float, y: Measurement) -> np.ndarray:
         """One step: same signature and return value as :meth:`controller.mpc.MpcController.step`."""
-        m = dict(zip(self.measured, self.measurement(y)))
+        m = self._held(self.measurement(y))
         if self._z_prev is not None:
             rate = (m["z"] - self._z_prev) / self.sample_time
             self._z_rate += DEPTH_RATE_FILTER * (rate - self._z_rate)
@@ -188,6 +190,15 @@ class _Baseline(MissionController):
         self._u_prev = u
         self._rows.append([*self._reference_row(t, spec, u), *spec.elevator_bounds])
         return u
+
+    def _held(self, values: np.ndarray) -> dict[str, float]:
+        """The measurements by name; a dropout holds the signal's last value (first: the phase's trim)."""
+        for name, value in zip(self.measured, values):
+            if np.isfinite(value):
+                self._last[name] = float(value)
+            elif name not in self._last:
+                self._last[name] = self.mission.spec.trim[name]
+        return dict(self._last)
 
     def _elevator(self, m: dict[str, float], spec: PhaseSpec) -> float:
         return 0.0

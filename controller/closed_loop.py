@@ -24,13 +24,23 @@ from typing import Any
 import numpy as np
 
 from controller.mission import Phase
-from plant.errors import ParameterError
+from plant.errors import FMUError, ParameterError, SolverError
 from plant.model import GliderModel, Signal, SignalNames
 from plant.simulate import CasadiPlant, Plant, signal_columns, signal_history, unknown_signal
 from plant.tables import write_columns_csv
 
 LIMIT_TOL = 1e-9
 """Tolerance of the limit checks in :meth:`MissionResult.summary` (SI units)."""
+
+MAX_STEPS = 1_000_000
+"""Most steps of one run (a 5.8-day mission at 0.5 s)."""
+
+STATUS_COMPLETED = "completed"
+"""The controller's mission ended within the run."""
+STATUS_TIME_LIMIT = "time limit"
+"""The run reached its end time first."""
+STATUS_PLANT_FAILURE = "plant failure"
+"""Start of the status of a run the plant could not advance."""
 
 
 @dataclass
@@ -61,6 +71,9 @@ class MissionResult(SignalNames):
         ``(top, bottom)`` of the mission's depth envelope (m).
     completed : bool
         True if the controller's mission ended within the run.
+    status : str
+        How the run ended: :data:`STATUS_COMPLETED`, :data:`STATUS_TIME_LIMIT`, or
+        ``"plant failure at t = ... s: ..."`` (the plant could not be advanced; the log holds the run so far).
     """
 
     name: str
@@ -78,7 +91,13 @@ class MissionResult(SignalNames):
     depth_envelope: tuple[float, float] | None
     wall_time: float
     completed: bool
+    status: str = ""
     meta: dict = field(default_factory=dict)
+
+    @property
+    def failed(self) -> bool:
+        """True if the run ended because the plant failed."""
+        return self.status.startswith(STATUS_PLANT_FAILURE)
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A plant state, input or output, or a controller-log column, by name; shape (n,)."""
@@ -120,6 +139,8 @@ class MissionResult(SignalNames):
         phase = self.log["phase"].astype(int)
         out: dict[str, float] = {"duration": float(self.t[-1] - self.t[0] + Ts), "steps": int(self.t.size),
                                  "pitch_rms_deg": _rms_deg(err)}
+        if "dropouts" in self.log:
+            out["dropouts"] = int(np.sum(self.log["dropouts"]))
         for ph in Phase:
             sel = phase == int(ph)
             out[f"pitch_rms_{ph.name.lower()}_deg"] = _rms_deg(err[sel]) if sel.any() else math.nan
@@ -240,8 +261,8 @@ def _check_plant(plant: Plant, model: GliderModel | None, measured: tuple[str, .
 def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np.ndarray | None = None,
                 disturbance: Callable[[float], np.ndarray] | None = None, rk4_step: float | None = None,
                 noise: bool = True, noise_std: Sequence[float] | None = None,
-                measured: Sequence[str] | None = None, seed: int = 0, x0: np.ndarray | None = None,
-                t_end: float | None = None, stop_when_done: bool = True,
+                measured: Sequence[str] | None = None, dropout: float = 0.0, seed: int = 0,
+                x0: np.ndarray | None = None, t_end: float | None = None, stop_when_done: bool = True,
                 progress: Callable[[float], None] | None = None) -> MissionResult:
     """Run a controller over its mission against a sampled plant: the one closed-loop master.
 
@@ -269,6 +290,9 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         Noise standard deviation of each measured output.
     measured : sequence of str, optional
         Outputs passed to ``controller.step``, in this order (default ``controller.measured``).
+    dropout : float
+        Probability in [0, 1) that a measured value is missing (NaN, a sensor dropout) at a step,
+        independently per signal and step (drawn from its own generator seeded by ``seed``).
     seed : int
         Seed of the noise generator (the same seed gives the same noise for every controller and plant).
     x0 : numpy.ndarray, shape (nx,), optional
@@ -289,8 +313,9 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     ParameterError
         For a bad argument, a plant that lacks a measured output, or a controller output of the
         wrong size.
-    SolverError, FMUError
-        If the plant fails to advance.
+
+    A plant that fails to advance (an integrator failure, an FMU error) ends the run: the result holds
+    the run so far and says so in its ``status``.
     """
     Ts = _sample_time(controller)
     model: GliderModel | None = getattr(controller, "model", None)
@@ -302,6 +327,10 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
                              f"Got {t_end!r} instead.")
     names = _measured(controller, measured)
     std = _noise(controller, names, noise, noise_std)
+    if isinstance(dropout, bool) or not isinstance(dropout, (int, float)) or not 0.0 <= dropout < 1.0:
+        raise ParameterError(f"The 'dropout' argument must be a probability in [0, 1). Got {dropout!r} instead.")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError(f"The 'seed' argument must be a non-negative integer. Got {seed!r} instead.")
     if plant is None:
         plant = _default_plant(model, plant_params, disturbance, rk4_step)
     elif plant_params is not None or disturbance is not None or rk4_step is not None:
@@ -318,14 +347,21 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     output_pos = values.positions([s.name for s in plant.outputs])
     nu = len(plant.inputs)
     rng = np.random.default_rng(seed)
+    lost = np.random.default_rng([seed, 1]) if dropout > 0 else None
     n_max = int(math.floor(t_stop / Ts + 1e-9))
+    if n_max > MAX_STEPS:
+        raise ParameterError(f"a run of {t_stop:g} s at a sample time of {Ts:g} s has {n_max} steps; at most "
+                             f"{MAX_STEPS} are allowed")
     T, X, U, Y = [], [], [], []
     start = time.perf_counter()
-    completed = False
+    status = STATUS_TIME_LIMIT
     for k in range(n_max):
         t = k * Ts
         v = values.values
-        u = np.asarray(controller.step(t, v[meas_pos] + std * rng.standard_normal(len(names))), dtype=float).ravel()
+        y = v[meas_pos] + std * rng.standard_normal(len(names))
+        if lost is not None:
+            y[lost.random(len(names)) < dropout] = math.nan
+        u = np.asarray(controller.step(t, y), dtype=float).ravel()
         if u.size != nu or not np.all(np.isfinite(u)):
             raise ParameterError(f"controller.step must return {nu} finite inputs "
                                  f"({', '.join(s.name for s in plant.inputs)}). Got {u.tolist()} at t = {t:g} s instead.")
@@ -333,11 +369,15 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         X.append(v[state_pos])
         U.append(u)
         Y.append(v[output_pos])
-        values = plant.advance(u)
+        try:
+            values = plant.advance(u)
+        except (SolverError, FMUError) as exc:
+            status = f"{STATUS_PLANT_FAILURE} at t = {t:g} s: {exc}"
+            break
         if progress is not None and k % 20 == 0:
             progress(t / t_stop)
         if stop_when_done and getattr(controller, "done", False):
-            completed = True
+            status = STATUS_COMPLETED
             break
     if progress is not None:
         progress(1.0)
@@ -349,7 +389,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
                          y=np.array(Y).reshape(-1, len(plant.outputs)), log=log,
                          log_units=dict(getattr(controller, "log_columns", ())), sample_time=Ts,
                          depth_envelope=getattr(mission, "depth_envelope", None), wall_time=wall,
-                         completed=completed)
+                         completed=status == STATUS_COMPLETED, status=status)
 
 
 def compare(result: MissionResult, reference: MissionResult, names: Sequence[str]) -> dict[str, float]:

@@ -33,7 +33,7 @@ acts on the estimate of the current sample.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -55,6 +55,10 @@ class FilterModel:
         Operating point, shapes (n,), (nu,).
     M : numpy.ndarray
         Filter gain on the augmented state ``(x, d)``, shape (n + nd, ny).
+    P : numpy.ndarray
+        Steady-state a-priori covariance of the augmented state, shape (n + nd, n + nd).
+    R : numpy.ndarray
+        Measurement-noise covariance, shape (ny, ny).
     """
 
     A: np.ndarray
@@ -66,6 +70,24 @@ class FilterModel:
     x_trim: np.ndarray
     u_trim: np.ndarray
     M: np.ndarray
+    P: np.ndarray
+    R: np.ndarray
+    _partial: dict[bytes, np.ndarray] = field(default_factory=dict, compare=False, repr=False)
+
+    def gain(self, available: np.ndarray) -> np.ndarray:
+        """The gain on the measurements that are ``available`` (boolean mask, shape (ny,)), shape
+        (n + nd, available.sum()): ``P C_a' (C_a P C_a' + R_a)^-1`` with the steady-state ``P`` (a
+        sensor dropout corrects with the others and predicts the rest)."""
+        if available.all():
+            return self.M
+        key = available.tobytes()
+        if key not in self._partial:
+            nd = self.Bd.shape[1]
+            Ca = np.hstack([self.C[available], np.zeros((int(available.sum()), nd))])
+            Ra = self.R[np.ix_(available, available)]
+            self._partial[key] = self.P @ Ca.T @ np.linalg.inv(Ca @ self.P @ Ca.T + Ra) if available.any() \
+                else np.zeros((self.P.shape[0], 0))
+        return self._partial[key]
 
 
 def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C: np.ndarray,
@@ -94,10 +116,11 @@ def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C:
     try:
         _, P, _ = control.dlqe(Aa, np.eye(n + nd), Ca, Qn, Rn)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
-        raise SolverError(f"no steady-state Kalman filter for the disturbance model: {exc}") from None
+        raise SolverError("no steady-state Kalman filter for the disturbance model with these noise levels "
+                          f"('estimator.measurements', 'estimator.process_noise'): {exc}") from None
     P = np.asarray(P)
     M = P @ Ca.T @ np.linalg.inv(Ca @ P @ Ca.T + Rn)
-    return FilterModel(A, B, c, Bd, C, np.asarray(y_offset, dtype=float), x_trim, u_trim, M)
+    return FilterModel(A, B, c, Bd, C, np.asarray(y_offset, dtype=float), x_trim, u_trim, M, P, Rn)
 
 
 class DisturbanceKalmanFilter:
@@ -132,11 +155,17 @@ class DisturbanceKalmanFilter:
         self.model = model
 
     def correct(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measurement update with the absolute measurement ``y`` (ny,). Returns ``(x_hat, d_hat)``."""
+        """Measurement update with the absolute measurement ``y`` (ny,); a non-finite entry is a sensor
+        dropout, corrected for by the other measurements only. Returns ``(x_hat, d_hat)``."""
         m = self.model
-        innovation = y - m.C @ self.x_pred - m.y_offset
+        available = np.isfinite(y)
         n = m.A.shape[0]
-        gain = m.M @ innovation
+        if available.all():
+            innovation = y - m.C @ self.x_pred - m.y_offset
+            gain = m.M @ innovation
+        else:
+            innovation = (y - m.C @ self.x_pred - m.y_offset)[available]
+            gain = m.gain(available) @ innovation
         self.x_hat = self.x_pred + gain[:n]
         self.d_hat = self.d_pred + gain[n:]
         return self.x_hat, self.d_hat

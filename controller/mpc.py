@@ -32,6 +32,7 @@ carries the actual elevator through zero.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -156,6 +157,7 @@ class MpcController(MissionController):
         self._plan_states: np.ndarray | None = None
         self._plan_age = 0
         self._failures = 0
+        self._dropouts = 0
         self._rows = []
         self._params: list[tuple[Phase, np.ndarray]] = []
 
@@ -200,7 +202,8 @@ class MpcController(MissionController):
         if self._filter is None:
             x0 = data.dm.x_trim.copy()
             for i, k in self._measured_states:
-                x0[k] = ym[i]
+                if math.isfinite(ym[i]):
+                    x0[k] = ym[i]
             nonlinear = self.settings.estimator.prediction == "nonlinear"
             self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear if nonlinear else None)
         x_hat, d_hat = self._filter.correct(ym)

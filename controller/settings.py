@@ -48,10 +48,14 @@ def _bool() -> Any:
     return field(metadata={"kind": bool})
 
 
-def _mapping(names: str, low: float, *, low_open: bool) -> Any:
+def _mapping(names: str, low: float, high: float = _INF, *, low_open: bool = False) -> Any:
     """A table whose keys are signal names (``names``: which signals, see :func:`signal_unit`) and
-    whose values are numbers in ``[low, inf]`` (``(low, inf]`` with ``low_open``)."""
-    return field(metadata={"kind": dict, "names": names, "low": low, "high": _INF, "low_open": low_open})
+    whose values are numbers in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    return field(metadata={"kind": dict, "names": names, "low": low, "high": high, "low_open": low_open})
+
+
+NOISE_RANGE = (1e-12, 1e6)
+"""Range of a noise standard deviation (SI units): its square must be a positive normal number."""
 
 
 MOVE_SUFFIX = "_move"
@@ -144,8 +148,8 @@ class EstimatorSettings:
     """
 
     prediction: str = _choice("linear", "nonlinear")
-    measurements: dict[str, float] = _mapping("measurements", 0.0, low_open=True)
-    process_noise: dict[str, float] = _mapping("process_noise", 0.0, low_open=True)
+    measurements: dict[str, float] = _mapping("measurements", *NOISE_RANGE)
+    process_noise: dict[str, float] = _mapping("process_noise", *NOISE_RANGE)
 
 
 @dataclass(frozen=True)
@@ -212,11 +216,16 @@ def _value_of(meta: Mapping[str, Any], value: Any, key: str) -> Any:
     elif isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. "
                              f"Got {value!r} instead.")
-    number = kind(value)
+    try:
+        number = kind(value)
+    except OverflowError:
+        raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. Got an integer too "
+                             f"large for a float ({len(str(abs(value)))} digits) instead.") from None
     too_low = number <= meta["low"] if meta["low_open"] else number < meta["low"]
     if not math.isfinite(number) or too_low or number > meta["high"]:
         hint = " (angles are in rad, not degrees)" if meta["unit"].startswith("rad") else ""
-        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {value!r} instead.")
+        shown = value if abs(value) < 1e30 or not isinstance(value, int) else f"{float(value):.3g}"
+        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {shown!r} instead.")
     return number
 
 
@@ -312,6 +321,9 @@ def _check_consistency(s: Settings) -> None:
     if m.soft_stride > m.horizon:
         raise ParameterError(f"The 'mpc.soft_stride' setting must be at most 'mpc.horizon' = {m.horizon}. "
                              f"Got {m.soft_stride} instead.")
+    if e.max_duration < m.sample_time:
+        raise ParameterError(f"The 'mission.max_duration' setting must be at least one sample time "
+                             f"('mpc.sample_time' = {m.sample_time:g} s). Got {e.max_duration!r} instead.")
     if not m.envelope.pitch_min < m.envelope.pitch_max:
         raise ParameterError("The 'mpc.envelope.pitch_min' setting must be below 'mpc.envelope.pitch_max'. "
                              f"Got {m.envelope.pitch_min!r} and {m.envelope.pitch_max!r} (reversed).")

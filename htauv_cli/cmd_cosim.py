@@ -24,6 +24,7 @@ from htauv_cli.common import (
     positive_float,
     positive_int,
     progress_bar,
+    seed_int,
 )
 from plant.errors import FMUError
 
@@ -40,7 +41,8 @@ def register(subparsers) -> None:
     add_params_flag(p)
     p.add_argument("--settings", metavar="FILE", help="TOML file overriding the controller settings")
     p.add_argument("--cycles", type=positive_int, help="dive/climb cycles (default from the settings)")
-    p.add_argument("--seed", type=int, default=0, help="measurement-noise seed, the same for both runs (default 0)")
+    p.add_argument("--seed", type=seed_int, default=0,
+                   help="measurement-noise seed, >= 0, the same for both runs (default 0)")
     p.add_argument("--no-noise", action="store_true", help="run without measurement noise")
     p.add_argument("--qp-tol", type=positive_float, metavar="EPS",
                    help="OSQP eps_abs and eps_rel of the MPC in both runs (default from the settings); the "

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
-from htauv_cli.common import add_out_flag, add_params_flag, finite_float, load_model, output_folder, progress_bar
+from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, output_folder, positive_int,
+                              progress_bar, seed_int)
 from plant.errors import ParameterError
 
 
@@ -31,16 +33,18 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0])
     add_params_flag(p)
     p.add_argument("--settings", metavar="FILE", help="TOML file overriding controller/presets/mpc.toml")
-    p.add_argument("--cycles", type=int, help="dive/climb cycles (default from the settings: 3)")
+    p.add_argument("--cycles", type=positive_int, help="dive/climb cycles (default from the settings: 3)")
     p.add_argument("--glide-angle", type=finite_float, metavar="DEG",
                    help="glide angle magnitude in degrees (default 25)")
     p.add_argument("--depth", type=_depth_range, metavar="SHALLOW:DEEP",
                    help="turning depths in metres, e.g. 5:50 (default 5:50)")
-    p.add_argument("--horizon", type=int, metavar="N", help="prediction horizon in steps (default 40)")
+    p.add_argument("--horizon", type=int, metavar="N",
+                   help="prediction horizon in steps (default 40); the move blocks and the soft-row stride "
+                        "follow down to it unless given")
     p.add_argument("--blocks", type=int, help="input blocks of the move blocking (default 13)")
     p.add_argument("--mode", choices=("lti", "ltv"), help="LTI (phase trim model) or LTV (relinearised)")
     p.add_argument("--no-baselines", action="store_true", help="run the MPC only")
-    p.add_argument("--seed", type=int, default=0, help="measurement-noise seed (default 0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="measurement-noise seed, >= 0 (default 0)")
     add_out_flag(p, "out/mpc")
     p.set_defaults(func=run)
 
@@ -70,8 +74,13 @@ def run(args: argparse.Namespace) -> int:
         value = getattr(args, key)
         if value is not None:
             mpc[key] = value
-    if "horizon" in mpc and "blocks" not in mpc:
-        mpc["blocks"] = min(load_settings(args.settings).mpc.blocks, mpc["horizon"]) if mpc["horizon"] > 0 else 1
+    if mpc.get("horizon", 0) >= 1:
+        base = load_settings(args.settings).mpc
+        for key in ("blocks", "soft_stride"):
+            if key not in mpc and getattr(base, key) > mpc["horizon"]:
+                mpc[key] = mpc["horizon"]
+                print(f"htauv mpc: note: --horizon {mpc['horizon']}: 'mpc.{key}' lowered from "
+                      f"{getattr(base, key)} to {mpc['horizon']} (at most the horizon)", file=sys.stderr)
     settings = load_settings(args.settings, mission=mission, mpc=mpc)
     model = load_model(args)
     controllers = [MpcController(model, settings)]

@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from plant.files import OutputFolder
@@ -42,6 +42,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def seed_int(text: str) -> int:
+    """argparse type: a random seed, a whole number >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
 def add_params_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", default="htauv", metavar="NAME|FILE",
                         help=f"parameter set: a preset ({', '.join(PRESETS)}) or a TOML file (default: htauv)")
@@ -67,24 +78,21 @@ def print_json(data: Any) -> None:
     sys.stdout.write("\n")
 
 
-def progress_bar(label: str):
-    """A callable ``progress(fraction)`` drawing a one-line bar on stderr (only on a terminal)."""
-    tty = sys.stderr.isatty()
-    state = {"last": -1}
+def progress_bar(label: str) -> Callable[[float], None]:
+    """A callable ``progress(fraction)`` drawing a tqdm bar on stderr, only when stderr is a terminal
+    (quiet otherwise, so logs and pipes get the results and errors only)."""
+    if not sys.stderr.isatty():
+        return lambda fraction: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=100, desc=label, unit="%", leave=True, file=sys.stderr,
+               bar_format="{desc} {bar} {n_fmt}% [{elapsed}<{remaining}]")
 
     def progress(fraction: float) -> None:
         pct = int(100 * min(max(fraction, 0.0), 1.0))
-        if pct == state["last"]:
-            return
-        state["last"] = pct
-        if tty:
-            filled = pct // 4
-            sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (25 - filled)}] {pct:3d}%")
-            if pct >= 100:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
-        elif pct % 25 == 0:
-            sys.stderr.write(f"{label}: {pct}%\n")
-            sys.stderr.flush()
+        if pct > bar.n:
+            bar.update(pct - bar.n)
+        if pct >= 100:
+            bar.close()
 
     return progress

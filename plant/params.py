@@ -251,7 +251,12 @@ def _build_section(cls: type, table: Any, section: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f"The '{key}' parameter must be a number in {_range_text(f.metadata)}. "
                                  f"Got {value!r} ({type(value).__name__}) instead.")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ParameterError(f"The '{key}' parameter must be a number in {_range_text(f.metadata)}. "
+                                 f"Got an integer too large for a float ({len(str(abs(value)))} digits) "
+                                 "instead.") from None
         meta = f.metadata
         too_low = value <= meta["low"] if meta["low_open"] else value < meta["low"]
         if not math.isfinite(value) or too_low or value > meta["high"]:

@@ -237,6 +237,12 @@ def _value(cells: Sequence[str], index: int, factor: float, name: str, source: s
     return value
 
 
+MAX_TABLE_BYTES = 256 * 1024 * 1024
+"""Largest table file read (bytes)."""
+MAX_TABLE_ROWS = 1_000_000
+"""Most data rows of a table."""
+
+
 def read_table(path: str | Path, columns: Sequence[Column], *, extra_columns: bool = False,
                what: str = "file") -> Table:
     """Read the expected columns of a CSV table (format in the module docstring), in SI units.
@@ -278,6 +284,9 @@ def read_table(path: str | Path, columns: Sequence[Column], *, extra_columns: bo
     if not path.is_file():
         raise DataError(f"{source}: no such {what}")
     try:
+        size = path.stat().st_size
+        if size > MAX_TABLE_BYTES:
+            raise DataError(f"{source}: the table has {size} bytes; at most {MAX_TABLE_BYTES} are read")
         data = path.read_bytes()
     except OSError as exc:
         raise DataError(f"{source}: cannot read table: {exc.strerror}") from None
@@ -296,6 +305,8 @@ def read_table(path: str | Path, columns: Sequence[Column], *, extra_columns: bo
             raise DataError(f"{source}: line {line}: {len(cells)} cells, expected {width} (as the header)")
         values.append([_value(cells, i, factor, name, source, line) for name, i, factor in wanted])
         lines.append(line)
+        if len(values) > MAX_TABLE_ROWS:
+            raise DataError(f"{source}: line {line}: more than {MAX_TABLE_ROWS} data rows")
 
     if wanted is None:
         names = ", ".join(c.name for c in columns)

@@ -25,7 +25,7 @@ def test_analyze_writes_every_report_file(tmp_path, capsys):
         assert (out / name).stat().st_size > 0, name
     for name in ("bode.png", "poles.png", "stability_map.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "stability map" in captured.err  # progress of the sweep
+    assert captured.err == ""  # off a terminal the sweep's progress bar stays quiet
     assert "phase margin" in captured.out
 
     data = json.loads((out / "analysis.json").read_text(), parse_constant=pytest.fail)  # strict JSON
@@ -108,3 +108,20 @@ def test_example_runs(tmp_path):
     assert "lqr, elevator R / 10" in proc.stdout
     for name in REPORT_FILES:
         assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_progress_bar_draws_on_a_terminal_only(monkeypatch):
+    import io
+
+    from htauv_cli.common import progress_bar
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    for stream, shown in ((Terminal(), True), (io.StringIO(), False)):
+        monkeypatch.setattr("sys.stderr", stream)
+        progress = progress_bar("stability map")
+        for fraction in (0.0, 0.5, 1.0):
+            progress(fraction)
+        assert ("stability map" in stream.getvalue()) is shown

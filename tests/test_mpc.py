@@ -193,10 +193,12 @@ def test_measurement_forms_and_errors(model, settings):
     assert np.allclose(ctrl.measurement(full), arr)
     with pytest.raises(ParameterError, match="must have 5 entries"):
         ctrl.measurement([1.0, 2.0])
-    with pytest.raises(ParameterError, match="lacks 'q'"):
-        ctrl.measurement({"z": 0.0, "theta": 0.0})
-    with pytest.raises(ParameterError, match="must be finite"):
-        ctrl.measurement([0.0, np.nan, 0.0, 0.0, 0.0])
+    # a name the mapping lacks, or a non-finite value, is a sensor dropout: NaN, counted
+    before = ctrl.dropouts
+    lacking = ctrl.measurement({"z": 0.0, "theta": 0.0})
+    assert np.isnan(lacking[2:]).all() and lacking[:2].tolist() == [0.0, 0.0]
+    assert np.isnan(ctrl.measurement([0.0, np.inf, 0.0, 0.0, 0.0])[1])
+    assert ctrl.dropouts == before + 4
 
 
 def test_reset_restarts_mission_and_log(model, settings):

@@ -316,6 +316,10 @@ def fit_hydro(table: HydroTable, weighting: str = "force") -> HydroFit:
         r2[force] = 1.0 - rss / tss if tss > 0.0 else math.nan
         rms[force] = math.sqrt(rss / n)
     ordered = {name: coefficients[name] for name in COEFFICIENTS if name in coefficients}
+    bad = [name for name in ordered if not (math.isfinite(ordered[name]) and math.isfinite(std_errors[name]))]
+    if bad:
+        raise DataError(f"{table.source}: the fit of {', '.join(bad)} is not finite: the table's values are too "
+                        "large or too small for a least-squares fit")
     return HydroFit(coefficients=ordered, std_errors={name: std_errors[name] for name in ordered},
                     r2=r2, rms=rms, n_rows=n, source=table.source, weighting=weighting)
 

@@ -38,6 +38,11 @@ COLUMNS: tuple[str, ...] = tuple(COLUMN_UNITS)
 FORCE_UNITS: dict[str, str] = {force: COLUMN_UNITS[force] for force in FORCES}
 """SI unit of each force column (``"L"``, ``"D"``, ``"M"``)."""
 
+MAX_SPEED = 100.0
+"""Largest speed (m/s) a table may hold: beyond any vehicle of this kind (and V^2 stays far from overflow)."""
+MAX_FORCE = 1e9
+"""Largest |L|, |D| (N) or |M| (N m) a table may hold."""
+
 MAX_ANGLE = math.pi / 2
 """Largest |alpha| or |delta| (rad) a table may hold; larger values mean the column is in degrees."""
 
@@ -113,6 +118,17 @@ class HydroTable:
         if bad.size:
             raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column 'V': speed must be "
                             f"> 0 m/s, got {float(self.V[bad[0]])!r}")
+        bad = np.flatnonzero(self.V > MAX_SPEED)
+        if bad.size:
+            raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column 'V': speed must be at most "
+                            f"{MAX_SPEED:g} m/s, got {float(self.V[bad[0]])!r}")
+        for name in ("L", "D", "M"):
+            values = getattr(self, name)
+            bad = np.flatnonzero(np.abs(values) > MAX_FORCE)
+            if bad.size:
+                raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column '{name}': |{name}| = "
+                                f"{float(abs(values[bad[0]]))!r} {FORCE_UNITS[name]} exceeds {MAX_FORCE:g} "
+                                f"{FORCE_UNITS[name]}")
         for name in ("alpha", "delta"):
             values = getattr(self, name)
             bad = np.flatnonzero(np.abs(values) > MAX_ANGLE)
