@@ -324,7 +324,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     completed = False
     for k in range(n_max):
         t = k * Ts
-        v = values.values
+        v = values.array
         u = np.asarray(controller.step(t, v[meas_pos] + std * rng.standard_normal(len(names))), dtype=float).ravel()
         if u.size != nu or not np.all(np.isfinite(u)):
             raise ParameterError(f"controller.step must return {nu} finite inputs "

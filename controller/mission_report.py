@@ -66,10 +66,11 @@ def plot_missions(results: Sequence[MissionResult], path: str | Path | None = No
     fig, axes = new_figure(5, 1, figsize=(11, 12), sharex=True)
     first = results[0]
     deg = math.degrees(1.0)
-    top, bottom = first.depth_envelope
     ax = axes[0]
-    ax.axhspan(bottom, bottom + 5, color="r", alpha=0.1, lw=0)
-    ax.axhline(top, color="k", lw=0.5)
+    if first.depth_envelope is not None:
+        top, bottom = first.depth_envelope
+        ax.axhspan(bottom, bottom + 5, color="r", alpha=0.1, lw=0)
+        ax.axhline(top, color="k", lw=0.5)
     for r in results:
         ax.plot(r.t, r["z"], label=r.name)
     ax.invert_yaxis()

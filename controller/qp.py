@@ -115,7 +115,8 @@ class PhaseQP(Condensing):
         self.dm = dm
         self.settings = settings
         self.actuators = actuators
-        self.input_bounds = {a.input: tuple(input_bounds.get(a.input, (a.low, a.high))) for a in actuators}
+        bounds = {a.input: input_bounds.get(a.input, (a.low, a.high)) for a in actuators}
+        self.input_bounds = {name: (low, high) for name, (low, high) in bounds.items()}
         self.rate_steps = {a.input: float(a.rate_limit) * dm.dt for a in actuators
                            if a.kind == POSITION and a.rate_limit is not None}
         self.depth_envelope = depth_envelope

@@ -120,7 +120,7 @@ class FmuPlant:
         self._open = True
 
     # ------------------------------------------------------------------ Plant interface
-    def reset(self, x0: Sequence[float] | None, sample_time: float) -> SignalValues:
+    def reset(self, x0: Sequence[float] | np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at the states ``x0`` (over :attr:`state_names`, SI units; default the FMU's start
         values) at t = 0 with the construction's parameters, to be advanced in steps of
         ``sample_time`` seconds; returns the states and outputs there.
@@ -141,7 +141,7 @@ class FmuPlant:
         self._initialized = True
         return self._values()
 
-    def advance(self, u: Sequence[float]) -> SignalValues:
+    def advance(self, u: Sequence[float] | np.ndarray) -> SignalValues:
         """Set the inputs ``u`` (over :attr:`input_names`) and advance one sample; see :class:`plant.simulate.Plant`."""
         self.set(self.input_names, u)
         self.do_step(self.sample_time)
@@ -193,7 +193,7 @@ class FmuPlant:
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
         self.time = float(start_time)
 
-    def set(self, names: Sequence[str], values: Sequence[float]) -> None:
+    def set(self, names: Sequence[str], values: Sequence[float] | np.ndarray) -> None:
         """Set variables (inputs, tunable parameters) by name."""
         self._call("setting " + ", ".join(names), self._set, self.vr(names), [float(v) for v in values])
 

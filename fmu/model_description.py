@@ -192,7 +192,8 @@ def model_description(model: GliderModel, lay: FMULayout, *, fmi_version: int, i
     root.set("instantiationToken" if fmi3 else "guid", token)
     root.set("description", f"Vertical-plane glide model of the '{model.params.name}' vehicle "
                             f"({model.nx} states, {model.nu} inputs), generated from the CasADi model")
-    root.set("generationTool", "htauv fmu.export (CasADi " + ca.__version__ + ")")
+    casadi_version = ca.__version__  # type: ignore[attr-defined]  # casadi's stubs omit __version__
+    root.set("generationTool", f"htauv fmu.export (CasADi {casadi_version})")
     root.set("generationDateAndTime", datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"))
     root.set("variableNamingConvention", "structured")
     if not fmi3:

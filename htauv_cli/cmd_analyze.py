@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 
 import numpy as np
 
@@ -86,6 +87,11 @@ def default_trim(model: GliderModel, glide_angle: float, speed: float | None, cl
     return steady_glide(model, glide_angle=glide_angle, speed=DEFAULT_SLOCUM_SPEED, climb=climb)
 
 
+def _part_progress(progress: Callable[[float], None], done: int, parts: int) -> Callable[[float], None]:
+    """``progress`` of a job in ``parts`` equal parts, for the part after the first ``done``."""
+    return lambda fraction: progress((done + fraction) / parts)
+
+
 def run(args: argparse.Namespace) -> int:
     # python-control and scipy.signal are imported here, not at start-up of every htauv command.
     from controller.analysis import analyze_glide, stability_map, zero_deflection_glides
@@ -119,9 +125,9 @@ def run(args: argparse.Namespace) -> int:
         parts = 4
         for k, climb in enumerate((False, True)):
             maps.append(stability_map(model, angles, speeds, climb=climb,
-                                      progress=lambda f, k=k: progress((2 * k + f) / parts)))
+                                      progress=_part_progress(progress, 2 * k, parts)))
             families.append(zero_deflection_glides(model, climb=climb,
-                                                   progress=lambda f, k=k: progress((2 * k + 1 + f) / parts)))
+                                                   progress=_part_progress(progress, 2 * k + 1, parts)))
     paths = write_report(analysis, out_dir(args), maps=maps, families=families)
     margins = analysis.margins["lqr"]
     print(f"{'climb' if trim.climb else 'dive'} at {math.degrees(abs(trim['zeta'])):.2f} deg, "

@@ -46,6 +46,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from controller.base import MissionController
     from controller.baselines import NoElevatorController, PidController
     from controller.closed_loop import run_mission
     from controller.mission_report import summary_table, write_mission_outputs
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     settings = load_settings(args.settings, mission=mission, mpc=mpc)
     model = load_model(args)
     out = out_dir(args)
-    controllers = [MpcController(model, settings)]
+    controllers: list[MissionController] = [MpcController(model, settings)]
     if not args.no_baselines:
         controllers += [PidController(model, settings), NoElevatorController(model, settings)]
     results = []

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -32,7 +33,7 @@ from typing import Any, Union
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
 
 from plant.errors import ParameterError
 
@@ -223,7 +224,7 @@ KINDS: tuple[str, ...] = tuple(_SECTIONS)
 """The vehicle kinds (the ``kind`` key of a parameter file)."""
 
 
-def _range_text(meta: dict[str, Any]) -> str:
+def _range_text(meta: Mapping[str, Any]) -> str:
     lo = "(" if meta["low_open"] else "["
     low = "-inf" if meta["low"] == -_INF else repr(meta["low"])
     high = "inf" if meta["high"] == _INF else repr(meta["high"])
@@ -330,7 +331,7 @@ def load_params(name_or_path: str | Path) -> Params:
     text: str
     source = str(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in PRESETS:
-        text = resources.files("plant").joinpath("presets", f"{name_or_path}.toml").read_text("utf-8")
+        text = resources.files("plant").joinpath("presets").joinpath(f"{name_or_path}.toml").read_text("utf-8")
         source = f"preset '{name_or_path}'"
     else:
         path = Path(name_or_path)

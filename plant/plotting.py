@@ -8,10 +8,13 @@ changes the caller's backend or keeps figures alive in pyplot's registry; they s
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from plant.simulate import SimulationResult
 
 # (output name, axis label, scale from SI to the plotted unit)
 _PANELS_HTAUV = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", np.degrees(1.0)),
@@ -27,7 +30,7 @@ def new_figure(nrows: int, ncols: int, *, figsize: tuple[float, float], **subplo
     return fig, fig.subplots(nrows, ncols, **subplots)
 
 
-def plot_runs(runs: Sequence[tuple[str, object]], fig=None, title: str = ""):
+def plot_runs(runs: Sequence[tuple[str, SimulationResult]], fig: Figure | None = None, title: str = "") -> Figure:
     """Plot one or more :class:`~plant.simulate.SimulationResult` on the standard six panels.
 
     Parameters

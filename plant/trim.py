@@ -151,7 +151,7 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
             raise TrimError(f"net buoyancy {net_buoyancy!r} kg {'sinks' if net_buoyancy > 0 else 'rises'}: "
                             f"it cannot {'climb' if climb else 'dive'} (pass climb="
                             f"{net_buoyancy < 0})")
-        if htauv:
+        if isinstance(model.params, HtauvParams):
             p = model.params
             fixed["d_p"] = (net_buoyancy - p.net_buoyancy_offset) / p.piston_buoyancy_gain
         else:

@@ -143,7 +143,7 @@ def modes(lin: LinearModel) -> list[Mode]:
             continue
         share = {n: 0.0 for n in lin.state_names}
         share.update({n: float(part[k, i]) for k, n in enumerate(dyn)})
-        ranked = sorted(share, key=share.get, reverse=True)
+        ranked = sorted(share, key=share.__getitem__, reverse=True)
         dominant = tuple(n for n in ranked if share[n] >= DOMINANT_SHARE) or (ranked[0],)
         wn = abs(lam)
         out.append(Mode(

@@ -8,6 +8,7 @@ functions elevator -> pitch, piston -> pitch and piston -> depth rate
 from __future__ import annotations
 
 import math
+from typing import TypedDict
 
 import control
 import numpy as np
@@ -18,6 +19,14 @@ from ._common import _names_index, _restrict, buoyancy_input, pitch_input
 
 NUM_NOISE = 1e-10
 """Relative size below which a leading transfer-function numerator coefficient is round-off."""
+
+
+class PoleZero(TypedDict):
+    """What :func:`pole_zero` returns: ``poles`` and ``zeros`` (1/s, complex arrays) and ``dc_gain``."""
+
+    poles: np.ndarray
+    zeros: np.ndarray
+    dc_gain: complex
 
 
 # ------------------------------------------------------------ transfer functions
@@ -85,7 +94,7 @@ def bode_data(sys: control.LTI, omega: np.ndarray | None = None) -> dict[str, np
     return {"omega": w, "magnitude": mag, "magnitude_db": mag_db, "phase_deg": np.degrees(phase)}
 
 
-def pole_zero(sys: control.LTI) -> dict[str, np.ndarray]:
+def pole_zero(sys: control.LTI) -> PoleZero:
     """Poles, zeros and DC gain of a SISO transfer function (python-control)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         dc = complex(np.asarray(sys(0j if not sys.dt else 1.0 + 0j, warn_infinite=False)).ravel()[0])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,9 @@ class GlideFamily:
 
 def _nan_list(a: np.ndarray) -> list:
     """Nested list with NaN as None (valid JSON)."""
-    return np.where(np.isfinite(a), a, None).tolist()
+    out = np.asarray(a).astype(object)
+    out[~np.isfinite(a)] = None
+    return out.tolist()
 
 
 def _damping(lam: complex) -> float:
@@ -112,7 +115,8 @@ def buoyancy_state(model: GliderModel) -> str:
     return "d_p" if model.kind == "htauv" else "m_b"
 
 
-def stability_map(model: GliderModel, glide_angles: Sequence[float], speeds: Sequence[float], *,
+def stability_map(model: GliderModel, glide_angles: Sequence[float] | np.ndarray,
+                  speeds: Sequence[float] | np.ndarray, *,
                   climb: bool = False, progress: Callable[[float], None] | None = None) -> StabilityMap:
     """Trim, linearise and take the least-damped eigenvalue at every (glide angle, speed).
 
@@ -123,9 +127,9 @@ def stability_map(model: GliderModel, glide_angles: Sequence[float], speeds: Seq
     Parameters
     ----------
     model : GliderModel
-    glide_angles : sequence of float
+    glide_angles : array_like of float
         Glide-angle magnitudes (rad), in (0, pi/2).
-    speeds : sequence of float
+    speeds : array_like of float
         Speeds (m/s), > 0.
     climb : bool
     progress : callable, optional
@@ -192,7 +196,7 @@ def zero_deflection_glides(model: GliderModel, *, climb: bool = False, n: int = 
             pass
         if progress is not None:
             progress((k + 1) / n)
-    arr = list(zip(*rows)) if rows else [[], [], [], [], []]
+    arr: list[Sequence[Any]] = list(zip(*rows)) if rows else [[], [], [], [], []]
     label = "elevator at 0" if model.kind == "htauv" else "sliding mass at 0"
     return GlideFamily(label, climb, np.array(arr[0], dtype=float), np.array(arr[1], dtype=float),
                        np.array(arr[2], dtype=complex), np.array(arr[3], dtype=float),

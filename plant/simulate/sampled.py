@@ -34,21 +34,22 @@ class SignalValues(Mapping[str, float]):
     names : tuple of str
         Signal names; a name listed twice (a state that is also an output) keeps its first place.
     values : numpy.ndarray, shape (len(names),)
+        Kept as :attr:`array` (``values()`` is the mapping's own method).
     index : dict, optional
         ``{name: position}``, shared between the samples of one plant.
     """
 
-    __slots__ = ("_index", "names", "values")
+    __slots__ = ("_index", "array", "names")
 
     def __init__(self, names: tuple[str, ...], values: np.ndarray,
                  index: dict[str, int] | None = None) -> None:
         self.names = names
-        self.values = values
+        self.array = values
         self._index = index if index is not None else signal_index(names)
 
     def __getitem__(self, name: str) -> float:
         try:
-            return float(self.values[self._index[name]])
+            return float(self.array[self._index[name]])
         except KeyError:
             raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(self._index)}") from None
 
@@ -60,10 +61,10 @@ class SignalValues(Mapping[str, float]):
 
     def take(self, names: Sequence[str]) -> np.ndarray:
         """The values of ``names``, shape (len(names),)."""
-        return self.values[self.positions(names)]
+        return self.array[self.positions(names)]
 
     def positions(self, names: Sequence[str]) -> np.ndarray:
-        """Positions of ``names`` in :attr:`values` (to index many samples of one plant at once)."""
+        """Positions of ``names`` in :attr:`array` (to index many samples of one plant at once)."""
         try:
             return np.array([self._index[n] for n in names], dtype=int)
         except KeyError as exc:

@@ -8,6 +8,8 @@ step with itself, compiled and interpreted.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 
 from plant.errors import ParameterError
@@ -41,7 +43,7 @@ def rk4_step(model: GliderModel) -> ca.Function:
     return ca.Function("rk4_step", [x, u, p, h], [x_next], ["x", "u", "p", "h"], ["x_next"])
 
 
-def integrator(model: GliderModel, t_out: list[float], method: str, rtol: float, atol: float) -> ca.Function:
+def integrator(model: GliderModel, t_out: Sequence[float], method: str, rtol: float, atol: float) -> ca.Function:
     """CasADi integrator of ``model.f`` from 0 to the output times ``t_out`` (s) with ``u`` held."""
     x = ca.MX.sym("x", model.nx)
     u = ca.MX.sym("u", model.nu)
@@ -78,7 +80,7 @@ def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol
             xk = one(xk, u, p, h)
         return ca.Function("step", [x, u, p], [xk], ["x", "u", "p"], ["x_next"])
     F = integrator(model, [dt], method, rtol, atol)
-    x = ca.MX.sym("x", model.nx)
-    u = ca.MX.sym("u", model.nu)
-    p = ca.MX.sym("p", model.n_params)
-    return ca.Function("step", [x, u, p], [F(x0=x, u=u, p=p)["xf"]], ["x", "u", "p"], ["x_next"])
+    xm = ca.MX.sym("x", model.nx)
+    um = ca.MX.sym("u", model.nu)
+    pm = ca.MX.sym("p", model.n_params)
+    return ca.Function("step", [xm, um, pm], [F(x0=xm, u=um, p=pm)["xf"]], ["x", "u", "p"], ["x_next"])
