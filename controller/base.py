@@ -19,7 +19,6 @@ master)::
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Union
 
 import numpy as np
 
@@ -28,7 +27,7 @@ from controller.settings import Settings, load_settings
 from plant.errors import ParameterError
 from plant.model import POSITION, RATE, GliderModel
 
-Measurement = Union[np.ndarray, Sequence[float], Mapping[str, float]]
+Measurement = np.ndarray | Sequence[float] | Mapping[str, float]
 """A measurement: an array over the measured names, the plant's full output vector, or a mapping."""
 
 

@@ -18,6 +18,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -125,7 +126,8 @@ class MissionResult(SignalNames):
             out[f"pitch_rms_{ph.name.lower()}_deg"] = _rms_deg(err[sel]) if sel.any() else math.nan
         cmd = self["delta_cmd"]
         dive, climb = phase == int(Phase.DIVE), phase == int(Phase.CLIMB)
-        out["elevator_sign_violation"] = float(max(0.0, np.max(-cmd[dive], initial=0.0), np.max(cmd[climb], initial=0.0)))
+        out["elevator_sign_violation"] = float(max(0.0, np.max(-cmd[dive], initial=0.0),
+                                                   np.max(cmd[climb], initial=0.0)))
         elevator = m.actuator("delta_cmd")
         max_angle = elevator.high
         rate = float(elevator.rate_limit or math.inf)
@@ -134,7 +136,8 @@ class MissionResult(SignalNames):
         switch = np.r_[False, phase[1:] != phase[:-1]]
         moves = np.abs(np.diff(cmd))[~switch[1:]]
         out["elevator_cmd_rate_violation"] = float(max(np.max(moves, initial=0.0) / Ts - rate, 0.0))
-        out["elevator_rate_violation"] = float(max(np.max(np.abs(np.diff(self["delta"])), initial=0.0) / Ts - rate, 0.0))
+        out["elevator_rate_violation"] = float(max(np.max(np.abs(np.diff(self["delta"])), initial=0.0) / Ts
+                                                   - rate, 0.0))
         piston = m.actuator("piston_speed_cmd")
         out["piston_speed_violation"] = float(max(np.max(np.abs(self["piston_speed_cmd"])) - piston.high, 0.0))
         lo, hi = piston.travel
@@ -168,7 +171,7 @@ class MissionResult(SignalNames):
         for ph in Phase:
             keep = np.zeros(phase.size, dtype=bool)
             edges = np.flatnonzero(np.diff(np.r_[-1, phase, -1]) != 0)
-            for a, b in zip(edges[:-1], edges[1:]):
+            for a, b in pairwise(edges):
                 if phase[a] == int(ph):
                     keep[a + int(0.4 * (b - a)):a + int(0.85 * (b - a))] = True
             name = ph.name.lower()
@@ -318,7 +321,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     output_pos = values.positions([s.name for s in plant.outputs])
     nu = len(plant.inputs)
     rng = np.random.default_rng(seed)
-    n_max = int(math.floor(t_stop / Ts + 1e-9))
+    n_max = math.floor(t_stop / Ts + 1e-9)
     T, X, U, Y = [], [], [], []
     start = time.perf_counter()
     completed = False
@@ -328,7 +331,8 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         u = np.asarray(controller.step(t, v[meas_pos] + std * rng.standard_normal(len(names))), dtype=float).ravel()
         if u.size != nu or not np.all(np.isfinite(u)):
             raise ParameterError(f"controller.step must return {nu} finite inputs "
-                                 f"({', '.join(s.name for s in plant.inputs)}). Got {u.tolist()} at t = {t:g} s instead.")
+                                 f"({', '.join(s.name for s in plant.inputs)}). "
+                                 f"Got {u.tolist()} at t = {t:g} s instead.")
         T.append(t)
         X.append(v[state_pos])
         U.append(u)

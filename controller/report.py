@@ -95,8 +95,8 @@ def mode_table(analysis: GlideAnalysis) -> str:
 
 def margins_table(analysis: GlideAnalysis) -> str:
     """The loop-margin table in Markdown."""
-    lines = ["| loop | broken at | gain margin [dB] | phase margin [deg] | delay margin [s] | \\|S\\|max "
-             "| ω_gc [rad/s] | ω_pc [rad/s] | closed loop stable |",
+    lines = [("| loop | broken at | gain margin [dB] | phase margin [deg] | delay margin [s] | \\|S\\|max "
+              "| ω_gc [rad/s] | ω_pc [rad/s] | closed loop stable |"),
              "|---|---|---|---|---|---|---|---|---|"]
     for label, m in analysis.margins.items():
         lines.append(f"| {label} | {m.input} | {_num(m.gain_margin_db, '.3g')} | {_num(m.phase_margin_deg, '.1f')} "
@@ -159,12 +159,12 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
         lines.append(f"| {s.description} ({s.name}) | {shown} |")
     lines += [f"| trim residual | {trim.residual:.2g} |", "",
               "## Modes", "",
-              "Participation factors from the left and right eigenvectors. The path states x, z and the "
-              "integrating actuators have a structural zero eigenvalue each.", "",
+              ("Participation factors from the left and right eigenvectors. The path states x, z and the "
+               "integrating actuators have a structural zero eigenvalue each."), "",
               mode_table(analysis), "",
               "## Controllability and observability", "",
-              "Kalman matrices in SI units (condition = σ_max/σ_rank); PBH test for the modes an input set "
-              "cannot move or a measurement set cannot see.", ""]
+              ("Kalman matrices in SI units (condition = σ_max/σ_rank); PBH test for the modes an input set "
+               "cannot move or a measurement set cannot see."), ""]
     lines += _rank_rows(analysis.controllability + [analysis.observability])
     lines += ["", "## Transfer functions", "",
               "| transfer function | poles [1/s] | zeros [1/s] | DC gain |", "|---|---|---|---|"]
@@ -175,17 +175,17 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
         lines.append(f"| {name} | {poles} | {zeros} | {_num(pz['dc_gain'].real, '.4g')} |")
     lqr = analysis.lqr
     lines += ["", "## Loop margins", "",
-              f"State feedback `du = -K dx`, loop broken at the pitch actuator input with every other feedback "
-              f"closed. The LQR is continuous-time on states {', '.join(lqr.states)} and inputs "
-              f"{', '.join(lqr.inputs)} with diagonal Q and R (Bryson's rule).", "",
+              (f"State feedback `du = -K dx`, loop broken at the pitch actuator input with every other feedback "
+               f"closed. The LQR is continuous-time on states {', '.join(lqr.states)} and inputs "
+               f"{', '.join(lqr.inputs)} with diagonal Q and R (Bryson's rule)."), "",
               margins_table(analysis), ""]
     if maps or families:
         lines += ["## Stability map", "",
-                  "Least-damped eigenvalue of the pitch and velocity dynamics (with the elevator servo of the "
-                  "htauv; structural zeros excluded) at each steady glide. On the grid the glide angle and speed are fixed and "
-                  "the pitch actuator (elevator, or the Slocum's sliding mass) is deflected as the glide "
-                  "needs; the zero-deflection glides hold it at 0, which leaves one free quantity, so they "
-                  "form a curve swept over the buoyancy actuator.", ""]
+                  ("Least-damped eigenvalue of the pitch and velocity dynamics (with the elevator servo of the "
+                   "htauv; structural zeros excluded) at each steady glide. On the grid the glide angle and speed "
+                   "are fixed and the pitch actuator (elevator, or the Slocum's sliding mass) is deflected as the "
+                   "glide needs; the zero-deflection glides hold it at 0, which leaves one free quantity, so they "
+                   "form a curve swept over the buoyancy actuator."), ""]
         lines += [_map_summary(m) for m in maps] + [_family_summary(f) for f in families] + [""]
     if figures:
         lines += ["## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in figures] + [""]

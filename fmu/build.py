@@ -118,7 +118,7 @@ def compile_binary(source_dir: Path, sources: Sequence[str], output: Path, compi
 
 
 def _run(cmd: list[str]) -> None:
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise FMUError(f"compiling the FMU failed (exit {proc.returncode}): {' '.join(cmd)}\n{proc.stderr.strip()}")
 

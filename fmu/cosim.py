@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -30,6 +30,9 @@ from plant.errors import FMUError, ParameterError
 from plant.model import Signal
 from plant.simulate import SignalValues, signal_index
 from plant.validate import check_positive
+
+if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
 
 
 class FmuPlant:
@@ -73,7 +76,7 @@ class FmuPlant:
             raise FMUError(f"FMU file '{path}' does not exist")
         try:
             md = read_model_description(str(path))
-        except Exception as exc:  # fmpy raises plain Exception/ValidationError for bad archives
+        except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception/ValidationError for bad archives)
             raise FMUError(f"'{path}' is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
             raise FMUError(f"'{path}' has no Co-Simulation interface (FMI {md.fmiVersion}); "
@@ -96,7 +99,8 @@ class FmuPlant:
         self.parameters = dict(parameters or {})
         unknown = [n for n in self.parameters if n not in self.parameter_names]
         if unknown:
-            raise FMUError(f"the FMU has no parameter '{unknown[0]}'; expected one of: {', '.join(self.parameter_names)}")
+            raise FMUError(f"the FMU has no parameter '{unknown[0]}'; "
+                           f"expected one of: {', '.join(self.parameter_names)}")
         self.sample_time = math.nan
         self._initialized = False
         self.fixed_step_size = _fixed_step_size(path, md)
@@ -111,7 +115,7 @@ class FmuPlant:
                 self._fmu.instantiate(callbacks=self._callbacks)
             else:
                 self._fmu.instantiate(logMessage=lambda env, status, cat, msg: self._record(status, cat, msg))
-        except Exception as exc:  # fmpy raises plain Exception when instantiation returns NULL
+        except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception when instantiation returns NULL)
             self._cleanup()
             raise FMUError(f"instantiating '{path}' failed: {exc}; {' '.join(self.messages)}") from None
         self._set = self._fmu.setReal if self.fmi_version == "2.0" else self._fmu.setFloat64
@@ -223,7 +227,7 @@ class FmuPlant:
     def _cleanup(self) -> None:
         shutil.rmtree(self._unzipped, ignore_errors=True)
 
-    def __enter__(self) -> FmuPlant:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -87,7 +87,7 @@ def captured_library_output(enabled: bool) -> Iterator[_Captured]:
             return
         sys.stdout.flush()
         sys.stderr.flush()
-        sink = tempfile.TemporaryFile(mode="w+b")
+        sink = tempfile.TemporaryFile(mode="w+b")  # noqa: SIM115 (read, then closed, in the finally below)
         saved = {fd: os.dup(fd) for fd in (1, 2)}
         streams = {"stdout": sys.stdout, "stderr": sys.stderr}
         try:
@@ -148,7 +148,7 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
             status, message = EXIT_INTERRUPTED, f"{prefix}: interrupted; nothing was written"
         except MemoryError:
             status, message = EXIT_BAD_INPUT, f"{prefix}: error: out of memory: the request is too large"
-        except Exception as exc:  # the boundary: anything unexpected still becomes one line
+        except Exception as exc:  # noqa: BLE001 (the boundary: anything unexpected still becomes one line)
             status = EXIT_FAILED
             if debug:
                 message = traceback.format_exc().rstrip()

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -210,7 +210,7 @@ class SlocumParams(_BuoyancyOffset):
     kind: str = "slocum"
 
 
-Params = Union[HtauvParams, SlocumParams]
+Params = HtauvParams | SlocumParams
 
 _SECTIONS: dict[str, dict[str, type]] = {
     "htauv": {"environment": Environment, "body": Body, "hydrodynamics": Hydrodynamics,

@@ -221,7 +221,8 @@ def _check_glide_angle_feasible(model: GliderModel, fixed: dict[str, float], cli
     zmin = min_glide_angle(model, elevator)
     if abs(fixed["zeta"]) < zmin:
         with_elev = "" if model.kind != "htauv" else (
-            " at any elevator angle" if elevator is None else f" with the elevator at {math.degrees(fixed['delta']):.2f} deg")
+            " at any elevator angle" if elevator is None
+            else f" with the elevator at {math.degrees(fixed['delta']):.2f} deg")
         raise TrimError(f"no steady glide at a glide angle of {math.degrees(abs(fixed['zeta'])):.2f} deg: "
                         f"the shallowest the hydrodynamics allow{with_elev} is {math.degrees(zmin):.2f} deg "
                         f"(max L/D = {1 / math.tan(zmin):.2f}); feasible range {math.degrees(zmin):.2f}..90 deg")

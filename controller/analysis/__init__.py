@@ -55,6 +55,7 @@ from ._common import (
 from .eigenmodes import Mode, least_damped, modes, participation_factors
 from .frequency import (
                       NUM_NOISE,
+                      PoleZero,
                       bode_data,
                       default_frequencies,
                       pole_zero,
@@ -68,23 +69,11 @@ from .margins import PREVIOUS_SUFFIX, Margins, broken_loop, closed_loop_poles, l
 from .structure import EIG_CLUSTER_TOL, PBH_TOL, RankTest, controllability, observability
 
 __all__ = [
-    # constants
-    "DEFAULT_MEASURED", "PITCH_INPUTS", "BUOYANCY_INPUTS", "NUM_NOISE", "PREVIOUS_SUFFIX", "PBH_TOL",
-    "EIG_CLUSTER_TOL", "JSON_BODE_POINTS", "DOMINANT_SHARE", "DEFAULT_MAX_STATE", "DEFAULT_MAX_INPUT",
-    # input roles and structural zeros
-    "pitch_input", "buoyancy_input", "dynamic_states",
-    # modes
-    "Mode", "participation_factors", "modes", "least_damped",
-    # controllability / observability
-    "RankTest", "controllability", "observability",
-    # transfer functions
-    "transfer_function", "standard_transfer_functions", "default_frequencies", "bode_data", "pole_zero",
-    # LQR
-    "LqrDesign", "design_lqr",
-    # margins
-    "Margins", "closed_loop_poles", "broken_loop", "margins_of_loop", "loop_margins",
-    # stability map
-    "StabilityMap", "GlideFamily", "pitch_state", "buoyancy_state", "stability_map", "zero_deflection_glides",
-    # whole analysis
-    "GlideAnalysis", "analyze_glide",
+    "BUOYANCY_INPUTS", "DEFAULT_MAX_INPUT", "DEFAULT_MAX_STATE", "DEFAULT_MEASURED", "DOMINANT_SHARE",
+    "EIG_CLUSTER_TOL", "JSON_BODE_POINTS", "NUM_NOISE", "PBH_TOL", "PITCH_INPUTS", "PREVIOUS_SUFFIX",
+    "GlideAnalysis", "GlideFamily", "LqrDesign", "Margins", "Mode", "PoleZero", "RankTest", "StabilityMap",
+    "analyze_glide", "bode_data", "broken_loop", "buoyancy_input", "buoyancy_state", "closed_loop_poles",
+    "controllability", "default_frequencies", "design_lqr", "dynamic_states", "least_damped", "loop_margins",
+    "margins_of_loop", "modes", "observability", "participation_factors", "pitch_input", "pitch_state",
+    "pole_zero", "stability_map", "standard_transfer_functions", "transfer_function", "zero_deflection_glides",
 ]

@@ -44,7 +44,7 @@ def transfer_function(lin: LinearModel, input: str, output: str) -> control.Tran
     control.TransferFunction
         Named ``"{input}->{output}"``, in SI units of the output per SI unit of the input.
     """
-    (i,) = _names_index(lin.input_names, [input], "input")
+    (_,) = _names_index(lin.input_names, [input], "input")
     (o,) = _names_index(lin.output_names, [output], "output")
     keep = [n for k, n in enumerate(lin.state_names)
             if not (n in PATH_STATES and lin.C[o, k] == 0.0 and not np.any(lin.A[:, k]))]

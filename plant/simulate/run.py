@@ -10,7 +10,6 @@ while rising (depth <= 0 and depth rate < 0) after the start.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -21,7 +20,7 @@ from plant.simulate.result import SimulationResult
 from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, integrator
 from plant.validate import check_positive, check_vector
 
-InputSpec = Union[np.ndarray, Callable[[float, np.ndarray], np.ndarray]]
+InputSpec = np.ndarray | Callable[[float, np.ndarray], np.ndarray]
 
 
 LEVEL_GLIDE_SPEED = 0.1
