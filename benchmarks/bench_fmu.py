@@ -53,7 +53,7 @@ def fmu_runner(path: Path, model: GliderModel, with_io: bool):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     u_vr = [vr[n] for n in model.input_names]
     y_vr = [vr[n] for n in model.output_names]
-    n = int(round(DURATION / STEP))
+    n = round(DURATION / STEP)
     u_refs = (ctypes.c_uint32 * len(u_vr))(*u_vr)
     y_refs = (ctypes.c_uint32 * len(y_vr))(*y_vr)
     u_vals = (ctypes.c_double * len(u_vr))(0.1, 0.001)
@@ -107,7 +107,7 @@ def main() -> None:
     args = parser.parse_args()
     model = GliderModel(load_params("htauv"))
     x0, _ = default_start(model)
-    n = int(round(DURATION / STEP))
+    n = round(DURATION / STEP)
     u = np.array([0.1, 0.001])
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -118,7 +118,7 @@ def main() -> None:
                 rows.append((f"FMU FMI {version}.0 CS, {label}", median_of(args.repeat, run)))
                 fmu.terminate()
                 fmu.freeInstance()
-    F = step_function(model, STEP, method="rk4", substeps=int(round(STEP / DEFAULT_STEP_SIZE)))
+    F = step_function(model, STEP, method="rk4", substeps=round(STEP / DEFAULT_STEP_SIZE))
 
     def casadi_loop() -> None:
         x = x0

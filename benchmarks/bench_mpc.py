@@ -39,6 +39,7 @@ import argparse
 import importlib.util
 import time
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 
@@ -147,7 +148,6 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
 
     dm, N = qp.dm, qp.N
     nx, nu = dm.A.shape[0], 2
-    env = qp.settings.envelope
     first = np.empty((len(seq), 2))
     times = np.empty(len(seq))
     for j, (phase, ps) in enumerate(seq):
@@ -162,55 +162,8 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
         B[:nx, :nu] = dm.B
         B[nx:nx + nu, :nu] = np.eye(nu)
         sys = control.ss(A, B, np.eye(nx + 3), 0, dm.dt)
-        xs7 = np.zeros(nx)
-        xs7[qp.cost_idx] = xs
-
-        def stage(x, u):
-            e = x[:nx] - xs7
-            v = u[:nu] - us
-            m = u[:nu] - x[nx:nx + nu]
-            s = u[nu:]
-            return (e @ qp.Q @ e + v @ qp.R @ v + m @ qp.S @ m
-                    + env.pitch_penalty * s[0] + env.depth_penalty * s[1] + env.slack_weight * (s @ s) / 2)
-
-        def terminal(x, u):
-            xi = np.r_[x[qp.cost_idx] - xs, x[nx:nx + nu] - us]
-            return xi @ qp.P_aug @ xi
-
-        ith, iz, idp = dm.index("theta"), dm.index("z"), dm.index("d_p")
-        lo_u, hi_u = _input_box(qp)
-        rows, lb, ub = [], [], []
-
-        def row(xc, uc, lo, hi):
-            r = np.zeros(nx + 3 + 4)
-            for i, c in xc:
-                r[i] = c
-            for i, c in uc:
-                r[nx + 3 + i] = c
-            rows.append(r)
-            lb.append(lo)
-            ub.append(hi)
-
-        def next_state(i: int, slack: int = -1, sign: float = 0.0) -> tuple[list, list]:
-            # state i one step ahead, A x + B u (+ w through the constant state), as in the QP's rows
-            xc = [(j, A[i, j]) for j in range(nx + 3) if A[i, j] != 0]
-            uc = [(j, B[i, j]) for j in range(4) if B[i, j] != 0]
-            if slack >= 0:
-                uc.append((slack, sign))
-            return xc, uc
-
-        row([], [(0, 1)], lo_u[0], hi_u[0])
-        row([], [(1, 1)], lo_u[1], hi_u[1])
-        row([(nx, -1)], [(0, 1)], -qp.rate_steps["delta_cmd"], qp.rate_steps["delta_cmd"])
-        stroke = _travel(qp, "d_p")
-        row(*next_state(idp), stroke[0] - dm.x_trim[idp], stroke[1] - dm.x_trim[idp])
-        row(*next_state(ith, 2, -1.0), -np.inf, env.pitch_max - dm.x_trim[ith])
-        row(*next_state(ith, 2, 1.0), env.pitch_min - dm.x_trim[ith], np.inf)
-        row(*next_state(iz, 3, -1.0), -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
-        row(*next_state(iz, 3, 1.0), qp.depth_envelope[0] - dm.x_trim[iz], np.inf)
-        row([], [(2, 1)], 0.0, np.inf)
-        row([], [(3, 1)], 0.0, np.inf)
-        constraints = [LinearConstraint(np.array(rows), np.array(lb), np.array(ub))]
+        stage, terminal = _ocp_costs(qp, xs, us)
+        constraints = [LinearConstraint(*_ocp_rows(qp, A, B))]
         x0 = np.r_[dx0, du_prev, 1.0]
         start = time.perf_counter()
         res = opt.solve_ocp(sys, np.arange(N + 1) * dm.dt, x0, stage, constraints, terminal_cost=terminal,
@@ -219,6 +172,72 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
         times[j] = time.perf_counter() - start
         first[j] = np.asarray(res.inputs)[:nu, 0] + dm.u_trim
     return first, times
+
+
+def _ocp_costs(qp: PhaseQP, xs: np.ndarray, us: np.ndarray) -> tuple[Callable, Callable]:
+    """Stage and terminal cost of the python-control problem for the targets ``xs`` (cost states), ``us``.
+
+    Over the augmented state ``(dx (7), du_prev (2), 1)`` and input ``(du (2), s_theta, s_z)``.
+    """
+    dm, env = qp.dm, qp.settings.envelope
+    nx, nu = dm.A.shape[0], 2
+    xs7 = np.zeros(nx)
+    xs7[qp.cost_idx] = xs
+
+    def stage(x, u):
+        e = x[:nx] - xs7
+        v = u[:nu] - us
+        m = u[:nu] - x[nx:nx + nu]
+        s = u[nu:]
+        return (e @ qp.Q @ e + v @ qp.R @ v + m @ qp.S @ m
+                + env.pitch_penalty * s[0] + env.depth_penalty * s[1] + env.slack_weight * (s @ s) / 2)
+
+    def terminal(x, u):
+        xi = np.r_[x[qp.cost_idx] - xs, x[nx:nx + nu] - us]
+        return xi @ qp.P_aug @ xi
+
+    return stage, terminal
+
+
+def _ocp_rows(qp: PhaseQP, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linear trajectory constraints of the python-control problem: rows over ``(state, input)`` of
+    the augmented system ``A`` (nx + 3 states), ``B`` (4 inputs), and their lower and upper bounds."""
+    dm, env = qp.dm, qp.settings.envelope
+    nx = dm.A.shape[0]
+    ith, iz, idp = dm.index("theta"), dm.index("z"), dm.index("d_p")
+    lo_u, hi_u = _input_box(qp)
+    rows, lb, ub = [], [], []
+
+    def row(xc, uc, lo, hi):
+        r = np.zeros(nx + 3 + 4)
+        for i, c in xc:
+            r[i] = c
+        for i, c in uc:
+            r[nx + 3 + i] = c
+        rows.append(r)
+        lb.append(lo)
+        ub.append(hi)
+
+    def next_state(i: int, slack: int = -1, sign: float = 0.0) -> tuple[list, list]:
+        # state i one step ahead, A x + B u (+ w through the constant state), as in the QP's rows
+        xc = [(j, A[i, j]) for j in range(nx + 3) if A[i, j] != 0]
+        uc = [(j, B[i, j]) for j in range(4) if B[i, j] != 0]
+        if slack >= 0:
+            uc.append((slack, sign))
+        return xc, uc
+
+    row([], [(0, 1)], lo_u[0], hi_u[0])
+    row([], [(1, 1)], lo_u[1], hi_u[1])
+    row([(nx, -1)], [(0, 1)], -qp.rate_steps["delta_cmd"], qp.rate_steps["delta_cmd"])
+    stroke = _travel(qp, "d_p")
+    row(*next_state(idp), stroke[0] - dm.x_trim[idp], stroke[1] - dm.x_trim[idp])
+    row(*next_state(ith, 2, -1.0), -np.inf, env.pitch_max - dm.x_trim[ith])
+    row(*next_state(ith, 2, 1.0), env.pitch_min - dm.x_trim[ith], np.inf)
+    row(*next_state(iz, 3, -1.0), -np.inf, qp.depth_envelope[1] - dm.x_trim[iz])
+    row(*next_state(iz, 3, 1.0), qp.depth_envelope[0] - dm.x_trim[iz], np.inf)
+    row([], [(2, 1)], 0.0, np.inf)
+    row([], [(3, 1)], 0.0, np.inf)
+    return np.array(rows), np.array(lb), np.array(ub)
 
 
 def _input_box(qp: PhaseQP) -> tuple[np.ndarray, np.ndarray]:
@@ -344,7 +363,7 @@ def main() -> int:
         blocks = max(1, round(base.mpc.blocks * N / 40))
         s = replace_settings(base, mpc={"horizon": N, "blocks": blocks})
         ref, t_ref = clarabel_first_inputs(build_qps(model, s), seq)
-        first, times, status, iters = replay_osqp(build_qps(model, s), seq)
+        first, times, status, _ = replay_osqp(build_qps(model, s), seq)
         rows.append((f"this MPC (OSQP) N={N}, {blocks} blocks", *stats(times), within(first, ref, model).mean(),
                      int(np.sum(status != 1))))
         rows.append((f"Clarabel tol {REFERENCE_TOL:g} N={N} (reference)", *stats(t_ref), 1.0, 0))
@@ -396,7 +415,8 @@ def main() -> int:
 
 
 def _table(rows, base_median) -> str:
-    head = f"{'solver':64s} {'median ms':>10s} {'p95 ms':>9s} {'max ms':>9s} {'ratio':>7s} {'within 1e-3':>12s} {'fails':>6s}"
+    head = (f"{'solver':64s} {'median ms':>10s} {'p95 ms':>9s} {'max ms':>9s} {'ratio':>7s} "
+            f"{'within 1e-3':>12s} {'fails':>6s}")
     lines = [head, "-" * len(head)]
     for name, med, p95, mx, acc, fails in rows:
         ratio = med / base_median  # median relative to the reference row of the table (OSQP N = 40, or N = 20)

@@ -52,8 +52,8 @@ def run_scipy(model, x0, t, u):
     for k0 in range(0, t.size - 1, step):
         k1 = min(k0 + step, t.size - 1)
         uk = u[k0]
-        sol = solve_ivp(lambda _t, y: np.asarray(f(y, uk)).ravel(), (t[k0], t[k1]), xk, method="BDF",
-                        t_eval=t[k0:k1 + 1], rtol=RTOL, atol=ATOL, jac=lambda _t, y: np.asarray(jac(y, uk)))
+        sol = solve_ivp(lambda _t, y, uk=uk: np.asarray(f(y, uk)).ravel(), (t[k0], t[k1]), xk, method="BDF",
+                        t_eval=t[k0:k1 + 1], rtol=RTOL, atol=ATOL, jac=lambda _t, y, uk=uk: np.asarray(jac(y, uk)))
         xk = sol.y[:, -1]
     return xk
 

@@ -35,5 +35,6 @@ against_fmu.to_csv(out / "cosim_fmu.csv")
 difference = compare(against_fmu, against_casadi, ["delta_cmd", "piston_speed_cmd", "z", "theta"])
 print(f"{against_fmu.t[-1]:g} s against {fmu.name} in {against_fmu.wall_time:.2f} s of wall time")
 for name in ("delta_cmd", "piston_speed_cmd", "z", "theta"):
-    print(f"  largest |FMU - CasADi| of {name:<17} {difference[name]:.3e} ({difference[name + '_rel']:.1e} of its range)")
+    print(f"  largest |FMU - CasADi| of {name:<17} {difference[name]:.3e} "
+          f"({difference[name + '_rel']:.1e} of its range)")
 print(f"final pitch {np.degrees(against_fmu['theta'][-1]):.2f} deg, depth {against_fmu['z'][-1]:.2f} m")

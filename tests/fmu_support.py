@@ -79,7 +79,7 @@ def fmpy_input(model: GliderModel, t: np.ndarray, U: np.ndarray) -> np.ndarray:
 def reference_rk4(model: GliderModel, x0: np.ndarray, U: np.ndarray, dt: float = DT,
                   step_size: float = DEFAULT_STEP_SIZE) -> tuple[np.ndarray, np.ndarray]:
     """CasADi fixed-step RK4 run (the CS FMU's method): states (n, nx) and outputs (n, ny)."""
-    F = step_function(model, dt, method="rk4", substeps=int(round(dt / step_size)))
+    F = step_function(model, dt, method="rk4", substeps=round(dt / step_size))
     X = [np.asarray(x0, dtype=float)]
     for u in U:
         X.append(np.asarray(F(X[-1], u, model.p0)).ravel())
@@ -145,7 +145,7 @@ def open_instance(path: Path, kind: str, log: LogCapture, name: str = "instance"
     md = read_model_description(path)
     unzipped = extract(path)
     ident = (md.coSimulation if kind == "cs" else md.modelExchange).modelIdentifier
-    args = dict(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=ident, instanceName=name)
+    args = {"guid": md.guid, "unzipDirectory": unzipped, "modelIdentifier": ident, "instanceName": name}
     if md.fmiVersion == "2.0":
         fmu = (FMU2Slave if kind == "cs" else FMU2Model)(**args)
         fmu._callbacks = fmi2_callbacks(log)

@@ -174,7 +174,7 @@ def test_lqr_margins_equal_control_stability_margins(glide_trims, case):
     assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R
     broken = an.pitch_input(lin)
     margins = an.loop_margins(lin, design.K, broken, states=design.states, inputs=design.inputs)
-    gm, pm, sm, wpc, wgc, wms = control.stability_margins(
+    gm, pm, sm, _, wgc, _ = control.stability_margins(
         _independent_loop(lin, design.K, design.states, design.inputs, broken))
     assert margins.phase_margin_deg == pytest.approx(pm, rel=MARGIN_RTOL)
     assert margins.gain_crossover == pytest.approx(wgc, rel=MARGIN_RTOL)
@@ -224,7 +224,7 @@ def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
     assert m.sensitivity_peak == pytest.approx(np.abs(S).max(), rel=1e-6)
     assert m.sensitivity_peak > 1.0 and m.closed_loop_stable
     # a gain with finite gain and stability margins: the reported ones are python-control's
-    gm, pm, sm, wpc, wgc, wms = control.stability_margins(
+    gm, pm, sm, wpc, _, _ = control.stability_margins(
         _independent_loop(dive, K, design.states, design.inputs, "delta_cmd"))
     assert np.isfinite(gm) and np.isfinite(m.gain_margin_db)
     for ours, ref in ((m.gain_margin, gm), (m.phase_margin_deg, pm), (m.stability_margin, sm),
@@ -283,7 +283,7 @@ def test_discrete_gain_with_controller_memory_as_an_mpc_with_move_penalty(dive):
         [plant, ctrl], connections=[[f"ctrl.{n}", f"plant.{n}"] for n in st]
         + [["plant.piston_speed_cmd", "ctrl.piston_speed_cmd_fb"]],
         inplist=["plant.delta_cmd"], outlist=["ctrl.delta_cmd_fb"], inputs=["w"], outputs=["y"])
-    gm, pm, sm, wpc, wgc, wms = control.stability_margins(-closed)
+    gm, pm, sm, _, _, _ = control.stability_margins(-closed)
     # this loop gain stays below 1 (no crossover: infinite phase and delay margins); the distance
     # to -1 tells that both loops are the same
     assert 0.5 < sm < 1.0

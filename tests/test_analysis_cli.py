@@ -94,7 +94,7 @@ def test_malformed_flags_exit_2_with_one_line(capsys, argv, message):
 
 def test_installed_command_reports_a_missing_trim_in_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "htauv_cli.main", "analyze", "--glide-angle", "5",
-                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120, cwd=ROOT)
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "no steady glide" in proc.stderr
     assert list(tmp_path.iterdir()) == []
@@ -102,7 +102,7 @@ def test_installed_command_reports_a_missing_trim_in_one_line(tmp_path):
 
 def test_example_runs(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "analyze_glide.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "short-period-like pitch oscillation" in proc.stdout
     assert "lqr, elevator R / 10" in proc.stdout

@@ -18,13 +18,14 @@ def controller(htauv_model):
 
 def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
     # the gain acts on the cost states and the previous inputs (move penalty): u - u_s = -K xi
-    cols = controller.phase_qp(controller.phase).cost_states + tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
+    previous = tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
+    cols = controller.phase_qp(controller.phase).cost_states + previous
     for phase, spec in controller.mission.phases.items():
         K = controller.unconstrained_gain(phase)
         disc = linearize_trim(htauv_model, spec.trim).discretize(controller.sample_time)
         margins = an.loop_margins(disc, K, "delta_cmd", states=cols)
         L = an.broken_loop(disc, K, "delta_cmd", states=cols)
-        gm, pm, sm, _, wgc, _ = control.stability_margins(L)
+        gm, pm, _, _, _, _ = control.stability_margins(L)
         assert margins.closed_loop_stable, phase
         assert margins.phase_margin_deg == pytest.approx(pm) and margins.gain_margin == pytest.approx(gm)
         assert 0.0 < margins.phase_margin_deg < 180.0 and margins.delay_margin_s > controller.sample_time

@@ -14,7 +14,7 @@ from htauv_cli.main import main
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "htauv_cli.main", *args], capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, check=False)
 
 
 def test_trim_json_slocum(capsys):

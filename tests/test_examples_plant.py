@@ -15,6 +15,6 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
                                             ("glide_simulation.py", "glide_simulation.png")])
 def test_example_runs(script, figure, tmp_path):
     proc = subprocess.run([sys.executable, str(EXAMPLES / script), str(tmp_path)], capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / figure).stat().st_size > 10_000

@@ -160,8 +160,8 @@ def test_wrong_token_is_refused_with_a_message(fmu_path):
 
     md = read_model_description(fmu_path)
     log = LogCapture()
-    args = dict(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=extract(fmu_path),
-                modelIdentifier="htauv", instanceName="bad")
+    args = {"guid": "{00000000-0000-0000-0000-000000000000}", "unzipDirectory": extract(fmu_path),
+            "modelIdentifier": "htauv", "instanceName": "bad"}
     if md.fmiVersion == "2.0":
         fmu = FMU2Slave(**args)
         cb = fmi2_callbacks(log)

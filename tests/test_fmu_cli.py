@@ -61,7 +61,7 @@ def test_bad_flags_exit_2(capsys):
 
 def test_build_fmu_example_runs(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "build_fmu.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "0 validation problems" in proc.stdout
     lines = [line for line in proc.stdout.splitlines() if "depth" in line]
@@ -73,7 +73,7 @@ def test_build_fmu_example_runs(tmp_path):
 
 def test_cosim_example_runs(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "cosim_mpc.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     rel = [float(line.rsplit("(", 1)[1].split()[0]) for line in proc.stdout.splitlines() if "of its range" in line]
     assert len(rel) == 4 and max(rel) <= 1e-4  # the FMU and the CasADi plant on the same RK4 step agree

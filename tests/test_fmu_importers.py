@@ -22,7 +22,7 @@ N_STEPS = 400
 
 @pytest.fixture(scope="module")
 def case(htauv_model, htauv_open_loop):
-    t, x0, U = htauv_open_loop
+    _, x0, U = htauv_open_loop
     U = U[:N_STEPS]
     _, Y = reference_rk4(htauv_model, x0, U)
     return {"x0": x0, "U": U, "Y": Y}
@@ -44,7 +44,7 @@ def test_libcosim_steps_the_fmi2_cs_fmu(built_fmu, htauv_model, case):
     path = built_fmu(m, 2, "cs")
     vr = vrs(path)
     log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_step_size(int(round(DT * 1e9)))  # ns
+    execution = CosimExecution.from_step_size(round(DT * 1e9))  # ns
     index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(path), instance_name="plant"))
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)

@@ -91,7 +91,7 @@ def test_directional_derivatives_match_the_casadi_jacobian(built_fmu, htauv_mode
     m = htauv_model
     path = built_fmu(m, fmi_version)
     vr = vrs(path)
-    t, x0, U = htauv_open_loop
+    _, x0, U = htauv_open_loop
     x = ca.SX.sym("x", m.nx)
     u = ca.SX.sym("u", m.nu)
     jac = ca.Function("j", [x, u], [ca.jacobian(ca.vertcat(m.f(x, u, m.p0), m.h(x, u, m.p0)), ca.vertcat(x, u))])
@@ -122,7 +122,7 @@ def test_a_step_that_is_not_a_multiple_of_the_fixed_step_ends_with_a_shorter_one
     m = htauv_model
     path = built_fmu(m, 2, "cs")
     vr = vrs(path)
-    t, x0, U = htauv_open_loop
+    _, x0, U = htauv_open_loop
     fmu = open_instance(path, "cs", LogCapture())
     try:
         initialize(fmu)

@@ -27,8 +27,10 @@ DRIVER = r"""
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
 
-#define CHECK(call) do { int s_ = (int)(call); if (s_ > 1) { fprintf(stderr, "%s failed: %d\n", #call, s_); return 1; } } while (0)
-#define SYM(type, name) type *name = (type *)dlsym(lib, #name); if (!name) { fprintf(stderr, "no %s\n", #name); return 1; }
+#define CHECK(call) do { int s_ = (int)(call); \
+    if (s_ > 1) { fprintf(stderr, "%s failed: %d\n", #call, s_); return 1; } } while (0)
+#define SYM(type, name) type *name = (type *)dlsym(lib, #name); \
+    if (!name) { fprintf(stderr, "no %s\n", #name); return 1; }
 
 static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                  fmi2String message, ...)
@@ -233,7 +235,8 @@ def driver(tmp_path_factory):
     (folder / "driver.c").write_text(DRIVER)
     exe = folder / "driver"
     proc = subprocess.run(["cc", "-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", f"-I{fmi_header_dir()}",
-                           "-o", str(exe), str(folder / "driver.c"), "-ldl"], capture_output=True, text=True)
+                           "-o", str(exe), str(folder / "driver.c"), "-ldl"], capture_output=True, text=True,
+                          check=False)
     assert proc.returncode == 0, proc.stderr
     return exe
 
@@ -249,7 +252,7 @@ def test_driver_runs_clean_under_valgrind(built_fmu, tmp_path, htauv_model, driv
     cmd = ["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=definite",
            "--error-exitcode=99", str(driver), str(lib), str(fmi_version), md.guid, str(vr["delta_cmd"]),
            str(vr["theta"]), str(htauv_model.nx)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
     report = proc.stderr
     assert proc.returncode == 0, report[-3000:]
     assert "driver done: 0" in proc.stdout

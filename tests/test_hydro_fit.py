@@ -222,8 +222,8 @@ ROW = "1.0,0.1,0.0,30.0,7.0,-12.0"
     (HEADER + "\n" + ROW + "\n" + ROW + "\n0.0,0.1,0.0,30.0,7.0,-12.0\n",
      r"line 4, column 'V': speed must be > 0 m/s, got 0.0"),
     (HEADER + "\n-0.5,0.1,0.0,30.0,7.0,-12.0\n", r"line 2, column 'V': speed must be > 0 m/s, got -0.5"),
-    (HEADER + "\n1.0,12,0.0,30.0,7.0,-12.0\n", r"line 2, column 'alpha': \|alpha\| = 12.0 exceeds pi/2 rad; "
-                                               r"the table must be in rad, not degrees"),
+    (HEADER + "\n1.0,12,0.0,30.0,7.0,-12.0\n", (r"line 2, column 'alpha': \|alpha\| = 12.0 exceeds pi/2 rad; "
+                                                r"the table must be in rad, not degrees")),
     (HEADER + "\n1.0,0.1,-10,30.0,7.0,-12.0\n", r"line 2, column 'delta': \|delta\| = 10.0 exceeds pi/2 rad"),
 ])
 def test_malformed_csv_raises_data_error(tmp_path, text, message):
@@ -304,7 +304,7 @@ def test_example_table_matches_the_preset():
 def test_table_generator_runs(tmp_path):
     out = tmp_path / "table.csv"
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "data" / "make_hydro_table.py"), str(out)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     text = out.read_text()
     assert text.startswith("# SYNTHETIC table, not CFD")
@@ -313,7 +313,7 @@ def test_table_generator_runs(tmp_path):
 
 def test_example_script_runs(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "fit_hydro.py"), str(tmp_path / "o")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "KL_delta" in proc.stdout and "R^2 of M" in proc.stdout
     assert tomllib.loads((tmp_path / "o" / "hydro_fit.toml").read_text())["elevator"]
@@ -352,7 +352,7 @@ def test_cli_bad_table_exits_2_with_one_line(tmp_path, capsys, content, message)
 
 def test_cli_bad_file_in_a_subprocess_has_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "htauv_cli.main", "fit-hydro", str(tmp_path / "missing.csv")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [f"htauv fit-hydro: error: {tmp_path / 'missing.csv'}: no such file"]
     assert "Traceback" not in proc.stderr and proc.stdout == ""

@@ -60,7 +60,7 @@ def test_cli_malformed_depth_is_an_argparse_error(tmp_path, capsys):
 
 def test_example_script_runs(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "examples" / "mpc_mission.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "| pitch RMS error, whole mission [deg] |" in proc.stdout
     assert (tmp_path / "mission.png").is_file()

@@ -61,7 +61,7 @@ def test_elevator_sign_schedule_at_every_sample(runs):
     # rate limit needs to cross the whole deflection, plus the servo time constant
     model = mpc.model
     lag = model.params.elevator.max_angle / model.params.elevator.max_rate + model.params.elevator.time_constant
-    n_lag = int(math.ceil(lag / mpc.sample_time)) + 1
+    n_lag = math.ceil(lag / mpc.sample_time) + 1
     delta = mpc["delta"]
     for k in np.flatnonzero(np.diff(phase) != 0) + 1:
         seg = slice(k + n_lag, None)

@@ -60,8 +60,8 @@ def test_a_q_weight_changed_by_signal_name(tmp_path, htauv_model):
     ({"mpc": {"weights": {"thrust": 1.0}}}, r"unknown setting 'mpc\.weights\.thrust'"),
     ({"mpc": {"weights": {"q": -2.0}}}, r"'mpc\.weights\.q' setting must be in \[0\.0, inf\] s\^2/rad\^2\. Got -2\.0"),
     ({"estimator": {"measurements": {"V": 0.0}}}, r"'estimator\.measurements\.V' setting must be in \(0\.0, inf\] m/s"),
-    ({"estimator": {"measurements": {"speed": 0.1}}}, r"unknown setting 'estimator\.measurements\.speed': expected a "
-                                                      r"model output"),
+    ({"estimator": {"measurements": {"speed": 0.1}}}, (r"unknown setting 'estimator\.measurements\.speed': expected a "
+                                                       r"model output")),
     ({"estimator": {"process_noise": {"x": 0.1}}}, r"unknown setting 'estimator\.process_noise\.x'"),
     ({"estimator": {"std_z": 0.1}}, r"unknown setting 'estimator\.std_z' \(now 'estimator\.measurements\.z'\)"),
 ])

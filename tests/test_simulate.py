@@ -26,7 +26,7 @@ def test_feedback_equals_table(htauv_model, dive):
     u = np.tile(dive.u, (t.size, 1))
     u[t >= 10, 0] += 0.05
     table = simulate(htauv_model, dive.x, t, u)
-    fb = simulate(htauv_model, dive.x, t, lambda tk, xk: u[int(round(tk))])
+    fb = simulate(htauv_model, dive.x, t, lambda tk, xk: u[round(tk)])
     np.testing.assert_allclose(fb.x, table.x, atol=1e-7)
 
 

@@ -46,8 +46,8 @@ def test_lf_and_crlf_read_the_same(tmp_path):
 @pytest.mark.parametrize("data, message", [
     (HEADER + b"\n0,0.1,1 \xe9\n", r"t\.csv: cannot read table: line 2 is not UTF-8 text \(byte 0xe9\); save"),
     ("t,angle,force\n0,0.1,1\n".encode("utf-16"), r"t\.csv: cannot read table: the file is UTF-16 text"),
-    (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", r"t\.csv: cannot read table: line 3 holds a NUL byte; expected "
-                                             r"UTF-8 text, not binary data"),
+    (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", (r"t\.csv: cannot read table: line 3 holds a NUL byte; expected "
+                                              r"UTF-8 text, not binary data")),
     (HEADER + b"\n0,0.1,1\n1,0\x00.2,2\n", r"line 3 holds a NUL byte"),
     (HEADER + b"\n0,0.1,1\r1,0.2,2\n", r"line 2: carriage return inside a line; expected LF or CRLF"),
     (HEADER + b'\n0,"0.1,1\n', r"line 2: not valid CSV \(unexpected end of data\)"),
@@ -71,7 +71,7 @@ def test_very_long_cell_is_refused_with_its_line(tmp_path):
 # --- header ---------------------------------------------------------------------------------------------
 
 def test_header_is_matched_without_regard_to_case_in_both_tables(htauv_model, tmp_path):
-    t, u = read_input_table(write(tmp_path, b"T,DELTA_CMD,Piston_Speed_Cmd\n0,0.1,0\n"), htauv_model)
+    _, u = read_input_table(write(tmp_path, b"T,DELTA_CMD,Piston_Speed_Cmd\n0,0.1,0\n"), htauv_model)
     np.testing.assert_array_equal(u, [[0.1, 0.0]])
     table = read_hydro_table(write(tmp_path, b"v,ALPHA,Delta,l,d,m\n1,0.1,0,30,7,-12\n", "h.csv"))
     assert table.M[0] == -12.0
@@ -126,13 +126,13 @@ def test_unit_spellings_and_conversions(tmp_path, unit, si, factor):
 
 
 @pytest.mark.parametrize("header, message", [
-    (b"t,delta_cmd [grad],piston_speed_cmd", r"u\.csv: line 1: column 'delta_cmd \[grad\]' has unit 'grad'; it "
-                                             r"cannot be converted to the SI unit 'rad' of column 'delta_cmd': "
-                                             r"write 'delta_cmd \[rad\]' or one of: deg, °"),
-    (b"t (s),delta_cmd,piston_speed_cmd [rad/s]", r"column 'piston_speed_cmd \[rad/s\]' has unit 'rad/s'; it "
-                                                  r"cannot be converted to the SI unit 'm/s'"),
-    (b"t [kg],delta_cmd,piston_speed_cmd", r"column 't \[kg\]' has unit 'kg'.*write 't \[s\]' or one of: ms, "
-                                           r"min, h"),
+    (b"t,delta_cmd [grad],piston_speed_cmd", (r"u\.csv: line 1: column 'delta_cmd \[grad\]' has unit 'grad'; it "
+                                              r"cannot be converted to the SI unit 'rad' of column 'delta_cmd': "
+                                              r"write 'delta_cmd \[rad\]' or one of: deg, °")),
+    (b"t (s),delta_cmd,piston_speed_cmd [rad/s]", (r"column 'piston_speed_cmd \[rad/s\]' has unit 'rad/s'; it "
+                                                   r"cannot be converted to the SI unit 'm/s'")),
+    (b"t [kg],delta_cmd,piston_speed_cmd", (r"column 't \[kg\]' has unit 'kg'.*write 't \[s\]' or one of: ms, "
+                                            r"min, h")),
 ])
 def test_unknown_unit_is_refused(htauv_model, tmp_path, header, message):
     path = write(tmp_path, header + b"\n0,0,0\n", "u.csv")
