@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Union
 
 import numpy as np
 
@@ -29,7 +28,7 @@ from controller.settings import Settings, load_settings
 from plant.errors import ParameterError
 from plant.model import POSITION, RATE, GliderModel
 
-Measurement = Union[np.ndarray, Sequence[float], Mapping[str, float]]
+Measurement = np.ndarray | Sequence[float] | Mapping[str, float]
 """A measurement: an array over the measured names, the plant's full output vector, or a mapping."""
 
 

@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -31,6 +31,9 @@ from plant.errors import FMUError, ParameterError
 from plant.model import Signal
 from plant.simulate import SignalValues, signal_index
 from plant.validate import check_positive
+
+if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
 
 
 class FmuPlant:
@@ -74,7 +77,7 @@ class FmuPlant:
             raise FMUError(f"FMU file '{path}' does not exist")
         try:
             md = read_model_description(str(path))
-        except Exception as exc:  # fmpy raises plain Exception/ValidationError for bad archives
+        except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception/ValidationError for bad archives)
             raise FMUError(f"'{path}' is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
             raise FMUError(f"'{path}' has no Co-Simulation interface (FMI {md.fmiVersion}); "
@@ -97,7 +100,8 @@ class FmuPlant:
         self.parameters = dict(parameters or {})
         unknown = [n for n in self.parameters if n not in self.parameter_names]
         if unknown:
-            raise FMUError(f"the FMU has no parameter '{unknown[0]}'; expected one of: {', '.join(self.parameter_names)}")
+            raise FMUError(f"the FMU has no parameter '{unknown[0]}'; "
+                           f"expected one of: {', '.join(self.parameter_names)}")
         self.sample_time = math.nan
         self._initialized = False
         self.fixed_step_size = _fixed_step_size(path, md)
@@ -112,7 +116,7 @@ class FmuPlant:
                 self._fmu.instantiate(callbacks=self._callbacks)
             else:
                 self._fmu.instantiate(logMessage=lambda env, status, cat, msg: self._record(status, cat, msg))
-        except Exception as exc:  # fmpy raises plain Exception when instantiation returns NULL
+        except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception when instantiation returns NULL)
             self._cleanup()
             raise FMUError(f"instantiating '{path}' failed: {exc}; {' '.join(self.messages)}") from None
         self._set = self._fmu.setReal if self.fmi_version == "2.0" else self._fmu.setFloat64
@@ -121,7 +125,7 @@ class FmuPlant:
         self._open = True
 
     # ------------------------------------------------------------------ Plant interface
-    def reset(self, x0: Sequence[float] | None, sample_time: float) -> SignalValues:
+    def reset(self, x0: Sequence[float] | np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at the states ``x0`` (over :attr:`state_names`, SI units; default the FMU's start
         values) at t = 0 with the construction's parameters, to be advanced in steps of
         ``sample_time`` seconds; returns the states and outputs there.
@@ -129,10 +133,10 @@ class FmuPlant:
         A second call resets the instance (``fmi2Reset`` / ``fmi3Reset``) and initialises it again.
         """
         self.sample_time = check_positive("sample_time", sample_time, "seconds")
-        if self.fixed_step_size is not None and self.sample_time / self.fixed_step_size > MAX_INTERNAL_STEPS_PER_DO_STEP:
-            raise FMUError(f"a sample time of {self.sample_time:g} s needs {self.sample_time / self.fixed_step_size:.3g} "
-                           f"internal steps of the FMU's {self.fixed_step_size:g} s; at most "
-                           f"{MAX_INTERNAL_STEPS_PER_DO_STEP} per doStep")
+        step = self.fixed_step_size
+        if step is not None and self.sample_time / step > MAX_INTERNAL_STEPS_PER_DO_STEP:
+            raise FMUError(f"a sample time of {self.sample_time:g} s needs {self.sample_time / step:.3g} internal "
+                           f"steps of the FMU's {step:g} s; at most {MAX_INTERNAL_STEPS_PER_DO_STEP} per doStep")
         start = dict(self.parameters)
         if x0 is not None:
             xv = np.asarray(x0, dtype=float).ravel()
@@ -146,7 +150,7 @@ class FmuPlant:
         self._initialized = True
         return self._values()
 
-    def advance(self, u: Sequence[float]) -> SignalValues:
+    def advance(self, u: Sequence[float] | np.ndarray) -> SignalValues:
         """Set the inputs ``u`` (over :attr:`input_names`) and advance one sample; see :class:`plant.simulate.Plant`."""
         self.set(self.input_names, u)
         self.do_step(self.sample_time)
@@ -198,7 +202,7 @@ class FmuPlant:
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
         self.time = float(start_time)
 
-    def set(self, names: Sequence[str], values: Sequence[float]) -> None:
+    def set(self, names: Sequence[str], values: Sequence[float] | np.ndarray) -> None:
         """Set variables (inputs, tunable parameters) by name."""
         self._call("setting " + ", ".join(names), self._set, self.vr(names), [float(v) for v in values])
 
@@ -228,7 +232,7 @@ class FmuPlant:
     def _cleanup(self) -> None:
         shutil.rmtree(self._unzipped, ignore_errors=True)
 
-    def __enter__(self) -> FmuPlant:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import argparse
-
 from pathlib import Path
 
-from fmu.export import (DEFAULT_COMMUNICATION_STEP, DEFAULT_STEP_SIZE, MAX_INTERNAL_STEPS_PER_COMMUNICATION,
-                        MIN_STEP_SIZE, build_fmu, layout)
+from fmu.export import (
+    DEFAULT_COMMUNICATION_STEP,
+    DEFAULT_STEP_SIZE,
+    MAX_INTERNAL_STEPS_PER_COMMUNICATION,
+    MIN_STEP_SIZE,
+    build_fmu,
+    layout,
+)
 from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
 from plant.errors import OutputError, ParameterError
 from plant.files import check_writable_folder

@@ -12,8 +12,16 @@ import argparse
 import math
 import sys
 
-from htauv_cli.common import (add_out_flag, add_params_flag, finite_float, load_model, output_folder, positive_int,
-                              progress_bar, seed_int)
+from htauv_cli.common import (
+    add_out_flag,
+    add_params_flag,
+    finite_float,
+    load_model,
+    output_folder,
+    positive_int,
+    progress_bar,
+    seed_int,
+)
 from plant.errors import ParameterError
 
 
@@ -50,6 +58,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from controller.base import MissionController
     from controller.baselines import NoElevatorController, PidController
     from controller.closed_loop import run_mission
     from controller.mission_report import mission_output_names, summary_table, write_mission_outputs
@@ -83,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{getattr(base, key)} to {mpc['horizon']} (at most the horizon)", file=sys.stderr)
     settings = load_settings(args.settings, mission=mission, mpc=mpc)
     model = load_model(args)
-    controllers = [MpcController(model, settings)]
+    controllers: list[MissionController] = [MpcController(model, settings)]
     if not args.no_baselines:
         controllers += [PidController(model, settings), NoElevatorController(model, settings)]
     out = output_folder(args, mission_output_names(controllers))

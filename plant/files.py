@@ -18,8 +18,12 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import IO, TYPE_CHECKING, Any
 
 from plant.errors import OutputError
+
+if TYPE_CHECKING:
+    from typing_extensions import Self
 
 
 def _reason(exc: OSError) -> str:
@@ -60,7 +64,7 @@ def check_writable_folder(folder: Path, what: str) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_file(path: str | Path, mode: str = "w", **open_kwargs: object) -> Iterator[object]:
+def atomic_file(path: str | Path, mode: str = "w", **open_kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path`` for writing; rename it to ``path`` when the block ends
     without an error (missing folders are created then), remove it otherwise."""
     path = Path(path)
@@ -73,7 +77,7 @@ def atomic_file(path: str | Path, mode: str = "w", **open_kwargs: object) -> Ite
         raise OutputError(f"'{path}': cannot write in '{ancestor}' ({_reason(exc)})") from None
     os.close(fd)
     try:
-        with open(tmp, mode, **open_kwargs) as fh:  # type: ignore[call-overload]
+        with open(tmp, mode, **open_kwargs) as fh:
             yield fh
         path.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp, path)
@@ -120,7 +124,7 @@ class OutputFolder:
             raise OutputError(f"{self.what} '{self.destination}': '{target}' is a folder; the result file "
                               f"'{name}' cannot be written there")
 
-    def __enter__(self) -> OutputFolder:
+    def __enter__(self) -> Self:
         parent = self.destination.parent if self.destination.exists() else self.ancestor
         try:
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.destination.name or 'out'}.", suffix=".partial",
