@@ -78,7 +78,9 @@ class FmuPlant:
         try:
             md = read_model_description(str(path))
         except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception/ValidationError for bad archives)
-            raise FMUError(f"'{path}' is not a readable FMU: {exc}") from None
+            lines = [line.strip() for line in str(exc).splitlines() if line.strip()] or [type(exc).__name__]
+            more = f" (+{len(lines) - 1} more lines; see fmpy.validation)" if len(lines) > 1 else ""
+            raise FMUError(f"'{path}' is not a readable FMU: {lines[0]}{more}") from None
         if md.coSimulation is None:
             raise FMUError(f"'{path}' has no Co-Simulation interface (FMI {md.fmiVersion}); "
                            "build it with interface 'cs' or 'both'")
@@ -105,10 +107,19 @@ class FmuPlant:
         self.sample_time = math.nan
         self._initialized = False
         self.fixed_step_size = _fixed_step_size(path, md)
-        self._unzipped = extract(str(path))
+        try:
+            self._unzipped = extract(str(path))
+        except Exception as exc:  # noqa: BLE001 (fmpy/zipfile raise various errors for a damaged archive)
+            raise FMUError(f"'{path}' cannot be extracted: {exc}") from None
         cls = FMU2Slave if self.fmi_version == "2.0" else FMU3Slave
-        self._fmu = cls(guid=md.guid, unzipDirectory=self._unzipped,
-                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        try:
+            self._fmu = cls(guid=md.guid, unzipDirectory=self._unzipped,
+                            modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception or OSError for a missing binary)
+            self._cleanup()
+            detail = str(exc).replace(str(self._unzipped), path.name)  # the extracted folder is gone
+            raise FMUError(f"'{path}' has no binary this platform can load ({_platform(self.fmi_version)}): "
+                           f"{detail}") from None
         self._callbacks = None
         try:
             if self.fmi_version == "2.0":
@@ -237,6 +248,12 @@ class FmuPlant:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _platform(fmi_version: str) -> str:
+    import fmpy
+
+    return f"binaries/{fmpy.platform if fmi_version == '2.0' else fmpy.platform_tuple}"
 
 
 def _fixed_step_size(path: Path, md) -> float | None:
