@@ -1,0 +1,385 @@
+"""The corpus of bad command lines for ``tests/test_bad_input.py``: each case is a command line (with
+``{files}`` and ``{out}`` placeholders) and a text its one-line error must contain (the offending flag,
+key, column or path, or what was expected).
+
+``FILES`` are written once per session into the ``{files}`` folder. ``{out}`` is a folder that already
+holds a file the command must leave untouched.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+HTAUV = resources.files("plant").joinpath("presets", "htauv.toml").read_text("utf-8")
+SLOCUM = resources.files("plant").joinpath("presets", "slocum.toml").read_text("utf-8")
+
+TABLE_HEADER = "V [m/s],alpha [rad],delta [rad],L [N],D [N],M [N m]\n"
+TABLE_ROW = "0.5,0.05,0.1,4.1,1.7,-1.3\n"
+
+
+def _table(rows: list[str]) -> str:
+    return TABLE_HEADER + "".join(rows)
+
+
+def _good_table() -> str:
+    rows = []
+    for V in (0.5, 1.0):
+        for a in (-0.1, 0.0, 0.1):
+            for d in (-0.2, 0.0, 0.2):
+                L = (300 * a + 15 * d) * V * V
+                D = (6 + 100 * a * a + 3 * abs(d)) * V * V
+                M = (-120 * a - 25 * d) * V * V
+                rows.append(f"{V},{a},{d},{L},{D},{M}\n")
+    return _table(rows)
+
+
+GOOD_TABLE = _good_table()
+
+
+def _param(old: str, new: str, text: str = HTAUV) -> str:
+    if old not in text:
+        raise KeyError(old)
+    return text.replace(old, new, 1)
+
+
+FILES: dict[str, str | bytes] = {
+    # parameter files
+    "p_huge_int.toml": _param("KL0 = 0.0", "KL0 = 1" + "0" * 400),
+    "p_unknown_key.toml": _param("KL = 300.0", "KL = 300.0\nKL2 = 1.0"),
+    "p_missing_key.toml": _param("KD0 = 6.0", ""),
+    "p_string.toml": _param("KL = 300.0", 'KL = "big"'),
+    "p_nan.toml": _param("KL = 300.0", "KL = nan"),
+    "p_inf.toml": _param("KD0 = 6.0", "KD0 = inf"),
+    "p_negative_mass.toml": _param("moving_mass = 3.0", "moving_mass = -1.0"),
+    "p_degrees.toml": _param("max_angle = 0.4363", "max_angle = 25.0"),
+    "p_reversed_stroke.toml": _param("stroke_min = -0.06\nstroke_max = 0.06", "stroke_min = 0.06\nstroke_max = -0.06"),
+    "p_positive_kq.toml": _param("Kq = -80.0", "Kq = 80.0"),
+    "p_bool.toml": _param("max_speed = 0.002", "max_speed = true"),
+    "p_kind.toml": _param('kind = "htauv"', 'kind = "submarine"'),
+    "p_no_kind.toml": _param('kind = "htauv"', ""),
+    "p_name_empty.toml": _param('name = "htauv"', 'name = ""'),
+    "p_section_scalar.toml": _param('name = "htauv"', 'name = "htauv"\npiston = 3',
+                                    HTAUV[:HTAUV.index("[piston]")] + HTAUV[HTAUV.index("[elevator]"):]),
+    "p_not_toml.toml": "[body\nmass = 3\n",
+    "p_duplicate_key.toml": _param("KL = 300.0", "KL = 300.0\nKL = 301.0"),
+    "p_binary.toml": b"\x00\x01\x02garbage\xff\xfe",
+    "p_latin1.toml": _param('name = "htauv"', 'name = "v\xe9hicule"').encode("latin-1"),
+    "p_array.toml": _param("KL = 300.0", "KL = [300.0]"),
+    "p_radius.toml": _param("radius = 0.05", "radius = 0.0"),
+    "p_stroke_no_zero.toml": _param("stroke_min = -0.06", "stroke_min = 0.01"),
+    "p_g_zero.toml": _param("g = 9.81", "g = 0"),
+    "p_slocum_reversed.toml": _param("mass_min = 0.5          # kg", "mass_min = 2.0", SLOCUM),
+    # settings files
+    "s_huge_int.toml": "[mpc]\nsample_time = 1" + "0" * 400 + "\n",
+    "s_horizon_zero.toml": "[mpc]\nhorizon = 0\n",
+    "s_horizon_float.toml": "[mpc]\nhorizon = 2.5\n",
+    "s_unknown.toml": "[mpc]\nhorizonn = 2\n",
+    "s_unknown_section.toml": "[controller]\nhorizon = 2\n",
+    "s_weight_negative.toml": "[mpc.weights]\ntheta = -1.0\n",
+    "s_weight_unknown.toml": "[mpc.weights]\nthrust = 1.0\n",
+    "s_weight_path.toml": "[mpc.weights]\nz = 1.0\n",
+    "s_noise_tiny.toml": "[estimator.measurements]\nz = 1e-300\n",
+    "s_noise_zero.toml": "[estimator.measurements]\ntheta = 0.0\n",
+    "s_measure_unknown.toml": "[estimator.measurements]\nspeed = 0.1\n",
+    "s_measure_other_vehicle.toml": "[estimator.measurements]\nm_b = 0.01\n",
+    "s_old_key.toml": "[estimator]\nstd_z = 0.02\n",
+    "s_process_unknown.toml": "[estimator.process_noise]\nwind = 0.1\n",
+    "s_mode.toml": '[mpc]\nmode = "nmpc"\n',
+    "s_short_mission.toml": "[mission]\nmax_duration = 0.1\n",
+    "s_depths_reversed.toml": "[mission]\nshallow_depth = 60.0\n",
+    "s_glide_degrees.toml": "[mission]\nglide_angle = 30.0\n",
+    "s_blocks.toml": "[mpc]\nblocks = 50\n",
+    "s_stride.toml": "[mpc]\nsoft_stride = 50\n",
+    "s_envelope.toml": "[mpc.envelope]\npitch_min = 0.5\npitch_max = 0.1\n",
+    "s_not_toml.toml": "[mpc\n",
+    "s_table_scalar.toml": "mpc = 3\n",
+    "s_piston_end.toml": "[mission]\npiston_dive = 0.06\n",
+    "s_no_weight.toml": "[mpc.weights]\ndelta_cmd = 0.0\ndelta_cmd_move = 0.0\n",
+    "s_osqp_iter.toml": "[mpc.osqp]\nmax_iter = 0\n",
+    "s_bool.toml": "[mpc.osqp]\npolishing = 1\n",
+    "s_binary.toml": b"\xff\xfe\x00garbage",
+    # input tables (simulate --inputs)
+    "i_good_bom_crlf.csv": b"\xef\xbb\xbft,delta_cmd,piston_speed_cmd\r\n0,0.1,0.001\r\n10,0.2,0.0\r\n",
+    "i_missing_column.csv": "t,delta_cmd\n0,0.1\n",
+    "i_unknown_column.csv": "t,delta_cmd,piston_speed_cmd,elevator\n0,0.1,0.0,1\n",
+    "i_not_number.csv": "t,delta_cmd,piston_speed_cmd\n0,abc,0.0\n",
+    "i_nan.csv": "t,delta_cmd,piston_speed_cmd\n0,nan,0.0\n",
+    "i_decreasing.csv": "t,delta_cmd,piston_speed_cmd\n0,0.1,0.0\n5,0.1,0.0\n3,0.1,0.0\n",
+    "i_short_row.csv": "t,delta_cmd,piston_speed_cmd\n0,0.1\n",
+    "i_empty.csv": "",
+    "i_header_only.csv": "t,delta_cmd,piston_speed_cmd\n",
+    "i_latin1.csv": "t,delta_cmd,piston_speed_cmd\n0,0.1,0.0 \xe9\n".encode("latin-1"),
+    "i_binary.csv": b"\x89PNG\r\n\x1a\n\x00\x00\x00",
+    "i_long_cell.csv": "t,delta_cmd,piston_speed_cmd\n0," + "1" * 200000 + ",0.0\n",
+    "i_unknown_unit.csv": "t,delta_cmd [furlong],piston_speed_cmd\n0,0.1,0.0\n",
+    "i_utf16.csv": "t,delta_cmd,piston_speed_cmd\n0,0.1,0.0\n".encode("utf-16"),
+    "i_duplicate.csv": "t,delta_cmd,delta_cmd,piston_speed_cmd\n0,0.1,0.1,0.0\n",
+    "i_unclosed_quote.csv": 't,delta_cmd,piston_speed_cmd\n0,"0.1,0.0\n',
+    "i_inf_time.csv": "t,delta_cmd,piston_speed_cmd\ninf,0.1,0.0\n",
+    # hydrodynamic tables (fit-hydro)
+    "h_huge_speed.csv": _table([TABLE_ROW, "1e200,0.05,0.1,4.1,1.7,-1.3\n"]),
+    "h_huge_lift.csv": _table([TABLE_ROW, "0.5,0.05,0.1,1e300,1.7,-1.3\n"]),
+    "h_zero_speed.csv": _table([TABLE_ROW, "0,0.05,0.1,4.1,1.7,-1.3\n"]),
+    "h_degrees_unsaid.csv": _table([TABLE_ROW, "0.5,5.0,0.1,4.1,1.7,-1.3\n"]),
+    "h_missing_column.csv": "V,alpha,delta,L,D\n0.5,0.05,0.1,4.1,1.7\n",
+    "h_no_header.csv": TABLE_ROW * 3,
+    "h_empty.csv": "# only a comment\n",
+    "h_too_few_rows.csv": _table([TABLE_ROW, TABLE_ROW]),
+    "h_no_elevator.csv": _table([f"{V},{a},0.0,1,1,1\n" for V in (0.5, 1.0) for a in (-0.1, 0.1)]),
+    "h_bad_unit.csv": "V [furlong/s],alpha,delta,L,D,M\n" + TABLE_ROW,
+    "h_not_number.csv": _table(["0.5,0.05,x,4.1,1.7,-1.3\n"]),
+    "h_binary.csv": b"\x00" * 64,
+    "h_latin1.csv": ("V,alpha,delta,L,D,M\n0.5,0.05,0.1,4.1,1.7,-1.3 \xb0\n").encode("latin-1"),
+    "h_good.csv": GOOD_TABLE,
+    # FMU files
+    "junk.fmu": b"not a zip archive",
+    "empty.fmu": b"",
+}
+
+# ------------------------------------------------------------------------------------------ the cases
+# (argv, expected text in the one stderr line); {files} and {out} are filled in by the test.
+OUT = ["--out", "{out}"]
+
+CASES: list[tuple[list[str], str]] = []
+
+
+def case(argv: list[str], expected: str) -> None:
+    CASES.append((argv, expected))
+
+
+# -- every parameter-file defect through every command that loads one
+PARAM_DEFECTS = {
+    "p_huge_int.toml": "'hydrodynamics.KL0'",
+    "p_unknown_key.toml": "unknown key 'hydrodynamics.KL2'",
+    "p_missing_key.toml": "missing key 'hydrodynamics.KD0'",
+    "p_string.toml": "'hydrodynamics.KL' parameter must be a number",
+    "p_nan.toml": "'hydrodynamics.KL'",
+    "p_inf.toml": "'hydrodynamics.KD0'",
+    "p_negative_mass.toml": "'body.moving_mass'",
+    "p_degrees.toml": "not degrees",
+    "p_reversed_stroke.toml": "'piston.stroke_min' parameter must be below 'piston.stroke_max'",
+    "p_positive_kq.toml": "'hydrodynamics.Kq'",
+    "p_bool.toml": "'piston.max_speed'",
+    "p_kind.toml": "'kind' key must be one of",
+    "p_no_kind.toml": "'kind' key",
+    "p_name_empty.toml": "'name' key",
+    "p_section_scalar.toml": "'piston'",
+    "p_not_toml.toml": "not valid TOML",
+    "p_duplicate_key.toml": "not valid TOML",
+    "p_binary.toml": "p_binary.toml",
+    "p_latin1.toml": "p_latin1.toml",
+    "p_array.toml": "'hydrodynamics.KL'",
+    "p_radius.toml": "'piston.radius'",
+    "p_stroke_no_zero.toml": "must contain d_p = 0",
+    "p_g_zero.toml": "'environment.g'",
+    "p_slocum_reversed.toml": "'ballast.mass_min' parameter must be below 'ballast.mass_max'",
+}
+PARAM_COMMANDS = [
+    ["trim", "--glide-angle", "25", "--piston", "0.05"],
+    ["simulate", "--duration", "10", *OUT],
+    ["demo", "--duration", "10", *OUT],
+    ["analyze", "--glide-angle", "25", "--no-map", *OUT],
+    ["mpc", "--no-baselines", "--cycles", "1", *OUT],
+    ["fmu", "build", "--out", "{out}/x.fmu"],
+]
+for name, text in PARAM_DEFECTS.items():
+    for command in PARAM_COMMANDS:
+        if name == "p_slocum_reversed.toml" and command[0] != "trim":
+            continue
+        case([*command, "--params", f"{{files}}/{name}"], text)
+for command in PARAM_COMMANDS:
+    case([*command, "--params", "{files}/no_such_file.toml"], "no_such_file.toml")
+
+# -- settings-file defects through mpc and cosim
+SETTINGS_DEFECTS = {
+    "s_huge_int.toml": "'mpc.sample_time'",
+    "s_horizon_zero.toml": "'mpc.horizon'",
+    "s_horizon_float.toml": "'mpc.horizon' setting must be an integer",
+    "s_unknown.toml": "unknown setting 'mpc.horizonn'",
+    "s_unknown_section.toml": "unknown setting 'controller'",
+    "s_weight_negative.toml": "'mpc.weights.theta'",
+    "s_weight_unknown.toml": "'mpc.weights.thrust'",
+    "s_weight_path.toml": "'mpc.weights.z'",
+    "s_noise_tiny.toml": "'estimator.measurements.z'",
+    "s_noise_zero.toml": "'estimator.measurements.theta'",
+    "s_measure_unknown.toml": "'estimator.measurements.speed'",
+    "s_measure_other_vehicle.toml": "'estimator.measurements.m_b'",
+    "s_old_key.toml": "estimator.measurements.z",
+    "s_process_unknown.toml": "'estimator.process_noise.wind'",
+    "s_mode.toml": "'mpc.mode'",
+    "s_short_mission.toml": "'mission.max_duration'",
+    "s_depths_reversed.toml": "mission.shallow_depth",
+    "s_glide_degrees.toml": "'mission.glide_angle'",
+    "s_blocks.toml": "'mpc.blocks'",
+    "s_stride.toml": "'mpc.soft_stride'",
+    "s_envelope.toml": "'mpc.envelope.pitch_min'",
+    "s_not_toml.toml": "not valid TOML",
+    "s_table_scalar.toml": "'mpc'",
+    "s_piston_end.toml": "'mission.piston_dive'",
+    "s_no_weight.toml": "'mpc.weights.delta_cmd'",
+    "s_osqp_iter.toml": "'mpc.osqp.max_iter'",
+    "s_bool.toml": "'mpc.osqp.polishing'",
+    "s_binary.toml": "s_binary.toml",
+}
+for name, text in SETTINGS_DEFECTS.items():
+    case(["mpc", "--no-baselines", "--settings", f"{{files}}/{name}", *OUT], text)
+for name in ("s_huge_int.toml", "s_weight_unknown.toml", "s_noise_tiny.toml", "s_short_mission.toml",
+             "s_not_toml.toml"):
+    case(["cosim", "--fmu", "{fmu}", "--settings", f"{{files}}/{name}", *OUT], SETTINGS_DEFECTS[name])
+case(["mpc", "--settings", "{files}/no_such_settings.toml", *OUT], "no_such_settings.toml")
+
+# -- output folders that cannot be written: every command that writes
+WRITERS = {
+    "simulate": (["simulate", "--duration", "5"], "simulation.csv"),
+    "demo": (["demo", "--duration", "5"], "elevator_effect.csv"),
+    "fit-hydro": (["fit-hydro", "{files}/h_good.csv"], "hydro_fit.toml"),
+    "analyze": (["analyze", "--glide-angle", "25", "--no-map"], "analysis.json"),
+    "mpc": (["mpc", "--no-baselines", "--cycles", "1", "--depth", "2:6"], "mission_mpc.csv"),
+    "cosim": (["cosim", "--fmu", "{fmu}", "--cycles", "1"], "difference.json"),
+}
+for command, (argv, result) in WRITERS.items():
+    case([*argv, "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
+    case([*argv, "--out", "{out}/keep.txt/below"], "'{out}/keep.txt' is a file, not a folder")
+    case([*argv, "--out", "/proc/htauv_results"], "/proc")
+    case([*argv, "--out", "{out}/taken"], f"'{{out}}/taken/{result}' is a folder")
+case(["fmu", "build", "--out", "{out}/keep.txt/x.fmu"], "'{out}/keep.txt' is a file, not a folder")
+case(["fmu", "build", "--out", "/proc/htauv.fmu"], "/proc")
+case(["fmu", "build", "--out", "{out}/taken.fmu"], "taken.fmu")
+case(["fmu", "build", "--out", "{out}/x.zip"], "must end in '.fmu'")
+
+# -- values and what they lead to
+for argv, text in [
+    (["simulate", "--duration", "1e9", *OUT], "--duration"),
+    (["simulate", "--dt", "1e-300", *OUT], "--dt"),
+    (["simulate", "--dt", "20", "--duration", "10", *OUT], "--dt must not exceed --duration"),
+    (["simulate", "--duration", "0", *OUT], "--duration"),
+    (["simulate", "--duration", "-5", *OUT], "--duration"),
+    (["simulate", "--duration", "nan", *OUT], "--duration"),
+    (["simulate", "--duration", "ten", *OUT], "--duration"),
+    (["simulate", "--rtol", "0", *OUT], "--rtol"),
+    (["simulate", "--atol", "-1", *OUT], "--atol"),
+    (["simulate", "--method", "euler", *OUT], "--method"),
+    (["simulate", "--elevator-cmd", "inf", *OUT], "--elevator-cmd"),
+    (["simulate", "--inputs", "{files}/i_good_bom_crlf.csv", "--elevator-cmd", "20", *OUT],
+     "--elevator-cmd cannot be combined with --inputs"),
+    (["simulate", "--inputs", "{files}/i_good_bom_crlf.csv", "--piston-speed-cmd", "0.001", *OUT],
+     "--piston-speed-cmd cannot be combined with --inputs"),
+    (["simulate", "--params", "slocum", "--elevator-cmd", "5", *OUT], "--elevator-cmd"),
+    (["demo", "--duration", "1e15", *OUT], "--duration"),
+    (["demo", "--piston", "0.5", *OUT], "'piston'"),
+    (["demo", "--piston", "-0.01", *OUT], "--piston"),
+    (["demo", "--deflections", "40", *OUT], "deflections"),
+    (["demo", "--deflections", "5", "5", *OUT], "--deflections must be distinct"),
+    (["demo", "--deflections", "5.2", "5.4", *OUT], "--deflections must be distinct"),
+    (["demo", "--params", "slocum", *OUT], "htauv parameter set"),
+    (["analyze", "--glide-angle", "25", "--map-size", "100000", "100000", *OUT], "--map-size"),
+    (["analyze", "--glide-angle", "95", *OUT], "--glide-angle"),
+    (["analyze", "--glide-angle", "25", "--measured", "nope", *OUT], "--measured"),
+    (["analyze", "--glide-angle", "25", "--measured", ",", *OUT], "--measured"),
+    (["analyze", "--glide-angle", "25", "--map-angles", "50", "10", *OUT], "--map-angles"),
+    (["analyze", "--glide-angle", "25", "--map-speeds", "2", "1", *OUT], "--map-speeds"),
+    (["analyze", "--glide-angle", "25", "--map-size", "0", "3", *OUT], "--map-size"),
+    (["analyze", "--glide-angle", "60", "--no-map", *OUT], "no steady dive with glide angle 60 deg"),
+    (["analyze", "--glide-angle", "25", "--speed", "5", "--no-map", *OUT], "speed 5 m/s"),
+    (["analyze", *OUT], "--glide-angle"),
+    (["mpc", "--seed", "-1", *OUT], "--seed"),
+    (["mpc", "--seed", "1.5", *OUT], "--seed"),
+    (["mpc", "--cycles", "0", *OUT], "--cycles"),
+    (["mpc", "--horizon", "0", *OUT], "'mpc.horizon'"),
+    (["mpc", "--blocks", "50", *OUT], "'mpc.blocks'"),
+    (["mpc", "--mode", "nmpc", *OUT], "--mode"),
+    (["mpc", "--depth", "50:5", *OUT], "--depth"),
+    (["mpc", "--depth", "fifty", *OUT], "--depth"),
+    (["mpc", "--depth", "5:50:70", *OUT], "--depth"),
+    (["mpc", "--glide-angle", "95", *OUT], "--glide-angle"),
+    (["mpc", "--glide-angle", "60", *OUT], "'mission.glide_angle'"),
+    (["mpc", "--glide-angle", "5", *OUT], "no steady glide at a glide angle of 5.00 deg"),
+    (["mpc", "--params", "slocum", *OUT], "htauv"),
+    (["fmu", "build", "--step-size", "1e-7", "--out", "{out}/x.fmu"], "--step-size"),
+    (["fmu", "build", "--step-size", "0", "--out", "{out}/x.fmu"], "--step-size"),
+    (["fmu", "build", "--fmi", "4", "--out", "{out}/x.fmu"], "--fmi"),
+    (["fmu", "build", "--interface", "me2", "--out", "{out}/x.fmu"], "--interface"),
+    (["fmu", "build", "--cc", "true", "--out", "{out}/x.fmu"], "produced no file"),
+    (["fmu", "build", "--cc", "no-such-compiler", "--out", "{out}/x.fmu"], "no C compiler found"),
+    (["fmu", "build"], "--out"),
+    (["trim", "--glide-angle", "12", "--piston", "0.05"], "feasible glide angles lie between 13.18 deg and 33.66 deg"),
+    (["trim", "--glide-angle", "30"], "piston stroke limit"),
+    (["trim", "--glide-angle", "5"], "no steady glide at a glide angle of 5.00 deg"),
+    (["trim", "--glide-angle", "25", "--speed", "0.5", "--piston", "0.05"], "exactly 2 fixed quantities"),
+    (["trim"], "exactly 2 fixed quantities"),
+    (["trim", "--glide-angle", "0"], "--glide-angle"),
+    (["trim", "--glide-angle", "-25"], "--glide-angle"),
+    (["trim", "--glide-angle", "90"], "'glide_angle'"),
+    (["trim", "--speed", "0.5", "--net-buoyancy", "0"], "zero net buoyancy"),
+    (["trim", "--speed", "0.5", "--net-buoyancy", "-0.5"], "cannot dive"),
+    (["trim", "--glide-angle", "25", "--piston", "0.2"], "piston stroke limit"),
+    (["trim", "--glide-angle", "25", "--slider", "0.02"], "'slider' applies to the slocum kind"),
+    (["trim", "--params", "slocum", "--glide-angle", "25", "--piston", "0.02"], "'piston' applies to the htauv"),
+    (["trim", "--params", "slocum", "--glide-angle", "25", "--elevator", "5"], "'elevator' applies to the htauv"),
+    (["trim", "--glide-angle", "25", "--piston", "nan"], "--piston"),
+    (["trim", "--glide-angle", "25", "--depth", "inf", "--piston", "0.05"], "--depth"),
+    (["trim", "--glide-angle", "25", "--net-buoyancy", "0.5", "--piston", "0.05"], "not both"),
+    (["trim", "--speed", "30", "--piston", "0.05"], "'speed'"),
+    (["nosuchcommand"], "invalid choice"),
+    (["mpc", "--no-such-flag"], "--no-such-flag"),
+]:
+    case(argv, text)
+
+# -- readers: input tables and hydrodynamic tables
+for name, text in [
+    ("i_missing_column.csv", "piston_speed_cmd"),
+    ("i_unknown_column.csv", "elevator"),
+    ("i_not_number.csv", "column 'delta_cmd'"),
+    ("i_nan.csv", "column 'delta_cmd'"),
+    ("i_decreasing.csv", "column 't' must be strictly increasing"),
+    ("i_short_row.csv", "line 2"),
+    ("i_empty.csv", "empty"),
+    ("i_header_only.csv", "no data rows"),
+    ("i_latin1.csv", "i_latin1.csv"),
+    ("i_binary.csv", "i_binary.csv"),
+    ("i_long_cell.csv", "line 2"),
+    ("i_unknown_unit.csv", "furlong"),
+    ("i_utf16.csv", "i_utf16.csv"),
+    ("i_duplicate.csv", "delta_cmd"),
+    ("i_unclosed_quote.csv", "line 2"),
+    ("i_inf_time.csv", "column 't'"),
+    ("no_such_table.csv", "no such input table"),
+]:
+    case(["simulate", "--duration", "10", "--inputs", f"{{files}}/{name}", *OUT], text)
+for name, text in [
+    ("h_huge_speed.csv", "column 'V'"),
+    ("h_huge_lift.csv", "column 'L'"),
+    ("h_zero_speed.csv", "column 'V'"),
+    ("h_degrees_unsaid.csv", "column 'alpha'"),
+    ("h_missing_column.csv", "M"),
+    ("h_no_header.csv", "no header"),
+    ("h_empty.csv", "h_empty.csv"),
+    ("h_too_few_rows.csv", "at least 4"),
+    ("h_no_elevator.csv", "cannot identify"),
+    ("h_bad_unit.csv", "furlong"),
+    ("h_not_number.csv", "column 'delta'"),
+    ("h_binary.csv", "h_binary.csv"),
+    ("h_latin1.csv", "h_latin1.csv"),
+    ("no_such_table.csv", "no_such_table.csv"),
+]:
+    case(["fit-hydro", f"{{files}}/{name}", *OUT], text)
+case(["fit-hydro", "{files}/h_good.csv", "--weighting", "square", *OUT], "--weighting")
+case(["fit-hydro", *OUT], "TABLE.csv")
+
+# -- FMU files and co-simulation
+for argv, text in [
+    (["cosim", "--fmu", "{files}/junk.fmu", *OUT], "junk.fmu"),
+    (["cosim", "--fmu", "{files}/empty.fmu", *OUT], "empty.fmu"),
+    (["cosim", "--fmu", "{files}/none.fmu", *OUT], "does not exist"),
+    (["cosim", "--fmu", "{fmu_nobin}", *OUT], "no binary this platform can load"),
+    (["cosim", "--fmu", "{fmu_garbage}", *OUT], "no binary this platform can load"),
+    (["cosim", "--fmu", "{fmu_me}", *OUT], "no Co-Simulation interface"),
+    (["cosim", "--fmu", "{fmu_slocum}", *OUT], "does not match the 'htauv' model"),
+    (["cosim", "--fmu", "{fmu_step03}", *OUT], "does not divide the controller's sample time"),
+    (["cosim", "--fmu", "{fmu}", "--qp-tol", "0", *OUT], "--qp-tol"),
+    (["cosim", "--fmu", "{fmu}", "--seed", "-3", *OUT], "--seed"),
+    (["cosim", "--fmu", "{fmu}", "--cycles", "0", *OUT], "--cycles"),
+    (["cosim", "--fmu", "{fmu}", "--reference", "euler", *OUT], "--reference"),
+    (["cosim", *OUT], "--fmu"),
+]:
+    case(argv, text)
