@@ -223,10 +223,11 @@ def _value_of(meta: Mapping[str, Any], value: Any, key: str) -> Any:
         raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. Got an integer too "
                              f"large for a float ({len(str(abs(value)))} digits) instead.") from None
     too_low = number <= meta["low"] if meta["low_open"] else number < meta["low"]
-    if not math.isfinite(number) or too_low or number > meta["high"]:
+    if (isinstance(number, float) and not math.isfinite(number)) or too_low or number > meta["high"]:
         hint = " (angles are in rad, not degrees)" if meta["unit"].startswith("rad") else ""
-        shown = value if abs(value) < 1e30 or not isinstance(value, int) else f"{float(value):.3g}"
-        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {shown!r} instead.")
+        shown = (repr(value) if not isinstance(value, int) or abs(value) < 10 ** 30
+                 else f"an integer of {len(str(abs(value)))} digits")
+        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {shown} instead.")
     return number
 
 

@@ -309,7 +309,7 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
         if not isinstance(data, dict):
             raise ParameterError(f"a parameter set must be a table, got {type(data).__name__}")
         kind = data.get("kind")
-        if kind not in _SECTIONS:
+        if not isinstance(kind, str) or kind not in _SECTIONS:
             raise ParameterError(f"The 'kind' key must be one of {sorted(_SECTIONS)}. Got {kind!r} instead.")
         sections = _SECTIONS[kind]
         _check_keys(data, ["kind", "name", *sections], "")
