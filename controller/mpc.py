@@ -94,19 +94,13 @@ def _check_names(model: GliderModel, settings: Settings) -> None:
 class MpcController(MissionController):
     """Output-feedback MPC of the HTAUV pitch over a sawtooth mission.
 
-    Parameters
-    ----------
-    model : GliderModel
-        The controller's model (the plant may differ).
-    settings : Settings, optional
-        Defaults to :func:`controller.settings.load_settings`.
-    mission : SawtoothMission, optional
-        Built from ``settings.mission`` if not given.
+    Takes the parameters of :class:`controller.base.MissionController` (model, settings, mission).
 
     Raises
     ------
     ParameterError, TrimError
-        For invalid settings or a glide angle without a steady glide.
+        For invalid settings (e.g. a weight or noise level naming no signal of the model) or a glide
+        angle without a steady glide.
     """
 
     name = "MPC"

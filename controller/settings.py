@@ -21,6 +21,7 @@ from controller.disturbances import DISTURBANCES
 from plant.errors import ParameterError
 from plant.model import known_signals
 from plant.units import inverse_square_unit
+from plant.validate import range_text, toml_number
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -188,11 +189,7 @@ _RENAMED.update({"estimator.std_velocity": "estimator.process_noise.v1 and .v3",
 
 
 def _range_text(meta: Mapping[str, Any]) -> str:
-    lo = "(" if meta["low_open"] else "["
-    low = "-inf" if meta["low"] == -_INF else repr(meta["low"])
-    high = "inf" if meta["high"] == _INF else repr(meta["high"])
-    unit = f" {meta['unit']}" if meta["unit"] else ""
-    return f"{lo}{low}, {high}]{unit}"
+    return range_text(meta["low"], meta["high"], meta["low_open"], meta["unit"])
 
 
 def _value(f: dataclasses.Field, value: Any, key: str) -> Any:
@@ -210,18 +207,7 @@ def _value_of(meta: Mapping[str, Any], value: Any, key: str) -> Any:
             raise ParameterError(f"The '{key}' setting must be one of {list(meta['choices'])}. "
                                  f"Got {value!r} instead.")
         return value
-    if kind is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ParameterError(f"The '{key}' setting must be an integer in {_range_text(meta)}. "
-                                 f"Got {value!r} instead.")
-    elif isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. "
-                             f"Got {value!r} instead.")
-    try:
-        number = kind(value)
-    except OverflowError:
-        raise ParameterError(f"The '{key}' setting must be a number in {_range_text(meta)}. Got an integer too "
-                             f"large for a float ({len(str(abs(value)))} digits) instead.") from None
+    number = toml_number(value, key, "setting", _range_text(meta), integer=kind is int)
     too_low = number <= meta["low"] if meta["low_open"] else number < meta["low"]
     if (isinstance(number, float) and not math.isfinite(number)) or too_low or number > meta["high"]:
         hint = " (angles are in rad, not degrees)" if meta["unit"].startswith("rad") else ""

@@ -36,6 +36,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
 
 from plant.errors import ParameterError
+from plant.validate import range_text, toml_number
 
 PRESETS: tuple[str, ...] = ("htauv", "slocum")
 """Names of the parameter sets shipped with the package."""
@@ -225,10 +226,7 @@ KINDS: tuple[str, ...] = tuple(_SECTIONS)
 
 
 def _range_text(meta: Mapping[str, Any]) -> str:
-    lo = "(" if meta["low_open"] else "["
-    low = "-inf" if meta["low"] == -_INF else repr(meta["low"])
-    high = "inf" if meta["high"] == _INF else repr(meta["high"])
-    return f"{lo}{low}, {high}] {meta['unit']}"
+    return range_text(meta["low"], meta["high"], meta["low_open"], meta["unit"])
 
 
 def _check_keys(table: dict[str, Any], expected: list[str], where: str) -> None:
@@ -249,15 +247,7 @@ def _build_section(cls: type, table: Any, section: str) -> Any:
     for f in fields:
         key = f"{section}.{f.name}"
         value = table[f.name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"The '{key}' parameter must be a number in {_range_text(f.metadata)}. "
-                                 f"Got {value!r} ({type(value).__name__}) instead.")
-        try:
-            value = float(value)
-        except OverflowError:
-            raise ParameterError(f"The '{key}' parameter must be a number in {_range_text(f.metadata)}. "
-                                 f"Got an integer too large for a float ({len(str(abs(value)))} digits) "
-                                 "instead.") from None
+        value = toml_number(value, key, "parameter", _range_text(f.metadata))
         meta = f.metadata
         too_low = value <= meta["low"] if meta["low_open"] else value < meta["low"]
         if not math.isfinite(value) or too_low or value > meta["high"]:

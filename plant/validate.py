@@ -12,6 +12,31 @@ import numpy as np
 from plant.errors import ParameterError
 
 
+def range_text(low: float, high: float, low_open: bool, unit: str) -> str:
+    """An allowed range as messages write it: ``"(0.0, inf] m"``, ``"[1, 1000]"``."""
+    low_text = "-inf" if low == -math.inf else repr(low)
+    high_text = "inf" if high == math.inf else repr(high)
+    return f"{'(' if low_open else '['}{low_text}, {high_text}]" + (f" {unit}" if unit else "")
+
+
+def toml_number(value: Any, key: str, what: str, allowed: str, *, integer: bool = False) -> float | int:
+    """A TOML value as a number (float, or int with ``integer``), refused by key if it is none.
+
+    ``what`` is "parameter" or "setting"; ``allowed`` the range text (:func:`range_text`).
+    """
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
+        raise ParameterError(f"The '{key}' {what} must be {kind} in {allowed}. "
+                             f"Got {value!r} ({type(value).__name__}) instead.")
+    if integer:
+        return int(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(f"The '{key}' {what} must be {kind} in {allowed}. Got an integer too large for a "
+                             f"float ({len(str(abs(value)))} digits) instead.") from None
+
+
 def check_finite(name: str, value: Any) -> float:
     """``value`` as a float if it is a finite real number (not a bool)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):

@@ -35,6 +35,20 @@ def slocum_model() -> GliderModel:
 
 
 @pytest.fixture(scope="session")
+def model(htauv_model) -> GliderModel:
+    """The htauv model, under the name the controller tests use."""
+    return htauv_model
+
+
+@pytest.fixture(scope="session")
+def settings():
+    """The shipped controller settings (3 cycles between 5 and 50 m at 25 deg); modules may override."""
+    from controller.settings import load_settings
+
+    return load_settings()
+
+
+@pytest.fixture(scope="session")
 def glide_trims(htauv_model, slocum_model) -> dict[str, tuple[GliderModel, TrimPoint]]:
     """``{"htauv-dive" | "htauv-climb" | "slocum-dive" | "slocum-climb": (model, trim)}``: 25 deg glides."""
     return {

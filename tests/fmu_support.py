@@ -7,8 +7,11 @@ fixture of ``conftest.py``.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -179,6 +182,17 @@ def free(fmu) -> None:
     fmu.freeInstance()
     if hasattr(fmu, "setupExperiment"):
         fmu.freeLibrary()
+
+
+@contextlib.contextmanager
+def instance(path: Path, kind: str, name: str = "instance") -> Iterator[tuple[Any, LogCapture]]:
+    """``(fmu, log)`` of an instance opened by :func:`open_instance`, freed when the block ends."""
+    log = LogCapture()
+    fmu = open_instance(path, kind, log, name)
+    try:
+        yield fmu, log
+    finally:
+        free(fmu)
 
 
 def vrs(path: Path) -> dict[str, int]:

@@ -42,34 +42,18 @@ def _refused(error: BaseException) -> None:
     assert str(error)
 
 
-@pytest.mark.parametrize("name", PARAMS)
-def test_bad_parameter_files(files, name):
+READERS = {"p": lambda path, model: load_params(path), "s": lambda path, model: load_settings(path),
+           "i": read_input_table, "h": lambda path, model: read_hydro_table(path)}
+"""The reader of each kind of file, by its name's prefix."""
+
+
+@pytest.mark.parametrize("name", PARAMS + SETTINGS + INPUTS + TABLES)
+def test_bad_files(files, name, htauv_model):
     with pytest.raises(HtauvError) as info:
-        load_params(files / name)
+        READERS[name[0]](files / name, htauv_model)
     _refused(info.value)
-    assert name in str(info.value)
-
-
-@pytest.mark.parametrize("name", SETTINGS)
-def test_bad_settings_files(files, name):
-    with pytest.raises(HtauvError) as info:
-        load_settings(files / name)
-    _refused(info.value)
-
-
-@pytest.mark.parametrize("name", INPUTS)
-def test_bad_input_tables(files, name, htauv_model):
-    with pytest.raises(HtauvError) as info:
-        read_input_table(files / name, htauv_model)
-    _refused(info.value)
-    assert name in str(info.value)
-
-
-@pytest.mark.parametrize("name", TABLES)
-def test_bad_hydro_tables(files, name):
-    with pytest.raises(HtauvError) as info:
-        read_hydro_table(files / name)
-    _refused(info.value)
+    if name[0] != "s":  # a settings file's errors name the key (after the file, but for a merge error)
+        assert name in str(info.value)
 
 
 @pytest.mark.parametrize("name", ["h_too_few_rows.csv", "h_no_elevator.csv"])

@@ -14,7 +14,18 @@ import re
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmu_support import DT, LogCapture, fmi2_callbacks, free, get_real, initialize, open_instance, set_real, vrs
+from fmu_support import (
+    DT,
+    LogCapture,
+    fmi2_callbacks,
+    free,
+    get_real,
+    initialize,
+    instance,
+    open_instance,
+    set_real,
+    vrs,
+)
 
 FMI_ERROR = 3
 N_STEPS = 60
@@ -92,14 +103,10 @@ def test_fixed_parameter_after_initialisation(cs):
 
 
 def test_parameter_outside_its_range(fmu_path):
-    log = LogCapture()
-    fmu = open_instance(fmu_path, "cs", log)
-    try:
+    with instance(fmu_path, "cs") as (fmu, log):
         vr = vrs(fmu_path)
         expect_error(log, set_real, fmu, [vr["elevator.time_constant"]], [0.0],
                      match=r"parameter elevator.time_constant \(value reference \d+\) must be in \(0, 10\], got 0$")
-    finally:
-        free(fmu)
 
 
 def test_calculated_variables_cannot_be_set(cs):
@@ -113,17 +120,13 @@ def test_states_cannot_be_set_after_initialisation(cs):
 
 
 def test_call_in_the_wrong_state(fmu_path):
-    log = LogCapture()
-    fmu = open_instance(fmu_path, "cs", log)
-    try:
+    with instance(fmu_path, "cs") as (fmu, log):
         expect_error(log, do_step, fmu, 0.0, DT, match="DoStep: Illegal call sequence: not allowed in instantiated")
         # once in the error state, everything but reset/free is refused
         expect_error(log, fmu.exitInitializationMode, match="error state")
         fmu.reset()
         initialize(fmu)
         do_step(fmu, 0.0, DT)  # usable again after reset
-    finally:
-        free(fmu)
 
 
 def test_model_exchange_call_on_a_co_simulation_instance(cs):
@@ -138,9 +141,7 @@ def test_model_exchange_call_on_a_co_simulation_instance(cs):
 
 
 def test_wrong_array_size(fmu_path):
-    log = LogCapture()
-    fmu = open_instance(fmu_path, "me", log)
-    try:
+    with instance(fmu_path, "me") as (fmu, log):
         initialize(fmu)
         fmu.enterContinuousTimeMode()
         x = (ctypes.c_double * 7)()
@@ -149,8 +150,6 @@ def test_wrong_array_size(fmu_path):
         if hasattr(fmu, "getFloat64"):
             vr = vrs(fmu_path)
             expect_error(log, fmu.getFloat64, [vr["x"]], 2, match="expected nValues = nValueReferences = 1")
-    finally:
-        free(fmu)
 
 
 def test_wrong_token_is_refused_with_a_message(fmu_path):
@@ -259,9 +258,7 @@ def test_instances_in_one_process_are_independent(fmu_path):
 
 
 def test_model_exchange_state_round_trip(fmu_path):
-    log = LogCapture()
-    fmu = open_instance(fmu_path, "me", log)
-    try:
+    with instance(fmu_path, "me") as (fmu, log):
         initialize(fmu)
         fmu.enterContinuousTimeMode()
         nx = 8
@@ -278,14 +275,10 @@ def test_model_exchange_state_round_trip(fmu_path):
         assert list(x) == x0
         fmu.freeFMUState(state)
         assert log.errors() == []
-    finally:
-        free(fmu)
 
 
 def test_step_past_the_stop_time(fmu_path):
-    log = LogCapture()
-    fmu = open_instance(fmu_path, "cs", log)
-    try:
+    with instance(fmu_path, "cs") as (fmu, log):
         if hasattr(fmu, "setupExperiment"):
             fmu.setupExperiment(startTime=0.0, stopTime=1.0)
             fmu.enterInitializationMode()
@@ -294,5 +287,3 @@ def test_step_past_the_stop_time(fmu_path):
         fmu.exitInitializationMode()
         do_step(fmu, 0.0, 1.0)
         expect_error(log, do_step, fmu, 1.0, 0.5, match=r"the step to 1\.5 s goes past stopTime = 1 s")
-    finally:
-        free(fmu)

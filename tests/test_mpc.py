@@ -17,7 +17,6 @@ from controller.condensed import block_lengths
 from controller.mission import Phase, SawtoothMission
 from controller.mpc import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
-from plant import GliderModel, load_params
 from plant.errors import ParameterError, TrimError
 
 QP_MATCH_TOL = 1e-5
@@ -27,15 +26,6 @@ LQR_MATCH_TOL = 1e-8
 OFFSET_TOL_DEG = 0.1
 """Check 6: steady-state pitch error (deg)."""
 
-
-@pytest.fixture(scope="module")
-def model() -> GliderModel:
-    return GliderModel(load_params("htauv"))
-
-
-@pytest.fixture(scope="module")
-def settings():
-    return load_settings()
 
 
 def _clarabel(P, q, A, lo, hi) -> np.ndarray:

@@ -16,7 +16,6 @@ from controller.mission_report import summary_table, write_mission_outputs
 from controller.mpc import MpcController
 from controller.phase_model import discrete_model
 from controller.settings import load_settings
-from plant import GliderModel, load_params
 
 SIGN_TOL = 1e-6
 """rad: elevator command sign tolerance per phase (issue 4, check 3)."""
@@ -24,16 +23,6 @@ DEPTH_ENVELOPE_TOL = 0.5
 """m: largest accepted depth-envelope violation (check 3)."""
 GLIDE_ANGLE_TOL_DEG = 0.5
 """deg: steady glide angle of the MPC (40-85 % of each phase) against the requested 25 deg."""
-
-
-@pytest.fixture(scope="module")
-def model() -> GliderModel:
-    return GliderModel(load_params("htauv"))
-
-
-@pytest.fixture(scope="module")
-def settings():
-    return load_settings()  # 3 cycles between 5 and 50 m at 25 deg
 
 
 @pytest.fixture(scope="module")

@@ -233,18 +233,17 @@ def _unidentifiable(X: np.ndarray, names: Sequence[str]) -> list[str]:
 def _identifiability_error(table: HydroTable, bad: Sequence[str]) -> DataError:
     """A DataError saying which coefficients cannot be identified and, where it can tell, why."""
     reasons = []
-    if np.all(table.delta == 0.0):
-        reasons.append("the table has no elevator deflection (delta = 0 in every row)")
-    elif np.unique(table.delta).size == 1:
-        reasons.append(f"delta takes the single value {float(table.delta[0])!r} rad")
-    elif np.unique(np.abs(table.delta)).size == 1:
-        reasons.append(f"|delta| takes the single value {float(abs(table.delta[0]))!r} rad")
-    if np.all(table.alpha == 0.0):
-        reasons.append("the table has no angle of attack (alpha = 0 in every row)")
-    elif np.unique(table.alpha).size == 1:
-        reasons.append(f"alpha takes the single value {float(table.alpha[0])!r} rad")
-    elif np.unique(np.abs(table.alpha)).size == 1:
-        reasons.append(f"alpha^2 takes the single value {float(table.alpha[0] ** 2)!r} rad^2")
+    # (column, what zero everywhere means, how the regressor sees the column's magnitude)
+    for name, absent, even, even_value in (
+            ("delta", "no elevator deflection", "|delta|", lambda a: f"{float(abs(a))!r} rad"),
+            ("alpha", "no angle of attack", "alpha^2", lambda a: f"{float(a ** 2)!r} rad^2")):
+        values = getattr(table, name)
+        if np.all(values == 0.0):
+            reasons.append(f"the table has {absent} ({name} = 0 in every row)")
+        elif np.unique(values).size == 1:
+            reasons.append(f"{name} takes the single value {float(values[0])!r} rad")
+        elif np.unique(np.abs(values)).size == 1:
+            reasons.append(f"{even} takes the single value {even_value(values[0])}")
     why = "; ".join(reasons) if reasons else "their regressors are linearly dependent on this grid"
     return DataError(f"{table.source}: cannot identify {', '.join(bad)}: {why}. "
                      f"Vary V, alpha and delta (both signs or several magnitudes) across the rows")

@@ -19,6 +19,7 @@ A CSV file read by :func:`plant.tables.read_table` (see :mod:`plant.tables`):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -114,28 +115,27 @@ class HydroTable:
 
     def _check_ranges(self, where: str) -> None:
         lines = np.asarray(self.lines)
-        bad = np.flatnonzero(self.V <= 0.0)
-        if bad.size:
-            raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column 'V': speed must be "
-                            f"> 0 m/s, got {float(self.V[bad[0]])!r}")
-        bad = np.flatnonzero(self.V > MAX_SPEED)
-        if bad.size:
-            raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column 'V': speed must be at most "
-                            f"{MAX_SPEED:g} m/s, got {float(self.V[bad[0]])!r}")
-        for name in ("L", "D", "M"):
+        def too_large(limit: float) -> Callable[[np.ndarray], np.ndarray]:
+            return lambda v: np.abs(v) > limit
+
+        def force_text(f: str) -> Callable[[float], str]:
+            return lambda v: f"|{f}| = {abs(v)!r} {FORCE_UNITS[f]} exceeds {MAX_FORCE:g} {FORCE_UNITS[f]}"
+
+        def angle_text(a: str) -> Callable[[float], str]:
+            return lambda v: (f"|{a}| = {abs(v)!r} exceeds pi/2 rad; the table must be in rad, not degrees, "
+                              f"unless its header says so ('{a} [deg]')")
+
+        rules: list[tuple[str, Callable[[np.ndarray], np.ndarray], Callable[[float], str]]] = [
+            ("V", lambda v: v <= 0.0, lambda v: f"speed must be > 0 m/s, got {v!r}"),
+            ("V", lambda v: v > MAX_SPEED, lambda v: f"speed must be at most {MAX_SPEED:g} m/s, got {v!r}")]
+        rules += [(f, too_large(MAX_FORCE), force_text(f)) for f in ("L", "D", "M")]
+        rules += [(a, too_large(MAX_ANGLE), angle_text(a)) for a in ("alpha", "delta")]
+        for name, broken, says in rules:
             values = getattr(self, name)
-            bad = np.flatnonzero(np.abs(values) > MAX_FORCE)
-            if bad.size:
-                raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column '{name}': |{name}| = "
-                                f"{float(abs(values[bad[0]]))!r} {FORCE_UNITS[name]} exceeds {MAX_FORCE:g} "
-                                f"{FORCE_UNITS[name]}")
-        for name in ("alpha", "delta"):
-            values = getattr(self, name)
-            bad = np.flatnonzero(np.abs(values) > MAX_ANGLE)
+            bad = np.flatnonzero(broken(values))
             if bad.size:
                 raise DataError(f"{self.source}: {where} {lines[bad[0]]}, column '{name}': "
-                                f"|{name}| = {float(abs(values[bad[0]]))!r} exceeds pi/2 rad; the table must "
-                                f"be in rad, not degrees, unless its header says so ('{name} [deg]')")
+                                f"{says(float(values[bad[0]]))}")
 
     def to_csv(self, path: str | Path, comment: str = "") -> Path:
         """Write the table as CSV with an SI-unit header (``V [m/s]``, ``alpha [rad]``, ...).
