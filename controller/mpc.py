@@ -48,6 +48,7 @@ from controller.settings import MOVE_SUFFIX, PATH_STATES, Settings
 from plant.errors import ParameterError
 from plant.model import RATE, GliderModel
 from plant.simulate import step_function
+from plant.simulate.buffered import BufferedFunction
 
 FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_LQR = 0, 1, 2
 """Values of the ``fallback`` log column: QP solution, shifted previous plan, clipped LQR law."""
@@ -125,7 +126,8 @@ class MpcController(MissionController):
         self._ltv_step = _step_jacobians(model, self._step).map(s.horizon) if self.ltv else None
         self._idx = [model.state_index(n) for n in self.states]
         self._measured_states = [(i, self.states.index(n)) for i, n in enumerate(self.measured) if n in self.states]
-        self._z_dot = _output_function(model, "z_dot")
+        self._z_dot = BufferedFunction(_output_function(model, "z_dot"))
+        self._full = np.zeros(model.nx)
         self.reset()
 
     # ------------------------------------------------------------------ API
@@ -231,7 +233,8 @@ class MpcController(MissionController):
                   u_prev: np.ndarray) -> tuple[np.ndarray, int]:
         """The QP's first input, or after a failure the shifted previous plan or the clipped LQR law."""
         if sol.solved:
-            self._plan, self._plan_states, self._plan_age = sol.plan, sol.states, 0
+            self._plan, self._plan_age = sol.plan, 0
+            self._plan_states = sol.states if self.ltv else None  # the LTV relinearisation follows it
             return sol.u0, FALLBACK_NONE
         self._failures += 1
         self._plan_age += 1
@@ -252,7 +255,8 @@ class MpcController(MissionController):
 
     def _depth_rate(self, x: np.ndarray) -> float:
         """The model's depth rate ``z_dot`` (m/s, down positive) at a prediction-state estimate."""
-        return float(self._z_dot(self._full_state(x)))
+        self._full[self._idx] = x
+        return float(self._z_dot(self._full)[0][0])
 
     def _ltv_models(self, data: _PhaseData, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The one-sample map and its exact Jacobians (CasADi, fixed-step RK4 of the model, one

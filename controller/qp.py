@@ -36,9 +36,10 @@ Constraint-row order (OSQP ``A``)::
 
 from __future__ import annotations
 
+import functools
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 import osqp
@@ -77,16 +78,21 @@ class QpSolution:
 
     u0: np.ndarray
     plan: np.ndarray
-    states: np.ndarray
     slack_pitch: float
     slack_depth: float
     status: int
     iterations: int
     solve_time: float
+    predict: Callable[[], np.ndarray] = field(repr=False, compare=False, default=lambda: np.zeros((0, 0)))
 
     @property
     def solved(self) -> bool:
         return self.status == STATUS_SOLVED
+
+    @functools.cached_property
+    def states(self) -> np.ndarray:
+        """Predicted absolute prediction states, stages 1..N, shape (N, nx) (computed when first asked)."""
+        return self.predict()
 
 
 class PhaseQP(Condensing):
@@ -324,8 +330,8 @@ class PhaseQP(Condensing):
             status = status if status != STATUS_SOLVED else -1
         plan = self.plan_from_decision(v)
         dU = (plan - self.dm.u_trim).ravel()
-        states = self._predict_states(ps, dU, self._lti_pred, pred)
-        sol = QpSolution(u0=plan[0].copy(), plan=plan, states=states,
+        sol = QpSolution(u0=plan[0].copy(), plan=plan,
+                         predict=functools.partial(self._predict_states, ps, dU, self._lti_pred, pred),
                          slack_pitch=float(np.max(v[nbu:nbu + self.ns], initial=0.0)),
                          slack_depth=float(np.max(v[nbu + self.ns:], initial=0.0)),
                          status=status, iterations=iterations, solve_time=elapsed)

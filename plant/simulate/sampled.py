@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel, Signal
-from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, step_function
+from plant.simulate.buffered import BufferedFunction
+from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, compiled_step_map, step_function
 from plant.validate import check_positive, check_vector
 
 
@@ -118,11 +119,15 @@ class CasadiPlant:
     disturbance : callable, optional
         ``p(t) -> (n_params,)``: a time-varying parameter vector, evaluated at the start of each
         sample; overrides ``params``.
+    compiled : bool, default False
+        With ``method="rk4"``: compile the RK4 step to machine code with the system C compiler
+        (CasADi's JIT; about 0.3 s once per process and step), which makes a sample about five times
+        cheaper; the same arithmetic as the interpreted step.
     """
 
     def __init__(self, model: GliderModel, *, method: str = "cvodes", rk4_step: float | None = None,
                  rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, params: np.ndarray | None = None,
-                 disturbance: Callable[[float], np.ndarray] | None = None) -> None:
+                 disturbance: Callable[[float], np.ndarray] | None = None, compiled: bool = False) -> None:
         if method not in METHODS:
             raise ParameterError(f"The 'method' argument must be one of {', '.join(METHODS)}. "
                                  f"Got {method!r} instead.")
@@ -133,6 +138,9 @@ class CasadiPlant:
             check_positive("rk4_step", rk4_step, "seconds")
         elif rk4_step is not None:
             raise ParameterError(f"The 'rk4_step' argument applies to method 'rk4'. Got method {method!r}.")
+        if compiled and method != "rk4":
+            raise ParameterError(f"The 'compiled' argument applies to method 'rk4'. Got method {method!r}.")
+        self.compiled = bool(compiled)
         self.model = model
         self.states, self.inputs, self.outputs = model.states, model.inputs, model.outputs
         self.method = method
@@ -144,37 +152,52 @@ class CasadiPlant:
         self.disturbance = disturbance
         self._names = model.state_names + model.output_names
         self._index = signal_index(self._names)
-        self._steps: dict[float, ca.Function] = {}
-        self._step: ca.Function | None = None
+        self._steps: dict[float, BufferedFunction] = {}
+        self._step: BufferedFunction | None = None
         self.sample_time = math.nan
         self.time = 0.0
         self.x = np.zeros(model.nx)
         self.u = np.zeros(model.nu)
 
+    def _substeps(self, Ts: float) -> int:
+        """RK4 steps per sample; the RK4 step must divide the sample time."""
+        step = float(self.rk4_step) if self.rk4_step is not None else math.nan
+        substeps = round(Ts / step) if math.isfinite(step) else 0
+        if substeps < 1 or abs(substeps * step - Ts) > 1e-9 * Ts:
+            raise ParameterError(f"The 'rk4_step' argument must divide the sample time {Ts!r} s. "
+                                 f"Got {self.rk4_step!r} instead.")
+        return substeps
+
     def step_map(self, sample_time: float) -> ca.Function:
-        """The one-sample map ``x_next = F(x, u, p)`` of ``sample_time`` seconds (built once per step)."""
+        """The one-sample map ``x_next = F(x, u, p)`` of ``sample_time`` seconds."""
         Ts = check_positive("sample_time", sample_time, "seconds")
+        if self.rk4_step is not None:
+            return step_function(self.model, Ts, method="rk4", substeps=self._substeps(Ts))
+        return step_function(self.model, Ts, rtol=self.rtol, atol=self.atol)
+
+    def _sample(self, sample_time: float) -> BufferedFunction:
+        """``(x, u, p) -> (x_next, y_next)``: one sample and the outputs after it, in one evaluation on
+        bound arrays (built once per sample time)."""
+        Ts = float(sample_time)
         if Ts not in self._steps:
-            if self.rk4_step is not None:
-                substeps = round(Ts / self.rk4_step)
-                if substeps < 1 or abs(substeps * self.rk4_step - Ts) > 1e-9 * Ts:
-                    raise ParameterError(f"The 'rk4_step' argument must divide the sample time {Ts!r} s. "
-                                         f"Got {self.rk4_step!r} instead.")
-                self._steps[Ts] = step_function(self.model, Ts, method="rk4", substeps=substeps)
-            else:
-                self._steps[Ts] = step_function(self.model, Ts, rtol=self.rtol, atol=self.atol)
+            F = compiled_step_map(self.model, Ts, self._substeps(Ts)) if self.compiled else self.step_map(Ts)
+            sym: Any = ca.SX if self.rk4_step is not None and not self.compiled else ca.MX
+            x, u = sym.sym("x", self.model.nx), sym.sym("u", self.model.nu)
+            p = sym.sym("p", self.model.n_params)
+            x_next = F(x, u, p)
+            self._steps[Ts] = BufferedFunction(ca.Function("sample", [x, u, p], [x_next, self.model.h(x_next, u, p)]))
         return self._steps[Ts]
 
     def reset(self, x0: np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at ``x0`` (shape (nx,), required) at t = 0; see :class:`Plant`."""
         if x0 is None:
             raise ParameterError("The CasADi plant needs a start state x0 (shape (nx,)).")
-        self._step = self.step_map(sample_time)
+        self._step = self._sample(check_positive("sample_time", sample_time, "seconds"))
         self.sample_time = float(sample_time)
         self.x = check_vector("x0", x0, self.model.nx, self.model.state_names).copy()
         self.u = np.zeros(self.model.nu)
         self.time = 0.0
-        return self._values()
+        return SignalValues(self._names, np.concatenate([self.x, self.model.output(self.x, self.u)]), self._index)
 
     def advance(self, u: np.ndarray) -> SignalValues:
         """One sample with ``u`` (shape (nu,)) held; see :class:`Plant`."""
@@ -183,13 +206,10 @@ class CasadiPlant:
         p = self.disturbance(self.time) if self.disturbance is not None else self.params
         self.u = np.asarray(u, dtype=float)
         try:
-            self.x = np.asarray(self._step(self.x, self.u, p)).ravel()
+            x_next, y_next = self._step(self.x, self.u, p)
         except RuntimeError as exc:
             raise SolverError(f"plant integration failed at t = {self.time:g} s: {exc}") from None
+        self.x = x_next.copy()
         self.time += self.sample_time
-        return self._values()
-
-    def _values(self) -> SignalValues:
-        y = self.model.output(self.x, self.u)
-        return SignalValues(self._names, np.concatenate([self.x, y]), self._index)
+        return SignalValues(self._names, np.concatenate([x_next, y_next]), self._index)
 

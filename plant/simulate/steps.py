@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import casadi as ca
 
-from plant.errors import ParameterError
+from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
 from plant.validate import check_positive
 
@@ -84,3 +84,39 @@ def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol
     um = ca.MX.sym("u", model.nu)
     pm = ca.MX.sym("p", model.n_params)
     return ca.Function("step", [xm, um, pm], [F(x0=xm, u=um, p=pm)["xf"]], ["x", "u", "p"], ["x_next"])
+
+
+_COMPILED: dict[tuple[int, float, int], ca.Function] = {}
+
+
+def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Function:
+    """:func:`step_function`'s RK4 map with its step compiled to machine code (CasADi's JIT with the
+    system C compiler): ``substeps`` calls of one compiled :func:`rk4_step` of ``dt / substeps``.
+
+    Built once per model, sample time and step count in a process.
+
+    Raises
+    ------
+    SolverError
+        If no C compiler is found or the compilation fails.
+    """
+    key = (id(model), float(dt), int(substeps))
+    if key not in _COMPILED:
+        one = rk4_step(model)
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        p = ca.SX.sym("p", model.n_params)
+        h = dt / substeps
+        try:
+            step = ca.Function("rk4_fixed", [x, u, p], [one(x, u, p, h)],
+                               {"jit": True, "compiler": "shell", "jit_cleanup": True,
+                                "jit_options": {"flags": ["-O2"], "verbose": False}})
+        except RuntimeError as exc:
+            raise SolverError(f"compiling the plant's RK4 step failed (a C compiler is needed for "
+                              f"'compiled'): {' '.join(str(exc).split())[:300]}") from None
+        X, U, P = ca.MX.sym("x", model.nx), ca.MX.sym("u", model.nu), ca.MX.sym("p", model.n_params)
+        xk = X
+        for _ in range(substeps):
+            xk = step(xk, U, P)
+        _COMPILED[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
+    return _COMPILED[key]

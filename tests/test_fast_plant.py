@@ -1,0 +1,87 @@
+"""The fast sampled plant (RK4 of 5 ms, compiled) is as accurate as the default CVODES plant against a
+tight reference, and the compiled step computes what the interpreted one does."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from plant.simulate import CasadiPlant, simulate
+from plant.simulate.buffered import BufferedFunction
+from plant.trim import steady_glide
+
+FAST_STEP = 0.005
+"""s: the RK4 step of the fast plant (100 steps per 0.5 s sample)."""
+SAME_ARITHMETIC_TOL = 1e-12
+"""Relative difference of the compiled and the interpreted RK4 step (the same operations)."""
+
+needs_compiler = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                                    reason="the compiled plant needs a C compiler")
+
+
+def _inputs(t: np.ndarray) -> np.ndarray:
+    """An input history that saturates the elevator rate and runs the piston both ways, shape (n - 1, 2)."""
+    return np.array([[0.3 * math.sin(tk / 20) ** 2, 0.002 * math.sin(tk / 60)] for tk in t[:-1]])
+
+
+def _run(plant: CasadiPlant, x0: np.ndarray, U: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+    values = plant.reset(x0, 0.5)
+    rows = [values.take(names)]
+    for u in U:
+        rows.append(plant.advance(u).take(names))
+    return np.array(rows)
+
+
+@pytest.fixture(scope="module")
+def case(htauv_model):
+    trim = steady_glide(htauv_model, glide_angle=math.radians(25), piston=0.05)
+    t = np.arange(0.0, 300.5, 0.5)
+    U = _inputs(t)
+    reference = simulate(htauv_model, trim.x, t, U, rtol=1e-12, atol=1e-14)
+    return trim, t, U, reference
+
+
+@needs_compiler
+def test_fast_plant_is_as_accurate_as_the_default_cvodes_plant(htauv_model, case):
+    trim, _, U, reference = case
+    names = htauv_model.output_names
+    span = np.ptp(reference.y, axis=0)
+    span[span == 0] = 1.0
+    fast = _run(CasadiPlant(htauv_model, method="rk4", rk4_step=FAST_STEP, compiled=True), trim.x, U, names)
+    default = _run(CasadiPlant(htauv_model), trim.x, U, names)
+    fast_error = np.max(np.abs(fast - reference.y) / span)
+    default_error = np.max(np.abs(default - reference.y) / span)
+    assert fast_error <= default_error, (fast_error, default_error)
+
+
+@needs_compiler
+def test_compiled_step_computes_what_the_interpreted_step_does(htauv_model, case):
+    trim, _, U, _ = case
+    names = htauv_model.state_names
+    compiled = _run(CasadiPlant(htauv_model, method="rk4", rk4_step=0.05, compiled=True), trim.x, U[:100], names)
+    interpreted = _run(CasadiPlant(htauv_model, method="rk4", rk4_step=0.05), trim.x, U[:100], names)
+    scale = np.maximum(np.abs(interpreted), 1.0)
+    assert np.max(np.abs(compiled - interpreted) / scale) < SAME_ARITHMETIC_TOL
+
+
+def test_compiled_applies_to_rk4_only(htauv_model):
+    from plant import ParameterError
+
+    with pytest.raises(ParameterError, match="'compiled' argument applies to method 'rk4'"):
+        CasadiPlant(htauv_model, compiled=True)
+
+
+def test_buffered_function_reuses_its_arrays():
+    import casadi as ca
+
+    x = ca.SX.sym("x", 3)
+    f = BufferedFunction(ca.Function("f", [x], [2 * x, ca.sum1(x)]))
+    doubled, total = f([1.0, 2.0, 3.0])
+    assert doubled.tolist() == [2.0, 4.0, 6.0] and total.tolist() == [6.0]
+    again, _ = f(np.zeros(3))
+    assert again is doubled and again.tolist() == [0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="sparse"):
+        BufferedFunction(ca.Function("g", [x], [ca.SX(ca.Sparsity.diag(3), 1)]))
