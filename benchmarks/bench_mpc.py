@@ -406,12 +406,40 @@ def main() -> int:
             print(f"{mode:6s} {sm['pitch_rms_deg']:14.3f} {sm['pitch_rms_dive_deg']:7.3f} "
                   f"{sm['pitch_rms_climb_deg']:7.3f} {sm['depth_max']:12.2f} {sm['solve_time_median_ms']:10.3f} "
                   f"{sm['solve_time_p95_ms']:8.3f} {sm['solve_time_max_ms']:8.3f} {r.wall_time:7.2f}")
-        s = load_settings(mission={"cycles": 100, "max_duration": 3600.0})
-        ctrl = MpcController(model, s)
-        r = run_mission(ctrl, t_end=3600.0)
-        print(f"\n3600 s mission at Ts = {s.mpc.sample_time} s ({r.t.size} steps, N = {s.mpc.horizon}, "
-              f"nonlinear plant by CVODES): {r.wall_time:.2f} s wall time, solver failures {ctrl.failures}")
+        print(long_mission_table(model))
     return 0
+
+
+FAST_PLANT_STEP = 0.005
+"""s: the RK4 step of the fast (campaign) plant, compiled; as accurate as CVODES at its default tolerance."""
+
+
+def long_mission_table(model, repeats: int = 3) -> str:
+    """A 3600 s mission (7200 steps, N = 40) on the default CVODES plant and on the fast plant (RK4 of
+    5 ms, compiled), median wall and CPU time of ``repeats`` runs side by side."""
+    from plant.simulate import CasadiPlant
+
+    s = load_settings(mission={"cycles": 100, "max_duration": 3600.0})
+    plants = {"CVODES (default, tolerance 1e-8)": lambda: None,
+              f"RK4 {FAST_PLANT_STEP * 1e3:g} ms, compiled (campaigns)":
+                  lambda: CasadiPlant(model, method="rk4", rk4_step=FAST_PLANT_STEP, compiled=True)}
+    CasadiPlant(model, method="rk4", rk4_step=FAST_PLANT_STEP, compiled=True).reset(np.zeros(model.nx), 0.5)
+    rows, base = [], None
+    for label, make in plants.items():
+        walls, cpus = [], []
+        for _ in range(repeats):
+            ctrl = MpcController(model, s)
+            cpu = time.process_time()
+            r = run_mission(ctrl, plant=make(), t_end=3600.0)
+            cpus.append(time.process_time() - cpu)
+            walls.append(r.wall_time)
+        wall = float(np.median(walls))
+        base = base or wall
+        rows.append(f"{label:44s} {wall:8.2f} {float(np.median(cpus)):8.2f} {wall / base:7.2f} "
+                    f"{r.summary()['pitch_rms_deg']:10.4f} {ctrl.failures:6d}")
+    head = f"{'plant':44s} {'wall s':>8s} {'cpu s':>8s} {'ratio':>7s} {'pitch RMS':>10s} {'fails':>6s}"
+    return ("\n3600 s mission at Ts = 0.5 s (7200 steps, N = 40), median of "
+            f"{repeats} runs:\n" + "\n".join([head, "-" * len(head), *rows]))
 
 
 def _table(rows, base_median) -> str:
