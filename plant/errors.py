@@ -38,3 +38,8 @@ class FMUError(HtauvError, RuntimeError):
 
 class OutputError(HtauvError, OSError):
     """A result cannot be written where it was asked to go (a file in the way, no permission)."""
+
+
+class ExecutorError(HtauvError, RuntimeError):
+    """The executor of a campaign cannot be started or lost its work (a Dask scheduler out of reach,
+    a worker process that died)."""

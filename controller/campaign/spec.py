@@ -1,0 +1,357 @@
+"""The campaign file: what to run, with which controllers, over which uncertain quantities.
+
+A campaign file is TOML in SI units (angles in rad)::
+
+    name = "robustness"
+    params = "htauv"          # base parameter set: a preset or a file (relative to this file)
+    settings = "mpc.toml"     # optional base settings (keys of controller/presets/mpc.toml)
+    runs = 200                # sampled cases; every controller flies each case
+    seed = 1                  # master seed: the plan and every run's noise derive from it
+    sampling = "lhs"          # "random", "lhs" (Latin hypercube), "sobol", or "grid" (full factorial)
+
+    [plant]
+    integrator = "cvodes"     # or "rk4" with rk4_step = 0.1 (s, dividing the sample time)
+
+    [mission]                 # kind "sawtooth": any key of the settings' [mission]
+    cycles = 1
+
+    [controllers.MPC]         # name = the key; kind "mpc", "pid" or "no_elevator"
+    kind = "mpc"
+    mpc = {horizon = 30}      # settings overrides: tables [mpc], [estimator]
+
+    [uncertain.hydrodynamics] # plant parameters by name (controller.campaign.quantities)
+    KM = {distribution = "uniform", relative = 0.2}
+
+    [faults]                  # faults and disturbances
+    dropout = 0.02
+
+    [report]
+    depth_tolerance = 0.5     # m: a run succeeds if it completes within this of its depth envelope
+    timeseries = [0, 1]       # run ids whose full time series are kept (DIR/timeseries/)
+
+Every error names its key (``campaign.<key>``), what was expected and what was found, and comes
+before any run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from controller.campaign.distributions import check_keys, number
+from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
+from controller.settings import Settings, load_settings
+from plant.errors import ParameterError
+from plant.params import PRESETS, Params, load_params, params_to_dict
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
+
+ROOT = "campaign"
+"""How the file's top level is named in messages."""
+
+PLANS = ("random", "lhs", "sobol", "grid")
+"""Sampling plans."""
+
+CONTROLLER_KINDS = ("mpc", "pid", "no_elevator")
+"""Controller kinds a campaign can fly."""
+
+MISSION_KINDS = ("sawtooth",)
+"""Mission kinds (``[mission] kind``)."""
+
+INTEGRATORS = ("cvodes", "rk4")
+"""Plant integrators: variable-step CVODES (the default) or fixed-step RK4 of ``rk4_step``."""
+
+MAX_RUNS = 10_000_000
+"""Most sampled cases of one campaign."""
+
+CAMPAIGN_TIME_LIMIT = 1000.0
+"""s: the OSQP time limit a campaign's MPC runs with unless its settings say otherwise (the largest
+allowed): a solve that stops on a wall-clock limit would make a run depend on the machine's load."""
+
+DEPTH_TOLERANCE = 0.5
+"""m: default depth-envelope violation a successful run may have."""
+
+_TOP_KEYS = ("name", "params", "settings", "runs", "seed", "sampling", "plant", "mission", "controllers",
+             "uncertain", "faults", "report")
+_CONTROLLER_KEYS = ("kind", "settings", "mpc", "estimator")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _+.-]{0,63}$")
+
+ROW_FORMAT = 1
+"""Version of the row layout, part of the fingerprint: rows of another layout are never mixed."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of the comparison: its name (the rows' ``controller``), kind and settings."""
+
+    name: str
+    kind: str
+    settings: Settings
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign (see the module docstring); everything a task needs, files already read.
+
+    Attributes
+    ----------
+    name, source : str
+        Campaign name and the file it came from (as given; quoted in the replay commands).
+    params : Params
+        The base parameter set: the controllers' model and the plant's nominal values.
+    mission_kind : str
+    controllers : tuple of ControllerSpec
+    quantities : tuple of Quantity
+        Fixed and sampled quantities, in file order (parameters, then faults).
+    sampling : str
+        One of :data:`PLANS`.
+    runs : int
+        Cases of the file's plan; a run id is a case, flown by every controller.
+    seed : int
+        Master seed.
+    integrator : str
+        One of :data:`INTEGRATORS`.
+    rk4_step : float or None
+        Internal RK4 step (s) with ``integrator = "rk4"``.
+    depth_tolerance : float
+        m: largest depth-envelope violation of a successful run.
+    timeseries : tuple of int
+        Run ids whose full time series are kept.
+    """
+
+    name: str
+    source: str
+    params: Params
+    mission_kind: str
+    controllers: tuple[ControllerSpec, ...]
+    quantities: tuple[Quantity, ...]
+    sampling: str
+    runs: int
+    seed: int
+    integrator: str = "cvodes"
+    rk4_step: float | None = None
+    depth_tolerance: float = DEPTH_TOLERANCE
+    timeseries: tuple[int, ...] = field(default=())
+
+    @property
+    def controller_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.controllers)
+
+    def controller(self, name: str) -> ControllerSpec:
+        """The controller of that name; ParameterError listing the names if there is none."""
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        raise ParameterError(f"the campaign has no controller '{name}'; it has: {', '.join(self.controller_names)}")
+
+    @property
+    def varying(self) -> tuple[Quantity, ...]:
+        """The quantities whose value differs between runs."""
+        return tuple(q for q in self.quantities if q.varies)
+
+    def fingerprint(self) -> str:
+        """A hash of everything that decides the rows (not the name, the report options or ``--runs``)."""
+        data = {
+            "format": ROW_FORMAT, "params": params_to_dict(self.params), "mission": self.mission_kind,
+            "controllers": [[c.name, c.kind, repr(c.settings)] for c in self.controllers],
+            "quantities": [[q.name, repr(q.distribution), q.known_to_controller] for q in self.quantities],
+            "sampling": self.sampling, "runs": self.runs, "seed": self.seed, "integrator": self.integrator,
+            "rk4_step": self.rk4_step,
+        }
+        return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _string(value: Any, key: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ParameterError(f"The '{key}' key must be a non-empty string. Got {value!r} instead.")
+    return value
+
+
+def _whole(value: Any, key: str, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        shown = repr(value) if not isinstance(value, int) or abs(value) < 10 ** 30 else "a huge integer"
+        raise ParameterError(f"The '{key}' key must be a whole number in [{low}, {high}]. Got {shown} instead.")
+    return value
+
+
+def _table(value: Any, key: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"The '{key}' key must be a table. Got {value!r} instead.")
+    return value
+
+
+def _resolve(name: str, base_dir: Path, presets: tuple[str, ...] = ()) -> str | Path:
+    """A preset name as it is, a path relative to the campaign file's folder."""
+    if name in presets:
+        return name
+    path = Path(name)
+    return path if path.is_absolute() else base_dir / path
+
+
+def _in_table(key: str, exc: ParameterError) -> ParameterError:
+    """A settings error inside the campaign table ``key`` (the settings loader's own prefix dropped)."""
+    text = str(exc).removeprefix("settings: ")
+    return ParameterError(f"in '{key}': {text}")
+
+
+def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str, Any],
+                 base_dir: Path) -> tuple[ControllerSpec, ...]:
+    where = f"{ROOT}.controllers"
+    body = _table(table, where)
+    if not body:
+        raise ParameterError(f"The '{where}' table must name at least one controller (kinds: "
+                             f"{', '.join(CONTROLLER_KINDS)}).")
+    out = []
+    for name, entry in body.items():
+        key = f"{where}.{name}"
+        if not _NAME.match(str(name)):
+            raise ParameterError(f"The controller name '{key}' must be letters, digits, spaces and _ - + . "
+                                 f"(it names files). Got {name!r} instead.")
+        entry = _table(entry, key)
+        check_keys(entry, _CONTROLLER_KEYS, key)
+        kind = entry.get("kind")
+        if kind not in CONTROLLER_KINDS:
+            raise ParameterError(f"The '{key}.kind' key must be one of {list(CONTROLLER_KINDS)}. Got {kind!r} instead.")
+        path = _resolve(_string(entry["settings"], f"{key}.settings"), base_dir) if "settings" in entry \
+            else base_settings
+        mpc = dict(_table(entry.get("mpc", {}), f"{key}.mpc"))
+        osqp = dict(_table(mpc.get("osqp", {}), f"{key}.mpc.osqp"))
+        mpc["osqp"] = {"time_limit": CAMPAIGN_TIME_LIMIT, **osqp}
+        estimator = _table(entry.get("estimator", {}), f"{key}.estimator")
+        try:
+            settings = load_settings(path, mission=mission, mpc=mpc, estimator=estimator)
+        except ParameterError as exc:
+            raise _in_table(key, exc) from None
+        out.append(ControllerSpec(str(name), kind, settings))
+    return tuple(out)
+
+
+def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int]:
+    sampling = data.get("sampling", "random")
+    if sampling not in PLANS:
+        raise ParameterError(f"The '{ROOT}.sampling' key must be one of {list(PLANS)}. Got {sampling!r} instead.")
+    grids = [q for q in quantities if q.distribution.kind == "grid"]
+    drawn = [q for q in quantities if q.distribution.sampled]
+    if sampling == "grid":
+        if drawn:
+            raise ParameterError(f"The '{ROOT}.sampling' plan 'grid' takes grids only; '{drawn[0].key}' has a "
+                                 f"{drawn[0].distribution.kind} distribution (use 'random', 'lhs' or 'sobol')")
+        size = math.prod(len(q.distribution.values) for q in grids)
+        if size > MAX_RUNS:
+            raise ParameterError(f"The grid of {ROOT}.uncertain has {size} points; at most {MAX_RUNS} are allowed")
+        runs = _whole(data["runs"], f"{ROOT}.runs", 1, size) if "runs" in data else size
+        return sampling, runs
+    if grids:
+        raise ParameterError(f"The '{grids[0].key}' grid needs '{ROOT}.sampling = \"grid\"' (full factorial). "
+                             f"Got '{sampling}' instead.")
+    if "runs" not in data:
+        raise ParameterError(f"missing key '{ROOT}.runs': the number of sampled cases")
+    return sampling, _whole(data["runs"], f"{ROOT}.runs", 1, MAX_RUNS)
+
+
+def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, float | None]:
+    where = f"{ROOT}.plant"
+    body = _table(table, where)
+    check_keys(body, ("integrator", "rk4_step"), where)
+    integrator = body.get("integrator", "cvodes")
+    if integrator not in INTEGRATORS:
+        raise ParameterError(f"The '{where}.integrator' key must be one of {list(INTEGRATORS)}. "
+                             f"Got {integrator!r} instead.")
+    if integrator == "cvodes":
+        if "rk4_step" in body:
+            raise ParameterError(f"The '{where}.rk4_step' key applies to integrator 'rk4'. Got 'cvodes'.")
+        return integrator, None
+    if "rk4_step" not in body:
+        raise ParameterError(f"missing key '{where}.rk4_step': the RK4 step in seconds")
+    step = number(body["rk4_step"], f"{where}.rk4_step", "a positive number of seconds")
+    for c in controllers:
+        Ts = c.settings.mpc.sample_time
+        n = round(Ts / step) if step > 0 else 0
+        if step <= 0 or n < 1 or abs(n * step - Ts) > 1e-9 * Ts:
+            raise ParameterError(f"The '{where}.rk4_step' key must divide the sample time {Ts:g} s of controller "
+                                 f"'{c.name}'. Got {body['rk4_step']!r} instead.")
+    return integrator, step
+
+
+def _report(table: Any) -> tuple[float, tuple[int, ...]]:
+    where = f"{ROOT}.report"
+    body = _table(table, where)
+    check_keys(body, ("depth_tolerance", "timeseries"), where)
+    tol = number(body.get("depth_tolerance", DEPTH_TOLERANCE), f"{where}.depth_tolerance", "a number of metres >= 0")
+    if tol < 0:
+        raise ParameterError(f"The '{where}.depth_tolerance' key must be >= 0 m. Got {tol!r} instead.")
+    series = body.get("timeseries", [])
+    if not isinstance(series, list):
+        raise ParameterError(f"The '{where}.timeseries' key must be a list of run ids. Got {series!r} instead.")
+    ids = tuple(_whole(v, f"{where}.timeseries", 0, MAX_RUNS - 1) for v in series)
+    return tol, ids
+
+
+def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir: str | Path = ".") -> CampaignSpec:
+    """Validate a parsed campaign file; paths in it are relative to ``base_dir``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the key (``campaign.<key>``), what was expected and what was found.
+    """
+    try:
+        base = Path(base_dir)
+        body = _table(data, ROOT)
+        check_keys(body, _TOP_KEYS, ROOT)
+        name = _string(body.get("name", Path(source).stem or "campaign"), f"{ROOT}.name")
+        params = load_params(_resolve(_string(body.get("params", "htauv"), f"{ROOT}.params"), base, PRESETS))
+        settings = _resolve(_string(body["settings"], f"{ROOT}.settings"), base) if "settings" in body else None
+        mission = dict(_table(body.get("mission", {}), f"{ROOT}.mission"))
+        kind = mission.pop("kind", "sawtooth")
+        if kind not in MISSION_KINDS:
+            raise ParameterError(f"The '{ROOT}.mission.kind' key must be one of {list(MISSION_KINDS)}. "
+                                 f"Got {kind!r} instead.")
+        try:
+            load_settings(settings, mission=mission)
+        except ParameterError as exc:
+            raise _in_table(f"{ROOT}.mission", exc) from None
+        if "controllers" not in body:
+            raise ParameterError(f"missing key '{ROOT}.controllers': the controllers to compare")
+        controllers = _controllers(body["controllers"], settings, mission, base)
+        quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
+        quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
+        sampling, runs = _plan(body, quantities)
+        seed = _whole(body.get("seed", 0), f"{ROOT}.seed", 0, 2 ** 63 - 1)
+        integrator, rk4_step = _plant(body.get("plant", {}), controllers)
+        tol, series = _report(body.get("report", {}))
+        return CampaignSpec(name=name, source=source, params=params, mission_kind=kind, controllers=controllers,
+                            quantities=tuple(quantities), sampling=sampling, runs=runs, seed=seed,
+                            integrator=integrator, rk4_step=rk4_step, depth_tolerance=tol, timeseries=series)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+
+
+def load_campaign(path: str | Path) -> CampaignSpec:
+    """Load and validate a campaign file (see the module docstring).
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, unreadable or not TOML, or any key is unknown or any value invalid.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"campaign file '{p}' does not exist")
+    try:
+        data = tomllib.loads(p.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{p}: cannot read campaign file: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{p}: not valid TOML: {exc}") from None
+    return campaign_from_dict(data, str(path), p.parent)
