@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "htauv_cli.cmd_mpc",
     "htauv_cli.cmd_fmu",
     "htauv_cli.cmd_cosim",
+    "htauv_cli.cmd_campaign",
 )
 """Sub-command modules, in the order ``htauv --help`` lists them."""
 

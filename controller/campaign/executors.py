@@ -115,7 +115,7 @@ def _dask_client(n: int, scheduler: str | None) -> Iterator[tuple[Any, str]]:
         else:
             client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
             description = f"Dask cluster at {scheduler} ({len(client.nthreads())} workers)"
-    except (OSError, TimeoutError, ValueError) as exc:
+    except (OSError, TimeoutError, ValueError, RuntimeError) as exc:
         if cluster is not None:
             cluster.close()
         where = f"the Dask scheduler at '{scheduler}'" if scheduler else "a Dask LocalCluster"

@@ -37,6 +37,12 @@ REPORT_METRICS = ("pitch_rms", "depth_envelope_violation", "elevator_travel", "p
                   "time_outside_fitted_range")
 """The metrics the report's figures and tables show."""
 
+SENSITIVITY_METRICS = ("pitch_rms", "depth_envelope_violation", "pumping_energy")
+"""The metrics of the sensitivity figures (the tables and ``sensitivity.csv`` have all of :data:`REPORT_METRICS`)."""
+
+SENSITIVITY_QUANTITIES = 8
+"""Most quantities the sensitivity figure shows: those with the largest rank correlations."""
+
 _DISPLAY: dict[str, tuple[str, float]] = {
     "pitch_rms": ("pitch RMS error [deg]", math.degrees(1.0)),
     "depth_envelope_violation": ("depth envelope violation [m]", 1.0),
@@ -118,6 +124,17 @@ def replay_command(spec: CampaignSpec, run_id: int, out: Path) -> str:
             f"--out {shlex.quote(str(out / f'replay-{run_id}'))}")
 
 
+def strongest(quantities: Sequence[str], correlations: list[dict[str, Any]],
+              count: int = SENSITIVITY_QUANTITIES) -> list[str]:
+    """The ``count`` quantities of the largest |rho| with a metric of :data:`SENSITIVITY_METRICS`."""
+    def strength(q: str) -> float:
+        values = [abs(r["rho"]) for r in correlations
+                  if r["quantity"] == q and r["metric"] in SENSITIVITY_METRICS and math.isfinite(r["rho"])]
+        return max(values, default=0.0)
+
+    return sorted(quantities, key=strength, reverse=True)[:count]
+
+
 def _fmt(v: float, scale: float = 1.0) -> str:
     return "-" if not math.isfinite(v) else f"{v * scale:.4g}"
 
@@ -159,8 +176,8 @@ def _histograms(rows: pa.Table, controllers: Sequence[str]) -> Figure:
 
 def _sensitivity(rows: pa.Table, spec: CampaignSpec, quantities: Sequence[str],
                  correlations: list[dict[str, Any]]) -> Figure:
-    metrics = REPORT_METRICS[:4]
-    fig, axes = new_figure(len(quantities), len(metrics), figsize=(3.2 * len(metrics), 2.6 * len(quantities)),
+    metrics = SENSITIVITY_METRICS
+    fig, axes = new_figure(len(quantities), len(metrics), figsize=(3.6 * len(metrics), 2.6 * len(quantities)),
                            squeeze=False)
     names = rows["controller"].to_pylist()
     rho = {(r["controller"], r["metric"], r["quantity"]): r["rho"] for r in correlations}
@@ -175,19 +192,18 @@ def _sensitivity(rows: pa.Table, spec: CampaignSpec, quantities: Sequence[str],
                 sel = np.array([n == c for n in names])
                 ax.plot(x[sel], y[sel], ".", ms=3, alpha=0.6, label=c)
             ax.set_title(", ".join(f"{c}: rho {_fmt(rho[(c, m, q)])}" for c in spec.controller_names), fontsize=7)
-            if i == len(quantities) - 1:
-                ax.set_xlabel(f"{q} [{units[q]}]", fontsize=8)
-            if j == 0:
-                ax.set_ylabel(label, fontsize=8)
+            ax.set_xlabel(f"{q} [{units[q]}]", fontsize=7)
+            ax.set_ylabel(label, fontsize=7)
             ax.tick_params(labelsize=7)
             ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.6 / len(quantities), top=1 - 0.3 / len(quantities),
+                        hspace=0.7, wspace=0.35)
     return fig
 
 
 def _tornado(spec: CampaignSpec, quantities: Sequence[str], correlations: list[dict[str, Any]]) -> Figure:
-    metrics = ("pitch_rms", "depth_envelope_violation", "pumping_energy")
+    metrics = SENSITIVITY_METRICS
     controllers = spec.controller_names
     fig, axes = new_figure(len(metrics), len(controllers), squeeze=False,
                            figsize=(4.5 * len(controllers), (0.6 + 0.35 * len(quantities)) * len(metrics)))
@@ -227,7 +243,7 @@ def write_report(out: str | Path, spec: CampaignSpec, rows: pa.Table) -> Path:
     _save(_success_figure(controllers, counts), out / "success_rate.png")
     _save(_histograms(rows, controllers), out / "histograms.png")
     if quantities:
-        _save(_sensitivity(rows, spec, quantities, correlations), out / "sensitivity.png")
+        _save(_sensitivity(rows, spec, strongest(quantities, correlations), correlations), out / "sensitivity.png")
         _save(_tornado(spec, quantities, correlations), out / "tornado.png")
     with atomic_file(out / "sensitivity.csv", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=["controller", "metric", "quantity", "rho", "p", "n"])

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from controller.base import MissionController
 from controller.baselines import NoElevatorController, PidController
@@ -120,7 +121,18 @@ def _status(result: MissionResult) -> str:
 
 
 def fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[str, Any], MissionResult | None]:
-    """Fly one run: its row and its :class:`MissionResult` (None if the run raised)."""
+    """Fly one run: its row and its :class:`MissionResult` (None if the run raised).
+
+    The run uses one BLAS thread (``threadpoolctl``), whatever the process it runs in: a
+    multi-threaded BLAS adds in another order, and the last bits of a result, amplified over a
+    mission, would then depend on the executor (Dask's workers start with one thread, a pool's and
+    this process with one per core).
+    """
+    with threadpool_limits(limits=1):
+        return _fly(spec, run_id, controller_name)
+
+
+def _fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[str, Any], MissionResult | None]:
     values = case_values(spec, run_id)
     seed = run_seed(spec, run_id)
     row: dict[str, Any] = {"run_id": int(run_id), "controller": controller_name, "seed": seed,

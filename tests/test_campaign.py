@@ -1,0 +1,168 @@
+"""Campaigns: the same rows on every executor (check 1), nothing lost on a kill and --resume completes
+the same dataset, a run that raises is a row (check 2), a replay reproduces its run (check 3), the
+report's rank correlations are scipy's and its figures are written (check 5)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from campaign_support import CONTROLLERS, RUNS, canonical, write_campaign
+from scipy import stats
+
+from controller.campaign import load_campaign, read_rows, replay_run, run_campaign
+from controller.campaign.report import FIGURES, REPORT_METRICS
+from controller.campaign.store import RUNS_DIR, TIMESERIES_DIR
+from htauv_cli.main import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+KILL_AFTER = RUNS * len(CONTROLLERS) // 2
+"""Rows on disk when the client is killed (half the campaign)."""
+KILL_TIMEOUT = 240.0
+"""s: longest wait for those rows."""
+MIN_FIGURE_BYTES = 10_000
+"""A written figure is at least this large (an empty PNG is ~2 kB)."""
+
+
+@pytest.fixture(scope="module")
+def campaign_file(tmp_path_factory) -> Path:
+    return write_campaign(tmp_path_factory.mktemp("campaign"))
+
+
+@pytest.fixture(scope="module")
+def serial(campaign_file, tmp_path_factory):
+    """The campaign flown serially in this process: ``(folder, result)``, the reference dataset."""
+    out = tmp_path_factory.mktemp("serial") / "c"
+    return out, run_campaign(campaign_file, out, executor="serial")
+
+
+def test_every_run_is_a_row_and_a_run_that_raises_is_recorded(serial):
+    out, result = serial
+    rows = result.rows
+    assert rows.num_rows == RUNS * len(CONTROLLERS) == result.flown
+    assert sorted(set(rows["controller"].to_pylist())) == sorted(CONTROLLERS)
+    errors = [r for r in rows.to_pylist() if r["status"] == "error"]
+    assert errors and result.failed >= len(errors)
+    for r in errors:
+        assert r["piston.stroke_max"] < 0.055 and "mission.piston_dive" in r["error"]
+        assert math.isnan(r["pitch_rms"])
+    flown = [r for r in rows.to_pylist() if r["status"] != "error"]
+    assert all(r["piston.stroke_max"] >= 0.055 for r in flown)
+    assert all(r["dropouts"] > 0 and np.isfinite(r["pitch_rms"]) for r in flown)
+    # the file names the columns' units; the time series of run 0 are kept
+    schema = pq.read_schema(next((out / RUNS_DIR).glob("*.parquet")))
+    assert schema.field("hydrodynamics.KM").metadata[b"unit"] == b"kg/rad"
+    assert schema.field("pumping_energy").metadata[b"unit"] == b"J"
+    series = sorted((out / TIMESERIES_DIR).glob("*.parquet"))
+    assert len(series) == len(CONTROLLERS)
+    assert {"t", "theta", "delta_cmd"} <= set(pq.read_table(series[0]).column_names)
+
+
+@pytest.mark.parametrize("executor", ["processes", "dask"])
+def test_every_executor_gives_the_same_rows(executor, campaign_file, serial, tmp_path):
+    """Check 1: 40 runs on 2 local processes and on a 2-worker distributed.LocalCluster."""
+    result = run_campaign(campaign_file, tmp_path / executor, executor=executor, workers=2)
+    assert result.flown == RUNS * len(CONTROLLERS)
+    assert "2 worker processes" in result.executor or "2 local processes" in result.executor
+    assert canonical(result.rows) == canonical(serial[1].rows)
+
+
+def _row_files(out: Path) -> int:
+    folder = out / RUNS_DIR
+    return len(list(folder.glob("run-*.parquet"))) if folder.is_dir() else 0
+
+
+def test_a_killed_campaign_keeps_its_rows_and_resumes_to_the_same_dataset(campaign_file, serial, tmp_path, capsys):
+    """Check 2: SIGKILL of the client and its workers half-way, then --resume."""
+    out = tmp_path / "killed"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    proc = subprocess.Popen([sys.executable, "-m", "htauv_cli.main", "campaign", str(campaign_file), "--out", str(out),
+                             "--executor", "processes", "--workers", "2"], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + KILL_TIMEOUT
+        while _row_files(out) < KILL_AFTER and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the client and its worker processes (its own session)
+        proc.wait()
+    kept = read_rows(out)
+    total = RUNS * len(CONTROLLERS)
+    assert KILL_AFTER <= kept.num_rows < total
+    reference = {(r["run_id"], r["controller"]): r for r in canonical(serial[1].rows)}
+    assert all(reference[(r["run_id"], r["controller"])] == r for r in canonical(kept))
+    assert main(["campaign", str(campaign_file), "--out", str(out), "--resume", "--executor", "serial"]) == 0
+    printed = capsys.readouterr().out
+    assert f"{total - kept.num_rows} runs flown" in printed
+    assert canonical(read_rows(out)) == canonical(serial[1].rows)
+    assert not [p for p in out.rglob(".*") if p.is_file()]  # no temporary file left
+    # a second --resume has nothing left to fly
+    assert main(["campaign", str(campaign_file), "--out", str(out), "--resume", "--executor", "serial"]) == 0
+    assert "0 runs flown" in capsys.readouterr().out
+
+
+def test_a_campaign_refuses_a_folder_with_rows_unless_resumed(campaign_file, serial, capsys):
+    out, _ = serial
+    assert main(["campaign", str(campaign_file), "--out", str(out)]) == 2
+    assert "add --resume" in capsys.readouterr().err
+
+
+def test_resume_refuses_the_rows_of_another_campaign(campaign_file, serial, tmp_path, capsys):
+    other = write_campaign(tmp_path, campaign_file.read_text().replace("seed = 7", "seed = 8"))
+    assert main(["campaign", str(other), "--out", str(serial[0]), "--resume"]) == 2
+    assert "holds the rows of another campaign" in capsys.readouterr().err
+
+
+def test_a_replay_reproduces_the_run_exactly(campaign_file, serial, tmp_path, capsys):
+    """Check 3: every metric of the replayed run equals the campaign's row (wall time aside)."""
+    result = serial[1]
+    spec = load_campaign(campaign_file)
+    run_id = 5
+    replay = replay_run(spec, run_id, tmp_path / "api")
+    expected = [r for r in canonical(result.rows) if r["run_id"] == run_id]
+    assert canonical(replay.rows) == expected
+    assert main(["campaign", str(campaign_file), "--replay", str(run_id), "--controller", "MPC",
+                 "--out", str(tmp_path / "cli")]) == 0
+    assert "run 5, MPC: completed" in capsys.readouterr().out
+    assert canonical(pq.read_table(tmp_path / "cli" / "run.parquet")) == expected[:1]
+    assert (tmp_path / "cli" / "mission.png").stat().st_size > MIN_FIGURE_BYTES
+    header = (tmp_path / "cli" / "mission_mpc.csv").read_text().splitlines()[0]
+    assert "theta [rad]" in header and "delta_cmd [rad]" in header
+
+
+def test_the_report_gives_scipys_rank_correlations_and_its_figures(serial):
+    """Check 5: sensitivity.csv against scipy.stats.spearmanr on the dataset; the figures and tables."""
+    out = serial[0]
+    rows = read_rows(out)
+    names = rows["controller"].to_pylist()
+    with open(out / "sensitivity.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    checked = 0
+    for entry in table:
+        sel = np.array([n == entry["controller"] for n in names])
+        x = rows[entry["quantity"]].to_numpy()[sel]
+        y = rows[entry["metric"]].to_numpy()[sel]
+        ok = np.isfinite(x) & np.isfinite(y)
+        if float(entry["rho"]) == float(entry["rho"]):  # not NaN
+            ref = stats.spearmanr(x[ok], y[ok])
+            assert float(entry["rho"]) == pytest.approx(ref.statistic, rel=1e-12, abs=1e-12)
+            assert float(entry["p"]) == pytest.approx(ref.pvalue, rel=1e-9, abs=1e-12)
+            checked += 1
+    assert checked >= len(CONTROLLERS) * 3
+    assert {e["metric"] for e in table} == set(REPORT_METRICS)
+    for name in FIGURES:
+        assert (out / name).stat().st_size > MIN_FIGURE_BYTES, name
+    summary = (out / "summary.md").read_text()
+    assert "## The 10 worst runs" in summary
+    assert summary.count("--replay") == 10
+    assert "| MPC | 20 |" in summary
