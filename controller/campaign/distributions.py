@@ -24,6 +24,7 @@ sampling plan gives (:mod:`controller.campaign.sampling`); scipy.stats provides 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -70,7 +71,7 @@ class Range:
         hi = ")" if self.high_open or self.high == _INF else "]"
         low = "-inf" if self.low == -_INF else f"{self.low:g}"
         high = "inf" if self.high == _INF else f"{self.high:g}"
-        return f"{lo}{low}, {high}{hi}" + (f" {self.unit}" if self.unit else "")
+        return f"{lo}{low}, {high}{hi}" + (f" {self.unit}" if self.unit not in ("", "-") else "")
 
 
 def number(value: Any, key: str, what: str = "a number") -> float:
@@ -127,11 +128,7 @@ class Distribution:
 
     def _frozen(self) -> Any:
         """The scipy.stats distribution (of ``sign * X`` for a lognormal of negative median)."""
-        if self.kind == "normal":
-            return stats.norm(loc=self.a, scale=self.b)
-        if self.kind == "uniform":
-            return stats.uniform(loc=self.a, scale=self.b - self.a)
-        return stats.lognorm(s=self.b, scale=abs(self.a))
+        return _frozen(self.kind, self.a, self.b)
 
     def support(self) -> tuple[float, float]:
         """``(low, high)`` of the values the untruncated distribution can take."""
@@ -183,6 +180,16 @@ class Distribution:
         if self.kind == "uniform":
             return f"uniform [{self.a:g}, {self.b:g}]{trunc}"
         return f"lognormal (median {self.a:g}, sigma {self.b:g}{trunc})"
+
+
+@functools.lru_cache(maxsize=256)
+def _frozen(kind: str, a: float, b: float) -> Any:
+    """A frozen scipy.stats distribution, built once (building one costs more than evaluating it)."""
+    if kind == "normal":
+        return stats.norm(loc=a, scale=b)
+    if kind == "uniform":
+        return stats.uniform(loc=a, scale=b - a)
+    return stats.lognorm(s=b, scale=abs(a))
 
 
 def _relative_base(nominal: float | None, key: str) -> float:

@@ -38,7 +38,7 @@ class FaultSpec:
 
 FAULTS: dict[str, dict[str, FaultSpec]] = {
     "": {
-        "noise_scale": FaultSpec("-", Range(0.0, 1e6), "factor on the noise standard deviation of every measured "
+        "noise_scale": FaultSpec("-", Range(0.0), "factor on the noise standard deviation of every measured "
                                                         "output (the controller's filter keeps its own)"),
         "dropout": FaultSpec("-", Range(0.0, 1.0, high_open=True), "probability that a measured value is missing "
                                                                    "at a step (a sensor dropout)"),
