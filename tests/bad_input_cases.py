@@ -42,6 +42,25 @@ def _param(old: str, new: str, text: str = HTAUV) -> str:
     return text.replace(old, new, 1)
 
 
+CAMPAIGN = """runs = 4
+sampling = "lhs"
+[mission]
+cycles = 1
+shallow_depth = 2.0
+deep_depth = 6.0
+[controllers.MPC]
+kind = "mpc"
+[uncertain.hydrodynamics]
+KM = {distribution = "uniform", relative = 0.2}
+[faults]
+dropout = 0.02
+"""
+
+
+def _campaign(old: str, new: str) -> str:
+    return _param(old, new, CAMPAIGN)
+
+
 FILES: dict[str, str | bytes] = {
     # parameter files
     "p_huge_int.toml": _param("KL0 = 0.0", "KL0 = 1" + "0" * 400),
@@ -131,6 +150,48 @@ FILES: dict[str, str | bytes] = {
     "h_binary.csv": b"\x00" * 64,
     "h_latin1.csv": ("V,alpha,delta,L,D,M\n0.5,0.05,0.1,4.1,1.7,-1.3 \xb0\n").encode("latin-1"),
     "h_good.csv": GOOD_TABLE,
+    # campaign files
+    "c_good.toml": CAMPAIGN,
+    "c_unknown_parameter.toml": _campaign("KM = {", "KX = {"),
+    "c_unknown_section.toml": _campaign("[uncertain.hydrodynamics]", "[uncertain.hydro]"),
+    "c_normal_leaves_range.toml": _campaign('KM = {distribution = "uniform", relative = 0.2}',
+                                            'KL = {distribution = "normal", std = 30.0}'),
+    "c_uniform_leaves_range.toml": _campaign('KM = {distribution = "uniform", relative = 0.2}',
+                                             'KD0 = {distribution = "uniform", low = -1.0, high = 8.0}'),
+    "c_grid_leaves_range.toml": _campaign(
+        '[uncertain.hydrodynamics]\nKM = {distribution = "uniform", relative = 0.2}',
+        '[uncertain.elevator]\nmax_angle = {distribution = "grid", values = [0.3, 2.0]}'),
+    "c_zero_runs.toml": _campaign("runs = 4", "runs = 0"),
+    "c_no_runs.toml": _campaign("runs = 4", ""),
+    "c_runs_string.toml": _campaign("runs = 4", 'runs = "4"'),
+    "c_unknown_key.toml": _campaign("runs = 4", "runs = 4\nrepeats = 2"),
+    "c_distribution.toml": _campaign('"uniform"', '"gauss"'),
+    "c_relative_zero_nominal.toml": _campaign("KM = {", "KM0 = {"),
+    "c_relative_negative.toml": _campaign("relative = 0.2", "relative = -0.2"),
+    "c_std_and_relative.toml": _campaign('KM = {distribution = "uniform", relative = 0.2}',
+                                         'KM = {distribution = "normal", std = 5.0, relative = 0.1}'),
+    "c_grid_with_lhs.toml": _campaign('KM = {distribution = "uniform", relative = 0.2}',
+                                      'KM = {distribution = "grid", values = [-130.0, -110.0]}'),
+    "c_sampling.toml": _campaign('sampling = "lhs"', 'sampling = "halton"'),
+    "c_controller_kind.toml": _campaign('kind = "mpc"', 'kind = "lqr"'),
+    "c_no_controllers.toml": _campaign('[controllers.MPC]\nkind = "mpc"\n', ""),
+    "c_controller_settings.toml": _campaign('kind = "mpc"', 'kind = "mpc"\nmpc = {horizon = 0}'),
+    "c_controller_key.toml": _campaign('kind = "mpc"', 'kind = "mpc"\ngains = 3'),
+    "c_mission_key.toml": _campaign("cycles = 1", "cyclez = 1"),
+    "c_mission_kind.toml": _campaign("cycles = 1", 'kind = "lawnmower"'),
+    "c_no_trim.toml": _campaign("cycles = 1", "cycles = 1\nglide_angle = 0.08"),
+    "c_fault_unknown.toml": _campaign("dropout = 0.02", "wind = 0.02"),
+    "c_fault_group.toml": _campaign("dropout = 0.02", "dropout = 0.02\n[faults.pitch_burst]\nstart = 1.0\n"
+                                                      "duration = 5.0"),
+    "c_dropout_one.toml": _campaign("dropout = 0.02", "dropout = 1.0"),
+    "c_stuck_angle.toml": _campaign("dropout = 0.02", "dropout = 0.02\n[faults.stuck_elevator]\ntime = 10.0\n"
+                                                      "angle = 0.6"),
+    "c_known_flag.toml": _campaign("relative = 0.2}", "relative = 0.2, known_to_controller = 1}"),
+    "c_rk4_step.toml": CAMPAIGN + '[plant]\nintegrator = "rk4"\nrk4_step = 0.3\n',
+    "c_integrator.toml": CAMPAIGN + '[plant]\nintegrator = "euler"\n',
+    "c_params_missing.toml": _campaign("runs = 4", 'runs = 4\nparams = "no_such_params.toml"'),
+    "c_not_toml.toml": "runs = [\n",
+    "c_timeseries.toml": CAMPAIGN + "[report]\ntimeseries = [-1]\n",
     # FMU files
     "junk.fmu": b"not a zip archive",
     "empty.fmu": b"",
@@ -365,6 +426,65 @@ for name, text in [
     case(["fit-hydro", f"{{files}}/{name}", *OUT], text)
 case(["fit-hydro", "{files}/h_good.csv", "--weighting", "square", *OUT], "--weighting")
 case(["fit-hydro", *OUT], "TABLE.csv")
+
+# -- campaign files and flags: refused before any run, nothing written
+CAMPAIGN_OUT = ["--out", "{out}/campaign"]
+for name, text in [
+    ("c_unknown_parameter.toml", "unknown parameter 'campaign.uncertain.hydrodynamics.KX'"),
+    ("c_unknown_section.toml", "'campaign.uncertain.hydro'"),
+    ("c_normal_leaves_range.toml", "'campaign.uncertain.hydrodynamics.KL' normal"),
+    ("c_normal_leaves_range.toml", "'truncate = true'"),
+    ("c_uniform_leaves_range.toml", "'campaign.uncertain.hydrodynamics.KD0' uniform"),
+    ("c_grid_leaves_range.toml", "'campaign.uncertain.elevator.max_angle' grid value 2"),
+    ("c_zero_runs.toml", "'campaign.runs' key must be a whole number in [1, 10000000]. Got 0"),
+    ("c_no_runs.toml", "missing key 'campaign.runs'"),
+    ("c_runs_string.toml", "'campaign.runs'"),
+    ("c_unknown_key.toml", "unknown key 'campaign.repeats'"),
+    ("c_distribution.toml", "'campaign.uncertain.hydrodynamics.KM.distribution'"),
+    ("c_relative_zero_nominal.toml", "'campaign.uncertain.hydrodynamics.KM0.relative'"),
+    ("c_relative_negative.toml", "'campaign.uncertain.hydrodynamics.KM.relative' key must be a positive number"),
+    ("c_std_and_relative.toml", "'campaign.uncertain.hydrodynamics.KM' distribution needs exactly one of 'std'"),
+    ("c_grid_with_lhs.toml", "'campaign.uncertain.hydrodynamics.KM' grid needs 'campaign.sampling"),
+    ("c_sampling.toml", "'campaign.sampling'"),
+    ("c_controller_kind.toml", "'campaign.controllers.MPC.kind'"),
+    ("c_no_controllers.toml", "missing key 'campaign.controllers'"),
+    ("c_controller_settings.toml", "The 'campaign.controllers.MPC.mpc.horizon' setting must be in [1, 1000]"),
+    ("c_controller_key.toml", "unknown key 'campaign.controllers.MPC.gains'"),
+    ("c_mission_key.toml", "unknown setting 'campaign.mission.cyclez'"),
+    ("c_mission_kind.toml", "'campaign.mission.kind'"),
+    ("c_no_trim.toml", "controller 'MPC'"),
+    ("c_fault_unknown.toml", "unknown key 'campaign.faults.wind'"),
+    ("c_fault_group.toml", "missing key 'campaign.faults.pitch_burst.moment_coefficient'"),
+    ("c_dropout_one.toml", "'campaign.faults.dropout' value must be in [0, 1)"),
+    ("c_stuck_angle.toml", "'campaign.faults.stuck_elevator.angle' value must be in [-0.4363, 0.4363] rad"),
+    ("c_known_flag.toml", "'campaign.uncertain.hydrodynamics.KM.known_to_controller'"),
+    ("c_rk4_step.toml", "'campaign.plant.rk4_step' key must divide the sample time 0.5 s"),
+    ("c_integrator.toml", "'campaign.plant.integrator'"),
+    ("c_params_missing.toml", "no_such_params.toml"),
+    ("c_not_toml.toml", "not valid TOML"),
+    ("c_timeseries.toml", "'campaign.report.timeseries'"),
+    ("no_such_campaign.toml", "no_such_campaign.toml"),
+]:
+    case(["campaign", f"{{files}}/{name}", *CAMPAIGN_OUT], text)
+for argv, text in [
+    (["--runs", "0"], "--runs"),
+    (["--runs", "9"], "--runs 9 exceeds the campaign's lhs plan of 4 runs"),
+    (["--workers", "0"], "--workers"),
+    (["--executor", "threads"], "--executor"),
+    (["--executor", "processes", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler applies to --executor dask"),
+    (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--workers"),
+    (["--replay", "1", "--resume"], "--resume does not apply to --replay"),
+    (["--replay", "1", "--runs", "2"], "--runs does not apply to --replay"),
+    (["--replay", "-1"], "--replay"),
+    (["--replay", "4"], "--replay 4: the campaign's lhs plan has runs 0 to 3"),
+    (["--replay", "1", "--controller", "PID"], "no controller 'PID'"),
+    (["--controller", "MPC"], "--controller applies to --replay only"),
+]:
+    case(["campaign", "{files}/c_good.toml", *argv, *CAMPAIGN_OUT], text)
+case(["campaign", "{files}/c_good.toml", "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
+case(["campaign", "{files}/c_good.toml", "--out", "{out}/keep.txt/below"], "'{out}/keep.txt' is a file, not a folder")
+case(["campaign", "{files}/c_good.toml", "--replay", "0", "--out", "{out}/taken"],
+     "'{out}/taken/mission_mpc.csv' is a folder")
 
 # -- FMU files and co-simulation
 for argv, text in [

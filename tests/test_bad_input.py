@@ -73,7 +73,7 @@ def _ids() -> list[str]:
 def test_the_corpus_is_large():
     assert len(CASES) >= 200
     commands = {argv[0] for argv, _ in CASES}
-    assert {"trim", "simulate", "fit-hydro", "demo", "analyze", "mpc", "fmu", "cosim"} <= commands
+    assert {"trim", "simulate", "fit-hydro", "demo", "analyze", "mpc", "fmu", "cosim", "campaign"} <= commands
 
 
 @pytest.mark.parametrize("argv, expected", CASES, ids=_ids())

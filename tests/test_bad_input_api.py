@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from bad_input_cases import FILES
 
+from controller.campaign import case_values, load_campaign, replay_run, run_campaign
 from controller.closed_loop import run_mission
 from controller.mpc import MpcController
 from controller.settings import load_settings
@@ -161,3 +162,31 @@ def test_a_failed_folder_leaves_nothing(tmp_path):
     with OutputFolder(out, ["a.csv"]) as folder:
         folder.path("a.csv").write_text("new")
     assert (out / "a.csv").read_text() == "new" and [p.name for p in out.iterdir()] == ["a.csv"]
+
+
+CAMPAIGNS = [name for name in FILES if name.startswith("c_") and name not in ("c_good.toml", "c_no_trim.toml")]
+
+
+@pytest.mark.parametrize("name", CAMPAIGNS)
+def test_bad_campaign_files(files, name):
+    with pytest.raises(HtauvError) as info:
+        load_campaign(files / name)
+    _refused(info.value)
+    assert name in str(info.value)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda spec, out: run_campaign(spec, out, executor="threads"),
+     r"executor must be one of"),
+    (lambda spec, out: run_campaign(spec, out, runs=0),
+     r"number of runs must be a whole number >= 1"),
+    (lambda spec, out: run_campaign(spec, out, workers=0),
+     r"--workers"),
+    (lambda spec, out: replay_run(spec, -1, out), r"--replay"),
+    (lambda spec, out: case_values(spec, -2), r"run id"),
+])
+def test_bad_campaign_calls(files, tmp_path, call, match):
+    with pytest.raises(HtauvError, match=match) as info:
+        call(load_campaign(files / "c_good.toml"), tmp_path / "out")
+    _refused(info.value)
+    assert not (tmp_path / "out").exists()

@@ -8,9 +8,12 @@ import pytest
 
 from controller.baselines import PidController
 from controller.closed_loop import STATUS_PLANT_FAILURE, run_mission
+from controller.faults import SlowedActuator, StuckActuator, parameter_burst
+from controller.mission import SawtoothMission
 from controller.mpc import MpcController
 from controller.settings import load_settings
 from plant.errors import ParameterError, SolverError
+from plant.simulate import CasadiPlant
 
 DROPOUT = 0.05
 """Share of measured values missing in the dropout missions (acceptance check 4)."""
@@ -52,8 +55,6 @@ class FailingPlant:
     """A plant that can be advanced a few times, then fails as an integrator would."""
 
     def __init__(self, model, failures_after: int) -> None:
-        from plant.simulate import CasadiPlant
-
         self._inner = CasadiPlant(model)
         self.states, self.inputs, self.outputs = model.states, model.inputs, model.outputs
         self.left = failures_after
@@ -91,3 +92,64 @@ def test_a_plant_failure_ends_the_mission_with_its_status(htauv_model, settings,
 def test_bad_run_arguments_are_refused(htauv_model, settings, kwargs, match):
     with pytest.raises(ParameterError, match=match):
         run_mission(MpcController(htauv_model, settings), **kwargs)
+
+
+FAULT_TIME = 20.0
+"""s: when the actuator faults of the checks below begin."""
+STUCK_ANGLE = 0.1
+"""rad: the angle the stuck elevator holds."""
+
+
+def _plant_run(model, plant, u, steps, dt=0.5):
+    x0 = SawtoothMission(model, load_settings().mission).initial_state()
+    values = [plant.reset(x0, dt)]
+    values += [plant.advance(u) for _ in range(steps)]
+    return values
+
+
+def test_a_stuck_elevator_holds_its_angle_from_its_time_on(htauv_model):
+    plant = StuckActuator(CasadiPlant(htauv_model), "delta_cmd", time=FAULT_TIME, value=STUCK_ANGLE)
+    u = np.zeros(htauv_model.nu)
+    u[htauv_model.input_index("delta_cmd")] = -0.2
+    values = _plant_run(htauv_model, plant, u, 80)
+    assert values[40]["delta"] < -0.19  # commanded until t = 20 s
+    assert abs(values[-1]["delta"] - STUCK_ANGLE) < 1e-6  # then stuck at 0.1 rad, whatever the command
+
+
+def test_a_slowed_piston_moves_at_its_fraction_of_the_command(htauv_model):
+    speed = 1e-3
+    u = np.zeros(htauv_model.nu)
+    u[htauv_model.input_index("piston_speed_cmd")] = -speed
+    plant = SlowedActuator(CasadiPlant(htauv_model), "piston_speed_cmd", time=FAULT_TIME, fraction=0.25)
+    values = _plant_run(htauv_model, plant, u, 60)
+    before = (values[40]["d_p"] - values[30]["d_p"]) / 5.0
+    after = (values[60]["d_p"] - values[50]["d_p"]) / 5.0
+    assert before == pytest.approx(-speed, rel=1e-6)
+    assert after == pytest.approx(-0.25 * speed, rel=1e-6)
+
+
+def test_a_parameter_burst_raises_the_parameter_over_its_interval(htauv_model):
+    p = parameter_burst(htauv_model, htauv_model.p0, "hydrodynamics.KM0", start=10.0, duration=5.0, increase=2.0)
+    i = htauv_model.parameter_index("hydrodynamics.KM0")
+    assert [p(t)[i] for t in (9.5, 10.0, 14.5, 15.0)] == [0.0, 2.0, 2.0, 0.0]
+    assert np.array_equal(np.delete(p(12.0), i), np.delete(htauv_model.p0, i))
+
+
+@pytest.mark.parametrize("build, match", [
+    (lambda m, plant: StuckActuator(plant, "thrust_cmd", time=1.0, value=0.0),
+     r"no input 'thrust_cmd' to fault"),
+    (lambda m, plant: SlowedActuator(plant, "piston_speed_cmd", time=1.0,
+                                                                            fraction=1.5),
+     r"'fraction' argument must be in \[0, 1\]"),
+    (lambda m, plant: StuckActuator(plant, "delta_cmd", time=-1.0, value=0.0),
+     r"'time' argument must be >= 0 s"),
+    (lambda m, plant: parameter_burst(m, m.p0, "hydrodynamics.KM9", start=0.0,
+                                                                            duration=1.0, increase=1.0),
+     r"unknown parameter 'hydrodynamics.KM9'"),
+    (lambda m, plant: parameter_burst(m, m.p0, "hydrodynamics.KM0", start=0.0,
+                                                                            duration=0.0, increase=1.0),
+     r"duration > 0 s"),
+])
+def test_bad_fault_arguments_are_refused(htauv_model, build, match):
+    with pytest.raises(ParameterError, match=match):
+        build(htauv_model, CasadiPlant(htauv_model))

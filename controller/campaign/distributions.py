@@ -331,9 +331,10 @@ def parse_distribution(value: Any, where: str, nominal: float | None, valid: Ran
     if _inside(dist, valid):
         return dist
     if not truncate:
-        raise ParameterError(f"The '{where}' {dist.describe()} distribution has values in "
-                             f"[{low:g}, {high:g}], outside the valid range {valid.text()}; narrow it, or add "
-                             "'truncate = true' to truncate it to the range")
+        support = Range(low, high, low_open=dist.kind == "lognormal", high_open=dist.kind == "lognormal").text()
+        raise ParameterError(f"The '{where}' {dist.describe()} distribution has values in {support}, outside the "
+                             f"valid range {valid.text()}; narrow it, or add 'truncate = true' to truncate it to "
+                             "the range")
     bounds = (max(low, valid.low), min(high, valid.high))
     share = float(dist.cdf(bounds[1]) - dist.cdf(bounds[0]))
     if not bounds[0] < bounds[1] or not share > 1e-9:

@@ -199,8 +199,18 @@ def _resolve(name: str, base_dir: Path, presets: tuple[str, ...] = ()) -> str | 
 
 
 def _in_table(key: str, exc: ParameterError) -> ParameterError:
-    """A settings error inside the campaign table ``key`` (the settings loader's own prefix dropped)."""
-    text = str(exc).removeprefix("settings: ")
+    """A settings error of the campaign table ``key``, its settings keys named as campaign keys.
+
+    Without a settings file every value came from the campaign file: ``'mpc.horizon'`` becomes
+    ``'campaign.controllers.<name>.mpc.horizon'`` and ``'mission.cycles'`` ``'campaign.mission.cycles'``.
+    With one, the message keeps the file's own keys and names the file.
+    """
+    text = str(exc)
+    if text.startswith("settings: "):
+        text = text.removeprefix("settings: ")
+        text = re.sub(r"'((?:mpc|estimator)\.[^']*)'", lambda m: f"'{key}.{m.group(1)}'", text)
+        text = re.sub(r"'(mission\.[^']*)'", lambda m: f"'{ROOT}.{m.group(1)}'", text)
+        return ParameterError(text)
     return ParameterError(f"in '{key}': {text}")
 
 
