@@ -219,6 +219,9 @@ def _tornado(spec: CampaignSpec, quantities: Sequence[str], correlations: list[d
             ax.set_xlim(-1, 1)
             ax.set_title(f"{c}: {_DISPLAY[m][0].split(' [')[0]}", fontsize=9)
             ax.tick_params(labelsize=7)
+            if not any(math.isfinite(v) for v in values):
+                ax.text(0.5, 0.5, "the same in every run (or too few runs): no rank correlation",
+                        transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.4")
             if i == len(metrics) - 1:
                 ax.set_xlabel("Spearman rank correlation")
     fig.tight_layout()

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pyarrow as pa
 
@@ -83,7 +84,7 @@ def _progress_bar(enabled: bool, total: int, label: str):
 
 
 def _fly_all(spec: CampaignSpec, store: RunStore, todo: list[tuple[int, str]], executor: cf.Executor, slots: int,
-             description: str, progress: bool) -> tuple[int, int]:
+             description: str, progress: bool, on_row: Callable[[dict[str, Any]], None] | None) -> tuple[int, int]:
     """Submit ``todo`` a window at a time, write each row as it completes; returns (flown, failed)."""
     window = 1 if slots <= 1 else TASKS_PER_SLOT * slots
     pending = iter(todo)
@@ -112,6 +113,8 @@ def _fly_all(spec: CampaignSpec, store: RunStore, todo: list[tuple[int, str]], e
                                         f"finished now are kept in '{store.runs_dir}': run again with --resume "
                                         "to fly the rest") from None
                 store.write(result)
+                if on_row is not None:
+                    on_row(result.row)
                 flown += 1
                 failed += result.row["status"] in (STATUS_ERROR, STATUS_PLANT_FAILURE)
                 bar.update(1)
@@ -126,7 +129,8 @@ def _fly_all(spec: CampaignSpec, store: RunStore, todo: list[tuple[int, str]], e
 
 def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, executor: str = "processes",
                  workers: int | None = None, scheduler: str | None = None, runs: int | None = None,
-                 resume: bool = False, progress: bool = False) -> CampaignResult:
+                 resume: bool = False, progress: bool = False,
+                 on_row: Callable[[dict[str, Any]], None] | None = None) -> CampaignResult:
     """Fly a campaign's runs and write its dataset and report into ``out``.
 
     Parameters
@@ -147,6 +151,8 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
         Complete the campaign already in ``out``: fly only its missing runs.
     progress : bool
         Draw a progress bar (runs done, failures, runs/s, ETA) on stderr.
+    on_row : callable, optional
+        Called with each row (a dict) once it is written.
 
     Returns
     -------
@@ -170,7 +176,7 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
     description = "nothing to fly"
     if todo:
         with open_executor(executor, workers, scheduler) as (pool, slots, description):
-            flown, failed = _fly_all(spec, store, todo, pool, slots, description, progress)
+            flown, failed = _fly_all(spec, store, todo, pool, slots, description, progress, on_row)
     store.compact()
     rows = read_rows(store.out, spec=spec)
     report = write_report(store.out, spec, rows)
