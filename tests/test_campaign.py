@@ -33,6 +33,18 @@ KILL_TIMEOUT = 240.0
 MIN_FIGURE_BYTES = 10_000
 """A written figure is at least this large (an empty PNG is ~2 kB)."""
 
+CAMPAIGN_SHORT = """runs = 4
+[mission]
+cycles = 1
+shallow_depth = 2.0
+deep_depth = 5.0
+[controllers."no elevator"]
+kind = "no_elevator"
+[faults]
+noise_scale = {distribution = "uniform", low = 0.5, high = 2.0}
+"""
+"""Four cheap runs (the piston-only baseline) for the interruption check."""
+
 
 @pytest.fixture(scope="module")
 def campaign_file(tmp_path_factory) -> Path:
@@ -166,3 +178,39 @@ def test_the_report_gives_scipys_rank_correlations_and_its_figures(serial):
     assert "## The 10 worst runs" in summary
     assert summary.count("--replay") == 10
     assert "| MPC | 20 |" in summary
+
+
+def test_the_example_campaign_runs(tmp_path):
+    """examples/robustness_campaign.py on its first 2 runs (MPC and PID, two worker processes)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "robustness_campaign.py"), str(tmp_path), "2"],
+                          capture_output=True, text=True, timeout=300, check=False, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert "MPC: 2/2 runs succeeded" in proc.stdout and "PID: 2/2 runs succeeded" in proc.stdout
+    assert read_rows(tmp_path).num_rows == 4
+    assert (tmp_path / "tornado.png").stat().st_size > MIN_FIGURE_BYTES
+
+
+def test_ctrl_c_keeps_the_finished_rows_and_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    from controller.campaign import run as campaign_run
+
+    text = CAMPAIGN_SHORT
+    path = write_campaign(tmp_path, text, "short.toml")
+    flown = []
+    original = campaign_run.run_task
+
+    def interrupted(*args):
+        if len(flown) == 2:
+            raise KeyboardInterrupt
+        flown.append(args[1:])
+        return original(*args)
+
+    monkeypatch.setattr(campaign_run, "run_task", interrupted)
+    out = tmp_path / "out"
+    assert main(["campaign", str(path), "--out", str(out), "--executor", "serial"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; the finished runs are kept" in err and "--resume" in err
+    assert read_rows(out).num_rows == 2 and not (out / "summary.md").exists()
+    monkeypatch.setattr(campaign_run, "run_task", original)
+    assert main(["campaign", str(path), "--out", str(out), "--executor", "serial", "--resume"]) == 0
+    assert read_rows(out).num_rows == 4 and (out / "summary.md").exists()

@@ -155,6 +155,19 @@ def _success_figure(controllers: Sequence[str], table: dict[str, dict[str, int]]
     return fig
 
 
+def _bins(values: np.ndarray) -> np.ndarray:
+    """20 common bins over ``values``; one bin around a value that (nearly) never changes."""
+    if not values.size:
+        return np.array([0.0, 1.0])
+    low, high = float(np.min(values)), float(np.max(values))
+    width = max(abs(low), abs(high), 1.0) * 1e-9
+    if high - low <= width:
+        centre = 0.5 * (low + high)
+        half = max(abs(centre) * 0.01, 1e-3)
+        return np.array([centre - half, centre + half])
+    return np.linspace(low, high, 21)
+
+
 def _histograms(rows: pa.Table, controllers: Sequence[str]) -> Figure:
     fig, axes = new_figure(2, 3, figsize=(12, 6.5))
     names = rows["controller"].to_pylist()
@@ -162,7 +175,7 @@ def _histograms(rows: pa.Table, controllers: Sequence[str]) -> Figure:
         label, scale = _DISPLAY[metric]
         values = _column(rows, metric) * scale
         finite = values[np.isfinite(values)]
-        bins = np.histogram_bin_edges(finite, bins=20) if finite.size and np.ptp(finite) > 0 else 10
+        bins = _bins(finite)
         for c in controllers:
             v = values[[n == c for n in names]]
             ax.hist(v[np.isfinite(v)], bins=bins, alpha=0.55, label=c)
@@ -264,7 +277,8 @@ def _summary(spec: CampaignSpec, rows: pa.Table, out: Path, counts: dict[str, di
     cases = len(set(rows["run_id"].to_pylist()))
     integrator = spec.integrator if spec.rk4_step is None else f"rk4, step {spec.rk4_step:g} s"
     lines = [f"# Campaign '{spec.name}'", "",
-             (f"{cases} runs x {len(controllers)} controllers ({rows.num_rows} missions) from `{spec.source}`; "
+             (f"{cases} run{'s' if cases != 1 else ''} x {len(controllers)} controller"
+              f"{'s' if len(controllers) != 1 else ''} ({rows.num_rows} missions) from `{spec.source}`; "
              f"{spec.sampling} plan, master seed {spec.seed}; {spec.mission_kind} mission; plant integrator "
              f"{integrator}; fingerprint `{spec.fingerprint()}`. A run succeeds if it completes within "
              f"{spec.depth_tolerance:g} m of its depth envelope."), "",
