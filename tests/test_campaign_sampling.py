@@ -123,3 +123,40 @@ def test_a_run_is_a_pure_function_of_the_campaign_and_its_id():
     assert run_seed(spec, 17) == run_seed(_spec("sobol"), 17) != run_seed(spec, 18)
     other = _spec("sobol", seed=12)
     assert case_values(other, 17) != case_values(spec, 17)
+
+
+def test_every_parameter_of_the_set_is_sampleable_by_name():
+    """Any name of plant.params.parameter_specs works, new parameters included, with no code naming them."""
+    from plant.params import load_params, parameter_specs
+
+    specs = parameter_specs(load_params("htauv"))
+    uncertain: dict = {}
+    for s in specs:
+        spread = 0.01 * abs(s.value) or 1e-4
+        uncertain.setdefault(s.section, {})[s.key] = {"distribution": "uniform", "low": s.value - spread,
+                                                      "high": s.value + spread, "truncate": True}
+    spec = campaign_from_dict({**BASE, "runs": 4, "sampling": "lhs", "uncertain": uncertain}, "all.toml")
+    values = case_values(spec, 3)
+    for s in specs:
+        assert s.name in values
+        assert abs(values[s.name] - s.value) <= 0.01 * abs(s.value) + 1e-4
+        assert values[s.name] <= s.high and (values[s.name] > s.low if s.low_open else values[s.name] >= s.low)
+
+
+def test_the_plant_gets_the_sampled_values_and_the_controller_only_the_known_ones():
+    from controller.campaign.task import _plant, build_controller
+
+    uncertain = {"hydrodynamics": {"KM": {"distribution": "uniform", "relative": 0.2}},
+                 "body": {"cg_z": {"distribution": "uniform", "low": 0.018, "high": 0.022,
+                                   "known_to_controller": True}}}
+    data = {**BASE, "runs": 4, "sampling": "random", "uncertain": uncertain,
+            "controllers": {"NE": {"kind": "no_elevator"}}}
+    spec = campaign_from_dict(data, "plant.toml")
+    values = case_values(spec, 2)
+    ctrl = build_controller(spec, spec.controllers[0], values)
+    model = ctrl.model
+    _, p = _plant(spec, model, values)
+    assert p[model.parameter_index("hydrodynamics.KM")] == values["hydrodynamics.KM"] != -120.0
+    assert p[model.parameter_index("body.cg_z")] == values["body.cg_z"]
+    assert model.p0[model.parameter_index("hydrodynamics.KM")] == -120.0  # a model error: the plant's only
+    assert model.p0[model.parameter_index("body.cg_z")] == values["body.cg_z"]  # known to the controller
