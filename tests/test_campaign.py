@@ -4,6 +4,7 @@ report's rank correlations are scipy's and its figures are written (check 5)."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import os
@@ -106,7 +107,8 @@ def test_a_killed_campaign_keeps_its_rows_and_resumes_to_the_same_dataset(campai
         while _row_files(out) < KILL_AFTER and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the client and its worker processes (its own session)
+        with contextlib.suppress(ProcessLookupError):  # the client and its worker processes (its own session)
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     kept = read_rows(out)
     total = RUNS * len(CONTROLLERS)

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
+import pyarrow.parquet as pq
 
 from controller.campaign.executors import check_executor, open_executor
 from controller.campaign.report import write_report
@@ -30,7 +31,7 @@ from controller.campaign.store import RunStore, missing_runs, read_rows, row_sch
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
 from controller.mission_report import mission_output_names, write_mission_outputs
 from plant.errors import ExecutorError, HtauvError, ParameterError
-from plant.files import OutputFolder, atomic_file
+from plant.files import OutputFolder
 
 TASKS_PER_SLOT = 2
 """Tasks submitted per worker slot at a time: every worker has its next task waiting, and an
@@ -222,9 +223,6 @@ def replay_run(campaign: CampaignSpec | str | Path, run_id: int, out: str | Path
         if results:
             title = f"{spec.name}: run {run_id}"
             paths = {k: folder.final(v.name) for k, v in write_mission_outputs(results, folder.folder, title).items()}
-        with atomic_file(folder.path("run.parquet"), "wb") as fh:
-            import pyarrow.parquet as pq
-
-            pq.write_table(rows, fh)
+        pq.write_table(rows, folder.path("run.parquet"))
         paths["rows"] = folder.final("run.parquet")
     return ReplayResult(rows, paths)
