@@ -34,6 +34,9 @@ KILL_TIMEOUT = 240.0
 MIN_FIGURE_BYTES = 10_000
 """A written figure is at least this large (an empty PNG is ~2 kB)."""
 
+RK4_MATCH = 1e-3
+"""Relative agreement of a run's metrics on RK4 (0.1 s step) and on CVODES."""
+
 CAMPAIGN_SHORT = """runs = 4
 [mission]
 cycles = 1
@@ -71,6 +74,7 @@ def test_every_run_is_a_row_and_a_run_that_raises_is_recorded(serial):
         assert math.isnan(r["pitch_rms"])
     flown = [r for r in rows.to_pylist() if r["status"] != "error"]
     assert all(r["piston.stroke_max"] >= 0.055 for r in flown)
+    assert all(r["completed"] == (r["status"] == "completed") for r in rows.to_pylist())
     assert all(r["dropouts"] > 0 and np.isfinite(r["pitch_rms"]) for r in flown)
     # the file names the columns' units; the time series of run 0 are kept
     schema = pq.read_schema(next((out / RUNS_DIR).glob("*.parquet")))
@@ -216,3 +220,16 @@ def test_ctrl_c_keeps_the_finished_rows_and_says_how_to_resume(tmp_path, capsys,
     monkeypatch.setattr(campaign_run, "run_task", original)
     assert main(["campaign", str(path), "--out", str(out), "--executor", "serial", "--resume"]) == 0
     assert read_rows(out).num_rows == 4 and (out / "summary.md").exists()
+
+
+def test_the_plant_integrator_is_a_campaign_setting(tmp_path):
+    """RK4 of a fixed step (the speed option) against the default CVODES: the same runs, close metrics."""
+    cvodes = run_campaign(write_campaign(tmp_path, CAMPAIGN_SHORT, "cvodes.toml"), tmp_path / "a", executor="serial")
+    rk4_file = write_campaign(tmp_path, CAMPAIGN_SHORT + '[plant]\nintegrator = "rk4"\nrk4_step = 0.1\n', "rk4.toml")
+    rk4 = run_campaign(rk4_file, tmp_path / "b", executor="serial")
+    assert "plant integrator rk4, step 0.1 s" in rk4.report.read_text()
+    a, b = cvodes.rows.to_pylist(), rk4.rows.to_pylist()
+    assert [r["status"] for r in a] == [r["status"] for r in b] == ["completed"] * 4
+    for x, y in zip(a, b):
+        assert x["pitch_rms"] == pytest.approx(y["pitch_rms"], rel=RK4_MATCH)
+        assert x["depth_max"] == pytest.approx(y["depth_max"], rel=RK4_MATCH)

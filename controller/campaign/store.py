@@ -43,10 +43,11 @@ _PART_FILE = re.compile(r"^part-(\d+)\.parquet$")
 
 
 def row_schema(spec: CampaignSpec) -> pa.Schema:
-    """The rows' columns: keys, seed, status, error, every quantity and every metric (units in the
+    """The rows' columns: keys, seed, status, completed, error, every quantity and every metric (units in the
     field metadata, the fingerprint in the schema's)."""
     fields = [pa.field("run_id", pa.int64(), nullable=False), pa.field("controller", pa.string(), nullable=False),
-              pa.field("seed", pa.int64()), pa.field("status", pa.string()), pa.field("error", pa.string())]
+              pa.field("seed", pa.int64()), pa.field("status", pa.string()), pa.field("completed", pa.bool_()),
+              pa.field("error", pa.string())]
     fields += [pa.field(q.name, pa.float64(), metadata={"unit": q.unit}) for q in spec.quantities]
     fields += [pa.field(name, pa.float64(), metadata={"unit": unit}) for name, unit in METRICS]
     return pa.schema(fields, metadata={"fingerprint": spec.fingerprint(), "campaign": spec.name})

@@ -61,7 +61,7 @@ class TaskResult:
     Attributes
     ----------
     row : dict
-        ``run_id``, ``controller``, ``seed``, ``status``, ``error``, every quantity by name and every
+        ``run_id``, ``controller``, ``seed``, ``status``, ``completed``, ``error``, every quantity by name and every
         metric of :data:`controller.campaign.metrics.METRICS`.
     series : dict of str to numpy.ndarray or None
         Every signal and log column of the run (shape (n,) each), for a run id in ``timeseries``.
@@ -136,7 +136,7 @@ def _fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[st
     values = case_values(spec, run_id)
     seed = run_seed(spec, run_id)
     row: dict[str, Any] = {"run_id": int(run_id), "controller": controller_name, "seed": seed,
-                           "status": STATUS_ERROR, "error": None, **values}
+                           "status": STATUS_ERROR, "completed": False, "error": None, **values}
     row.update({name: math.nan for name in METRIC_NAMES})
     try:
         ctrl = build_controller(spec, spec.controller(controller_name), values)
@@ -147,6 +147,7 @@ def _fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[st
         result.name = controller_name
         row.update(mission_metrics(result, ctrl.model, p))
         row["status"] = _status(result)
+        row["completed"] = result.completed
         row["error"] = result.status if result.failed else None
         return row, result
     except Exception as exc:  # noqa: BLE001 (a run that raises is a recorded row, never fatal to the campaign)
