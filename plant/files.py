@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import shutil
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -28,6 +29,13 @@ if TYPE_CHECKING:
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
+
+
+def _umask() -> int:
+    """The process's file-creation mask (read by setting it and setting it back)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def existing_ancestor(path: Path) -> Path:
@@ -71,13 +79,10 @@ def atomic_file(path: str | Path, mode: str = "w", **open_kwargs: Any) -> Iterat
     if path.is_dir():
         raise OutputError(f"'{path}' is a folder; cannot write a file there")
     ancestor = existing_ancestor(path.parent)
+    # a new file by exclusive creation, so that it gets the permissions the umask gives (mkstemp's are 0600)
+    tmp = str(ancestor / f".{path.name}.{secrets.token_hex(8)}.partial")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=ancestor)
-    except OSError as exc:
-        raise OutputError(f"'{path}': cannot write in '{ancestor}' ({_reason(exc)})") from None
-    os.close(fd)
-    try:
-        with open(tmp, mode, **open_kwargs) as fh:
+        with open(tmp, mode.replace("w", "x"), **open_kwargs) as fh:
             yield fh
         path.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp, path)
@@ -129,6 +134,7 @@ class OutputFolder:
         try:
             self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.destination.name or 'out'}.", suffix=".partial",
                                               dir=parent))
+            os.chmod(self._tmp, 0o777 & ~_umask())  # mkdtemp's 0700 would become the destination's
         except OSError as exc:
             raise OutputError(f"{self.what} '{self.destination}': cannot write in '{parent}' "
                               f"({_reason(exc)})") from None

@@ -174,3 +174,19 @@ def test_bad_campaign_calls(files, tmp_path, call, match):
         call(load_campaign(files / "c_good.toml"), tmp_path / "out")
     _refused(info.value)
     assert not (tmp_path / "out").exists()
+
+
+def test_results_get_the_permissions_the_umask_gives(tmp_path):
+    import os
+    import stat
+
+    mask = os.umask(0o022)
+    try:
+        with atomic_file(tmp_path / "a.csv") as fh:
+            fh.write("x")
+        with OutputFolder(tmp_path / "results", ["b.csv"]) as folder:
+            folder.path("b.csv").write_text("y")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE((tmp_path / "a.csv").stat().st_mode) == 0o644
+    assert stat.S_IMODE((tmp_path / "results").stat().st_mode) == 0o755
