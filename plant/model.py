@@ -9,12 +9,12 @@ Derivation
 ----------
 The system is the rigid hull (static mass ``m_s`` with its CG at ``r_s``,
 pitch inertia ``J2`` about the CB including added inertia), the ballast water
-``m_b`` at the CB, the added mass of the fluid ``M_f = diag(m_f1, m_f3)`` and
-one internal moving mass ``m_p`` at ``r_p = (r_p1, r_p3)`` whose motion along x
-is prescribed by its actuator. With ``v = (v1, v3)`` and ``omega = q`` the
+``m_b`` at ``r_w`` (the CB unless the parameters say otherwise), the added mass
+of the fluid ``M_f = diag(m_f1, m_f3)`` and one internal moving mass ``m_p`` at
+``r_p = (r_p1, r_p3)`` whose motion along x is prescribed by its actuator. With ``v = (v1, v3)`` and ``omega = q`` the
 kinetic energy of hull, fluid and moving mass is (seed eqs 23-26)::
 
-    T = 1/2 (m_s + m_b) |v|^2 + m_s v . (omega x r_s) + 1/2 J2 q^2
+    T = 1/2 m_s |v|^2 + m_s v . (omega x r_s) + 1/2 J2 q^2 + 1/2 m_b |v + omega x r_w|^2
       + 1/2 (m_f1 v1^2 + m_f3 v3^2) + 1/2 m_p |v + omega x r_p + r_p_dot|^2
 
 The body-frame momenta are its gradients, ``P = dT/dv`` and ``Pi = dT/domega``
@@ -22,9 +22,9 @@ The body-frame momenta are its gradients, ``P = dT/dv`` and ``Pi = dT/domega``
 
     P_dot  = P x omega + F,        F = m_0 g R^T k + F_hydro
     Pi_dot = Pi x omega + P x v + tau,
-    tau    = r_s x m_s g R^T k + r_p x m_p g R^T k + M_hydro
+    tau    = r_s x m_s g R^T k + r_p x m_p g R^T k + r_w x m_b g R^T k + M_hydro
 
-with the net buoyancy ``m_0 = m_s + m_p + m_b - m`` (``m``: displaced mass).
+with the net buoyancy ``m_0 = m_s + m_p + m_b - m`` (``m``: displaced mass at the depth).
 ``P`` and ``Pi`` are affine in ``(v1, v3, q)``; differentiating them along the
 prescribed motion of ``r_p1`` and ``m_b`` and solving for the accelerations
 gives the state equations. The model builds exactly this with CasADi (``T`` is
@@ -32,7 +32,7 @@ written once, its gradients and their time derivatives are taken
 symbolically), so no hand-expanded copy of the equations exists.
 
 Written out for ``r_s = (r_s1, r_s3)``, ``P_p = m_p (v1 + q r_p3 + r_p1_dot,
-v3 - q r_p1)`` and ``m_1 = m_s + m_b + m_f1``, ``m_3 = m_s + m_b + m_f3``::
+v3 - q r_p1)``, ``m_1 = m_s + m_b + m_f1``, ``m_3 = m_s + m_b + m_f3`` and the ballast at the CB::
 
     P1  = m_1 v1 + m_s q r_s3 + P_p1
     P3  = m_3 v3 - m_s q r_s1 + P_p3
@@ -71,11 +71,33 @@ one is right. The places where it is not, or needs a reading:
    term the piston would count twice. Here static and moving mass each
    contribute at their own position.
 5. Eq 57 writes the elevator drag as ``K_Ddelta * delta * V^2``; drag cannot
-   change sign with the deflection, so it is ``K_Ddelta * |delta| * V^2``.
-6. A pitch-damping moment ``Kq q V^2`` is added to eq 58 (the CFD tables are
-   steady and cannot show it; without it the pitch mode is barely damped).
+   change sign with the deflection, so it is ``K_Ddelta * |delta| * V^2``
+   (``elevator.drag_form = "abs"``), or the smooth ``K_Ddelta * delta^2 * V^2`` (``"square"``).
+6. A pitch-damping moment is added to eq 58 (the CFD tables are steady and cannot
+   show it; without it the pitch mode is barely damped): ``Kq q V^2``
+   (``hydrodynamics.damping_form = "qV2"``) or, as strip theory gives, ``Kq q V V_d`` (``"qV"``).
 7. Eqs 42-45 and 48-53 are right as printed (eq 43: ``z_dot = -v1 sin(theta) +
    v3 cos(theta)``, z down).
+
+Beyond the seed
+---------------
+* Hydrodynamics at any angle and from rest (:mod:`plant.hydro.forces`): eqs 56-58 up to the stall
+  angle, blending into cross-flow drag beyond; the forces and their Jacobian vanish at rest.
+  The Munk moment ``(m_f3 - m_f1) v1 v3`` stays explicit (it is in ``P3 v1 - P1 v3``), so the
+  hydrodynamic moment ``M_DL`` is the viscous part only: a steady CFD moment minus the Munk moment.
+* The water column (:mod:`plant.water`): the net buoyancy uses the density and the hull's
+  (compressed, thermally expanded) volume at the vehicle's depth, and the ballast water's mass
+  the local density, ``m_0(z) = m_s + m_p + m_b(z) - m_disp(z)``.
+* Currents: the velocities ``v1, v3`` are relative to the water, so the hydrodynamics see them
+  directly, and the path over ground adds the water velocity ``(u_c(z), w_c)``. A uniform current
+  is a Galilean change of frame: the glide through the water is exactly that in still water. Where
+  the current changes with depth the water frame accelerates along the path by
+  ``a_c = (du_c/dz) z_dot``: the rigid masses feel ``-m a_c`` at their centres, the displaced water
+  the fluid's own acceleration ``(du_c/dz) w_c`` (Froude-Krylov); the shear's vorticity is neglected.
+* The ballast water sits at ``r_w = (piston.water_x, piston.water_z)`` (default the CB, the
+  paper's assumption): it enters ``T`` and the gravity moment there.
+* ``hydrodynamics.form = "coefficients"``: the K values are dimensionless, scaled by
+  ``rho(z)/2 * reference_area`` (``* reference_length`` for moments).
 
 Actuators
 ---------
@@ -91,11 +113,14 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
+from plant import water
 from plant.errors import ParameterError
-from plant.hydro import body_force, force_coefficients
+from plant.hydro import SHAPE_KEYS, at_rest_zero, body_force, damping_moment, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
 from plant.signals import (
     HTAUV_INPUTS,
@@ -108,10 +133,10 @@ from plant.signals import (
     SLOCUM_STATES,
     VEHICLE_SIGNALS,
     Actuator,
+    ModelNames,
     Signal,
     SignalNames,
     known_signals,
-    name_index,
 )
 
 __all__ = [
@@ -130,14 +155,15 @@ def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> c
     return ca.fmax(ca.fmin(v, (hi - pos) / END_STOP_TIME_CONSTANT), (lo - pos) / END_STOP_TIME_CONSTANT)
 
 
-class GliderModel(SignalNames):
+class GliderModel(ModelNames):
     """The nonlinear vertical-plane glide model of one parameter set.
 
     Parameters
     ----------
     params : HtauvParams or SlocumParams
         The parameter set. Its numeric values become the default of the
-        symbolic parameter vector ``p`` (``self.p0``).
+        symbolic parameter vector ``p`` (``self.p0``); its options (elevator drag and damping
+        forms, hydrodynamic form) and the length of its density table set the equations.
     hydrodynamics : bool, default True
         With ``False`` lift, drag, hydrodynamic moment and pitch damping are
         dropped (used to check energy conservation).
@@ -146,11 +172,18 @@ class GliderModel(SignalNames):
     ----------
     f : casadi.Function
         ``xdot = f(x, u, p)``, shapes (nx,), (nu,), (n_params,) -> (nx,).
+    f_side : casadi.Function
+        ``xdot = f_side(x, u, p, side)``: ``f`` with the elevator drag's ``|delta|`` taken at ``delta = 0``
+        as its branch ``side * delta`` (``side`` = +1 or -1): equal to ``f`` everywhere, and its Jacobian
+        at ``delta = 0`` is the one-sided one on that side (:func:`plant.linearize.linearize`).
     h : casadi.Function
         ``y = h(x, u, p)`` -> (ny,).
     energy : casadi.Function
         ``E = energy(x, u, p)``: kinetic energy of hull, added mass and moving
         mass plus the potential energy of gravity and buoyancy (J).
+    hydro_loads : casadi.Function
+        ``(F1, F3, M, M_munk) = hydro_loads(x, u, p)``: body-frame hydrodynamic force (N), viscous moment
+        (N m, damping included) and the Munk moment ``(m_f3 - m_f1) v1 v3`` (N m) a CFD moment adds.
     states, inputs, outputs, parameters : tuple of Signal
         Ordered names, units and descriptions.
     parameter_specs : tuple of ParameterSpec
@@ -171,58 +204,34 @@ class GliderModel(SignalNames):
         self.states, self.inputs, self.outputs = VEHICLE_SIGNALS[self.kind]
         self._build()
 
-    # ----------------------------------------------------------------- names
-    @property
-    def nx(self) -> int:
-        return len(self.states)
+    def _p(self, p: np.ndarray | None) -> np.ndarray:
+        return self.p0 if p is None else np.asarray(p, dtype=float).ravel()
 
     @property
-    def nu(self) -> int:
-        return len(self.inputs)
+    def drag_form(self) -> str:
+        """The elevator drag's form, ``"abs"`` or ``"square"`` (``"abs"`` without an elevator)."""
+        return self.params.elevator.drag_form if isinstance(self.params, HtauvParams) else "abs"
 
-    @property
-    def ny(self) -> int:
-        return len(self.outputs)
+    def hydro_coefficients(self, p: np.ndarray | None = None, depth: float = 0.0) -> dict[str, float]:
+        """The mapping :func:`plant.hydro.force_coefficients` takes, from ``p`` (default ``p0``).
 
-    @property
-    def n_params(self) -> int:
-        """Number of entries of the parameter vector ``p``."""
-        return len(self.parameters)
-
-    @property
-    def parameter_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.parameters)
-
-    def state_index(self, name: str) -> int:
-        """Index of a state by name; ``KeyError`` listing the names if unknown."""
-        return name_index(self.state_names, name, "state")
-
-    def input_index(self, name: str) -> int:
-        return name_index(self.input_names, name, "input")
-
-    def output_index(self, name: str) -> int:
-        return name_index(self.output_names, name, "output")
-
-    def parameter_index(self, name: str) -> int:
-        return name_index(self.parameter_names, name, "parameter")
-
-    def signal(self, name: str) -> Signal:
-        """The state, input or output of that name (outputs first); ``KeyError`` listing the names."""
-        for group in (self.outputs, self.states, self.inputs):
-            for sig in group:
-                if sig.name == name:
-                    return sig
-        names = dict.fromkeys(self.output_names + self.state_names + self.input_names)
-        raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(names)}")
-
-    def hydro_coefficients(self, p: np.ndarray | None = None) -> dict[str, float]:
-        """The hydrodynamic coefficients by key (``"KL"``, ``"KD_delta"``, ...) from ``p`` (default ``p0``).
-
-        The coefficients are the parameters whose metadata role is
-        :data:`~plant.params.ROLE_COEFFICIENT`; :func:`plant.hydro.force_coefficients` takes this mapping.
+        The coefficients (parameters of role :data:`~plant.params.ROLE_COEFFICIENT`, by key: ``"KL"``,
+        ``"KD_delta"``, ...) in dimensional form (with ``hydrodynamics.form = "coefficients"`` scaled by
+        the density at ``depth``), and the large-angle and damping keys :data:`plant.hydro.SHAPE_KEYS`.
         """
-        pv = self.p0 if p is None else p
-        return {s.key: float(pv[i]) for i, s in enumerate(self.parameter_specs) if s.role == ROLE_COEFFICIENT}
+        pv = self._p(p)
+        scale = [float(v) for v in self.hydro_scale(depth, pv)]
+        out = {s.key: float(pv[i]) * scale[s.force == "M"]
+               for i, s in enumerate(self.parameter_specs) if s.role == ROLE_COEFFICIENT}
+        out.update({key: float(pv[self.parameter_index(f"hydrodynamics.{key}")]) for key in SHAPE_KEYS})
+        return out
+
+    def force_coefficients(self, alpha: np.ndarray | float, delta: np.ndarray | float = 0.0,
+                           p: np.ndarray | None = None, depth: float = 0.0) -> tuple[np.ndarray, ...]:
+        """``(CL, CD, CM)`` of this model's hydrodynamics (no pitch rate), broadcast over ``alpha``, ``delta``."""
+        CL, CD, CM = force_coefficients(np.asarray(alpha, dtype=float), np.asarray(delta, dtype=float), 0.0,
+                                        self.hydro_coefficients(p, depth), drag_form=self.drag_form)
+        return tuple(np.asarray(c, dtype=float) for c in np.broadcast_arrays(CL, CD, CM))
 
     # ----------------------------------------------------------- actuators
     @property
@@ -263,51 +272,78 @@ class GliderModel(SignalNames):
         """The actuator state that sets the net buoyancy (``d_p`` of the htauv, ``m_b`` of the Slocum)."""
         return "d_p" if isinstance(self.params, HtauvParams) else "m_b"
 
-    def net_buoyancy(self, actuator: float) -> float:
-        """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum)."""
-        p = self.params
-        if isinstance(p, HtauvParams):
-            return p.net_buoyancy_offset + p.piston_buoyancy_gain * actuator
-        return p.net_buoyancy_offset + actuator
+    def net_buoyancy(self, actuator: float, depth: float = 0.0, p: np.ndarray | None = None) -> float:
+        """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum) and a depth (m)."""
+        return float(self.net_buoyancy_function(actuator, depth, self._p(p)))
+
+    def buoyancy_actuator(self, net_buoyancy: float, depth: float = 0.0, p: np.ndarray | None = None) -> float:
+        """The piston displacement (HTAUV) or ballast mass (Slocum) that gives ``net_buoyancy`` (kg) at ``depth``
+        (the inverse of :meth:`net_buoyancy`, which is affine in the actuator)."""
+        at0 = self.net_buoyancy(0.0, depth, p)
+        return (net_buoyancy - at0) / (self.net_buoyancy(1.0, depth, p) - at0)
+
+    def rest_state(self, depth: float = 0.0) -> np.ndarray:
+        """At rest and neutral at ``depth``: zero velocity, the buoyancy actuator where ``m_0 = 0``, the other
+        actuators at zero, and the pitch at which gravity's moment vanishes; shape (nx,)."""
+        x0 = np.zeros(self.nx)
+        x0[self.state_index("z")] = depth
+        lo, hi = self.actuator_state_bounds[self.buoyancy_state]
+        x0[self.state_index(self.buoyancy_state)] = min(max(self.buoyancy_actuator(0.0, depth), lo), hi)
+        m1, m3 = (float(v) for v in self.mass_moment(x0, self.p0))
+        x0[self.state_index("theta")] = math.atan2(-m1, m3) if m1 or m3 else 0.0
+        return x0
 
     # ---------------------------------------------------------------- build
     def _build(self) -> None:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         p = ca.SX.sym("p", self.n_params)
+        side = ca.SX.sym("side")
+        magnitude = ca.SX.sym("abs_delta")  # |delta| in the elevator drag, replaced below
         P = {name: p[i] for i, name in enumerate(self.parameter_names)}  # parameters by "section.key"
+        rows = len(self.params.environment.density_table)
 
         _, z, theta, v1, v3, q = (x[i] for i in range(6))
         g = P["environment.g"]
-        m_disp, m_s = P["body.displaced_mass"], P["body.static_mass"]
-        r_s1, r_s3 = P["body.cg_x"], P["body.cg_z"]
+        m_s, r_s1, r_s3 = P["body.static_mass"], P["body.cg_x"], P["body.cg_z"]
         m_p, r_p3 = P["body.moving_mass"], P["body.moving_mass_z"]
         m_f1, m_f3, J2 = P["body.added_mass_x"], P["body.added_mass_z"], P["body.pitch_inertia"]
+        rho = water.density(z, P, rows)
+        m_disp = water.displaced_mass(z, P, rows)
+        u_c, w_c = water.current(z, P)
+        sth, cth = ca.sin(theta), ca.cos(theta)
+        x_dot = v1 * cth + v3 * sth + u_c  # over ground: through the water plus the water's velocity
+        z_dot = -v1 * sth + v3 * cth + w_c
 
-        # Internal coordinates: moving-mass position r_p1 and ballast m_b, their rates, and the
+        # Internal coordinates: moving-mass position r_p1 and ballast m_b (at r_w), their rates, and the
         # moving mass's acceleration along the actuator motion.
         if self.kind == "htauv":
             d_p, delta = x[6], x[7]
-            gain = 2.0 * P["environment.rho"] * ca.pi * P["piston.radius"] ** 2
+            area = 2.0 * ca.pi * P["piston.radius"] ** 2
             speed = _gated_speed(u[1], d_p, P["piston.stroke_min"], P["piston.stroke_max"],
                                  P["piston.max_speed"])
             r_p1 = P["piston.rest_position_x"] + d_p
             r_p1_dot = speed
-            m_b, m_b_dot = gain * d_p, gain * speed
+            m_b = rho * area * d_p
+            m_b_dot = rho * area * speed + ca.jacobian(rho, z) * z_dot * area * d_p
+            r_w1, r_w3 = P["piston.water_x"], P["piston.water_z"]
             accel = ca.jacobian(speed, d_p) * speed
             delta_target = ca.fmin(ca.fmax(u[0], -P["elevator.max_angle"]), P["elevator.max_angle"])
             rate = P["elevator.max_rate"]
             delta_dot = ca.fmin(ca.fmax((delta_target - delta) / P["elevator.time_constant"], -rate), rate)
             actuator_rates = [speed, delta_dot]
+            buoyancy_actuator = d_p
         else:
             r_p1, m_b = x[6], x[7]
             r_p1_dot = _gated_speed(u[0], r_p1, P["sliding_mass.position_min"],
                                     P["sliding_mass.position_max"], P["sliding_mass.max_speed"])
             m_b_dot = _gated_speed(u[1], m_b, P["ballast.mass_min"], P["ballast.mass_max"],
                                    P["ballast.max_rate"])
+            r_w1 = r_w3 = ca.SX(0)
             accel = ca.jacobian(r_p1_dot, r_p1) * r_p1_dot
             delta = ca.SX(0)
             actuator_rates = [r_p1_dot, m_b_dot]
+            buoyancy_actuator = m_b
         m_0 = m_s + m_p + m_b - m_disp
 
         # Kinetic energy as a function of the generalised velocities w and internal coordinates s.
@@ -315,24 +351,41 @@ class GliderModel(SignalNames):
         s = ca.SX.sym("s", 3)  # r_p1, r_p1_dot, m_b
         V1, V3, Q = w[0], w[1], w[2]
         R1, R1d, MB = s[0], s[1], s[2]
-        T = (0.5 * (m_s + MB) * (V1 ** 2 + V3 ** 2) + m_s * Q * (r_s3 * V1 - r_s1 * V3)
+        T = (0.5 * m_s * (V1 ** 2 + V3 ** 2) + m_s * Q * (r_s3 * V1 - r_s1 * V3)
              + 0.5 * J2 * Q ** 2 + 0.5 * (m_f1 * V1 ** 2 + m_f3 * V3 ** 2)
+             + 0.5 * MB * ((V1 + Q * r_w3) ** 2 + (V3 - Q * r_w1) ** 2)
              + 0.5 * m_p * ((V1 + Q * r_p3 + R1d) ** 2 + (V3 - Q * R1) ** 2))
         mom = ca.gradient(T, w)  # (P1, P3, Pi2)
         inertia = ca.jacobian(mom, w)
         dmom_ds = ca.jacobian(mom, s)
 
-        # Hydrodynamics (seed eqs 54-58 plus pitch damping), as body-frame force and moment.
-        speed_sq = v1 ** 2 + v3 ** 2
-        V = ca.sqrt(speed_sq)  # output only; the forces use body_force
+        # Hydrodynamics on the velocity through the water (plant.hydro), as body-frame force and moment.
+        V2 = v1 ** 2 + v3 ** 2
         alpha = ca.atan2(v3, v1)
+        munk = (m_f3 - m_f1) * v1 * v3
+        half_rho_area = 0.5 * rho * P["hydrodynamics.reference_area"]
+        coefficients = self.params.hydrodynamics.form == "coefficients"
+        scale_F = half_rho_area if coefficients else ca.SX(1)
+        scale_M = half_rho_area * P["hydrodynamics.reference_length"] if coefficients else ca.SX(1)
         if self.hydrodynamics:
-            k = {spec.key: P[spec.name] for spec in self.parameter_specs if spec.role == ROLE_COEFFICIENT}
-            CL, CD, CM = force_coefficients(alpha, delta, q, k)
+            k = {spec.key: P[spec.name] * (scale_M if spec.force == "M" else scale_F)
+                 for spec in self.parameter_specs if spec.role == ROLE_COEFFICIENT}
+            k.update({key: P[f"hydrodynamics.{key}"] for key in SHAPE_KEYS})
+            CL, CD, CM = force_coefficients(alpha, delta, 0.0, k, drag_form=self.drag_form,
+                                            abs_delta=magnitude)
             F1_h, F3_h = body_force(v1, v3, CL, CD)
-            M_h = CM * speed_sq
+            M_h = at_rest_zero(CM * V2, V2) + damping_moment(q, V2, k, self.params.hydrodynamics.damping_form)
         else:
             F1_h = F3_h = M_h = ca.SX(0)
+
+        # The water frame's acceleration along the path where the current changes with depth: a force on
+        # the rigid masses at their centres, and the fluid's own acceleration on the displaced water.
+        shear = P["environment.current_x_gradient"]
+        a_c, a_f = shear * z_dot, shear * w_c
+        rigid = m_s + m_p + m_b
+        F_c = m_disp * a_f - rigid * a_c
+        M_c = -a_c * (m_s * (r_s3 * cth - r_s1 * sth) + m_p * (r_p3 * cth - r_p1 * sth)
+                      + m_b * (r_w3 * cth - r_w1 * sth))
 
         sub_s = ca.vertcat(r_p1, r_p1_dot, m_b)
         sub_w = ca.vertcat(v1, v3, q)
@@ -340,36 +393,56 @@ class GliderModel(SignalNames):
         inertia_x = ca.substitute(inertia, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
         dmom_ds_x = ca.substitute(dmom_ds, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
         P1, P3 = mom_x[0], mom_x[1]
-        sth, cth = ca.sin(theta), ca.cos(theta)
+        gravity_moment = -g * (m_s * (r_s1 * cth + r_s3 * sth) + m_p * (r_p1 * cth + r_p3 * sth)
+                               + m_b * (r_w1 * cth + r_w3 * sth))
         rhs = ca.vertcat(
-            -P3 * q - m_0 * g * sth + F1_h,
-            P1 * q + m_0 * g * cth + F3_h,
-            P3 * v1 - P1 * v3 - m_s * g * (r_s1 * cth + r_s3 * sth) - m_p * g * (r_p1 * cth + r_p3 * sth) + M_h,
+            -P3 * q - m_0 * g * sth + F1_h + F_c * cth,
+            P1 * q + m_0 * g * cth + F3_h + F_c * sth,
+            P3 * v1 - P1 * v3 + gravity_moment + M_h + M_c,
         )
         s_dot = ca.vertcat(r_p1_dot, accel, m_b_dot)
         w_dot = ca.solve(inertia_x, rhs - ca.mtimes(dmom_ds_x, s_dot))
-
-        x_dot = v1 * cth + v3 * sth
-        z_dot = -v1 * sth + v3 * cth
         xdot = ca.vertcat(x_dot, z_dot, q, w_dot, *actuator_rates)
+        # At rest the flow direction is undefined and the speed not differentiable: alpha = 0 and V = 0 there,
+        # with zero derivatives (the same values, and no NaN in the Jacobians of h).
+        alpha_out, speed_out = at_rest_zero(alpha, V2), at_rest_zero(ca.sqrt(V2), V2)
+        y = ca.vertcat(x[0], z, theta, q, alpha_out, theta - alpha_out, speed_out, z_dot, m_0, x[6], x[7])
 
         T_x = ca.substitute(T, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
-        potential = (-m_0 * g * z
-                     - m_s * g * (-r_s1 * sth + r_s3 * cth) - m_p * g * (-r_p1 * sth + r_p3 * cth))
-        y = ca.vertcat(x[0], z, theta, q, alpha, theta - alpha, V, z_dot, m_0, x[6], x[7])
+        zs = ca.SX.sym("zs")  # depth of integration of the buoyancy's potential energy
+        m_0_at = ca.Function("m_0_at", [zs, x, p], [ca.substitute(m_0, z, zs)])
+        potential = (-g * water.depth_integral(lambda depth: m_0_at(depth, x, p), z)
+                     - g * (m_s * (-r_s1 * sth + r_s3 * cth) + m_p * (-r_p1 * sth + r_p3 * cth)
+                            + m_b * (-r_w1 * sth + r_w3 * cth)))
 
-        self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
+        def with_magnitude(expr: ca.SX, value: ca.SX) -> ca.SX:
+            return ca.substitute(expr, magnitude, value)
+        absolute = ca.fabs(delta)
+        self.f = ca.Function("f", [x, u, p], [with_magnitude(xdot, absolute)], ["x", "u", "p"], ["xdot"])
+        one_sided = ca.if_else(delta == 0, side * delta, absolute)  # the same value, one side's derivative at 0
+        self.f_side = ca.Function("f_side", [x, u, p, side], [with_magnitude(xdot, one_sided)],
+                                  ["x", "u", "p", "side"], ["xdot"])
         self.h = ca.Function("h", [x, u, p], [y], ["x", "u", "p"], ["y"])
-        self.energy = ca.Function("energy", [x, u, p], [T_x + potential], ["x", "u", "p"], ["E"])
+        self.energy = ca.Function("energy", [x, u, p], [with_magnitude(T_x + potential, absolute)],
+                                  ["x", "u", "p"], ["E"])
+        self.hydro_loads = ca.Function("hydro_loads", [x, u, p],
+                                       [with_magnitude(v, absolute) for v in (F1_h, F3_h, M_h, munk)],
+                                       ["x", "u", "p"], ["F1", "F3", "M", "M_munk"])
+        act = ca.SX.sym("actuator")
+        self.net_buoyancy_function = ca.Function("net_buoyancy", [act, z, p], [ca.substitute(m_0, buoyancy_actuator,
+                                                                                          act)])
+        self.hydro_scale = ca.Function("hydro_scale", [z, p], [scale_F, scale_M], ["z", "p"], ["force", "moment"])
+        self.mass_moment = ca.Function("mass_moment", [x, p], [m_s * r_s1 + m_p * r_p1 + m_b * r_w1,
+                                                              m_s * r_s3 + m_p * r_p3 + m_b * r_w3])
 
     # -------------------------------------------------------------- numeric
     def rhs(self, x: np.ndarray, u: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """``f(x, u, p)`` evaluated numerically, shape (nx,); ``p`` defaults to ``p0``."""
-        return np.asarray(self.f(x, u, self.p0 if p is None else p)).ravel()
+        return np.asarray(self.f(x, u, self._p(p))).ravel()
 
     def output(self, x: np.ndarray, u: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """``h(x, u, p)`` evaluated numerically, shape (ny,)."""
-        return np.asarray(self.h(x, u, self.p0 if p is None else p)).ravel()
+        return np.asarray(self.h(x, u, self._p(p))).ravel()
 
     def with_params(self, params: Params) -> GliderModel:
         """A model of the same structure with another parameter set."""

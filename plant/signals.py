@@ -138,3 +138,52 @@ def name_index(names: tuple[str, ...], name: str, what: str) -> int:
     except ValueError:
         raise KeyError(f"unknown {what} '{name}'; expected one of: {', '.join(names)}") from None
 
+
+
+class ModelNames(SignalNames):
+    """Sizes and name look-ups of a model with ``states``, ``inputs``, ``outputs`` and ``parameters``."""
+
+    parameters: tuple[Signal, ...]
+
+    @property
+    def nx(self) -> int:
+        return len(self.states)
+
+    @property
+    def nu(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def ny(self) -> int:
+        return len(self.outputs)
+
+    @property
+    def n_params(self) -> int:
+        """Number of entries of the parameter vector ``p``."""
+        return len(self.parameters)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.parameters)
+
+    def state_index(self, name: str) -> int:
+        """Index of a state by name; ``KeyError`` listing the names if unknown."""
+        return name_index(self.state_names, name, "state")
+
+    def input_index(self, name: str) -> int:
+        return name_index(self.input_names, name, "input")
+
+    def output_index(self, name: str) -> int:
+        return name_index(self.output_names, name, "output")
+
+    def parameter_index(self, name: str) -> int:
+        return name_index(self.parameter_names, name, "parameter")
+
+    def signal(self, name: str) -> Signal:
+        """The state, input or output of that name (outputs first); ``KeyError`` listing the names."""
+        for group in (self.outputs, self.states, self.inputs):
+            for sig in group:
+                if sig.name == name:
+                    return sig
+        names = dict.fromkeys(self.output_names + self.state_names + self.input_names)
+        raise KeyError(f"unknown signal '{name}'; expected one of: {', '.join(names)}")

@@ -1,0 +1,247 @@
+"""Building and validating parameter sets from TOML documents and nested mappings."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
+
+from plant.errors import ParameterError
+from plant.params.fields import NUMBER, OPTION, kind_of, range_text
+from plant.params.sections import CLASSES, SECTIONS, HtauvParams, Params
+
+PRESETS: tuple[str, ...] = ("htauv", "slocum")
+"""Names of the parameter sets shipped with the package."""
+
+
+def _check_keys(table: Mapping[str, Any], expected: list[str], required: list[str], where: str) -> None:
+    unknown = sorted(set(table) - set(expected))
+    missing = [k for k in required if k not in table]
+    if unknown:
+        raise ParameterError(f"unknown key '{where}{unknown[0]}'; expected one of: {', '.join(expected)}")
+    if missing:
+        raise ParameterError(f"missing key '{where}{missing[0]}'")
+
+
+def _number(key: str, value: Any, meta: Mapping[str, Any], unit: str | None = None) -> float:
+    """``value`` as a float within the metadata's range, or a ParameterError naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"The '{key}' parameter must be a number in {range_text(meta, unit)}. "
+                             f"Got {value!r} ({type(value).__name__}) instead.")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ParameterError(f"The '{key}' parameter must be a number in {range_text(meta, unit)}. "
+                             f"Got an integer too large for a float ({len(str(abs(value)))} digits) "
+                             "instead.") from None
+    too_low = value <= meta["low"] if meta["low_open"] else value < meta["low"]
+    if not math.isfinite(value) or too_low or value > meta["high"]:
+        hint = " (angles are in rad, not degrees)" if str(meta["unit"]).startswith("rad") else ""
+        raise ParameterError(f"The '{key}' parameter ({meta['doc']}) must be in "
+                             f"{range_text(meta, unit)}{hint}. Got {value!r} instead.")
+    return value
+
+
+def _option(key: str, value: Any, meta: Mapping[str, Any]) -> str:
+    choices = meta["choices"]
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(f"The '{key}' option must be one of {', '.join(repr(c) for c in choices)}. "
+                             f"Got {value!r} instead.")
+    return value
+
+
+def _table(key: str, value: Any, meta: Mapping[str, Any]) -> tuple[tuple[float, ...], ...]:
+    columns = meta["columns"]
+    shape = "[" + ", ".join(c.name for c in columns) + "]"
+    if not isinstance(value, (list, tuple)):
+        raise ParameterError(f"The '{key}' parameter must be a list of rows {shape}. "
+                             f"Got {value!r} ({type(value).__name__}) instead.")
+    if len(value) > meta["max_rows"]:
+        raise ParameterError(f"The '{key}' parameter may have at most {meta['max_rows']} rows. "
+                             f"Got {len(value)} instead.")
+    rows = []
+    for i, row in enumerate(value, start=1):
+        if not isinstance(row, (list, tuple)) or len(row) != len(columns):
+            raise ParameterError(f"Row {i} of the '{key}' parameter must be {shape} ({len(columns)} numbers). "
+                                 f"Got {row!r} instead.")
+        cells = []
+        for c, cell in zip(columns, row):
+            meta_c = {"low": c.low, "high": c.high, "low_open": c.low_open, "unit": c.unit, "doc": c.doc}
+            cells.append(_number(f"{key}[{i}].{c.name}", cell, meta_c))
+        rows.append(tuple(cells))
+    return tuple(rows)
+
+
+def _build_section(cls: type, table: Any, section: str) -> Any:
+    if not isinstance(table, dict):
+        raise ParameterError(f"'{section}' must be a table, got {type(table).__name__}")
+    fields = dataclasses.fields(cls)
+    _check_keys(table, [f.name for f in fields], [f.name for f in fields if not f.metadata["optional"]],
+                f"{section}.")
+    values: dict[str, Any] = {}
+    derived = []
+    for f in fields:
+        key = f"{section}.{f.name}"
+        kind = kind_of(f)
+        if f.name not in table:
+            if f.metadata.get("derived") is not None:
+                derived.append(f)
+            else:
+                values[f.name] = f.default
+            continue
+        value = table[f.name]
+        if kind == NUMBER:
+            values[f.name] = _number(key, value, f.metadata)
+        elif kind == OPTION:
+            values[f.name] = _option(key, value, f.metadata)
+        else:
+            values[f.name] = _table(key, value, f.metadata)
+    for f in derived:  # in field order, so a derived value may use one derived before it
+        try:
+            value = f.metadata["derived"](values)
+        except (ArithmeticError, KeyError):
+            value = math.nan
+        values[f.name] = _number(f"{section}.{f.name}", value, f.metadata | {
+            "doc": f"{f.metadata['doc']}, derived from the section's other values when the key is missing; "
+                   "give it explicitly"})
+    return cls(**values)
+
+
+def _ordered(low_key: str, low: float, high_key: str, high: float) -> None:
+    if not low < high:
+        raise ParameterError(f"The '{low_key}' parameter must be below '{high_key}'. "
+                             f"Got {low_key} = {low!r}, {high_key} = {high!r} (limits reversed).")
+
+
+def _check_consistency(p: Params) -> None:
+    """Cross-field checks that one key's range cannot express."""
+    h, env = p.hydrodynamics, p.environment
+    _ordered("hydrodynamics.fit_speed_min", h.fit_speed_min, "hydrodynamics.fit_speed_max", h.fit_speed_max)
+    if h.stall_angle + h.stall_width > math.pi / 2:
+        raise ParameterError(f"The 'hydrodynamics.stall_angle' plus 'hydrodynamics.stall_width' must be at most "
+                             f"pi/2 rad (the flow has separated by 90 deg). Got {h.stall_angle!r} + "
+                             f"{h.stall_width!r} instead.")
+    if h.fit_alpha_max > h.stall_angle:
+        raise ParameterError(f"The 'hydrodynamics.fit_alpha_max' parameter must be at most "
+                             f"'hydrodynamics.stall_angle' (eqs 56-58 hold over the fitted range). "
+                             f"Got fit_alpha_max = {h.fit_alpha_max!r}, stall_angle = {h.stall_angle!r} instead.")
+    if env.density_table:
+        if env.density_gradient != 0.0:
+            raise ParameterError("Give 'environment.density_table' or 'environment.density_gradient', not both. "
+                                 f"Got a table of {len(env.density_table)} rows and a gradient of "
+                                 f"{env.density_gradient!r} kg/m^4.")
+        depths = [row[0] for row in env.density_table]
+        for i in range(1, len(depths)):
+            if not depths[i - 1] < depths[i]:
+                raise ParameterError(f"The depths of 'environment.density_table' must increase. Got "
+                                     f"{depths[i - 1]!r} m in row {i} then {depths[i]!r} m in row {i + 1}.")
+    if isinstance(p, HtauvParams):
+        _ordered("piston.stroke_min", p.piston.stroke_min, "piston.stroke_max", p.piston.stroke_max)
+        if not p.piston.stroke_min <= 0.0 <= p.piston.stroke_max:
+            raise ParameterError("The piston stroke from 'piston.stroke_min' to 'piston.stroke_max' must "
+                                 f"contain d_p = 0. Got [{p.piston.stroke_min!r}, {p.piston.stroke_max!r}] instead.")
+    else:
+        _ordered("sliding_mass.position_min", p.sliding_mass.position_min,
+                 "sliding_mass.position_max", p.sliding_mass.position_max)
+        _ordered("ballast.mass_min", p.ballast.mass_min, "ballast.mass_max", p.ballast.mass_max)
+
+
+def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
+    """Build and validate a parameter set from a nested mapping (a parsed TOML document).
+
+    Parameters
+    ----------
+    data : dict
+        ``{"kind": ..., "name": ..., section: {key: value}}``, values in SI units. Keys with a
+        default (:mod:`plant.params.sections`) may be left out.
+    source : str
+        Where the data came from, quoted in error messages.
+
+    Returns
+    -------
+    HtauvParams or SlocumParams
+
+    Raises
+    ------
+    ParameterError
+        Naming the offending key, the expected range and the value found.
+    """
+    try:
+        if not isinstance(data, dict):
+            raise ParameterError(f"a parameter set must be a table, got {type(data).__name__}")
+        kind = data.get("kind")
+        if not isinstance(kind, str) or kind not in SECTIONS:
+            raise ParameterError(f"The 'kind' key must be one of {sorted(SECTIONS)}. Got {kind!r} instead.")
+        sections = SECTIONS[kind]
+        names = ["kind", "name", *sections]
+        _check_keys(data, names, names, "")
+        name = data["name"]
+        if not isinstance(name, str) or not name:
+            raise ParameterError(f"The 'name' key must be a non-empty string. Got {name!r} instead.")
+        built = {sec: _build_section(cls, data[sec], sec) for sec, cls in sections.items()}
+        params = CLASSES[kind](name=name, **built)
+        _check_consistency(params)
+        return params
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+
+
+def load_params(name_or_path: str | Path) -> Params:
+    """Load a preset by name (``"htauv"``, ``"slocum"``) or a TOML parameter file by path.
+
+    Raises
+    ------
+    ParameterError
+        If the preset is unknown, the file is missing or unreadable, is not valid TOML, or any
+        value is invalid.
+    """
+    text: str
+    source = str(name_or_path)
+    if isinstance(name_or_path, str) and name_or_path in PRESETS:
+        text = resources.files("plant").joinpath("presets").joinpath(f"{name_or_path}.toml").read_text("utf-8")
+        source = f"preset '{name_or_path}'"
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ParameterError(f"unknown parameter set '{name_or_path}': not a preset "
+                                 f"({', '.join(PRESETS)}) and no such file")
+        try:
+            text = path.read_text("utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{path}: cannot read parameter file: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{source}: not valid TOML: {exc}") from None
+    return params_from_dict(data, source)
+
+
+def params_to_dict(params: Params) -> dict[str, Any]:
+    """The parameter set as the nested mapping :func:`params_from_dict` accepts (every key given)."""
+    out: dict[str, Any] = {"kind": params.kind, "name": params.name}
+    for sec in SECTIONS[params.kind]:
+        out[sec] = dataclasses.asdict(getattr(params, sec))
+    return out
+
+
+def replace_params(params: Params, **changes: dict[str, Any]) -> Params:
+    """A copy with some values changed, validated again.
+
+    Example: ``replace_params(p, body={"cg_z": 0.03})``.
+    """
+    data = params_to_dict(params)
+    for sec, values in changes.items():
+        if sec not in data or not isinstance(data[sec], dict):
+            raise ParameterError(f"unknown section '{sec}'; expected one of: "
+                                 f"{', '.join(k for k in data if isinstance(data[k], dict))}")
+        data[sec].update(values)
+    return params_from_dict(data, f"modified '{params.name}'")
