@@ -26,7 +26,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
-from fmu.export import DEFAULT_STEP_SIZE, build_fmu, default_start
+from fmu.export import DEFAULT_STEP_SIZE, build_fmu, steady_dive_start
 from plant import GliderModel, load_params
 from plant.simulate import simulate, step_function
 
@@ -106,7 +106,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (the median is reported)")
     args = parser.parse_args()
     model = GliderModel(load_params("htauv"))
-    x0, _ = default_start(model)
+    x0, _ = steady_dive_start(model)
     n = round(DURATION / STEP)
     u = np.array([0.1, 0.001])
     rows = []

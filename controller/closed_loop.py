@@ -27,7 +27,15 @@ import numpy as np
 from controller.mission import Phase
 from plant.errors import FMUError, ParameterError, SolverError
 from plant.model import GliderModel, Signal, SignalNames
-from plant.simulate import CasadiPlant, Plant, signal_columns, signal_history, unknown_signal
+from plant.simulate import (
+    CasadiPlant,
+    FittedRangeExcursion,
+    Plant,
+    fitted_range_excursion,
+    signal_columns,
+    signal_history,
+    unknown_signal,
+)
 from plant.tables import write_columns_csv
 
 LIMIT_TOL = 1e-9
@@ -121,6 +129,13 @@ class MissionResult(SignalNames):
         return write_columns_csv(path, self.columns(), self.__getitem__)
 
     # ------------------------------------------------------------ numbers
+    def fitted_range(self) -> FittedRangeExcursion:
+        """Time spent, and the largest |alpha| and extreme speeds reached, outside the range the controller
+        model's hydrodynamic coefficients were fitted over (:mod:`plant.simulate.excursion`)."""
+        if self.model is None:
+            raise ParameterError("the fitted range is the controller model's: this run has no model")
+        return fitted_range_excursion(self.model.params, self.t, self["alpha"], self["V"], self.sample_time)
+
     def pitch_error(self) -> np.ndarray:
         """True pitch minus the phase's reference (rad), shape (n,)."""
         return self["theta"] - self.log["theta_ref"]
@@ -179,6 +194,11 @@ class MissionResult(SignalNames):
             out["slack_pitch_max"] = float(np.max(self.log["slack_pitch"]))
             out["slack_depth_max"] = float(np.max(self.log["slack_depth"]))
         out.update(self.glide_figures())
+        fitted = self.fitted_range()
+        out["fit_range_time_s"] = fitted.time_outside
+        out["fit_range_alpha_max_deg"] = math.degrees(fitted.alpha_max)
+        out["fit_range_speed_min"] = fitted.speed_min
+        out["fit_range_speed_max"] = fitted.speed_max
         out["wall_time_s"] = self.wall_time
         return out
 

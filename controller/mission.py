@@ -14,7 +14,8 @@ reaches the turning depth: the piston needs tens of seconds to reverse the net
 buoyancy, during which the vehicle keeps sinking (rising).
 
 The mission starts at ``surface_depth`` in the dive phase's steady glide (a
-launch at glide speed) and ends when the last climb turns at the shallow depth.
+launch at glide speed; :meth:`SawtoothMission.rest_state` gives the start at rest
+instead) and ends when the last climb turns at the shallow depth.
 """
 
 from __future__ import annotations
@@ -68,6 +69,12 @@ class PhaseSpec:
     def elevator_bounds(self) -> tuple[float, float]:
         """``(low, high)`` of the elevator command in this phase (rad)."""
         return self.input_bounds["delta_cmd"]
+
+    @property
+    def elevator_side(self) -> int:
+        """The side of ``delta = 0`` the phase's elevator bound allows: +1 diving, -1 climbing (the one-sided
+        derivative of the elevator drag there, :func:`plant.linearize.linearize`)."""
+        return 1 if self.elevator_bounds[0] >= 0.0 else -1
 
     @property
     def piston_setpoint(self) -> float:
@@ -139,6 +146,11 @@ class SawtoothMission:
         x[self.model.state_index("x")] = 0.0
         x[self.model.state_index("z")] = self.settings.surface_depth
         return x
+
+    def rest_state(self) -> np.ndarray:
+        """At rest and neutral at the surface depth (:meth:`~plant.model.GliderModel.rest_state`), shape (nx,):
+        the paper's suspended start, for ``run_mission(..., x0=mission.rest_state())``."""
+        return self.model.rest_state(self.settings.surface_depth)
 
     @property
     def depth_envelope(self) -> tuple[float, float]:

@@ -121,14 +121,17 @@ class MpcController(MissionController):
         process = np.array([self.settings.estimator.process_noise[n] for n in (*self.states, *DISTURBANCE_NAMES)])
         self._phases: dict[Phase, _PhaseData] = {}
         for phase, spec in self.mission.phases.items():
-            dm = discrete_model(model, spec.trim, s.sample_time)
+            dm = discrete_model(model, spec.trim, s.sample_time, spec.elevator_side)
             qp = PhaseQP(dm, s, actuators=self.actuators, input_bounds=spec.input_bounds,
                          depth_envelope=self.mission.depth_envelope, setpoints=spec.setpoints)
             C, offset = measurement_rows(model, spec.trim, self.states, self.measured)
             kf = filter_model(dm.A, dm.B, dm.c, dm.Bd, C, offset, dm.x_trim, dm.u_trim, process, self.noise_std)
             self._phases[phase] = _PhaseData(spec, dm, qp, kf, qp.unconstrained_gain())
         self._step = step_function(model, s.sample_time, method="rk4", substeps=5)
-        self._ltv_step = _step_jacobians(model, self._step).map(s.horizon) if self.ltv else None
+        # LTV: the sample map's Jacobians at delta = 0 are those on the side each phase allows.
+        self._ltv_step = ({phase: _step_jacobians(model, step_function(
+            model, s.sample_time, method="rk4", substeps=5, elevator_side=spec.elevator_side)).map(s.horizon)
+            for phase, spec in self.mission.phases.items()} if self.ltv else None)
         self._idx = [model.state_index(n) for n in self.states]
         self._measured_states = [(i, self.states.index(n)) for i, n in enumerate(self.measured) if n in self.states]
         self._z_dot = _output_function(model, "z_dot")
@@ -280,7 +283,7 @@ class MpcController(MissionController):
         full = np.zeros((N, model.nx))
         full[:, idx] = xbar
         assert self._ltv_step is not None
-        x_next, A, B = self._ltv_step(full.T, ubar.T)
+        x_next, A, B = self._ltv_step[data.spec.phase](full.T, ubar.T)
         A = np.asarray(A).reshape(model.nx, N, model.nx).transpose(1, 0, 2)[:, idx][:, :, idx]
         B = np.asarray(B).reshape(model.nx, N, model.nu).transpose(1, 0, 2)[:, idx]
         x_next = np.asarray(x_next).T[:, idx]

@@ -77,10 +77,15 @@ def disturbance_columns(A: np.ndarray, states: Sequence[str]) -> np.ndarray:
     return Bd
 
 
-def discrete_model(model: GliderModel, trim: TrimPoint, dt: float) -> DiscreteModel:
-    """The phase model: exact Jacobians at ``trim``, ZOH at ``dt`` seconds, path drift kept."""
+def discrete_model(model: GliderModel, trim: TrimPoint, dt: float,
+                   elevator_side: int | None = None) -> DiscreteModel:
+    """The phase model: exact Jacobians at ``trim``, ZOH at ``dt`` seconds, path drift kept.
+
+    ``elevator_side`` (+1 diving, -1 climbing; default the trim's phase) is the side of ``delta = 0``
+    the phase's elevator bound allows: a trim at zero elevator is linearised on that side.
+    """
     states = prediction_states(model)
-    lin = linearize_trim(model, trim)
+    lin = linearize_trim(model, trim, **({} if elevator_side is None else {"elevator_side": elevator_side}))
     idx = [model.state_index(n) for n in states]
     A = lin.A[np.ix_(idx, idx)]
     B = lin.B[idx, :]

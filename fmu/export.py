@@ -46,6 +46,7 @@ from fmu.layout import (
                        is_tunable,
                        layout,
                        parse_unit,
+                       steady_dive_start,
 )
 from fmu.model_description import DEFAULT_COMMUNICATION_STEP, DEFAULT_STOP_TIME, build_description, model_description
 
@@ -83,4 +84,5 @@ __all__ = [
                        "model_config",
                        "model_description",
                        "parse_unit",
+                       "steady_dive_start",
 ]

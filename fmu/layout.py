@@ -15,7 +15,6 @@ order, which the FMI layer in ``fmu/c`` relies on (:meth:`FMULayout.value_refere
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
 from collections.abc import Iterable, Sequence
@@ -27,7 +26,7 @@ import numpy as np
 from plant import units
 from plant.errors import FMUError, ParameterError
 from plant.model import GliderModel
-from plant.params import KINDS, section_classes
+from plant.params import field_of
 from plant.validate import check_vector
 
 VARIABLE_KINDS = ("time", "state", "derivative", "input", "output", "parameter")
@@ -170,36 +169,25 @@ def derivative_unit(unit: str) -> str:
 
 
 def is_tunable(name: str) -> bool:
-    """Whether a parameter (``"section.key"``, of any vehicle kind) may be changed after initialisation.
+    """Whether a parameter (``"section.key"`` or a table cell ``"section.key[row].column"``, of any vehicle
+    kind) may be changed after initialisation.
 
     Read from the ``tunable`` metadata of the parameter dataclass fields (:mod:`plant.params`): the
-    hydrodynamic coefficients are tunable (what a user fits and re-fits during a run); masses, geometry,
-    actuator limits and time constants are fixed (they set the structure).
+    hydrodynamic coefficients and the water column (density, temperature gradient, currents, hull
+    compressibility) are tunable (what a user fits, re-fits or meets during a run); masses, geometry,
+    actuator limits, time constants and table depths are fixed (they set the structure).
 
     Raises
     ------
     ParameterError
         If no vehicle kind has a parameter of that name.
     """
-    section, _, key = str(name).partition(".")
-    classes = {sec: cls for kind in KINDS for sec, cls in section_classes(kind).items()}
-    if section not in classes:
-        raise ParameterError(f"unknown parameter {name!r}: expected 'section.key' with a section among "
-                             f"{', '.join(classes)}")
-    fields = {f.name: f for f in dataclasses.fields(classes[section])}
-    if key not in fields:
-        raise ParameterError(f"unknown parameter {name!r}: section '{section}' has the keys {', '.join(fields)}")
-    return bool(fields[key].metadata["tunable"])
+    _, f, column = field_of(name)
+    return bool(column.tunable if column is not None else f.metadata["tunable"])
 
 
-def default_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
-    """Start state and input of the FMU when none are given: a steady dive at half the heavy net buoyancy.
-
-    Returns
-    -------
-    x0 : numpy.ndarray, shape (nx,)
-    u0 : numpy.ndarray, shape (nu,)
-    """
+def steady_dive_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
+    """A steady dive at half the heavy net buoyancy: ``(x0, u0)``, shapes (nx,), (nu,)."""
     from plant.trim import steady_glide
 
     lo_hi = model.actuator_state_bounds[_BUOYANCY_ACTUATOR[model.kind]]
@@ -209,6 +197,18 @@ def default_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
     except ParameterError:  # the vehicle needs a second quantity fixed (no elevator to default to zero)
         trim = steady_glide(model, net_buoyancy=m0, glide_angle=math.radians(DEFAULT_GLIDE_ANGLE_DEG))
     return np.asarray(trim.x, dtype=float), np.asarray(trim.u, dtype=float)
+
+
+def default_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
+    """Start state and input of the FMU when none are given: at rest at the surface, neutral
+    (:meth:`~plant.model.GliderModel.rest_state`), every input zero.
+
+    Returns
+    -------
+    x0 : numpy.ndarray, shape (nx,)
+    u0 : numpy.ndarray, shape (nu,)
+    """
+    return model.rest_state(), np.zeros(model.nu)
 
 
 def _state_output_rows(model: GliderModel) -> tuple[list[int], list[int]]:
@@ -239,9 +239,9 @@ def layout(model: GliderModel, *, x0: Sequence[float] | None = None, u0: Sequenc
     ----------
     model : GliderModel
     x0 : array_like, shape (nx,), optional
-        Start values of the states (SI units); default :func:`default_start` (a steady dive).
+        Start values of the states (SI units); default :func:`default_start` (at rest, neutral).
     u0 : array_like, shape (nu,), optional
-        Start values of the inputs; default the input of that steady dive.
+        Start values of the inputs; default zero.
     tunable : iterable of str, optional
         Names of the tunable parameters; default those whose metadata says so
         (``model.parameter_specs``, see :func:`is_tunable`).

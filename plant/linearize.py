@@ -9,6 +9,14 @@ the first-order Taylor form ``dx/dt = A dx + B du + c``.
 
 The Jacobian ``casadi.Function`` is built once per model and reused, so sweeps
 over many trim points are cheap.
+
+The elevator drag ``KD_delta |delta|`` (``elevator.drag_form = "abs"``) has a kink at ``delta = 0``.
+There the derivative the phase-constrained controller sees is the one-sided derivative on the side
+its phase allows (``delta >= 0`` diving, ``<= 0`` climbing, as the seed recommends): at
+``delta = 0`` :func:`linearize` takes that side's branch of ``|delta|``
+(:attr:`~plant.model.GliderModel.f_side`), ``elevator_side`` (+1, -1) or, by default, the side of the
+glide's phase from the sign of its net buoyancy (heavy: diving, +1). Elsewhere, and for the smooth
+``"square"`` form, the Jacobian is the ordinary one.
 """
 
 from __future__ import annotations
@@ -117,21 +125,42 @@ def _indices(names: tuple[str, ...], wanted: Sequence[str] | None, what: str) ->
     return out
 
 
+ELEVATOR_SIDES = (1, -1)
+"""Values of ``elevator_side``: the side of ``delta = 0`` a phase allows (+1 diving, -1 climbing)."""
+
+
 @lru_cache(maxsize=32)
-def jacobian_function(model: GliderModel) -> ca.Function:
-    """``(x, u, p) -> (A, B, C, D, f, h)``: exact Jacobians of ``f`` and ``h``, built once per model."""
+def jacobian_function(model: GliderModel, side: int = 0) -> ca.Function:
+    """``(x, u, p) -> (A, B, C, D, f, h)``: exact Jacobians of ``f`` and ``h``, built once per model.
+
+    With ``side`` (+1 or -1) the Jacobian at ``delta = 0`` is that side's (:attr:`GliderModel.f_side`).
+    """
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
     p = ca.SX.sym("p", model.n_params)
-    f = model.f(x, u, p)
+    f = model.f_side(x, u, p, side) if side else model.f(x, u, p)
     h = model.h(x, u, p)
     return ca.Function("linearization", [x, u, p],
                        [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(h, x), ca.jacobian(h, u), f, h],
                        ["x", "u", "p"], ["A", "B", "C", "D", "f", "h"])
 
 
+def elevator_side_at(model: GliderModel, x0: np.ndarray, u0: np.ndarray, pv: np.ndarray,
+                     elevator_side: int | None) -> int:
+    """The side of ``delta = 0`` whose one-sided derivative :func:`linearize` takes (0: none needed)."""
+    if elevator_side is not None and elevator_side not in ELEVATOR_SIDES:
+        raise ParameterError(f"The 'elevator_side' argument must be +1 (diving: delta >= 0), -1 (climbing: "
+                             f"delta <= 0) or None. Got {elevator_side!r} instead.")
+    if "delta" not in model.state_names or model.drag_form != "abs":
+        return 0
+    if elevator_side is not None:
+        return int(elevator_side)
+    m_0 = float(model.output(x0, u0, pv)[model.output_index("m_0")])
+    return 1 if m_0 > 0 else (-1 if m_0 < 0 else 0)
+
+
 def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarray | None = None,
-              affine: bool = False, tol: float = EQUILIBRIUM_TOL) -> LinearModel:
+              affine: bool = False, tol: float = EQUILIBRIUM_TOL, elevator_side: int | None = None) -> LinearModel:
     """Linearise the model at ``(x0, u0)``.
 
     Parameters
@@ -145,6 +174,10 @@ def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarr
         Keep the drift ``c = f(x0, u0)`` and accept a non-equilibrium point.
     tol : float
         Equilibrium tolerance on the rates of every state but ``x`` and ``z``.
+    elevator_side : {+1, -1}, optional
+        At ``delta = 0`` with the elevator drag on ``|delta|``: the side whose one-sided derivative to
+        take (+1: ``delta >= 0``, diving; -1: climbing). Default: the phase of the glide, from the sign
+        of its net buoyancy (neither at zero net buoyancy: the mean of the two sides).
 
     Returns
     -------
@@ -161,7 +194,8 @@ def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarr
         raise ParameterError(f"x0 must have {model.nx} entries and u0 {model.nu}. "
                              f"Got {x0.size} and {u0.size} instead.")
     pv = model.p0 if p is None else np.asarray(p, dtype=float).ravel()
-    A, B, C, D, f, h = (np.asarray(v) for v in jacobian_function(model)(x0, u0, pv))
+    side = elevator_side_at(model, x0, u0, pv, elevator_side)
+    A, B, C, D, f, h = (np.asarray(v) for v in jacobian_function(model, side)(x0, u0, pv))
     f = f.ravel()
     c = f.copy()
     path = [model.state_index(n) for n in PATH_STATES]
@@ -179,5 +213,6 @@ def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarr
 
 
 def linearize_trim(model: GliderModel, trim, **kwargs) -> LinearModel:
-    """Linearise at a :class:`~plant.trim.TrimPoint`."""
+    """Linearise at a :class:`~plant.trim.TrimPoint`; at ``delta = 0`` on its phase's side (climb: -1)."""
+    kwargs.setdefault("elevator_side", -1 if trim.climb else 1)
     return linearize(model, trim.x, trim.u, **kwargs)

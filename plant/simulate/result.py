@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from plant.model import GliderModel, SignalNames
+from plant.simulate.excursion import FittedRangeExcursion, fitted_range_excursion
 from plant.tables import write_columns_csv
 
 
@@ -84,6 +85,12 @@ class SimulationResult:
     def to_csv(self, path: str | Path) -> Path:
         """Write the run as CSV with a header ``name [unit]``, SI units. Returns the path."""
         return write_columns_csv(path, self.columns, self.__getitem__)
+
+    @property
+    def fitted_range(self) -> FittedRangeExcursion:
+        """Time spent, and the largest |alpha| and extreme speeds reached, outside the range the
+        hydrodynamic coefficients were fitted over (:mod:`plant.simulate.excursion`)."""
+        return fitted_range_excursion(self.model.params, self.t, self["alpha"], self["V"])
 
     def final(self) -> dict[str, float]:
         """The last sample of every state, input and output, by name."""

@@ -25,20 +25,25 @@ METHODS = ("cvodes", "rk4")
 """Integrators of :func:`step_function` and :func:`plant.simulate.simulate`."""
 
 
-def rk4_step(model: GliderModel) -> ca.Function:
+def rk4_step(model: GliderModel, elevator_side: int = 0) -> ca.Function:
     """``x_next = rk4_step(x, u, p, h)``: one classical RK4 step of ``h`` seconds with ``u`` held.
 
     Pure SX expressions of ``model.f``, so the step can be generated as C code; shapes (nx,),
-    (nu,), (n_params,), scalar -> (nx,).
+    (nu,), (n_params,), scalar -> (nx,). With ``elevator_side`` (+1, -1) the step is built on
+    ``model.f_side``: the same values, and its Jacobian at ``delta = 0`` is that side's.
     """
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
     p = ca.SX.sym("p", model.n_params)
     h = ca.SX.sym("h")
-    k1 = model.f(x, u, p)
-    k2 = model.f(x + h / 2 * k1, u, p)
-    k3 = model.f(x + h / 2 * k2, u, p)
-    k4 = model.f(x + h * k3, u, p)
+
+    def f(xk: ca.SX) -> ca.SX:
+        return model.f_side(xk, u, p, elevator_side) if elevator_side else model.f(xk, u, p)
+
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
     x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return ca.Function("rk4_step", [x, u, p, h], [x_next], ["x", "u", "p", "h"], ["x_next"])
 
@@ -60,17 +65,18 @@ def integrator(model: GliderModel, t_out: Sequence[float], method: str, rtol: fl
 
 
 def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol: float = DEFAULT_RTOL,
-                  atol: float = DEFAULT_ATOL, substeps: int = 10) -> ca.Function:
+                  atol: float = DEFAULT_ATOL, substeps: int = 10, elevator_side: int = 0) -> ca.Function:
     """The one-sample map ``x_next = F(x, u, p)`` over ``dt`` seconds with ``u`` held.
 
     ``method="rk4"`` gives ``substeps`` steps of :func:`rk4_step` of ``dt / substeps`` each (pure SX
-    expressions, suitable for C code generation); ``"cvodes"`` the variable-step BDF integrator.
+    expressions, suitable for C code generation; ``elevator_side`` as in :func:`rk4_step`);
+    ``"cvodes"`` the variable-step BDF integrator.
     """
     check_positive("dt", dt, "seconds")
     if method == "rk4":
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"The 'substeps' argument must be a positive integer. Got {substeps!r} instead.")
-        one = rk4_step(model)
+        one = rk4_step(model, elevator_side)
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
         p = ca.SX.sym("p", model.n_params)

@@ -24,13 +24,13 @@ BOUNDARY_BISECTIONS = 12
 
 
 def _family(model: GliderModel, kept: dict[str, float], release: str, name: str, lo: float, hi: float,
-            climb: bool) -> list[tuple[float, float, TrimPoint]]:
+            climb: bool, depth: float) -> list[tuple[float, float, TrimPoint]]:
     """Glides that keep ``kept`` with the actuator ``name`` at positions over ``[lo, hi]``, within every
     limit: ``(position, released quantity, trim)``; where the family ends inside the travel, its end
     is located by bisection."""
 
     def solve(position: float) -> TrimPoint | None:
-        trim = solve_unbounded(model, dict(kept, **{name: position}), climb, 0.0)
+        trim = solve_unbounded(model, dict(kept, **{name: position}), climb, depth)
         return trim if trim is not None and violated_limit(model, trim) is None else None
 
     grid = np.linspace(lo, hi, BOUNDARY_SWEEP)
@@ -58,33 +58,35 @@ class _Reach:
     """What a request can reach within the actuator limits (see :func:`_reach`)."""
 
     release: str
-    """The quantity freed: ``"zeta"`` (glide angle) or ``"V"`` (speed)."""
+    """The quantity freed: ``"zeta"`` (glide angle), ``"V"`` (speed) or ``"theta"`` (pitch)."""
     low: float
     high: float
-    """Range the family covers (a glide angle as a magnitude, rad; a speed, m/s)."""
+    """Range the family covers (a glide angle as a magnitude, rad; a speed, m/s; a pitch, rad)."""
     kept: str
     """The other requested quantity, as text (``"piston d_p 0.05 m"``)."""
     at_limit: str
     """``"at the <limit> limit (<actuator>) the <quantity> is <value>"`` nearest the request, or ``""``."""
 
     def value(self, v: float) -> str:
+        if self.release == "theta":
+            return f"{math.degrees(v) + 0.0:.2f} deg"  # + 0.0: no "-0.00"
         return f"{math.degrees(abs(v)):.2f} deg" if self.release == "zeta" else f"{v:.4g} m/s"
 
     def between(self) -> str:
-        plural = "glide angles" if self.release == "zeta" else "speeds"
+        plural = {"zeta": "glide angles", "V": "speeds", "theta": "pitches"}[self.release]
         return f"feasible {plural} lie between {self.value(self.low)} and {self.value(self.high)} with {self.kept}"
 
     def span(self) -> str:
-        unit = " deg" if self.release == "zeta" else " m/s"
+        unit = " m/s" if self.release == "V" else " deg"
         return (f"feasible range {self.value(self.low).removesuffix(unit)}..{self.value(self.high)} "
                 f"with {self.kept}")
 
 
-def reach(model: GliderModel, fixed: dict[str, float], climb: bool) -> _Reach | None:
-    """Free one of the requested quantities (the glide angle, else the speed), keep the other, and
-    follow the family of glides over the travel of each free actuator within every limit. None if
-    nothing is freed or no glide of the family exists."""
-    release = "zeta" if "zeta" in fixed else ("V" if "V" in fixed else None)
+def reach(model: GliderModel, fixed: dict[str, float], climb: bool, depth: float = 0.0) -> _Reach | None:
+    """Free one of the requested quantities (the glide angle, else the speed, else the pitch), keep the
+    other, and follow the family of glides over the travel of each free actuator within every limit.
+    None if nothing is freed or no glide of the family exists."""
+    release = next((n for n in ("zeta", "V", "theta") if n in fixed), None)
     if release is None:
         return None
     kept = {n: v for n, v in fixed.items() if n != release}
@@ -92,7 +94,7 @@ def reach(model: GliderModel, fixed: dict[str, float], climb: bool) -> _Reach | 
     for name, (lo, hi) in model.actuator_state_bounds.items():
         if name in fixed:
             continue
-        for position, reached, _ in _family(model, kept, release, name, lo, hi, climb):
+        for position, reached, _ in _family(model, kept, release, name, lo, hi, climb, depth):
             at_limit = name if position in (lo, hi) else ""
             found.append((abs(reached - fixed[release]), at_limit, position, reached))
     if not found:
@@ -102,34 +104,34 @@ def reach(model: GliderModel, fixed: dict[str, float], climb: bool) -> _Reach | 
     at_limits = [f for f in found if f[1]]
     if at_limits:
         _, name, limit, reached = min(at_limits)
-        label = "glide angle" if release == "zeta" else "speed"
+        label = {"zeta": "glide angle", "V": "speed", "theta": "pitch"}[release]
         reach = dataclasses.replace(reach, at_limit=f"at the {LIMIT_NAMES[name]} limit "
                                                     f"({describe(model, name, limit)}) the {label} is "
                                                     f"{reach.value(reached)}")
     return reach
 
 
-def boundary(model: GliderModel, fixed: dict[str, float], climb: bool) -> str:
+def boundary(model: GliderModel, fixed: dict[str, float], climb: bool, depth: float = 0.0) -> str:
     """The reach of the request as text: the value at the limit nearest the request and the range
     the family of glides covers."""
-    found = reach(model, fixed, climb)
+    found = reach(model, fixed, climb, depth)
     if found is None:
         return "no steady glide exists for these values within the actuator limits" if (
-            "zeta" in fixed or "V" in fixed) else ""
+            "zeta" in fixed or "V" in fixed or "theta" in fixed) else ""
     return "; ".join(t for t in (found.at_limit, found.between()) if t)
 
 
 def fmt(model: GliderModel, name: str, value: float) -> str:
     if name == "zeta":
         return f"{math.degrees(abs(value)):.4g} deg"
-    if name in ("alpha", "delta"):
+    if name in ("alpha", "delta", "theta"):
         return f"{math.degrees(value):.4g} deg"
     unit = {"V": "m/s"}.get(name) or model.states[model.state_index(name)].unit
     return f"{value:.4g} {unit}"
 
 
 def describe(model: GliderModel, name: str, value: float) -> str:
-    label = {"zeta": "glide angle", "V": "speed", "d_p": "piston d_p", "delta": "elevator",
+    label = {"zeta": "glide angle", "V": "speed", "theta": "pitch", "d_p": "piston d_p", "delta": "elevator",
              "r_p1": "sliding mass r_p1", "m_b": "ballast m_b"}[name]
     text = f"{label} {fmt(model, name, value)}"
     if name == model.buoyancy_state:

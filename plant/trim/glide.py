@@ -14,7 +14,7 @@ from plant.validate import check_finite
 
 
 def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb: bool = False,
-                 speed: float | None = None, net_buoyancy: float | None = None,
+                 pitch: float | None = None, speed: float | None = None, net_buoyancy: float | None = None,
                  piston: float | None = None, elevator: float | None = None,
                  slider: float | None = None, depth: float = 0.0) -> TrimPoint:
     """Solve for a steady glide with two of its quantities fixed.
@@ -27,6 +27,8 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     climb : bool, default False
         Climb instead of dive (ignored for the sign of an explicit ``net_buoyancy``, which must
         agree with it).
+    pitch : float, optional
+        Pitch angle theta (rad, positive nose-up), in (-pi/2, pi/2): what gliders log.
     speed : float, optional
         Glide speed V (m/s), > 0.
     net_buoyancy : float, optional
@@ -38,7 +40,8 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     slider : float, optional
         Slocum only: sliding-mass position r_p1 (m).
     depth : float, default 0
-        Depth of the returned state (m); it does not affect the glide.
+        Depth of the glide (m): the net buoyancy (and, in the 'coefficients' hydrodynamic form, the
+        forces) follow the water column there; in a uniform column it does not affect the glide.
 
     Returns
     -------
@@ -47,7 +50,8 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     Raises
     ------
     ParameterError
-        If the combination of fixed quantities is not two, or a value is out of its domain.
+        If the combination of fixed quantities is not two (any two of glide angle, pitch, speed, net
+        buoyancy or piston, elevator or slider), or a value is out of its domain.
     TrimError
         If no steady glide exists (the glide angle is shallower than the hydrodynamics allow,
         or the glide needs an actuator beyond its limit), or the root finder does not converge.
@@ -57,6 +61,9 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     if glide_angle is not None:
         _check_range("glide_angle", glide_angle, 0.0, math.pi / 2, "rad")
         fixed["zeta"] = glide_angle if climb else -glide_angle
+    if pitch is not None:
+        _check_range("pitch", pitch, -math.pi / 2, math.pi / 2, "rad")
+        fixed["theta"] = pitch
     if speed is not None:
         _check_range("speed", speed, 0.0, 20.0, "m/s")
         fixed["V"] = speed
@@ -77,11 +84,7 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
             raise TrimError(f"net buoyancy {net_buoyancy!r} kg {'sinks' if net_buoyancy > 0 else 'rises'}: "
                             f"it cannot {'climb' if climb else 'dive'} (pass climb="
                             f"{net_buoyancy < 0})")
-        if isinstance(model.params, HtauvParams):
-            p = model.params
-            fixed["d_p"] = (net_buoyancy - p.net_buoyancy_offset) / p.piston_buoyancy_gain
-        else:
-            fixed["m_b"] = net_buoyancy - model.params.net_buoyancy_offset
+        fixed[model.buoyancy_state] = model.buoyancy_actuator(net_buoyancy, check_finite("depth", depth))
     if piston is not None:
         check_finite("piston", piston)
         fixed["d_p"] = piston
@@ -94,8 +97,8 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     if htauv and len(fixed) == 1 and "delta" not in fixed:
         fixed["delta"] = 0.0
     if len(fixed) != 2:
-        choices = ("glide_angle, speed, net_buoyancy or piston, elevator" if htauv
-                   else "glide_angle, speed, net_buoyancy, slider")
+        choices = ("glide_angle, pitch, speed, net_buoyancy or piston, elevator" if htauv
+                   else "glide_angle, pitch, speed, net_buoyancy, slider")
         raise ParameterError(f"a steady glide needs exactly 2 fixed quantities out of ({choices}); "
                              f"got {len(fixed)}: {', '.join(sorted(fixed)) or 'none'}")
     for name, (lo, hi) in model.actuator_state_bounds.items():
@@ -105,7 +108,7 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
                             f"limit [{fmt(model, name, lo)}, {fmt(model, name, hi)}]")
     if "zeta" in fixed:
         _check_glide_angle_feasible(model, fixed, climb)
-    return _solve(model, fixed, climb, depth)
+    return _solve(model, fixed, climb, check_finite("depth", depth))
 
 
 def _check_range(name: str, value: float, low: float, high: float, unit: str) -> None:
@@ -124,7 +127,7 @@ def _check_glide_angle_feasible(model: GliderModel, fixed: dict[str, float], cli
         with_elev = "" if model.kind != "htauv" else (
             " at any elevator angle" if elevator is None
             else f" with the elevator at {math.degrees(fixed['delta']):.2f} deg")
-        within = reach(model, fixed, climb)
+        within = reach(model, fixed, climb, 0.0)
         feasible = within.span() if within is not None else "no steady glide exists within the actuator limits"
         raise TrimError(f"no steady glide at a glide angle of {math.degrees(abs(fixed['zeta'])):.2f} deg: "
                         f"the shallowest the hydrodynamics allow{with_elev} is {math.degrees(zmin):.2f} deg "
@@ -145,7 +148,7 @@ def _solve(model: GliderModel, fixed: dict[str, float], climb: bool, depth: floa
                   f"[{fmt(model, name, lo)}, {fmt(model, name, hi)}]")
     else:
         reason = "no glide within the actuator limits balances forces and moment there"
-    reachable = boundary(model, fixed, climb)
+    reachable = boundary(model, fixed, climb, depth)
     if reachable:
         reason += "; " + reachable
     raise TrimError(f"{what}: {reason}")

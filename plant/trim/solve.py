@@ -1,9 +1,9 @@
 """Steady glides by a CasADi Newton root finder on the model's own right-hand side.
 
 Five quantities describe a glide (angle of attack, glide angle, speed and the two actuator
-positions); the surge, heave and pitch balances leave two to be fixed. :func:`solve_unbounded`
-returns the forward-glide root of smallest |alpha| for any two, ignoring the actuator limits,
-which :func:`violated_limit` checks.
+positions; the pitch is ``alpha + zeta``); the surge, heave and pitch balances leave two to be fixed.
+:func:`solve_unbounded` returns the forward-glide root of smallest |alpha| for any two, at a given
+depth of the water column, ignoring the actuator limits, which :func:`violated_limit` checks.
 """
 
 from __future__ import annotations
@@ -14,12 +14,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from plant.hydro import force_coefficients
 from plant.model import GliderModel
 from plant.trim.point import TRIM_RESIDUAL_TOL, TrimPoint
 
-_VARIABLES = {"htauv": ("alpha", "zeta", "V", "d_p", "delta"),
-              "slocum": ("alpha", "zeta", "V", "r_p1", "m_b")}
+_ACTUATORS = {"htauv": ("d_p", "delta"), "slocum": ("r_p1", "m_b")}
 _ALPHA_SEEDS = (0.03, 0.06, 0.01, 0.1, 0.15)
 _BALANCE_STATES = ("v1", "v3", "q")
 """States whose rates are the surge, heave and pitch balance of a steady glide."""
@@ -32,11 +30,20 @@ _ALPHA_GRID = np.linspace(1e-4, 0.5, 2000)
 """Angles of attack (rad) over which the glide-angle bounds and the trim's first guesses are searched."""
 
 
+def basis(kind: str, fixed_names: tuple[str, ...] | set[str]) -> tuple[str, ...]:
+    """The five trim variables the root finder works in: ``alpha, zeta, V`` and the actuators, with the
+    pitch ``theta`` in place of ``zeta`` (or, with both fixed, of ``alpha``) when the pitch is fixed."""
+    angles = ("alpha", "zeta")
+    if "theta" in fixed_names:
+        angles = ("zeta", "theta") if "zeta" in fixed_names else ("alpha", "theta")
+    return (*angles, "V", *_ACTUATORS[kind])
+
+
 def drag_over_lift(model: GliderModel, delta: np.ndarray) -> np.ndarray:
-    """``D/L`` of the hydrodynamics (:func:`plant.hydro.force_coefficients`) over :data:`_ALPHA_GRID`
-    (rows) and the elevator angles ``delta`` (columns); inf where the lift is not positive."""
-    CL, CD, _ = force_coefficients(_ALPHA_GRID[:, None], delta[None, :], 0.0, model.hydro_coefficients())
-    CL, CD = np.broadcast_arrays(CL, CD)
+    """``D/L`` of the model's hydrodynamics over :data:`_ALPHA_GRID` (rows) and the elevator angles
+    ``delta`` (columns); inf where the lift is not positive. In either hydrodynamic form the ratio does
+    not depend on the density."""
+    CL, CD, _ = model.force_coefficients(_ALPHA_GRID[:, None], delta[None, :])
     return np.where(CL > 0, CD / np.where(CL > 0, CL, 1.0), np.inf)
 
 
@@ -55,14 +62,20 @@ def min_glide_angle(model: GliderModel, elevator: float | None = None) -> float:
 
 @lru_cache(maxsize=64)
 def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Function, ca.Function]:
-    """Root finder in the free trim variables with the fixed ones as parameters, and the
-    map from the five trim variables to ``(x, u)``."""
-    names = _VARIABLES[model.kind]
+    """Root finder in the free trim variables with the fixed ones and the depth as parameters, and the
+    map from the five trim variables of :func:`basis` and the depth to ``(x, u)``."""
+    names = basis(model.kind, fixed_names)
     w = ca.SX.sym("w", 5)
+    depth = ca.SX.sym("depth")
     W = dict(zip(names, (w[i] for i in range(5))))
-    alpha, zeta, V = W["alpha"], W["zeta"], W["V"]
+    if "theta" not in W:
+        W["theta"] = W["alpha"] + W["zeta"]
+    elif "alpha" not in W:
+        W["alpha"] = W["theta"] - W["zeta"]
+    alpha, V = W["alpha"], W["V"]
     x = ca.SX.zeros(model.nx)
-    x[model.state_index("theta")] = zeta + alpha
+    x[model.state_index("z")] = depth
+    x[model.state_index("theta")] = W["theta"]
     x[model.state_index("v1")] = V * ca.cos(alpha)
     x[model.state_index("v3")] = V * ca.sin(alpha)
     for name in model.actuator_state_bounds:  # the actuator positions are trim variables
@@ -70,19 +83,33 @@ def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Fu
     u = ca.SX.zeros(model.nu)
     if "delta_cmd" in model.input_names:  # the servo holds the elevator at its command
         u[model.input_index("delta_cmd")] = W["delta"]
-    xu = ca.Function("trim_xu", [w], [x, u])
+    xu = ca.Function("trim_xu", [w, depth], [x, u])
     xdot = model.f(x, u, model.p0)
     residual = ca.vertcat(*(xdot[model.state_index(n)] for n in _BALANCE_STATES))
     free = [n for n in names if n not in fixed_names]
     w_free = ca.vertcat(*(W[n] for n in free))
-    w_fixed = ca.vertcat(*(W[n] for n in fixed_names))
+    w_fixed = ca.vertcat(*(W[n] for n in fixed_names), depth)
     G = ca.Function("trim_residual", [w_free, w_fixed], [residual])
-    solver = ca.rootfinder("trim", "newton", G, {"error_on_fail": False, "abstol": 1e-13,
-                                                  "max_iter": 60, "print_iteration": False})
+    # A Newton step may leave the attached flow, where the elevator has no effect and the Jacobian is
+    # singular: that start fails (NaN), quietly, and the next one is tried.
+    solver = ca.rootfinder("trim", "newton", G, {"error_on_fail": False, "abstol": 1e-13, "max_iter": 60,
+                                                  "print_iteration": False, "show_eval_warnings": False})
     return solver, xu
 
 
-def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -> list[dict[str, float]]:
+def _complete(values: dict[str, float]) -> dict[str, float]:
+    """``values`` with the one of ``alpha``, ``zeta``, ``theta = alpha + zeta`` that follows from the others."""
+    if "theta" not in values:
+        values["theta"] = values["alpha"] + values["zeta"]
+    elif "zeta" not in values:
+        values["zeta"] = values["theta"] - values["alpha"]
+    elif "alpha" not in values:
+        values["alpha"] = values["theta"] - values["zeta"]
+    return values
+
+
+def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool,
+                     depth: float) -> list[dict[str, float]]:
     """Starting points for Newton's method. In the wind frame a steady glide has ``D/L = tan|zeta|``,
     which gives alpha (the smallest such angle of the hydrodynamics on :data:`_ALPHA_GRID`), and the
     net buoyancy balances the resultant of lift and drag, which gives the speed."""
@@ -96,7 +123,6 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -
         reach = np.flatnonzero(ratio <= math.tan(abs(fixed["zeta"])))
         if reach.size:
             alphas.insert(0, float(_ALPHA_GRID[reach[0]]))
-    k = model.hydro_coefficients()
     for a in alphas:
         g = {"alpha": sgn * a, "zeta": -sgn * 0.4, "V": 0.5}
         if htauv:
@@ -104,10 +130,13 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -
         else:
             g.update(r_p1=sgn * 0.01, m_b=-model.params.net_buoyancy_offset + sgn * 0.05)
         g.update(fixed)
-        if "zeta" in fixed and "V" not in fixed:
+        if "theta" in fixed:
+            g.pop("zeta" if "zeta" not in fixed else "alpha")
+        g = _complete(g)
+        if ("zeta" in fixed or "theta" in fixed) and "V" not in fixed:
             # speed from |m_0| g = V^2 sqrt(CL^2 + CD^2), with |m_0| either fixed or a guess.
-            m0 = abs(model.net_buoyancy(g["d_p"] if htauv else g["m_b"]))
-            CL, CD, _ = force_coefficients(a, delta, 0.0, k)
+            m0 = abs(model.net_buoyancy(g["d_p"] if htauv else g["m_b"], depth))
+            CL, CD, _ = (float(c) for c in model.force_coefficients(abs(g["alpha"]), delta, depth=depth))
             g["V"] = max(0.05, math.sqrt(max(m0, 1e-3) * model.params.environment.g / math.hypot(CL, CD)))
         guesses.append(g)
     return guesses
@@ -115,30 +144,33 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool) -
 
 def solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
                      depth: float) -> TrimPoint | None:
-    """The forward-glide root of smallest |alpha|, ignoring actuator limits, or None."""
-    names = _VARIABLES[model.kind]
+    """The forward-glide root of smallest |alpha| at ``depth`` (m), ignoring actuator limits, or None.
+
+    ``fixed`` holds two of ``alpha, zeta, theta, V`` and the actuator states, by name (SI units).
+    """
+    names = basis(model.kind, set(fixed))
     fixed_names = tuple(n for n in names if n in fixed)
     solver, xu = _rootfinder(model, fixed_names)
     free = [n for n in names if n not in fixed]
-    w_fixed = np.array([fixed[n] for n in fixed_names])
+    w_fixed = np.array([*(fixed[n] for n in fixed_names), depth])
     sgn = -1.0 if climb else 1.0
     attitude = [model.state_index(n) for n in ("theta", *_BALANCE_STATES)]
     steady = [i for i, n in enumerate(model.state_names) if n not in _PATH_STATES]
     best: TrimPoint | None = None
-    for guess in _initial_guesses(model, fixed, climb):
+    for guess in _initial_guesses(model, fixed, climb, depth):
         sol = np.asarray(solver(np.array([guess[n] for n in free]), w_fixed)).ravel()
         if not solver.stats().get("success", False) or not np.all(np.isfinite(sol)):
             continue
         values = dict(zip(free, sol))
         values.update(fixed)
+        values = _complete(values)
         # Reject roots on the wrong branch: hovering, backwards flight, lift of the wrong sign.
         if values["V"] < _MIN_SPEED or sgn * values["alpha"] <= 0 or sgn * values["zeta"] >= 0:
             continue
         if abs(values["alpha"]) > math.pi / 4 or (model.kind == "htauv" and abs(values["delta"]) > math.pi / 2):
             continue
         w = np.array([values[n] for n in names])
-        x, u = (np.asarray(v).ravel() for v in xu(w))
-        x[model.state_index("z")] = depth
+        x, u = (np.asarray(v).ravel() for v in xu(w, depth))
         xdot = model.rhs(x, u)
         # Beyond a stroke end the end stop moves the actuator, so judge the root by the
         # attitude and velocity rates alone; the limit check reports such a root.
