@@ -75,7 +75,7 @@ def test_bad_hydro_tables(files, name):
 @pytest.mark.parametrize("name", ["h_too_few_rows.csv", "h_no_elevator.csv"])
 def test_tables_that_cannot_be_fitted(files, name):
     with pytest.raises(HtauvError) as info:
-        fit_hydro(read_hydro_table(files / name))
+        fit_hydro(read_hydro_table(files / name), munk="keep")
     _refused(info.value)
 
 

@@ -165,7 +165,7 @@ def test_mutated_hydro_tables_are_fitted_or_refused(tmp_path_factory, raw):
     path = tmp_path_factory.mktemp("fuzz_tables") / "table.csv"
     path.write_bytes(raw)
     try:
-        fit = fit_hydro(read_hydro_table(path))
+        fit = fit_hydro(read_hydro_table(path), munk="keep")
     except HtauvError as exc:
         assert isinstance(exc, ValueError) and str(exc)
     else:

@@ -73,7 +73,7 @@ def test_recovers_known_coefficients_from_noisy_table(weighting):
     At this noise level the largest error over 300 seeds was 1.9 % ('force', in KL_delta: the
     elevator's lift is small beside the hull's) and 1.1 % ('coefficient'), so the check does not
     depend on a lucky seed."""
-    fit = fit_hydro(synthetic_table(relative=0.0025, floor=0.001, seed=6), weighting=weighting)
+    fit = fit_hydro(synthetic_table(relative=0.0025, floor=0.001, seed=6), weighting=weighting, munk="keep")
     errors = relative_errors(fit)
     assert max(errors.values()) < RECOVERY_TOL, errors
     assert fit.n_rows == 546
@@ -81,7 +81,7 @@ def test_recovers_known_coefficients_from_noisy_table(weighting):
 
 
 def test_noise_free_table_is_fitted_exactly():
-    fit = fit_hydro(synthetic_table())
+    fit = fit_hydro(synthetic_table(), munk="keep")
     assert max(relative_errors(fit).values()) < EXACT_TOL
     assert all(fit.r2[f] == pytest.approx(1.0, abs=1e-12) for f in "LDM")
     assert all(fit.rms[f] < 1e-10 for f in "LDM")
@@ -97,30 +97,35 @@ def test_standard_errors_match_the_scatter_of_the_estimates(weighting, noise):
     for seed in range(100):
         rng = np.random.default_rng(seed)
         forces = [F + sigma * rng.standard_normal(F.shape) for F in lift_drag_moment(V, alpha, delta, KNOWN)]
-        fit = fit_hydro(HydroTable.from_arrays(V, alpha, delta, *forces), weighting=weighting)
+        fit = fit_hydro(HydroTable.from_arrays(V, alpha, delta, *forces), weighting=weighting, munk="keep")
         z.append([(fit.coefficients[n] - KNOWN[n]) / fit.std_errors[n] for n in FITTED])
     spread = np.std(np.array(z), axis=0)
     assert np.all((spread > 0.75) & (spread < 1.3)), dict(zip(FITTED, spread.round(2)))
 
 
 def test_predict_uses_the_fitted_coefficients():
-    fit = fit_hydro(synthetic_table())
+    fit = fit_hydro(synthetic_table(), munk="keep")
     L, D, M = fit.predict(1.0, np.radians([0.0, 4.0]), 0.1)
     L_ref, D_ref, M_ref = lift_drag_moment(1.0, np.radians([0.0, 4.0]), 0.1, KNOWN)
     np.testing.assert_allclose(np.stack([L, D, M]), np.stack([L_ref, D_ref, M_ref]), rtol=1e-9)
 
 
 def test_to_toml_is_a_parameter_fragment_without_kq():
-    fit = fit_hydro(synthetic_table(relative=0.005, seed=1))
+    fit = fit_hydro(synthetic_table(relative=0.005, seed=1), munk="keep")
     text = fit.to_toml()
     doc = tomllib.loads(text)
     assert set(doc) == {"hydrodynamics", "elevator"}
-    assert set(doc["hydrodynamics"]) == {"KL0", "KL", "KD0", "KD", "KM0", "KM"}
-    assert set(doc["elevator"]) == {"KL_delta", "KD_delta", "KM_delta"}
+    # the coefficients, and (since the fit records them) the table's range and the elevator drag form
+    assert set(doc["hydrodynamics"]) == {"KL0", "KL", "KD0", "KD", "KM0", "KM", "fit_alpha_max", "fit_speed_min",
+                                         "fit_speed_max"}
+    assert set(doc["elevator"]) == {"KL_delta", "KD_delta", "KM_delta", "drag_form"}
+    assert doc["elevator"]["drag_form"] == "abs"
+    assert doc["hydrodynamics"]["fit_alpha_max"] == pytest.approx(ALPHAS.max(), rel=1e-5)
     for section in doc.values():
         for name, value in section.items():
-            assert isinstance(value, float)
-            assert value == pytest.approx(fit.coefficients[name], rel=1e-5)
+            if name in fit.coefficients:
+                assert isinstance(value, float)
+                assert value == pytest.approx(fit.coefficients[name], rel=1e-5)
     assert "Kq" in text and "standard error" in text
     # merged into a full parameter set, it validates; Kq and the servo data stay as they were
     data = params_to_dict(load_params("htauv"))
@@ -134,14 +139,14 @@ def test_to_toml_is_a_parameter_fragment_without_kq():
 
 
 def test_apply_to_a_kind_without_elevator_is_refused():
-    fit = fit_hydro(synthetic_table())
+    fit = fit_hydro(synthetic_table(), munk="keep")
     with pytest.raises(ParameterError, match=r"'slocum' \(kind 'slocum'\) has no parameter KL_delta, KD_delta, "
                                              r"KM_delta; the fitted coefficients need a kind 'htauv'"):
         fit.apply_to(load_params("slocum"))
 
 
 def test_as_dict_is_json_ready():
-    fit = fit_hydro(synthetic_table(relative=0.005, seed=2))
+    fit = fit_hydro(synthetic_table(relative=0.005, seed=2), munk="keep")
     data = json.loads(json.dumps(fit.as_dict(), allow_nan=False))
     assert set(data["coefficients"]) == set(FITTED) == set(data["std_errors"]) == set(data["units"])
     assert data["units"]["KD"] == "kg/m/rad^2" and data["n_rows"] == 546
@@ -150,7 +155,7 @@ def test_as_dict_is_json_ready():
 
 def test_plot_fit_writes_png(tmp_path):
     table = synthetic_table(relative=0.005, seed=3)
-    fig = plot_fit(fit_hydro(table), table, tmp_path / "fit.png")
+    fig = plot_fit(fit_hydro(table, munk="keep"), table, tmp_path / "fit.png")
     assert len(fig.axes) == 3
     assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -164,7 +169,8 @@ def test_csv_round_trip(tmp_path):
     for name in ("V", "alpha", "delta", "L", "D", "M"):
         np.testing.assert_array_equal(getattr(back, name), getattr(table, name))
     assert back.lines[0] == 4  # two comment lines and the header come first
-    assert fit_hydro(back).coefficients == pytest.approx(fit_hydro(table).coefficients, rel=1e-12)
+    assert fit_hydro(back, munk="keep").coefficients == pytest.approx(fit_hydro(table, munk="keep").coefficients,
+                                                                   rel=1e-12)
 
 
 def test_header_forms_and_extra_columns(tmp_path):
@@ -175,7 +181,7 @@ def test_header_forms_and_extra_columns(tmp_path):
               for i, (v, a, e, ll, dd, m) in enumerate(zip(V, alpha, delta, L, D, M))]
     path = tmp_path / "t.csv"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    fit = fit_hydro(read_hydro_table(path))
+    fit = fit_hydro(read_hydro_table(path), munk="keep")
     assert max(relative_errors(fit).values()) < EXACT_TOL
 
 
@@ -196,7 +202,8 @@ def test_table_in_degrees_fits_as_the_table_in_rad(tmp_path):
     rad, deg = read_hydro_table(in_rad), read_hydro_table(in_deg)
     np.testing.assert_allclose(deg.alpha, rad.alpha, rtol=1e-15, atol=1e-17)
     np.testing.assert_allclose(deg.V, rad.V, rtol=1e-15)
-    assert fit_hydro(deg).coefficients == pytest.approx(fit_hydro(rad).coefficients, rel=1e-9)
+    assert fit_hydro(deg, munk="keep").coefficients == pytest.approx(fit_hydro(rad, munk="keep").coefficients,
+                                                                  rel=1e-9)
 
 
 HEADER = "V,alpha,delta,L,D,M"
@@ -273,29 +280,30 @@ def test_unidentifiable_coefficients_are_named(alphas, deltas, message):
     V, alpha, delta = grid(SPEEDS, np.asarray(alphas), np.asarray(deltas))
     table = synthetic_table(relative=0.005, V=V, alpha=alpha, delta=delta)
     with pytest.raises(DataError, match=message):
-        fit_hydro(table)
+        fit_hydro(table, munk="keep")
 
 
 def test_too_few_rows():
     V, alpha, delta = np.array([0.5, 1.0, 1.5]), np.array([0.0, 0.1, -0.1]), np.array([0.0, 0.1, 0.2])
     with pytest.raises(DataError, match=r"3 data row\(s\); at least 4 are needed to fit 3 coefficients"):
-        fit_hydro(synthetic_table(V=V, alpha=alpha, delta=delta))
+        fit_hydro(synthetic_table(V=V, alpha=alpha, delta=delta), munk="keep")
 
 
 def test_bad_weighting_is_a_parameter_error():
     with pytest.raises(ParameterError, match=r"'weighting' parameter must be one of force, coefficient. "
                                              r"Got 'wls' instead"):
-        fit_hydro(synthetic_table(), weighting="wls")
+        fit_hydro(synthetic_table(), weighting="wls", munk="keep")
 
 
 # --- the example table, its generator, the example script and the CLI --------------------------------
 
 def test_example_table_matches_the_preset():
-    """The shipped table is the htauv preset plus 1 % noise: the fit gives the preset back within the
-    noise (5 % relative; the preset's zero KL0 and KM0 within 0.1)."""
+    """The shipped table is the htauv preset (its moments with the Munk moment, as CFD sees them) plus 1 %
+    noise: the fit, the Munk moment subtracted, gives the preset back within the noise (5 % relative; the
+    preset's zero KL0 and KM0 within 0.1)."""
     params = load_params("htauv")
     preset = dataclasses.asdict(params.hydrodynamics) | dataclasses.asdict(params.elevator)
-    fit = fit_hydro(read_hydro_table(EXAMPLE_TABLE), weighting="coefficient")
+    fit = fit_hydro(read_hydro_table(EXAMPLE_TABLE), weighting="coefficient", params=params)
     for name in FITTED:
         assert fit.coefficients[name] == pytest.approx(preset[name], rel=0.05, abs=0.1), (
             f"{name}: the example table is stale; run python examples/data/make_hydro_table.py")

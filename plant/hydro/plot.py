@@ -32,7 +32,8 @@ def plot_fit(fit: HydroFit, table: HydroTable, path: str | Path | None = None,
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels; markers are table rows, lines the fitted model; angles in degrees.
+        Three panels; markers are table rows, lines the fitted model (its moment with the Munk moment
+        that was subtracted, as the table holds it); angles in degrees.
     """
     # The object-oriented API leaves pyplot and the user's backend alone.
     from matplotlib.figure import Figure
@@ -51,7 +52,7 @@ def plot_fit(fit: HydroFit, table: HydroTable, path: str | Path | None = None,
         values = getattr(table, force)
         for delta, color in zip(deltas, colors):
             sel = rows & (table.delta == delta)
-            fitted = fit.predict(V, alpha_line, delta)[FORCES.index(force)]
+            fitted = fit.predict(V, alpha_line, delta, munk=True)[FORCES.index(force)]
             ax.plot(np.degrees(table.alpha[sel]), values[sel], "o", ms=3.5, color=color)
             ax.plot(np.degrees(alpha_line), fitted, "-", lw=1.2, color=color,
                     label=f"delta = {np.degrees(delta):.0f} deg")
