@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     names += [f"elevator_effect_{_tag(climb, d)}.csv" for climb in (False, True) for d in deflections]
     out = output_folder(args, names)
     runs = run_study(model, piston=args.piston, deflections_deg=deflections, duration=args.duration,
-                     dt=STUDY_SAMPLE_TIME)
+                     dt=STUDY_SAMPLE_TIME, from_rest=args.from_rest)
     rows = summary_rows(runs)
     with out:
         with out.path("elevator_effect.csv").open("w", newline="", encoding="utf-8") as fh:
@@ -47,9 +47,13 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(rows)
     else:
-        print(f"Elevator effect at equal net buoyancy (piston d_p = +-{args.piston} m), "
+        start = ("from rest, the piston driven to" if args.from_rest else "from a slow level glide, piston")
+        print(f"Elevator effect at equal net buoyancy ({start} d_p = +-{args.piston} m), "
               f"values after {args.duration:g} s:")
         print(format_table(runs))
+        worst = max(runs, key=lambda r: r.result.fitted_range.time_outside)
+        print(f"longest excursion ({'climb' if worst.climb else 'dive'}, elevator "
+              f"{math.degrees(worst.elevator) + 0.0:.0f} deg): {worst.result.fitted_range.describe()}")
         print(f"wrote {out.final('elevator_effect.png')} and CSV files to {out.destination}")
     return 0
 
@@ -66,6 +70,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         metavar="DEG", help="elevator magnitudes in degrees besides 0 (default 5 10 15)")
     parser.add_argument("--duration", type=positive_float, default=300.0, metavar="S",
                         help="length of each run in s (default 300)")
+    parser.add_argument("--from-rest", action="store_true",
+                        help="the paper's set-up: start suspended at rest with neutral buoyancy and drive the "
+                             "piston at its speed limit to --piston (default: released from a slow level glide "
+                             "at --piston)")
     parser.add_argument("--json", action="store_true", help="print the final values as JSON (SI units)")
     add_out_flag(parser)
     parser.set_defaults(func=run)

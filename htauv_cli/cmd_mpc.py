@@ -53,6 +53,8 @@ def register(subparsers) -> None:
     p.add_argument("--mode", choices=("lti", "ltv"), help="LTI (phase trim model) or LTV (relinearised)")
     p.add_argument("--no-baselines", action="store_true", help="run the MPC only")
     p.add_argument("--seed", type=seed_int, default=0, help="measurement-noise seed, >= 0 (default 0)")
+    p.add_argument("--from-rest", action="store_true",
+                   help="start at rest and neutral at the surface (default: in the dive's steady glide)")
     add_out_flag(p, "out/mpc")
     p.set_defaults(func=run)
 
@@ -99,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     results = []
     with out:
         for ctrl in controllers:
-            results.append(run_mission(ctrl, seed=args.seed, progress=progress_bar(f"{ctrl.name:12s}")))
+            x0 = ctrl.mission.rest_state() if args.from_rest else None
+            results.append(run_mission(ctrl, seed=args.seed, x0=x0, progress=progress_bar(f"{ctrl.name:12s}")))
         title = f"{model.params.name}: {controllers[0].mission.describe()}, MPC {settings.mpc.mode.upper()} " \
                 f"N={settings.mpc.horizon}"
         write_mission_outputs(results, out.folder, title)

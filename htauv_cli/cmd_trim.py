@@ -14,6 +14,8 @@ def add_trim_flags(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("steady glide (fix two of these; angles in degrees)")
     g.add_argument("--glide-angle", type=positive_float, metavar="DEG",
                    help="glide angle magnitude |zeta| in degrees (dive unless --climb)")
+    g.add_argument("--pitch", type=finite_float, metavar="DEG",
+                   help="pitch angle theta in degrees, positive nose-up (as gliders log it)")
     g.add_argument("--speed", type=positive_float, metavar="M_S", help="glide speed in m/s")
     g.add_argument("--net-buoyancy", type=finite_float, metavar="KG",
                    help="net buoyancy m_0 in kg (positive dives, negative climbs)")
@@ -23,7 +25,7 @@ def add_trim_flags(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--slider", type=finite_float, metavar="M", help="slocum: sliding-mass position r_p1 in m")
     g.add_argument("--climb", action="store_true", help="climb (surfacing) instead of dive")
     g.add_argument("--depth", type=finite_float, default=0.0, metavar="M",
-                   help="depth of the returned state in m (default 0)")
+                   help="depth of the glide in m (default 0): the water column there sets the net buoyancy")
 
 
 def trim_from_args(model, args: argparse.Namespace) -> TrimPoint:
@@ -31,6 +33,7 @@ def trim_from_args(model, args: argparse.Namespace) -> TrimPoint:
     return steady_glide(
         model,
         glide_angle=None if args.glide_angle is None else math.radians(args.glide_angle),
+        pitch=None if args.pitch is None else math.radians(args.pitch),
         climb=args.climb, speed=args.speed, net_buoyancy=args.net_buoyancy, piston=args.piston,
         elevator=None if args.elevator is None else math.radians(args.elevator),
         slider=args.slider, depth=args.depth)

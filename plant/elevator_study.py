@@ -6,6 +6,10 @@ positive (trailing edge down) while diving, negative while surfacing. The study
 records pitch, glide speed and depth over time and the final values, so the
 paper's finding -- larger pitch, glide speed and depth with the elevator
 deflected -- comes out of the model rather than being assumed.
+
+With ``from_rest=True`` each run has the paper's own set-up instead: the vehicle is suspended at
+rest with neutral buoyancy and the piston is driven at its speed limit to the displacement, the
+elevator held at its deflection from the start. The glide it ends in is the same.
 """
 
 from __future__ import annotations
@@ -43,9 +47,20 @@ class StudyRun:
                 "depth_change": float(r["z"][-1] - r["z"][0]), "alpha": float(r["alpha"][-1])}
 
 
+def piston_run_in(model: GliderModel, t: np.ndarray, target: float) -> np.ndarray:
+    """Piston speed command of each interval ``[t_k, t_k+1)`` (m/s), shape (n,): the speed limit toward
+    ``target`` (m) from the neutral position, the last interval's share so that the piston stops there."""
+    start = model.rest_state()[model.state_index("d_p")]
+    vmax = model.actuator("piston_speed_cmd").high
+    dt = np.diff(t, append=t[-1] + 1.0)
+    travelled = np.minimum(vmax * (t - t[0]), abs(target - start))
+    step = np.clip(abs(target - start) - travelled, 0.0, vmax * dt) / dt
+    return np.sign(target - start) * step
+
+
 def run_study(model: GliderModel, *, piston: float = 0.05,
               deflections_deg: Sequence[float] = DEFAULT_DEFLECTIONS_DEG, duration: float = 300.0,
-              dt: float = 1.0) -> list[StudyRun]:
+              dt: float = 1.0, from_rest: bool = False) -> list[StudyRun]:
     """Dive and climb at ``+-piston`` with the elevator at each ``+-deflection``.
 
     Parameters
@@ -58,6 +73,9 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
         Elevator magnitudes (deg), applied positive while diving and negative while climbing.
     duration, dt : float
         Length of each run and output sample time (s).
+    from_rest : bool, default False
+        Start suspended at rest with neutral buoyancy and drive the piston at its speed limit to
+        ``+-piston`` (the paper's set-up), instead of from a slow level glide at ``+-piston``.
 
     Returns
     -------
@@ -82,9 +100,16 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
         sign = -1.0 if climb else 1.0
         for deg in deflections_deg:
             delta = sign * math.radians(deg)
-            x0 = level_glide_state(model, depth=CLIMB_START_DEPTH if climb else 0.0, d_p=sign * piston,
-                                   delta=delta)
-            result = simulate(model, x0, t, np.array([delta, 0.0]))
+            depth = CLIMB_START_DEPTH if climb else 0.0
+            U = np.zeros((t.size, model.nu))
+            U[:, model.input_index("delta_cmd")] = delta
+            if from_rest:
+                x0 = model.rest_state(depth)
+                x0[model.state_index("delta")] = delta
+                U[:, model.input_index("piston_speed_cmd")] = piston_run_in(model, t, sign * piston)
+            else:
+                x0 = level_glide_state(model, depth=depth, d_p=sign * piston, delta=delta)
+            result = simulate(model, x0, t, U)
             runs.append(StudyRun(climb, delta, result))
     return runs
 

@@ -23,7 +23,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from fmu.export import DEFAULT_STEP_SIZE, build_fmu, default_start
+from fmu.export import DEFAULT_STEP_SIZE, build_fmu, steady_dive_start
 from plant import GliderModel
 from plant.simulate import simulate, step_function
 
@@ -102,9 +102,10 @@ def relative_deviation(Y: np.ndarray, Y_ref: np.ndarray) -> np.ndarray:
 
 
 def open_loop_case(model: GliderModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(t, x0, U)`` of the open-loop check: the default start state and :func:`piecewise_inputs`."""
+    """``(t, x0, U)`` of the open-loop check: a steady dive and :func:`piecewise_inputs` (the start from rest,
+    the FMU's default, is checked in ``test_fmu_openloop.py`` on its own)."""
     t = np.arange(0.0, T_OPEN_LOOP + DT / 2, DT)
-    x0, _ = default_start(model)
+    x0, _ = steady_dive_start(model)
     return t, x0, piecewise_inputs(model, t)
 
 
@@ -156,8 +157,11 @@ def open_instance(path: Path, kind: str, log: LogCapture, name: str = "instance"
     return fmu
 
 
-def initialize(fmu, start_time: float = 0.0) -> None:
-    """Enter and leave initialisation on an FMPy FMU2/FMU3 object."""
+def initialize(fmu, start_time: float = 0.0, start: dict[int, float] | None = None) -> None:
+    """Enter and leave initialisation on an FMPy FMU2/FMU3 object, after setting the ``start`` values
+    ``{value reference: value}`` (states other than the FMU's own start, e.g.)."""
+    if start:
+        set_real(fmu, list(start), list(start.values()))
     if hasattr(fmu, "setupExperiment"):
         fmu.setupExperiment(startTime=start_time)
         fmu.enterInitializationMode()

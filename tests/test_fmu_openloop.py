@@ -99,7 +99,7 @@ def test_directional_derivatives_match_the_casadi_jacobian(built_fmu, htauv_mode
     log = LogCapture()
     fmu = open_instance(path, "me", log)
     try:
-        initialize(fmu)
+        initialize(fmu, start={vr[n]: v for n, v in zip(m.state_names, x0)})  # the steady dive, not the FMU's rest
         set_real(fmu, [vr[n] for n in m.input_names], U[0])
         unknowns = [vr[f"der({n})"] for n in m.state_names] + [vr[n] for n in m.output_names]
         knowns = [vr[n] for n in m.state_names + m.input_names]
@@ -125,7 +125,7 @@ def test_a_step_that_is_not_a_multiple_of_the_fixed_step_ends_with_a_shorter_one
     _, x0, U = htauv_open_loop
     fmu = open_instance(path, "cs", LogCapture())
     try:
-        initialize(fmu)
+        initialize(fmu, start={vr[n]: v for n, v in zip(m.state_names, x0)})  # the steady dive, not the FMU's rest
         set_real(fmu, [vr[n] for n in m.input_names], U[0])
         fmu.doStep(0.0, 0.33)  # 6 fixed steps of 0.05 s, then one of 0.03 s
         x_fmu = get_real(fmu, [vr[n] for n in m.state_names])
