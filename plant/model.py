@@ -86,8 +86,9 @@ Beyond the seed
   The Munk moment ``(m_f3 - m_f1) v1 v3`` stays explicit (it is in ``P3 v1 - P1 v3``), so the
   hydrodynamic moment ``M_DL`` is the viscous part only: a steady CFD moment minus the Munk moment.
 * The water column (:mod:`plant.water`): the net buoyancy uses the density and the hull's
-  (compressed, thermally expanded) volume at the vehicle's depth, and the ballast water's mass
-  the local density, ``m_0(z) = m_s + m_p + m_b(z) - m_disp(z)``.
+  (compressed, thermally expanded) volume at the vehicle's depth, ``m_0(z) = m_s + m_p + m_b -
+  m_disp(z)``; the ballast water keeps the density it was taken in with, the surface's (its own
+  change over depth, a few grams, is left out).
 * Currents: the velocities ``v1, v3`` are relative to the water, so the hydrodynamics see them
   directly, and the path over ground adds the water velocity ``(u_c(z), w_c)``. A uniform current
   is a Galilean change of frame: the glide through the water is exactly that in still water. Where
@@ -324,8 +325,8 @@ class GliderModel(ModelNames):
                                  P["piston.max_speed"])
             r_p1 = P["piston.rest_position_x"] + d_p
             r_p1_dot = speed
-            m_b = rho * area * d_p
-            m_b_dot = rho * area * speed + ca.jacobian(rho, z) * z_dot * area * d_p
+            m_b = P["environment.rho"] * area * d_p  # trapped water: the density it was taken in with
+            m_b_dot = P["environment.rho"] * area * speed
             r_w1, r_w3 = P["piston.water_x"], P["piston.water_z"]
             accel = ca.jacobian(speed, d_p) * speed
             delta_target = ca.fmin(ca.fmax(u[0], -P["elevator.max_angle"]), P["elevator.max_angle"])

@@ -23,6 +23,11 @@ def _string(text: str) -> str:
     return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
+def _comment(text: str) -> str:
+    """``text`` fit for a TOML comment: control characters (but tab) written as escapes."""
+    return "".join(c if c == "\t" or (ord(c) >= 0x20 and ord(c) != 0x7f) else f"\\x{ord(c):02x}" for c in text)
+
+
 def _float(value: float) -> str:
     text = repr(float(value))
     return text if any(c in text for c in ".en") else text + ".0"
@@ -39,8 +44,8 @@ def params_to_toml(params: Params, header: str = "") -> str:
     """
     opts = options(params)
     form = opts.get("hydrodynamics.form", "dimensional")
-    lines = [f"# {line}".rstrip() for line in header.splitlines()]
-    lines += [f"# Parameter set '{params.name}' of kind '{params.kind}'. SI units throughout; angles in rad.",
+    lines = [f"# {_comment(line)}".rstrip() for line in header.splitlines()]
+    lines += [f"# Parameter set {_string(params.name)} of kind '{params.kind}'. SI units throughout; angles in rad.",
               f"kind = {_string(params.kind)}", f"name = {_string(params.name)}"]
     for sec in SECTIONS[params.kind]:
         section = getattr(params, sec)

@@ -94,6 +94,10 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     if elevator is not None:
         check_finite("elevator", elevator)
         fixed["delta"] = elevator
+    if not htauv and "theta" in fixed and "zeta" in fixed:
+        raise ParameterError("'pitch' and 'glide_angle' together fix the angle of attack, and without an "
+                             "elevator the glide angle alone sets it: give either with speed, net_buoyancy or "
+                             "slider")
     if htauv and len(fixed) == 1 and "delta" not in fixed:
         fixed["delta"] = 0.0
     if len(fixed) != 2:
