@@ -148,3 +148,20 @@ def test_fmu_from_rest_with_a_current_change_is_casadis_rk4_bit_for_bit(built_fm
             a, b = fmu.advance(u_dive), ref.advance(u_dive)
             np.testing.assert_array_equal(a.take(names), b.take(names), err_msg=f"step {k}")
     assert a["V"] > 0.1 and b["x"] > 0.3 * 30.0  # it glides, and the current carried it
+
+
+def test_model_assumptions_example_makes_the_readme_figures(tmp_path):
+    """Check 8: the figures of the README's "Model and its assumptions" come from this script."""
+    import subprocess
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "model_assumptions.py"
+    proc = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("hydro_all_angles.png", "from_rest.png", "water_column.png", "munk_fit.png", "pitch_damping.png"):
+        assert (tmp_path / name).stat().st_size > 10_000, name
+    assert "static slope" in proc.stdout and "from rest vs default" in proc.stdout
+    readme = (script.parents[1] / "README.md").read_text(encoding="utf-8")
+    section = readme.partition("## Model and its assumptions")[2].partition("\n## ")[0]
+    for name in ("hydro_all_angles.png", "from_rest.png", "water_column.png", "munk_fit.png", "pitch_damping.png"):
+        assert f"docs/figures/{name}" in section and (script.parents[1] / "docs" / "figures" / name).is_file()

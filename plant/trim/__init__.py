@@ -5,10 +5,11 @@ vehicle five quantities describe one: the angle of attack ``alpha``, the glide
 angle ``zeta``, the speed ``V`` and two actuator positions (HTAUV: piston
 ``d_p`` and elevator ``delta``; Slocum: sliding mass ``r_p1`` and ballast
 ``m_b``). The three balance equations (surge, heave, pitch) leave two to be
-chosen: fix any two of glide angle, speed, net buoyancy / piston position,
+chosen: fix any two of glide angle, pitch, speed, net buoyancy / piston position,
 elevator angle (HTAUV) or sliding-mass position (Slocum), and :func:`steady_glide`
 solves for the rest with a CasADi Newton root finder on the model's own
-right-hand side, so the trim is exact for the model (residual ~1e-12).
+right-hand side, so the trim is exact for the model (residual ~1e-12), at the
+depth asked for in the parameter set's water column.
 """
 
 from plant.trim.explain import BOUNDARY_BISECTIONS, BOUNDARY_SWEEP
