@@ -175,7 +175,8 @@ def test_linearisation_at_zero_elevator_is_one_sided_on_the_phase_side(htauv_mod
     np.testing.assert_allclose(column, fd, rtol=ONE_SIDED_TOL, atol=ONE_SIDED_TOL * np.max(np.abs(fd)))
     # the dv1/d delta the issue measured: the mean of the two sides has the wrong sign for the phase
     iv1 = htauv_model.state_index("v1")
-    mean = np.asarray(jacobian_function(htauv_model)(trim.x, trim.u, htauv_model.p0)[0])[iv1, -1]
+    mean = np.asarray(jacobian_function(htauv_model)(trim.x, trim.u, htauv_model.p0)[0])[
+        iv1, htauv_model.state_index("delta")]
     assert np.sign(mean) != np.sign(column[iv1])
     # the side follows the net buoyancy's sign when not given, and can be given
     assert np.array_equal(linearize(htauv_model, trim.x, trim.u).A, linearize_trim(htauv_model, trim).A)

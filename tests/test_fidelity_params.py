@@ -191,3 +191,22 @@ def test_coefficient_form_scales_with_the_density_at_depth():
         F_k = np.array([float(v) for v in model_k.hydro_loads(x, u, model_k.p0)[:3]])
         F_c = np.array([float(v) for v in model_c.hydro_loads(x, u, model_c.p0)[:3]])
         np.testing.assert_allclose(F_c, ratio * F_k, rtol=1e-12)
+
+
+def test_a_fit_applied_to_a_coefficient_form_set_keeps_the_forces():
+    from plant.hydro.fit import fit_hydro
+    from plant.hydro.synth import steady_loads, table_from_model
+
+    params = load_params("htauv")
+    model = GliderModel(params)
+    V, alpha, delta = (a.ravel() for a in np.meshgrid([0.5, 1.0], np.radians([-10, 0, 10]), np.radians([-10, 0, 10]),
+                                                      indexing="ij"))
+    nondim = replace_params(params, hydrodynamics={"form": "coefficients", "reference_area": 0.2,
+                                                   "reference_length": 1.6})
+    fit = fit_hydro(table_from_model(model, V, alpha, delta), params=nondim)
+    applied = fit.apply_to(nondim)
+    assert applied.hydrodynamics.KL == pytest.approx(params.hydrodynamics.KL / (0.5 * params.environment.rho * 0.2))
+    assert fit.coefficient_units(applied)["KL"] == "1/rad"
+    a, b = steady_loads(model, 0.7, 0.1, 0.05), steady_loads(GliderModel(applied), 0.7, 0.1, 0.05)
+    for name in ("L", "D", "M"):
+        assert float(b[name]) == pytest.approx(float(a[name]), rel=1e-12)
