@@ -23,7 +23,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from controller.mission import Phase, PhaseSpec, SawtoothMission
+from controller.mission import Mission, Phase, PhaseSpec, SawtoothMission
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError
 from plant.model import POSITION, RATE, GliderModel
@@ -41,8 +41,9 @@ class MissionController:
         The controller's model (the plant may differ).
     settings : Settings, optional
         Defaults to :func:`controller.settings.load_settings`.
-    mission : SawtoothMission, optional
-        Built from ``settings.mission`` if not given.
+    mission : SawtoothMission or PlanMission, optional
+        The mission (:class:`controller.mission.Mission`); a sawtooth built from ``settings.mission`` if
+        not given.
 
     Raises
     ------
@@ -53,10 +54,10 @@ class MissionController:
     name = "controller"
 
     def __init__(self, model: GliderModel, settings: Settings | None = None,
-                 mission: SawtoothMission | None = None) -> None:
+                 mission: Mission | None = None) -> None:
         self.model = model
         self.settings = settings if settings is not None else load_settings()
-        self.mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
+        self.mission: Mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
         self.sample_time = self.settings.mpc.sample_time
         measurements = self.settings.estimator.measurements
         for name in measurements:
@@ -74,12 +75,23 @@ class MissionController:
     # ------------------------------------------------------------------ state
     @property
     def phase(self) -> Phase:
-        return self.mission.phase
+        """The current phase's mode (dive, climb, level, hover)."""
+        return self.mission.spec.phase
 
     @property
     def done(self) -> bool:
-        """True once the mission's last climb has turned at the shallow depth."""
+        """True once the mission is over: its last leg (or climb) completed, or a leg could not."""
         return self.mission.done
+
+    @property
+    def status(self) -> str:
+        """How the mission ended (``"completed"``, or why a leg could not complete); ``""`` while it runs."""
+        return getattr(self.mission, "status", "")
+
+    @property
+    def setpoint_names(self) -> tuple[str, ...]:
+        """The states any phase of the mission holds, each logged as ``<name>_ref``."""
+        return tuple(dict.fromkeys(n for spec in self.mission.phases.values() for n in spec.setpoints))
 
     @property
     def log_columns(self) -> tuple[tuple[str, str], ...]:
@@ -95,13 +107,19 @@ class MissionController:
     def _reference_columns(self) -> list[tuple[str, str]]:
         """Log columns shared by every controller: time, phase, references, the inputs applied."""
         m = self.model
-        cols = [("t", "s"), ("phase", "-"), ("dropouts", "-")]
-        cols += [(f"{n}_ref", m.signal(n).unit) for n in self.mission.spec.setpoints]
+        cols = [("t", "s"), ("phase", "-")] + ([("leg", "-")] if self._legs else []) + [("dropouts", "-")]
+        cols += [(f"{n}_ref", m.signal(n).unit) for n in self.setpoint_names]
         cols += [(s.name, s.unit) for s in m.inputs]
         return cols
 
     def _reference_row(self, t: float, spec: PhaseSpec, u: np.ndarray) -> list[float]:
-        return [t, int(self.phase), self._step_dropouts, *spec.setpoints.values(), *u]
+        refs = [spec.setpoints.get(n, math.nan) for n in self.setpoint_names]
+        return [t, int(spec.phase), *([spec.leg] if self._legs else []), self._step_dropouts, *refs, *u]
+
+    @property
+    def _legs(self) -> bool:
+        """Whether the mission is a plan of legs (its logs then carry the leg)."""
+        return hasattr(self.mission, "legs")
 
     # ------------------------------------------------------------------ measurement
     def measurement(self, y: Measurement) -> np.ndarray:

@@ -29,10 +29,11 @@ import control
 import numpy as np
 
 from controller.base import Measurement, MissionController
-from controller.mission import PhaseSpec, SawtoothMission
+from controller.mission import GLIDE_PHASES, Mission, Navigation, Phase, PhaseSpec, SawtoothMission
 from controller.phase_model import DiscreteModel, discrete_model
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, SolverError
+from plant.linearize import linearize_trim
 from plant.model import GliderModel
 
 PHASE_MARGIN = math.radians(60.0)
@@ -44,6 +45,17 @@ PISTON_GAIN = 0.5
 """1/s: piston speed command per metre of set-point error (saturating at the speed limit)."""
 DEPTH_RATE_FILTER = 0.2
 """Weight of a new finite-difference depth rate in the baselines' first-order filter."""
+
+LEVEL_DEPTH_GAIN = 0.1
+"""rad of pitch reference per metre of depth error in level flight (deeper: nose up)."""
+LEVEL_DEPTH_TI = 60.0
+"""s: integral time of the level depth loop."""
+LEVEL_DEPTH_RATE_GAIN = 0.5
+"""rad of pitch reference per m/s of depth rate in level flight."""
+LEVEL_PITCH_SPAN = math.radians(10.0)
+"""rad: the depth loop moves the pitch reference at most this far from the trim."""
+HOVER_BANDWIDTH = 0.05
+"""rad/s: the triple pole of the hover's depth loop (the piston's 2 mm/s makes faster loops saturate)."""
 
 BASELINE_MEASUREMENTS = ("z", "theta", "q", "d_p")
 """Outputs the baselines need in the measurement set."""
@@ -145,7 +157,7 @@ class _Baseline(MissionController):
     failures = 0
 
     def __init__(self, model: GliderModel, settings: Settings | None = None,
-                 mission: SawtoothMission | None = None) -> None:
+                 mission: Mission | None = None) -> None:
         super().__init__(model, settings, mission)
         missing = [n for n in BASELINE_MEASUREMENTS if n not in self.measured]
         if missing:
@@ -157,7 +169,8 @@ class _Baseline(MissionController):
         self.mission.reset()
         self._z_prev: float | None = None
         self._z_rate = 0.0
-        self._u_prev = np.zeros(self.model.nu)
+        self._distance = 0.0
+        self._u_prev = self.mission.spec.trim.u.copy()
         self._rows = []
         self._last: dict[str, float] = {}
         self._dropouts = 0
@@ -178,11 +191,16 @@ class _Baseline(MissionController):
             rate = (m["z"] - self._z_prev) / self.sample_time
             self._z_rate += DEPTH_RATE_FILTER * (rate - self._z_rate)
         self._z_prev = m["z"]
-        if self.mission.update(m["z"], self._z_rate):
-            self._reset_law()
         spec = self.mission.spec
-        command = {"delta_cmd": self._elevator(m, spec),
-                   "piston_speed_cmd": PISTON_GAIN * (spec.piston_setpoint - m["d_p"])}
+        nav = Navigation(t, m["z"], self._z_rate, self._distance)
+        # Dead reckoning at the phase's nominal speed over ground (the baselines measure no speed).
+        self._distance += spec.trim["V"] * math.cos(spec.trim["zeta"]) * self.sample_time
+        if self.mission.update(nav):
+            self._reset_law()
+            spec = self.mission.spec
+        command = {a.input: spec.bounds(a)[0] if spec.bounds(a)[0] == spec.bounds(a)[1] else spec.trim[a.input]
+                   for a in self.actuators}
+        command.update(self._law(m, spec))
         u_raw = np.array([command[n] for n in self.model.input_names])
         u = self.project(u_raw, self.previous_in_bounds(self._u_prev, spec),
                          {"d_p": self.clipped_travel("d_p", m["d_p"])}, spec)
@@ -190,6 +208,11 @@ class _Baseline(MissionController):
         self._u_prev = u
         self._rows.append([*self._reference_row(t, spec, u), *spec.elevator_bounds])
         return u
+
+    def _law(self, m: dict[str, float], spec: PhaseSpec) -> dict[str, float]:
+        """The commands of the free inputs in a phase (the others stay at their trim or held values)."""
+        return {"delta_cmd": self._elevator(m, spec),
+                "piston_speed_cmd": PISTON_GAIN * (spec.piston_setpoint - m["d_p"])}
 
     def _held(self, values: np.ndarray) -> dict[str, float]:
         """The measurements by name; a dropout holds the signal's last value (first: the phase's trim)."""
@@ -208,40 +231,93 @@ class _Baseline(MissionController):
 
 
 class NoElevatorController(_Baseline):
-    """Piston only, elevator held at zero (the source paper's "without elevator" case)."""
+    """Piston only, elevator held at zero (the source paper's "without elevator" case); glides only."""
 
     name = "no elevator"
 
+    def __init__(self, model: GliderModel, settings: Settings | None = None,
+                 mission: Mission | None = None) -> None:
+        super().__init__(model, settings, mission)
+        other = sorted({spec.phase.name.lower() for spec in self.mission.phases.values()
+                        if spec.phase not in GLIDE_PHASES})
+        if other:
+            raise ParameterError(f"the no-elevator baseline flies glides only; this mission has {', '.join(other)} "
+                                 "phases (use the PID baseline)")
+
 
 class PidController(_Baseline):
-    """PID pitch loop on the elevator (gains per phase from :func:`tune_pid`), same sign schedule.
+    """PID pitch loop on the elevator (gains per phase from :func:`tune_pid`), same sign schedule; in
+    level flight a depth loop sets the pitch reference, and in a hover a depth loop drives the piston.
 
-    Anti-windup: the integral stops while the command sits on a bound in the error's direction.
+    Level flight: ``theta_ref = theta_trim + kz (z - z_ref) + kz Ts / tz sum (z - z_ref) + kd z_dot``
+    (deeper than the reference: nose up), clipped to :data:`LEVEL_PITCH_SPAN` around the trim; the
+    thrust at its trim value (no speed sensor); the piston toward the trim's neutral position.
+    Hover: the piston speed ``-(k1 e + k2 z_dot + k3 (d_p - d_p_trim))``, ``e = z - z_ref``, placing a
+    triple pole at ``-HOVER_BANDWIDTH`` on the hover's linear heave model (:func:`hover_gains`).
+
+    Anti-windup: the integrals stop while the command sits on a bound in the error's direction.
     """
 
     name = "PID"
 
     def __init__(self, model: GliderModel, settings: Settings | None = None,
-                 mission: SawtoothMission | None = None) -> None:
+                 mission: Mission | None = None) -> None:
         s = settings if settings is not None else load_settings()
         m = mission if mission is not None else SawtoothMission(model, s.mission)
-        self.gains = {phase: tune_pid(discrete_model(model, spec.trim, s.mpc.sample_time))
-                      for phase, spec in m.phases.items()}
+        self.gains = {key: tune_pid(discrete_model(model, spec.trim, s.mpc.sample_time, spec.elevator_side))
+                      for key, spec in m.phases.items() if spec.phase is not Phase.HOVER}
+        self.hover = {key: hover_gains(model, spec) for key, spec in m.phases.items() if spec.phase is Phase.HOVER}
         super().__init__(model, s, m)
 
     def _reset_law(self) -> None:
         self._integral = 0.0
+        self._depth_integral = 0.0
+
+    def _law(self, m: dict[str, float], spec: PhaseSpec) -> dict[str, float]:
+        if spec.phase is Phase.HOVER:
+            k1, k2, k3 = self.hover[self.mission.key]
+            e = m["z"] - spec.setpoints["z"]
+            return {"piston_speed_cmd": -(k1 * e + k2 * self._z_rate + k3 * (m["d_p"] - spec.trim["d_p"]))}
+        return super()._law(m, spec)
+
+    def _pitch_reference(self, m: dict[str, float], spec: PhaseSpec) -> float:
+        if spec.phase is not Phase.LEVEL:
+            return spec.pitch_reference
+        e = m["z"] - spec.setpoints["z"]
+        self._depth_error = e
+        offset = LEVEL_DEPTH_GAIN * (e + self._depth_integral / LEVEL_DEPTH_TI) + LEVEL_DEPTH_RATE_GAIN * self._z_rate
+        return spec.pitch_reference + min(max(offset, -LEVEL_PITCH_SPAN), LEVEL_PITCH_SPAN)
 
     def _elevator(self, m: dict[str, float], spec: PhaseSpec) -> float:
-        g = self.gains[spec.phase]
-        e = spec.pitch_reference - m["theta"]
+        g = self.gains[self.mission.key]
+        e = self._pitch_reference(m, spec) - m["theta"]
         self._error = e
         return spec.trim["delta_cmd"] + g.kp * (e + self._integral / g.ti) - g.kp * g.td * m["q"]
 
     def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
-        g = self.gains[spec.phase]
+        if spec.phase is Phase.HOVER:
+            return
+        g = self.gains[self.mission.key]
         unclipped = spec.trim["delta_cmd"] + g.kp * (self._error + self._integral / g.ti) - g.kp * g.td * m["q"]
         applied = u[self.model.input_index("delta_cmd")]
         saturated = abs(unclipped - applied) > 1e-12 and np.sign(g.kp * self._error) == np.sign(unclipped - applied)
         if not saturated:
             self._integral += self._error * self.sample_time
+            if spec.phase is Phase.LEVEL:
+                self._depth_integral += self._depth_error * self.sample_time
+
+
+def hover_gains(model: GliderModel, spec: PhaseSpec) -> tuple[float, float, float]:
+    """``(k1, k2, k3)`` of the hover's depth loop.
+
+    On the exact linearisation at rest the heave is a triple integrator of the piston speed ``u``,
+    ``d3z/dt3 = b u`` (``b``: heave acceleration per metre of piston, from the model's Jacobian); the
+    law ``u = -(k1 e + k2 dz/dt + k3 (d_p - d_p_trim))``, in which ``b (d_p - d_p_trim)`` is the heave
+    acceleration, places a triple pole at ``-HOVER_BANDWIDTH``.
+    """
+    lin = linearize_trim(model, spec.trim)
+    b = float(lin.A[model.state_index("v3"), model.state_index("d_p")])
+    if b == 0.0:
+        raise SolverError("the piston does not move the heave at the hover trim: no depth loop")
+    w = HOVER_BANDWIDTH
+    return w ** 3 / b, 3 * w ** 2 / b, 3 * w

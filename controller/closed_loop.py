@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from controller.mission import Phase
+from controller.mission import GLIDE_PHASES, Phase
+from controller.mission import STATUS_COMPLETED as MISSION_COMPLETED
 from plant.errors import FMUError, ParameterError, SolverError
 from plant.model import GliderModel, Signal, SignalNames
 from plant.simulate import (
@@ -44,8 +45,8 @@ LIMIT_TOL = 1e-9
 MAX_STEPS = 1_000_000
 """Most steps of one run (a 5.8-day mission at 0.5 s)."""
 
-STATUS_COMPLETED = "completed"
-"""The controller's mission ended within the run."""
+STATUS_COMPLETED = MISSION_COMPLETED
+"""The controller's mission ended within the run, as planned."""
 STATUS_TIME_LIMIT = "time limit"
 """The run reached its end time first."""
 STATUS_PLANT_FAILURE = "plant failure"
@@ -343,7 +344,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     Ts = _sample_time(controller)
     model: GliderModel | None = getattr(controller, "model", None)
     mission = getattr(controller, "mission", None)
-    t_stop = t_end if t_end is not None else (mission.settings.max_duration if mission is not None else None)
+    t_stop = t_end if t_end is not None else (mission.max_duration if mission is not None else None)
     if isinstance(t_stop, bool) or not isinstance(t_stop, (int, float)) or not (math.isfinite(t_stop)
                                                                              and t_stop >= Ts):
         raise ParameterError(f"The 't_end' argument must be at least one sample time ({Ts:g} s). "
@@ -401,7 +402,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         if progress is not None and k % 20 == 0:
             progress(t / t_stop)
         if stop_when_done and getattr(controller, "done", False):
-            status = STATUS_COMPLETED
+            status = getattr(controller, "status", "") or STATUS_COMPLETED
             break
     if progress is not None:
         progress(1.0)

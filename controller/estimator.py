@@ -59,6 +59,8 @@ class FilterModel:
         Steady-state a-priori covariance of the augmented state, shape (n + nd, n + nd).
     R : numpy.ndarray
         Measurement-noise covariance, shape (ny, ny).
+    held : tuple of int
+        States the filter holds at the trim (:func:`held_states`).
     """
 
     A: np.ndarray
@@ -72,6 +74,7 @@ class FilterModel:
     M: np.ndarray
     P: np.ndarray
     R: np.ndarray
+    held: tuple[int, ...] = ()
     _partial: dict[bytes, np.ndarray] = field(default_factory=dict, compare=False, repr=False)
 
     def gain(self, available: np.ndarray) -> np.ndarray:
@@ -113,14 +116,26 @@ def filter_model(A: np.ndarray, B: np.ndarray, c: np.ndarray, Bd: np.ndarray, C:
     Ca = np.hstack([C, np.zeros((C.shape[0], nd))])
     Qn = np.diag(np.asarray(process_std, dtype=float) ** 2)
     Rn = np.diag(np.asarray(measurement_std, dtype=float) ** 2)
+    held = held_states(A, C)
+    keep = np.array([i for i in range(n + nd) if i not in held])
     try:
-        _, P, _ = control.dlqe(Aa, np.eye(n + nd), Ca, Qn, Rn)
+        _, Pk, _ = control.dlqe(Aa[np.ix_(keep, keep)], np.eye(keep.size), Ca[:, keep], Qn[np.ix_(keep, keep)], Rn)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
         raise SolverError("no steady-state Kalman filter for the disturbance model with these noise levels "
                           f"('estimator.measurements', 'estimator.process_noise'): {exc}") from None
-    P = np.asarray(P)
+    P = np.zeros((n + nd, n + nd))
+    P[np.ix_(keep, keep)] = np.asarray(Pk)
     M = P @ Ca.T @ np.linalg.inv(Ca @ P @ Ca.T + Rn)
-    return FilterModel(A, B, c, Bd, C, np.asarray(y_offset, dtype=float), x_trim, u_trim, M, P, Rn)
+    return FilterModel(A, B, c, Bd, C, np.asarray(y_offset, dtype=float), x_trim, u_trim, M, P, Rn, held)
+
+
+def held_states(A: np.ndarray, C: np.ndarray) -> tuple[int, ...]:
+    """States the filter cannot estimate and need not: nothing measures them, no other state depends on
+    them, and they do not decay (a hover's surge speed: quadratic drag has no linear damping at rest).
+    The filter holds them at the trim."""
+    n = A.shape[0]
+    return tuple(i for i in range(n) if abs(A[i, i]) >= 1.0 - 1e-9 and not np.any(np.delete(A[:, i], i))
+                 and not np.any(C[:, i]))
 
 
 class DisturbanceKalmanFilter:
@@ -167,6 +182,7 @@ class DisturbanceKalmanFilter:
             innovation = (y - m.C @ self.x_pred - m.y_offset)[available]
             gain = m.gain(available) @ innovation
         self.x_hat = self.x_pred + gain[:n]
+        self.x_hat[list(m.held)] = m.x_trim[list(m.held)]
         self.d_hat = self.d_pred + gain[n:]
         return self.x_hat, self.d_hat
 

@@ -33,6 +33,7 @@ carries the actual elevator through zero.
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -41,12 +42,13 @@ import numpy as np
 from controller.base import Measurement, MissionController
 from controller.disturbances import DISTURBANCE_NAMES, DISTURBANCES
 from controller.estimator import DisturbanceKalmanFilter, FilterModel, filter_model
-from controller.mission import Phase, PhaseSpec, SawtoothMission
+from controller.mission import Mission, Navigation, Phase, PhaseSpec
 from controller.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
 from controller.qp import PhaseQP, QpSolution
-from controller.settings import MOVE_SUFFIX, PATH_STATES, Settings
+from controller.settings import MOVE_SUFFIX, Settings
 from plant.errors import ParameterError
 from plant.model import RATE, GliderModel
+from plant.signals import PATH_STATES, THRUST_INPUT, THRUST_STATE
 from plant.simulate import step_function
 from plant.simulate.buffered import BufferedFunction
 
@@ -61,31 +63,75 @@ DISTURBANCE_LOG_NAMES = {"pitch_acceleration": "d_pitch_hat", "buoyancy_offset":
 class _PhaseData:
     spec: PhaseSpec
     dm: DiscreteModel
+    """The phase model over every input (the filter's)."""
     qp: PhaseQP
+    """The QP over the phase's free inputs."""
     kf: FilterModel
     K: np.ndarray
+    free: list[int]
+    """Positions of the free inputs among the model's."""
+    held: np.ndarray
+    """The model's inputs with the held ones at their values (the free ones at their trim), shape (nu,)."""
+
+    def full(self, u_free: np.ndarray) -> np.ndarray:
+        """A model input vector (nu,) from the free inputs."""
+        out = self.held.copy()
+        out[self.free] = u_free
+        return out
 
 
-def _check_names(model: GliderModel, settings: Settings) -> None:
-    """Every weight and process-noise entry must name a signal of this model."""
+OPTIONAL_SIGNALS = (THRUST_STATE.name, THRUST_INPUT.name, THRUST_INPUT.name + MOVE_SUFFIX)
+"""Settings keys of the thrusters: accepted, and unused, for a vehicle without them (the shipped
+settings serve both)."""
+
+
+def phase_weights(settings: Settings, spec: PhaseSpec) -> dict[str, float]:
+    """The stage-cost weights of a phase: its own, or ``mpc.weights`` with the level or hover table
+    (``mpc.level.weights``, ``mpc.hover.weights``) over them."""
+    if spec.weights is not None:
+        return dict(spec.weights)
+    mode = {Phase.LEVEL: settings.mpc.level.weights, Phase.HOVER: settings.mpc.hover.weights}.get(spec.phase, {})
+    return {**settings.mpc.weights, **mode}
+
+
+def phase_process_noise(settings: Settings, spec: PhaseSpec) -> dict[str, float]:
+    """The process-noise levels of a phase's filter: ``estimator.process_noise`` with the level or hover
+    table (``mpc.level.process_noise``, ``mpc.hover.process_noise``) over them."""
+    mode = {Phase.LEVEL: settings.mpc.level.process_noise,
+            Phase.HOVER: settings.mpc.hover.process_noise}.get(spec.phase, {})
+    return {**settings.estimator.process_noise, **mode}
+
+
+def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec]) -> None:
+    """Every weight and process-noise entry must name a signal of this model; each phase's free inputs
+    need a positive weight."""
     weighted = set(model.state_names) - set(PATH_STATES)
     inputs = set(model.input_names)
-    for key in settings.mpc.weights:
-        base = key.removesuffix(MOVE_SUFFIX)
-        if key not in weighted and key not in inputs and base not in inputs:
-            raise ParameterError(f"The 'mpc.weights.{key}' setting names no state or input of the "
-                                 f"'{model.params.name}' model; expected one of: "
-                                 f"{', '.join(sorted(weighted | inputs))} (or an input followed by '{MOVE_SUFFIX}')")
-    for name in model.input_names:
-        if settings.mpc.weights.get(name, 0.0) + settings.mpc.weights.get(name + MOVE_SUFFIX, 0.0) <= 0:
-            raise ParameterError(f"each input needs a positive weight: 'mpc.weights.{name}' or "
-                                 f"'mpc.weights.{name}{MOVE_SUFFIX}'. Got none for '{name}'.")
+    tables = [("mpc.weights", settings.mpc.weights, weighted),
+              ("mpc.level.weights", settings.mpc.level.weights, weighted | {"z"}),
+              ("mpc.hover.weights", settings.mpc.hover.weights, weighted | {"z"})]
+    for where, table, states in tables:
+        for key in table:
+            base = key.removesuffix(MOVE_SUFFIX)
+            if key not in states and key not in inputs and base not in inputs and key not in OPTIONAL_SIGNALS:
+                raise ParameterError(f"The '{where}.{key}' setting names no state or input of the "
+                                     f"'{model.params.name}' model; expected one of: "
+                                     f"{', '.join(sorted(states | inputs))} (or an input followed by '{MOVE_SUFFIX}')")
+    for spec in specs:
+        w = phase_weights(settings, spec)
+        where = {Phase.LEVEL: "mpc.level.weights", Phase.HOVER: "mpc.hover.weights"}.get(spec.phase, "mpc.weights")
+        for name in spec.free_inputs:
+            if w.get(name, 0.0) + w.get(name + MOVE_SUFFIX, 0.0) <= 0:
+                raise ParameterError(f"each input needs a positive weight: '{where}.{name}' or "
+                                     f"'{where}.{name}{MOVE_SUFFIX}'. Got none for '{name}'.")
     expected = (*prediction_states(model), *DISTURBANCE_NAMES)
     noise = settings.estimator.process_noise
-    for key in noise:
-        if key not in expected:
-            raise ParameterError(f"The 'estimator.process_noise.{key}' setting names no predicted state or "
-                                 f"disturbance of the '{model.params.name}' model; expected: {', '.join(expected)}")
+    for where, table in (("estimator.process_noise", noise), ("mpc.level.process_noise", settings.mpc.level.process_noise),
+                         ("mpc.hover.process_noise", settings.mpc.hover.process_noise)):
+        for key in table:
+            if key not in expected and key not in OPTIONAL_SIGNALS:
+                raise ParameterError(f"The '{where}.{key}' setting names no predicted state or disturbance of the "
+                                     f"'{model.params.name}' model; expected: {', '.join(expected)}")
     missing = [n for n in expected if n not in noise]
     if missing:
         raise ParameterError(f"missing setting 'estimator.process_noise.{missing[0]}': every predicted state "
@@ -107,29 +153,38 @@ class MpcController(MissionController):
     name = "MPC"
 
     def __init__(self, model: GliderModel, settings: Settings | None = None,
-                 mission: SawtoothMission | None = None) -> None:
+                 mission: Mission | None = None) -> None:
         super().__init__(model, settings, mission)
-        _check_names(model, self.settings)
+        _check_names(model, self.settings, list(self.mission.phases.values()))
         s = self.settings.mpc
         self.ltv = s.mode == "ltv"
         self.states = prediction_states(model)
-        process = np.array([self.settings.estimator.process_noise[n] for n in (*self.states, *DISTURBANCE_NAMES)])
-        self._phases: dict[Phase, _PhaseData] = {}
-        for phase, spec in self.mission.phases.items():
+        self._phases: dict[Hashable, _PhaseData] = {}
+        for key, spec in self.mission.phases.items():
+            noise = phase_process_noise(self.settings, spec)
+            process = np.array([noise[n] for n in (*self.states, *DISTURBANCE_NAMES)])
             dm = discrete_model(model, spec.trim, s.sample_time, spec.elevator_side)
-            qp = PhaseQP(dm, s, actuators=self.actuators, input_bounds=spec.input_bounds,
-                         depth_envelope=self.mission.depth_envelope, setpoints=spec.setpoints)
+            free = [model.input_index(n) for n in spec.free_inputs]
+            held = spec.trim.u.copy()
+            for j, a in enumerate(self.actuators):
+                lo, hi = spec.bounds(a)
+                if lo == hi:
+                    held[j] = lo
+            qp = PhaseQP(dm.restricted(spec.free_inputs), s, actuators=tuple(self.actuators[j] for j in free),
+                         input_bounds=spec.input_bounds, depth_envelope=self.mission.depth_envelope,
+                         setpoints=spec.setpoints, tracked=spec.tracked, weights=phase_weights(self.settings, spec),
+                         cost_states=spec.cost_states)
             C, offset = measurement_rows(model, spec.trim, self.states, self.measured)
             kf = filter_model(dm.A, dm.B, dm.c, dm.Bd, C, offset, dm.x_trim, dm.u_trim, process, self.noise_std)
-            self._phases[phase] = _PhaseData(spec, dm, qp, kf, qp.unconstrained_gain())
+            self._phases[key] = _PhaseData(spec, dm, qp, kf, qp.unconstrained_gain(), free, held)
         self._step = step_function(model, s.sample_time, method="rk4", substeps=5)
         # LTV: the sample map's Jacobians at delta = 0 are those on the side each phase allows.
-        self._ltv_step = ({phase: _step_jacobians(model, step_function(
+        self._ltv_step = ({key: _step_jacobians(model, step_function(
             model, s.sample_time, method="rk4", substeps=5, elevator_side=spec.elevator_side)).map(s.horizon)
-            for phase, spec in self.mission.phases.items()} if self.ltv else None)
+            for key, spec in self.mission.phases.items()} if self.ltv else None)
         self._idx = [model.state_index(n) for n in self.states]
         self._measured_states = [(i, self.states.index(n)) for i, n in enumerate(self.measured) if n in self.states]
-        self._z_dot = BufferedFunction(_output_function(model, "z_dot"))
+        self._navigation = BufferedFunction(_output_function(model, ("z_dot", "V", "zeta")))
         self._full = np.zeros(model.nx)
         self.reset()
 
@@ -139,28 +194,29 @@ class MpcController(MissionController):
         """Number of steps on which the QP was not solved (fallback applied)."""
         return self._failures
 
-    def phase_qp(self, phase: Phase) -> PhaseQP:
-        """The QP of a phase (for analysis and benchmarks)."""
+    def phase_qp(self, phase: Hashable) -> PhaseQP:
+        """The QP of a phase by its key in ``mission.phases`` (for analysis and benchmarks)."""
         return self._phases[phase].qp
 
-    def unconstrained_gain(self, phase: Phase | None = None) -> np.ndarray:
+    def unconstrained_gain(self, phase: Hashable | None = None) -> np.ndarray:
         """The LQR-equivalent law of a phase's QP (see :meth:`PhaseQP.unconstrained_gain`)."""
-        return self._phases[self.phase if phase is None else phase].qp.unconstrained_gain()
+        return self._phases[self.mission.key if phase is None else phase].qp.unconstrained_gain()
 
     def reset(self) -> None:
         """Restart the mission logic, the estimator, the plan and the log."""
         self.mission.reset()
         self._filter: DisturbanceKalmanFilter | None = None
-        self._u_prev = self._phases[self.phase].spec.trim.u.copy()
+        self._u_prev = self._phases[self.mission.key].spec.trim.u.copy()
         self._plan: np.ndarray | None = None
         self._plan_states: np.ndarray | None = None
         self._plan_age = 0
         self._failures = 0
         self._dropouts = 0
+        self._distance = 0.0
         self._rows = []
-        self._params: list[tuple[Phase, np.ndarray]] = []
+        self._params: list[tuple[Hashable, np.ndarray]] = []
 
-    def qp_parameters(self) -> list[tuple[Phase, np.ndarray]]:
+    def qp_parameters(self) -> list[tuple[Hashable, np.ndarray]]:
         """The ``(phase, ps)`` of every step so far (LTI parameter vectors of :meth:`PhaseQP.parameters`),
         for replaying the same QPs to other solvers."""
         return list(self._params)
@@ -197,7 +253,7 @@ class MpcController(MissionController):
             The inputs (htauv: ``delta_cmd [rad], piston_speed_cmd [m/s]``), to hold for one sample time.
         """
         ym = self.measurement(y)
-        data = self._phases[self.phase]
+        data = self._phases[self.mission.key]
         if self._filter is None:
             x0 = data.dm.x_trim.copy()
             for i, k in self._measured_states:
@@ -206,11 +262,11 @@ class MpcController(MissionController):
             nonlinear = self.settings.estimator.prediction == "nonlinear"
             self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear if nonlinear else None)
         x_hat, d_hat = self._filter.correct(ym)
-        if self.mission.update(float(x_hat[self.states.index("z")]), self._depth_rate(x_hat)):
-            data = self._phases[self.phase]
+        if self.mission.update(self._navigate(t, x_hat)):
+            previous = data
+            data = self._phases[self.mission.key]
             self._filter.set_model(data.kf)
-            self._plan = None
-            self._plan_states = None
+            self._switch_plan(previous, data)
         qp, dm, spec = data.qp, data.dm, data.spec
         x_use = x_hat.copy()
         for a in self.actuators:
@@ -219,17 +275,36 @@ class MpcController(MissionController):
                 x_use[i] = self.clipped_travel(a.state, x_use[i])
         u_prev = self.previous_in_bounds(self._u_prev, spec)
         xs, us = qp.target(d_hat)
-        ps = qp.parameters(x_use - dm.x_trim, d_hat, xs, us, u_prev - dm.u_trim)
-        self._params.append((self.phase, ps))
+        ps = qp.parameters(x_use - dm.x_trim, d_hat, xs, us, u_prev[data.free] - qp.dm.u_trim)
+        self._params.append((self.mission.key, ps))
         sol = qp.solve(ps, self._ltv_models(data, x_use) if self.ltv else None)
         u_raw, fallback = self._fallback(sol, data, x_use, xs, us, u_prev)
-        u = self.project(u_raw, u_prev, dict(zip(self.states, x_use)), spec)
+        u = self.project(data.full(u_raw), u_prev, dict(zip(self.states, x_use)), spec)
         self._filter.predict(u)
         self._u_prev = u
-        self._rows.append([*self._reference_row(t, spec, u), *sol.u0, *spec.elevator_bounds,
+        self._rows.append([*self._reference_row(t, spec, u), *data.full(sol.u0), *spec.elevator_bounds,
                            sol.slack_pitch, sol.slack_depth, sol.status, sol.iterations, sol.solve_time,
                            fallback, *ym, *x_hat, *d_hat])
         return u
+
+    def _navigate(self, t: float, x_hat: np.ndarray) -> Navigation:
+        """The mission's view from the estimate: depth, depth rate, and the distance dead-reckoned from the
+        estimated speed and glide angle."""
+        self._full[self._idx] = x_hat
+        z_dot, V, zeta = (float(v) for v in np.asarray(self._navigation(self._full)[0]).ravel())
+        nav = Navigation(t, float(x_hat[self.states.index("z")]), z_dot, self._distance)
+        self._distance += V * math.cos(zeta) * self.sample_time
+        return nav
+
+    def _switch_plan(self, previous: _PhaseData, data: _PhaseData) -> None:
+        """At a phase change: warm-start the new phase's QP from the last plan shifted by one step (its
+        free inputs, held inputs at the new phase's values), and forget that plan as a fallback."""
+        if self._plan is not None:
+            full = np.array([previous.full(u) for u in self._plan])
+            shifted = np.vstack([full[1:], full[-1:]])
+            data.qp.warm_start(np.clip(shifted[:, data.free], *_free_bounds(data)))
+        self._plan = None
+        self._plan_states = None
 
     # ------------------------------------------------------------ helpers
     def _fallback(self, sol: QpSolution, data: _PhaseData, x_use: np.ndarray, xs: np.ndarray, us: np.ndarray,
@@ -243,9 +318,9 @@ class MpcController(MissionController):
         self._plan_age += 1
         if self._plan is not None and self._plan_age < len(self._plan):
             return self._plan[self._plan_age], FALLBACK_PLAN
-        dm = data.dm
-        xi = np.concatenate([(x_use - dm.x_trim)[data.qp.cost_idx] - xs, u_prev - dm.u_trim - us])
-        return dm.u_trim + us - data.K @ xi, FALLBACK_LQR
+        dm, u_trim = data.dm, data.qp.dm.u_trim
+        xi = np.concatenate([(x_use - dm.x_trim)[data.qp.cost_idx] - xs, u_prev[data.free] - u_trim - us])
+        return u_trim + us - data.K @ xi, FALLBACK_LQR
 
     def _full_state(self, x: np.ndarray) -> np.ndarray:
         """A model state vector (nx,) from a prediction-state vector (the horizontal position at 0)."""
@@ -277,7 +352,8 @@ class MpcController(MissionController):
             ubar = np.repeat(self._u_prev[None], N, axis=0)
         else:
             xbar = np.vstack([x0[None], self._plan_states[:N - 1]])
-            ubar = np.vstack([self._plan[1:], self._plan[-1:]])
+            plan = np.array([data.full(u) for u in self._plan])
+            ubar = np.vstack([plan[1:], plan[-1:]])
         full = np.zeros((N, model.nx))
         full[:, idx] = xbar
         assert self._ltv_step is not None
@@ -293,7 +369,7 @@ class MpcController(MissionController):
         Ad[:, act, :] = dm.A[act, :]
         Bd[:, act, :] = dm.B[act, :]
         e[:, act] = dm.c[act]
-        return Ad, Bd, e
+        return Ad, Bd[:, :, data.free], e
 
 
 def _step_jacobians(model: GliderModel, step: ca.Function) -> ca.Function:
@@ -304,8 +380,14 @@ def _step_jacobians(model: GliderModel, step: ca.Function) -> ca.Function:
     return ca.Function("step_jacobians", [x, u], [xn, ca.jacobian(xn, x), ca.jacobian(xn, u)])
 
 
-def _output_function(model: GliderModel, name: str) -> ca.Function:
-    """``value = F(x)``: one output of the model at the state ``x`` (nx,) (outputs do not depend on ``u``)."""
+def _output_function(model: GliderModel, names: tuple[str, ...]) -> ca.Function:
+    """``values = F(x)``: some outputs of the model at the state ``x`` (nx,) (outputs do not depend on ``u``)."""
     x = ca.SX.sym("x", model.nx)
     y = model.h(x, ca.SX.zeros(model.nu), model.p0)
-    return ca.Function(name, [x], [y[model.output_index(name)]])
+    return ca.Function("outputs", [x], [ca.vertcat(*(y[model.output_index(n)] for n in names))])
+
+
+def _free_bounds(data: _PhaseData) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the phase's free inputs."""
+    bounds = [data.qp.input_bounds[n] for n in data.spec.free_inputs]
+    return np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])

@@ -1,15 +1,16 @@
 """The linear model of one mission phase: exact Jacobians at the phase's trim, zero-order hold.
 
-The prediction states are the model's states without the horizontal position ``x`` (it enters no
-state equation and nothing constrains it); the depth ``z`` stays, as the deviation from the
-nominal glide path, for the depth envelope. The constant disturbances of
+The prediction states are the model's states without the horizontal position ``x`` and the energy
+accumulators (they enter no state equation and nothing constrains them); the depth ``z`` stays, as
+the deviation from the nominal path, for the depth envelope (and the depth set point of level
+flight and hover). The constant disturbances of
 :mod:`controller.disturbances` enter through ``Bd``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.signal
@@ -18,10 +19,12 @@ from controller.disturbances import DISTURBANCE_NAMES
 from plant.errors import ParameterError
 from plant.linearize import linearize_trim
 from plant.model import GliderModel
+from plant.signals import ENERGY_STATES
 from plant.trim import TrimPoint
 
-UNPREDICTED_STATES = ("x",)
-"""States the phase model leaves out."""
+UNPREDICTED_STATES = ("x",) + tuple(s.name for s in ENERGY_STATES)
+"""States the phase model leaves out: the horizontal position and the energy accumulators (neither feeds
+back, nothing constrains them)."""
 
 
 def prediction_states(model: GliderModel) -> tuple[str, ...]:
@@ -61,6 +64,11 @@ class DiscreteModel:
     def index(self, name: str) -> int:
         """Position of a prediction state by name."""
         return self.states.index(name)
+
+    def restricted(self, inputs: Sequence[str]) -> DiscreteModel:
+        """The model with only some of its inputs (the others held at their trim values), in the order given."""
+        cols = [self.inputs.index(n) for n in inputs]
+        return replace(self, inputs=tuple(inputs), B=self.B[:, cols], u_trim=self.u_trim[cols])
 
 
 def disturbance_columns(A: np.ndarray, states: Sequence[str]) -> np.ndarray:

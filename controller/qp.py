@@ -3,16 +3,17 @@
 The QP
 ------
 Prediction states (deviations from the phase trim): the model's states without the horizontal
-position (:func:`controller.phase_model.prediction_states`; htauv ``(z, theta, v1, v3, q, d_p,
-delta)``). ``z`` is the depth along the nominal glide path, used only by the depth envelope (it does
-not feed back). Inputs ``u``: the model's inputs (htauv ``(delta_cmd, piston_speed_cmd)``). Over ``N``
-steps the cost is::
+position and the energies (:func:`controller.phase_model.prediction_states`; htauv ``(z, theta, v1,
+v3, q, d_p, delta, thrust)``). In a glide ``z`` is the depth along the nominal glide path, used only by
+the depth envelope (it does not feed back); level flight and hover hold it (``tracked``). Inputs
+``u``: the inputs the phase moves (a glide: ``(delta_cmd, piston_speed_cmd)``, the thrust held at
+zero; level flight: all three; hover: the piston alone). Over ``N`` steps the cost is::
 
     sum_{k=0}^{N-1} (x_k - x_s)' Q (x_k - x_s) + (u_k - u_s)' R (u_k - u_s) + (u_k - u_{k-1})' S (u_k - u_{k-1})
       + xi_N' P xi_N + sum_j rho_j s_j + w_s s_j^2,       xi_N = (x_N - x_s, u_{N-1} - u_s)
 
-with ``Q``, ``R``, ``S`` diagonal from the weights by signal name (``mpc.weights``: a state, an
-input, ``<input>_move``), ``P`` the discrete Riccati solution of the model augmented with the
+with ``Q``, ``R``, ``S`` diagonal from the weights by signal name (``mpc.weights``, or the phase's
+``mpc.level.weights`` / ``mpc.hover.weights``: a state, an input, ``<input>_move``), ``P`` the discrete Riccati solution of the model augmented with the
 previous input (``scipy.linalg.solve_discrete_are``), and the slacks ``s_j >= 0`` of the soft pitch
 and depth envelope rows (one per soft stage and quantity, an exact penalty ``rho``). The states are
 eliminated (condensed form, :mod:`controller.condensed`). Hard constraints: every input within the
@@ -113,13 +114,23 @@ class PhaseQP(Condensing):
     setpoints : mapping of str to float
         Absolute values of the states the phase holds in steady state (one per input, e.g. pitch
         and piston position).
+    tracked : tuple of str
+        Path states the cost weighs all the same (the depth of level flight and hover).
+    weights : mapping of str to float, optional
+        The stage-cost weights by signal name; default ``settings.weights``.
+    cost_states : tuple of str, optional
+        The states of the stage and terminal costs, if not every state but the path states (and the
+        ``tracked`` ones): a subset the others do not feed (a hover's heave and piston, decoupled at
+        rest from the undamped pitch the piston cannot steer).
     """
 
     def __init__(self, dm: DiscreteModel, settings: MpcSettings, *, actuators: tuple[Actuator, ...],
                  input_bounds: Mapping[str, tuple[float, float]], depth_envelope: tuple[float, float],
-                 setpoints: Mapping[str, float]) -> None:
+                 setpoints: Mapping[str, float], tracked: tuple[str, ...] = (),
+                 weights: Mapping[str, float] | None = None, cost_states: tuple[str, ...] | None = None) -> None:
         self.dm = dm
         self.settings = settings
+        self.weights = dict(settings.weights if weights is None else weights)
         self.actuators = actuators
         bounds = {a.input: input_bounds.get(a.input, (a.low, a.high)) for a in actuators}
         self.input_bounds = {name: (low, high) for name, (low, high) in bounds.items()}
@@ -135,7 +146,8 @@ class PhaseQP(Condensing):
         self.soft_stages = np.arange(stride, self.N + 1, stride)
         self.ns = len(self.soft_stages)
         self.input_scale = np.array([0.5 * (hi - lo) for lo, hi in self.input_bounds.values()])
-        self.cost_states = tuple(n for n in dm.states if n not in PATH_STATES)
+        self.cost_states = (tuple(n for n in dm.states if n not in PATH_STATES or n in tracked)
+                            if cost_states is None else tuple(n for n in dm.states if n in cost_states))
         self.cost_idx = [dm.index(n) for n in self.cost_states]
         self._setup_weights()
         self._setup_target(setpoints)
@@ -158,9 +170,9 @@ class PhaseQP(Condensing):
 
     # ------------------------------------------------------------ cost pieces
     def _setup_weights(self) -> None:
-        w = self.settings.weights
+        w = self.weights
         dm = self.dm
-        self.Q = np.diag([w.get(n, 0.0) for n in dm.states])  # the path state z is never weighted
+        self.Q = np.diag([w.get(n, 0.0) if n in self.cost_states else 0.0 for n in dm.states])
         self.R = np.diag([w.get(n, 0.0) for n in dm.inputs])
         self.S = np.diag([w.get(n + MOVE_SUFFIX, 0.0) for n in dm.inputs])
         Aa, Ba, Qa, Ra, Na = self.augmented_lqr_problem()
@@ -337,6 +349,15 @@ class PhaseQP(Condensing):
                          status=status, iterations=iterations, solve_time=elapsed)
         self.last = sol
         return sol
+
+    def warm_start(self, plan: np.ndarray) -> None:
+        """Start the next solve from a plan of absolute inputs over this QP's inputs (at least ``N``
+        rows; e.g. another phase's plan shifted by one step): each block takes the plan's value at its
+        first stage, the slacks zero."""
+        plan = np.asarray(plan, dtype=float)
+        starts = np.r_[0, self.block_ends[:-1]]
+        blocks = (plan[starts] - self.dm.u_trim) / self.input_scale
+        self.solver.warm_start(x=np.concatenate([blocks.ravel(), np.zeros(2 * self.ns)]))
 
     def plan_from_decision(self, v: np.ndarray) -> np.ndarray:
         """Absolute inputs over the horizon, shape (N, nu), from a decision vector (any solver's)."""

@@ -20,6 +20,7 @@ from typing import Any
 from controller.disturbances import DISTURBANCES
 from plant.errors import ParameterError
 from plant.model import known_signals
+from plant.signals import PATH_STATES
 from plant.units import inverse_square_unit
 from plant.validate import range_text, toml_number
 
@@ -63,22 +64,24 @@ NOISE_RANGE = (1e-12, 1e6)
 MOVE_SUFFIX = "_move"
 """A weight named ``<input>_move`` penalises that input's change from one step to the next."""
 
-PATH_STATES = ("x", "z")
-"""States no stage cost weighs: they advance along every glide (the depth has its envelope instead)."""
+MODE_TRACKED = ("z",)
+"""Path states the level and hover weights may weigh: they hold the depth."""
 
 
 def signal_unit(names: str, key: str) -> str | None:
     """The SI unit of the value of ``key`` in a table of ``names``, or None if ``key`` names nothing there.
 
     ``names`` is ``"weights"`` (states but the path states, inputs and ``<input>_move``: the unit
-    of a weight on the square of the signal), ``"measurements"`` (outputs: the unit of a noise
+    of a weight on the square of the signal), ``"mode_weights"`` (the same and the depth, which level
+    flight and hover hold), ``"measurements"`` (outputs: the unit of a noise
     standard deviation) or ``"process_noise"`` (states but ``x``, and the disturbances of
     :mod:`controller.disturbances`).
     """
     states, inputs, outputs = known_signals("states"), known_signals("inputs"), known_signals("outputs")
-    if names == "weights":
+    if names in ("weights", "mode_weights"):
         base = key[:-len(MOVE_SUFFIX)] if key.endswith(MOVE_SUFFIX) and key[:-len(MOVE_SUFFIX)] in inputs else key
-        sig = inputs.get(base) or (states.get(key) if key not in PATH_STATES else None)
+        held = () if names == "weights" else MODE_TRACKED
+        sig = inputs.get(base) or (states.get(key) if key not in PATH_STATES or key in held else None)
         return None if sig is None else inverse_square_unit(sig.unit)
     if names == "measurements":
         sig = outputs.get(key)
@@ -90,6 +93,7 @@ def signal_unit(names: str, key: str) -> str | None:
 
 _EXPECTED_NAMES = {
     "weights": "a state other than x and z (Q), an input (R) or an input followed by '_move' (S)",
+    "mode_weights": "a state other than x (Q), an input (R) or an input followed by '_move' (S)",
     "measurements": "a model output",
     "process_noise": "a state other than x, or a disturbance (" + ", ".join(d.name for d in DISTURBANCES) + ")",
 }
@@ -121,6 +125,25 @@ class OsqpSettings:
 
 
 @dataclass(frozen=True)
+class LevelSettings:
+    """Level flight on the thrusters: the elevator's sign and the weights that differ from ``mpc.weights``."""
+
+    elevator: str = _choice("either", "positive", "negative")
+    """The elevator's sign in level flight (``"either"``: both, the default)."""
+    weights: dict[str, float] = _mapping("mode_weights", 0.0, low_open=False)
+    process_noise: dict[str, float] = _mapping("process_noise", *NOISE_RANGE)
+    """Process-noise levels of the level phase's filter that differ from ``estimator.process_noise``."""
+
+
+@dataclass(frozen=True)
+class HoverSettings:
+    """Hover (depth hold by the piston): the weights and filter noise levels that differ."""
+
+    weights: dict[str, float] = _mapping("mode_weights", 0.0, low_open=False)
+    process_noise: dict[str, float] = _mapping("process_noise", *NOISE_RANGE)
+
+
+@dataclass(frozen=True)
 class MpcSettings:
     """Horizon, sample time, move blocking, mode, weights, envelope and solver settings."""
 
@@ -133,6 +156,8 @@ class MpcSettings:
     """Stage-cost weights by signal name (SI units): Q on states, R on inputs, S on ``<input>_move``."""
     envelope: Envelope = None  # type: ignore[assignment]
     osqp: OsqpSettings = None  # type: ignore[assignment]
+    level: LevelSettings = None  # type: ignore[assignment]
+    hover: HoverSettings = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
@@ -178,7 +203,7 @@ class Settings:
     mission: MissionSettings
 
 
-_NESTED = {"envelope": Envelope, "osqp": OsqpSettings}
+_NESTED = {"envelope": Envelope, "osqp": OsqpSettings, "level": LevelSettings, "hover": HoverSettings}
 
 _RENAMED = {f"estimator.std_{n}": f"estimator.measurements.{n}" for n in ("z", "theta", "q", "d_p", "delta")}
 _RENAMED.update({"estimator.std_velocity": "estimator.process_noise.v1 and .v3",
@@ -255,7 +280,8 @@ def _build(cls: type, table: Any, where: str) -> Any:
     return cls(**values)
 
 
-_OPEN_TABLES = ("mpc.weights", "estimator.measurements", "estimator.process_noise")
+_OPEN_TABLES = ("mpc.weights", "mpc.level.weights", "mpc.hover.weights", "mpc.level.process_noise",
+                "mpc.hover.process_noise", "estimator.measurements", "estimator.process_noise")
 """Tables keyed by signal name: a user file may add keys to them (checked when they are built)."""
 
 

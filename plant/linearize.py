@@ -31,13 +31,12 @@ import scipy.signal
 
 from plant.errors import LinearizationError, ParameterError
 from plant.model import GliderModel, Signal, SignalNames
+from plant.signals import PATH_STATES
 from plant.validate import check_positive
 
 EQUILIBRIUM_TOL = 1e-8
 """Largest state rate (other than the path states x, z) accepted at an equilibrium."""
 
-PATH_STATES = ("x", "z")
-"""States that move at a steady glide but do not enter the dynamics."""
 
 
 @dataclass(frozen=True)
@@ -198,7 +197,7 @@ def linearize(model: GliderModel, x0: np.ndarray, u0: np.ndarray, *, p: np.ndarr
     A, B, C, D, f, h = (np.asarray(v) for v in jacobian_function(model, side)(x0, u0, pv))
     f = f.ravel()
     c = f.copy()
-    path = [model.state_index(n) for n in PATH_STATES]
+    path = [model.state_index(n) for n in PATH_STATES if n in model.state_names]
     c[path] = 0.0
     rate = np.abs(c)
     if not affine and rate.max() > tol:

@@ -121,9 +121,11 @@ import numpy as np
 
 from plant import water
 from plant.errors import ParameterError
+from plant.propulsion import propulsion_power, pumping_power, servo_rate, thrust_rate
 from plant.hydro import SHAPE_KEYS, at_rest_zero, body_force, damping_moment, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
 from plant.signals import (
+    ENERGY_STATES,
     HTAUV_INPUTS,
     HTAUV_OUTPUTS,
     HTAUV_STATES,
@@ -138,6 +140,7 @@ from plant.signals import (
     Signal,
     SignalNames,
     known_signals,
+    vehicle_signals,
 )
 
 __all__ = [
@@ -202,7 +205,7 @@ class GliderModel(ModelNames):
         self.parameter_specs: tuple[ParameterSpec, ...] = parameter_specs(params)
         self.parameters = tuple(Signal(s.name, s.unit, s.description) for s in self.parameter_specs)
         self.p0 = np.array([s.value for s in self.parameter_specs], dtype=float)
-        self.states, self.inputs, self.outputs = VEHICLE_SIGNALS[self.kind]
+        self.states, self.inputs, self.outputs = vehicle_signals(self.kind, self.has_thruster)
         self._build()
 
     def _p(self, p: np.ndarray | None) -> np.ndarray:
@@ -240,11 +243,15 @@ class GliderModel(ModelNames):
         """The actuators in input order: each input, the state it drives and their limits."""
         p = self.params
         if isinstance(p, HtauvParams):
-            e, pis = p.elevator, p.piston
-            return (Actuator("delta_cmd", "delta", POSITION, -e.max_angle, e.max_angle,
-                             (-e.max_angle, e.max_angle), e.max_rate),
-                    Actuator("piston_speed_cmd", "d_p", RATE, -pis.max_speed, pis.max_speed,
-                             (pis.stroke_min, pis.stroke_max)))
+            e, pis, t = p.elevator, p.piston, p.thruster
+            glider = (Actuator("delta_cmd", "delta", POSITION, -e.max_angle, e.max_angle,
+                               (-e.max_angle, e.max_angle), e.max_rate),
+                      Actuator("piston_speed_cmd", "d_p", RATE, -pis.max_speed, pis.max_speed,
+                               (pis.stroke_min, pis.stroke_max)))
+            if t is None:
+                return glider
+            return glider + (Actuator("thrust_cmd", "thrust", POSITION, t.min_thrust, t.max_thrust,
+                                      (t.min_thrust, t.max_thrust), t.max_rate),)
         s, b = p.sliding_mass, p.ballast
         return (Actuator("slider_speed_cmd", "r_p1", RATE, -s.max_speed, s.max_speed,
                          (s.position_min, s.position_max)),
@@ -267,6 +274,16 @@ class GliderModel(ModelNames):
     def actuator_state_bounds(self) -> dict[str, tuple[float, float]]:
         """Travel limits of the actuator states, by state name, in state order."""
         return {a.state: a.travel for a in sorted(self.actuators, key=lambda a: self.state_index(a.state))}
+
+    @property
+    def glide_actuator_bounds(self) -> dict[str, tuple[float, float]]:
+        """Travel limits of the actuator states a glide trims (the thrust, if any, is zero in a glide)."""
+        return {name: lim for name, lim in self.actuator_state_bounds.items() if name != "thrust"}
+
+    @property
+    def has_thruster(self) -> bool:
+        """Whether the vehicle has thrusters (an input ``thrust_cmd`` and a state ``thrust``)."""
+        return isinstance(self.params, HtauvParams) and self.params.thruster is not None
 
     @property
     def buoyancy_state(self) -> str:
@@ -329,9 +346,9 @@ class GliderModel(ModelNames):
             m_b_dot = P["environment.rho"] * area * speed
             r_w1, r_w3 = P["piston.water_x"], P["piston.water_z"]
             accel = ca.jacobian(speed, d_p) * speed
-            delta_target = ca.fmin(ca.fmax(u[0], -P["elevator.max_angle"]), P["elevator.max_angle"])
-            rate = P["elevator.max_rate"]
-            delta_dot = ca.fmin(ca.fmax((delta_target - delta) / P["elevator.time_constant"], -rate), rate)
+            max_angle = P["elevator.max_angle"]
+            delta_dot = servo_rate(delta, u[0], -max_angle, max_angle, P["elevator.time_constant"],
+                                   P["elevator.max_rate"])
             actuator_rates = [speed, delta_dot]
             buoyancy_actuator = d_p
         else:
@@ -346,6 +363,8 @@ class GliderModel(ModelNames):
             actuator_rates = [r_p1_dot, m_b_dot]
             buoyancy_actuator = m_b
         m_0 = m_s + m_p + m_b - m_disp
+        thrust = x[self.state_index("thrust")] if self.has_thruster else ca.SX(0)
+        thrust_line = P["thruster.z"] if self.has_thruster else ca.SX(0)
 
         # Kinetic energy as a function of the generalised velocities w and internal coordinates s.
         w = ca.SX.sym("w", 3)  # v1, v3, q
@@ -397,17 +416,26 @@ class GliderModel(ModelNames):
         gravity_moment = -g * (m_s * (r_s1 * cth + r_s3 * sth) + m_p * (r_p1 * cth + r_p3 * sth)
                                + m_b * (r_w1 * cth + r_w3 * sth))
         rhs = ca.vertcat(
-            -P3 * q - m_0 * g * sth + F1_h + F_c * cth,
+            -P3 * q - m_0 * g * sth + F1_h + F_c * cth + thrust,
             P1 * q + m_0 * g * cth + F3_h + F_c * sth,
-            P3 * v1 - P1 * v3 + gravity_moment + M_h + M_c,
+            P3 * v1 - P1 * v3 + gravity_moment + M_h + M_c + thrust_line * thrust,
         )
         s_dot = ca.vertcat(r_p1_dot, accel, m_b_dot)
         w_dot = ca.solve(inertia_x, rhs - ca.mtimes(dmom_ds_x, s_dot))
-        xdot = ca.vertcat(x_dot, z_dot, q, w_dot, *actuator_rates)
+
+        # Electric power: thrusters, the buoyancy engine pumping water out at depth, the hotel load.
+        powers = [pumping_power(m_b_dot / P["environment.rho"], water.pressure(z, P, rows), P),
+                  P["energy.hotel_load"]]
+        if self.has_thruster:
+            actuator_rates.append(thrust_rate(thrust, u[self.input_index("thrust_cmd")], P))
+            powers.insert(0, propulsion_power(thrust, v1, rho, P))
+        xdot = ca.vertcat(x_dot, z_dot, q, w_dot, *actuator_rates, *powers)
         # At rest the flow direction is undefined and the speed not differentiable: alpha = 0 and V = 0 there,
         # with zero derivatives (the same values, and no NaN in the Jacobians of h).
         alpha_out, speed_out = at_rest_zero(alpha, V2), at_rest_zero(ca.sqrt(V2), V2)
-        y = ca.vertcat(x[0], z, theta, q, alpha_out, theta - alpha_out, speed_out, z_dot, m_0, x[6], x[7])
+        energies = [x[self.state_index(sig.name)] for sig in ENERGY_STATES if sig.name in self.state_names]
+        y = ca.vertcat(x[0], z, theta, q, alpha_out, theta - alpha_out, speed_out, z_dot, m_0, x[6], x[7],
+                       *([thrust] if self.has_thruster else []), *powers, *energies, sum(energies))
 
         T_x = ca.substitute(T, ca.vertcat(w, s), ca.vertcat(sub_w, sub_s))
         zs = ca.SX.sym("zs")  # depth of integration of the buoyancy's potential energy

@@ -93,20 +93,53 @@ SLOCUM_INPUTS = (
 SLOCUM_OUTPUTS = _COMMON_OUTPUTS + (SLOCUM_STATES[6], SLOCUM_STATES[7])
 
 
+THRUST_STATE = Signal("thrust", "N", "thrust of both thrusters along body x")
+THRUST_INPUT = Signal("thrust_cmd", "N", "thrust command")
+
+ENERGY_STATES = (
+    Signal("E_propulsion", "J", "electric energy spent by the thrusters"),
+    Signal("E_buoyancy", "J", "electric energy spent pumping ballast water out"),
+    Signal("E_hotel", "J", "electric energy spent by the hotel load"),
+)
+"""Accumulators of the energy spent: they integrate the power outputs and feed nothing back."""
+POWER_OUTPUTS = (
+    Signal("P_propulsion", "W", "electric power of the thrusters"),
+    Signal("P_buoyancy", "W", "electric power of the buoyancy engine"),
+    Signal("P_hotel", "W", "hotel load"),
+)
+ENERGY_TOTAL = Signal("E_total", "J", "electric energy spent in all")
+
+PATH_STATES = ("x", "z") + tuple(s.name for s in ENERGY_STATES)
+"""States that move at a steady glide but do not enter the dynamics: the position and the energy
+accumulators (a linear model's values of them are deviations from the nominal path)."""
+
+
 VEHICLE_SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]] = {
     "htauv": (HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS),
     "slocum": (SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS),
 }
-"""``(states, inputs, outputs)`` of each vehicle kind."""
+"""``(states, inputs, outputs)`` of each vehicle kind's glider core (without thrusters and energy)."""
+
+
+def vehicle_signals(kind: str, thruster: bool) -> tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]:
+    """``(states, inputs, outputs)`` of a vehicle: the glider core of its kind, then with a thruster its
+    state ``thrust`` and input ``thrust_cmd``, then the energy accumulators; the outputs add the thrust,
+    the powers and the energies."""
+    states, inputs, outputs = VEHICLE_SIGNALS[kind]
+    propulsion = (THRUST_STATE,) if thruster else ()
+    powers = POWER_OUTPUTS if thruster else POWER_OUTPUTS[1:]
+    energies = ENERGY_STATES if thruster else ENERGY_STATES[1:]
+    return (states + propulsion + energies, inputs + ((THRUST_INPUT,) if thruster else ()),
+            outputs + propulsion + powers + energies + (ENERGY_TOTAL,))
 
 
 def known_signals(role: str) -> dict[str, Signal]:
     """Every state, input or output (``role`` = ``"states"``, ``"inputs"`` or ``"outputs"``) of any
-    vehicle kind, by name: what a settings file may name before the model is known."""
+    vehicle, by name: what a settings file may name before the model is known."""
     position = {"states": 0, "inputs": 1, "outputs": 2}[role]
     out: dict[str, Signal] = {}
-    for tables in VEHICLE_SIGNALS.values():
-        for sig in tables[position]:
+    for kind in VEHICLE_SIGNALS:
+        for sig in vehicle_signals(kind, thruster=True)[position]:
             out.setdefault(sig.name, sig)
     return out
 
@@ -165,6 +198,11 @@ class ModelNames(SignalNames):
     @property
     def parameter_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.parameters)
+
+    @property
+    def steady_states(self) -> tuple[str, ...]:
+        """The states constant at a steady glide: all but :data:`PATH_STATES` (position and energies)."""
+        return tuple(n for n in self.state_names if n not in PATH_STATES)
 
     def state_index(self, name: str) -> int:
         """Index of a state by name; ``KeyError`` listing the names if unknown."""

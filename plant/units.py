@@ -1,7 +1,8 @@
 """Unit strings of the toolkit: products and quotients of SI base units (and rad) with integer powers.
 
 A unit string is a numerator of space-separated factors, optionally followed by ``/``-separated
-denominator factors, each ``name`` or ``name^power``: ``"kg/m/rad^2"``, ``"kg m^2"``, ``"s^2/m^2"``.
+denominator factors, each ``name`` or ``name^power``: ``"kg/m/rad^2"``, ``"kg m^2"``, ``"s^2/m^2"``;
+a name is a base unit or one of the named units N, J, W, Pa (:data:`DERIVED_UNITS`).
 ``""`` (or ``"1"``) is dimensionless. The same strings name the signals and parameters of
 :class:`~plant.model.GliderModel`, the CSV columns, the plot axes and the FMU's unit definitions.
 """
@@ -14,6 +15,14 @@ from plant.errors import ParameterError
 
 BASE_UNITS: tuple[str, ...] = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 """The units a unit string is built from, in the order :func:`format_unit` writes them."""
+
+DERIVED_UNITS: dict[str, dict[str, int]] = {
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+}
+"""Named SI units a unit string may also use (force, energy, power, pressure), in base units."""
 
 
 def parse_unit(unit: str) -> dict[str, int]:
@@ -43,13 +52,15 @@ def parse_unit(unit: str) -> dict[str, int]:
             name, _, power = token.partition("^")
             if name == "1" and not power:
                 continue
-            if name not in BASE_UNITS:
-                raise ParameterError(f"unit '{unit}': expected products of {', '.join(BASE_UNITS)}, got '{name}'")
+            if name not in BASE_UNITS and name not in DERIVED_UNITS:
+                raise ParameterError(f"unit '{unit}': expected products of "
+                                     f"{', '.join(BASE_UNITS + tuple(DERIVED_UNITS))}, got '{name}'")
             try:
                 e = int(power) if power else 1
             except ValueError:
                 raise ParameterError(f"unit '{unit}': expected an integer exponent, got '{power}'") from None
-            exps[name] = exps.get(name, 0) + sign * e
+            for base, b_exp in DERIVED_UNITS.get(name, {name: 1}).items():
+                exps[base] = exps.get(base, 0) + sign * e * b_exp
     return {k: v for k, v in exps.items() if v != 0}
 
 

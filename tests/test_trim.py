@@ -88,7 +88,8 @@ def test_trim_stays_trimmed(htauv_model, slocum_model):
                 kw["piston"] = -kw["piston"]
             trim = steady_glide(model, glide_angle=math.radians(25), climb=climb, depth=500.0, **kw)
             res = simulate(model, trim.x, np.linspace(0, 100, 101), trim.u, rtol=1e-12, atol=1e-14)
-            drift = np.abs(res.x[:, 2:] - trim.x[2:]).max()
+            steady = [model.state_index(n) for n in model.steady_states]
+            drift = np.abs(res.x[:, steady] - trim.x[steady]).max()
             assert drift < DRIFT_TOL
 
 

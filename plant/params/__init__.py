@@ -32,6 +32,7 @@ from plant.params.sections import (
     Ballast,
     Body,
     Elevator,
+    Energy,
     Environment,
     HtauvParams,
     Hydrodynamics,
@@ -39,12 +40,15 @@ from plant.params.sections import (
     Piston,
     SlidingMass,
     SlocumParams,
+    Thruster,
+    present_sections,
 )
 from plant.params.specs import ParameterSpec, coefficient_unit, field_of, options, parameter_specs, section_classes
 
 __all__ = [
     "DAMPING_FORMS", "DRAG_FORMS", "FORMS", "KINDS", "PRESETS", "ROLE_COEFFICIENT", "Ballast", "Body", "Elevator",
-    "Environment", "HtauvParams", "Hydrodynamics", "ParameterSpec", "Params", "Piston", "SlidingMass",
-    "SlocumParams", "coefficient_unit", "field_of", "load_params", "options", "parameter_specs",
-    "params_from_dict", "params_to_dict", "params_to_toml", "replace_params", "save_params", "section_classes",
+    "Energy", "Environment", "HtauvParams", "Hydrodynamics", "ParameterSpec", "Params", "Piston", "SlidingMass",
+    "SlocumParams", "Thruster", "coefficient_unit", "field_of", "load_params", "options", "parameter_specs",
+    "params_from_dict", "params_to_dict", "params_to_toml", "present_sections", "replace_params", "save_params",
+    "section_classes",
 ]

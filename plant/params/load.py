@@ -17,7 +17,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from plant.errors import ParameterError
 from plant.params.fields import NUMBER, OPTION, kind_of, range_text
-from plant.params.sections import CLASSES, SECTIONS, HtauvParams, Params
+from plant.params.sections import CLASSES, OPTIONAL_SECTIONS, SECTIONS, HtauvParams, Params, present_sections
 from plant.validate import toml_number
 
 PRESETS: tuple[str, ...] = ("htauv", "slocum")
@@ -176,11 +176,11 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
             raise ParameterError(f"The 'kind' key must be one of {sorted(SECTIONS)}. Got {kind!r} instead.")
         sections = SECTIONS[kind]
         names = ["kind", "name", *sections]
-        _check_keys(data, names, names, "")
+        _check_keys(data, names, [n for n in names if n not in OPTIONAL_SECTIONS], "")
         name = data["name"]
         if not isinstance(name, str) or not name:
             raise ParameterError(f"The 'name' key must be a non-empty string. Got {name!r} instead.")
-        built = {sec: _build_section(cls, data[sec], sec) for sec, cls in sections.items()}
+        built = {sec: _build_section(cls, data[sec], sec) for sec, cls in sections.items() if sec in data}
         params = CLASSES[kind](name=name, **built)
         _check_consistency(params)
         return params
@@ -221,20 +221,27 @@ def load_params(name_or_path: str | Path) -> Params:
 def params_to_dict(params: Params) -> dict[str, Any]:
     """The parameter set as the nested mapping :func:`params_from_dict` accepts (every key given)."""
     out: dict[str, Any] = {"kind": params.kind, "name": params.name}
-    for sec in SECTIONS[params.kind]:
+    for sec in present_sections(params):
         out[sec] = dataclasses.asdict(getattr(params, sec))
     return out
 
 
-def replace_params(params: Params, **changes: dict[str, Any]) -> Params:
+def replace_params(params: Params, **changes: dict[str, Any] | None) -> Params:
     """A copy with some values changed, validated again.
 
-    Example: ``replace_params(p, body={"cg_z": 0.03})``.
+    Example: ``replace_params(p, body={"cg_z": 0.03})``. An optional section (``thruster``) absent
+    from ``params`` is added from the values given; ``thruster=None`` removes it.
     """
     data = params_to_dict(params)
+    sections = SECTIONS[params.kind]
     for sec, values in changes.items():
-        if sec not in data or not isinstance(data[sec], dict):
-            raise ParameterError(f"unknown section '{sec}'; expected one of: "
-                                 f"{', '.join(k for k in data if isinstance(data[k], dict))}")
-        data[sec].update(values)
+        if sec not in sections:
+            raise ParameterError(f"unknown section '{sec}'; expected one of: {', '.join(sections)}")
+        if values is None:
+            if sec not in OPTIONAL_SECTIONS:
+                raise ParameterError(f"The section '{sec}' cannot be removed: only {sorted(OPTIONAL_SECTIONS)} "
+                                     "are optional.")
+            data.pop(sec, None)
+            continue
+        data.setdefault(sec, {}).update(values)
     return params_from_dict(data, f"modified '{params.name}'")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from plant.files import atomic_file
 from plant.params.fields import OPTION, TABLE, kind_of, unit_of
-from plant.params.sections import SECTIONS, Params
+from plant.params.sections import Params, present_sections
 from plant.params.specs import coefficient_unit, options
 
 
@@ -47,7 +47,7 @@ def params_to_toml(params: Params, header: str = "") -> str:
     lines = [f"# {_comment(line)}".rstrip() for line in header.splitlines()]
     lines += [f"# Parameter set {_string(params.name)} of kind '{params.kind}'. SI units throughout; angles in rad.",
               f"kind = {_string(params.kind)}", f"name = {_string(params.name)}"]
-    for sec in SECTIONS[params.kind]:
+    for sec in present_sections(params):
         section = getattr(params, sec)
         lines += ["", f"[{sec}]"]
         for f in dataclasses.fields(section):

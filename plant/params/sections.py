@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from plant.params.fields import INF, Column, coefficient, number, option, table
@@ -187,6 +187,41 @@ class Ballast:
     max_rate: float = number("kg/s", 0.0, 1.0, low_open=True, doc="pump rate limit |d m_b/dt|")
 
 
+@dataclass(frozen=True)
+class Thruster:
+    """The two thrusters of the HTAUV, one per hull, synchronised: one surge force ``thrust`` along body x.
+
+    Thrust acts at ``z`` below the centre of buoyancy, so it also pitches the vehicle (``z * thrust``,
+    nose-up for a thrust line below the CB). It follows its command with a first-order lag and a rate
+    limit, within ``[min_thrust, max_thrust]`` (``min_thrust = 0``: forward only; negative: reversible).
+    Electric power from momentum theory of the two disks, ``T (V/2 + sqrt(V^2/4 + T / (2 rho A))) / eta``.
+    """
+
+    max_thrust: float = number("N", 0.0, 1e4, low_open=True, doc="largest thrust of both thrusters together")
+    max_rate: float = number("N/s", 0.0, 1e5, low_open=True, doc="rate limit |d thrust/dt|")
+    time_constant: float = number("s", 0.0, 60.0, low_open=True, doc="first-order lag of the thrust")
+    disk_area: float = number("m^2", 0.0, 10.0, low_open=True, doc="swept area of both propeller disks")
+    efficiency: float = number("", 0.0, 1.0, low_open=True, doc="propulsive efficiency: thrust power over "
+                                                                "electric power")
+    min_thrust: float = number("N", -1e4, 0.0, default=0.0, doc="smallest thrust (0: forward only; negative: "
+                                                                "reversible)")
+    z: float = number("m", -1.0, 1.0, default=0.0, doc="height of the thrust line below the CB")
+
+
+@dataclass(frozen=True)
+class Energy:
+    """What the vehicle spends besides propulsion: the hotel load and the buoyancy engine's efficiency.
+
+    Pumping water out at depth costs the gauge pressure times the volume rate over the efficiency;
+    taking water in costs nothing (the sea pushes the piston).
+    """
+
+    hotel_load: float = number("W", 0.0, 1e4, default=0.0, tunable=True, doc="constant electric load of sensors, computer "
+                                                               "and communications")
+    pump_efficiency: float = number("", 0.0, 1.0, low_open=True, default=1.0,
+                                    doc="buoyancy engine: hydraulic power over electric power")
+
+
 class _BuoyancyOffset:
     body: Body
 
@@ -208,6 +243,8 @@ class HtauvParams(_BuoyancyOffset):
     hydrodynamics: Hydrodynamics
     piston: Piston
     elevator: Elevator
+    thruster: Thruster | None = None
+    energy: Energy = field(default_factory=Energy)
     kind: str = "htauv"
 
     @property
@@ -226,6 +263,7 @@ class SlocumParams(_BuoyancyOffset):
     hydrodynamics: Hydrodynamics
     sliding_mass: SlidingMass
     ballast: Ballast
+    energy: Energy = field(default_factory=Energy)
     kind: str = "slocum"
 
 
@@ -233,11 +271,22 @@ Params = HtauvParams | SlocumParams
 
 SECTIONS: dict[str, dict[str, type]] = {
     "htauv": {"environment": Environment, "body": Body, "hydrodynamics": Hydrodynamics,
-              "piston": Piston, "elevator": Elevator},
+              "piston": Piston, "elevator": Elevator, "thruster": Thruster, "energy": Energy},
     "slocum": {"environment": Environment, "body": Body, "hydrodynamics": Hydrodynamics,
-               "sliding_mass": SlidingMass, "ballast": Ballast},
+               "sliding_mass": SlidingMass, "ballast": Ballast, "energy": Energy},
 }
 """The sections of each vehicle kind, in file order."""
+
+OPTIONAL_SECTIONS: dict[str, str] = {"thruster": "absent", "energy": "defaults"}
+"""Sections a file may leave out: ``thruster`` (then the vehicle has none: no thrust input) and
+``energy`` (then its defaults: no hotel load, a lossless buoyancy engine)."""
+
+
+def present_sections(params: Params) -> list[str]:
+    """The sections of a parameter set that it holds (a vehicle without thrusters has no ``thruster``)."""
+    return [sec for sec in SECTIONS[params.kind] if getattr(params, sec) is not None]
+
+
 CLASSES: dict[str, type] = {"htauv": HtauvParams, "slocum": SlocumParams}
 
 KINDS: tuple[str, ...] = tuple(SECTIONS)

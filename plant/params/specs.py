@@ -8,7 +8,7 @@ from typing import Any
 
 from plant.errors import ParameterError
 from plant.params.fields import NUMBER, OPTION, TABLE, kind_of, unit_of
-from plant.params.sections import SECTIONS, Params
+from plant.params.sections import SECTIONS, Params, present_sections
 
 COEFFICIENT_FORM_UNITS = {"L": "kg/m", "D": "kg/m", "M": "kg"}
 """The dimensional factor of each force's coefficients that ``hydrodynamics.form = "coefficients"``
@@ -59,7 +59,7 @@ class ParameterSpec:
 def options(params: Params) -> dict[str, str]:
     """The structural options of a set, ``{"section.key": choice}``."""
     out = {}
-    for sec in SECTIONS[params.kind]:
+    for sec in present_sections(params):
         section = getattr(params, sec)
         for f in dataclasses.fields(section):
             if kind_of(f) == OPTION:
@@ -85,7 +85,7 @@ def parameter_specs(params: Params) -> tuple[ParameterSpec, ...]:
     opts = options(params)
     form = opts.get("hydrodynamics.form", "dimensional")
     out = []
-    for sec in SECTIONS[params.kind]:
+    for sec in present_sections(params):
         section = getattr(params, sec)
         for f in dataclasses.fields(section):
             m = f.metadata

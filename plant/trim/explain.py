@@ -91,7 +91,7 @@ def reach(model: GliderModel, fixed: dict[str, float], climb: bool, depth: float
         return None
     kept = {n: v for n, v in fixed.items() if n != release}
     found = []
-    for name, (lo, hi) in model.actuator_state_bounds.items():
+    for name, (lo, hi) in model.glide_actuator_bounds.items():
         if name in fixed:
             continue
         for position, reached, _ in _family(model, kept, release, name, lo, hi, climb, depth):

@@ -1,4 +1,4 @@
-"""A steady glide (trim point) of the glide model, addressed by signal name."""
+"""A trim point of the model (steady glide, level flight or hover), addressed by signal name."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from plant.model import GliderModel
 
 TRIM_RESIDUAL_TOL = 1e-9
 """Largest accepted rate of the velocity, attitude and actuator states at a trim point."""
+
 
 @dataclass(frozen=True)
 class TrimPoint:
@@ -26,7 +27,10 @@ class TrimPoint:
     residual : float
         Largest absolute rate of the velocity, attitude and actuator states.
     climb : bool
-        True for a climb (net buoyancy negative), False for a dive.
+        True for a climb (net buoyancy negative), False for a dive (and for level flight and hover).
+    kind : {"glide", "level", "hover"}
+        A steady glide, propelled level flight (:func:`plant.trim.steady_level`) or hover
+        (:func:`plant.trim.hover`).
     """
 
     model: GliderModel
@@ -35,6 +39,7 @@ class TrimPoint:
     y: np.ndarray
     residual: float
     climb: bool
+    kind: str = "glide"
 
     def __getitem__(self, name: str) -> float:
         """A state, input or output by name, e.g. ``trim["alpha"]``."""

@@ -17,12 +17,9 @@ import numpy as np
 from plant.model import GliderModel
 from plant.trim.point import TRIM_RESIDUAL_TOL, TrimPoint
 
-_ACTUATORS = {"htauv": ("d_p", "delta"), "slocum": ("r_p1", "m_b")}
 _ALPHA_SEEDS = (0.03, 0.06, 0.01, 0.1, 0.15)
 _BALANCE_STATES = ("v1", "v3", "q")
 """States whose rates are the surge, heave and pitch balance of a steady glide."""
-_PATH_STATES = ("x", "z")
-"""States that move along a steady glide."""
 _MIN_SPEED = 1e-3  # m/s: slower roots are the hovering solution V = 0, m_0 = 0
 
 
@@ -30,13 +27,13 @@ _ALPHA_GRID = np.linspace(1e-4, 0.5, 2000)
 """Angles of attack (rad) over which the glide-angle bounds and the trim's first guesses are searched."""
 
 
-def basis(kind: str, fixed_names: tuple[str, ...] | set[str]) -> tuple[str, ...]:
+def basis(model: GliderModel, fixed_names: tuple[str, ...] | set[str]) -> tuple[str, ...]:
     """The five trim variables the root finder works in: ``alpha, zeta, V`` and the actuators, with the
     pitch ``theta`` in place of ``zeta`` (or, with both fixed, of ``alpha``) when the pitch is fixed."""
     angles = ("alpha", "zeta")
     if "theta" in fixed_names:
         angles = ("zeta", "theta") if "zeta" in fixed_names else ("alpha", "theta")
-    return (*angles, "V", *_ACTUATORS[kind])
+    return (*angles, "V", *model.glide_actuator_bounds)
 
 
 def drag_over_lift(model: GliderModel, delta: np.ndarray) -> np.ndarray:
@@ -64,7 +61,7 @@ def min_glide_angle(model: GliderModel, elevator: float | None = None) -> float:
 def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Function, ca.Function]:
     """Root finder in the free trim variables with the fixed ones and the depth as parameters, and the
     map from the five trim variables of :func:`basis` and the depth to ``(x, u)``."""
-    names = basis(model.kind, fixed_names)
+    names = basis(model, fixed_names)
     w = ca.SX.sym("w", 5)
     depth = ca.SX.sym("depth")
     W = dict(zip(names, (w[i] for i in range(5))))
@@ -78,7 +75,7 @@ def _rootfinder(model: GliderModel, fixed_names: tuple[str, ...]) -> tuple[ca.Fu
     x[model.state_index("theta")] = W["theta"]
     x[model.state_index("v1")] = V * ca.cos(alpha)
     x[model.state_index("v3")] = V * ca.sin(alpha)
-    for name in model.actuator_state_bounds:  # the actuator positions are trim variables
+    for name in model.glide_actuator_bounds:  # the glider's actuator positions are trim variables; no thrust
         x[model.state_index(name)] = W[name]
     u = ca.SX.zeros(model.nu)
     if "delta_cmd" in model.input_names:  # the servo holds the elevator at its command
@@ -148,14 +145,14 @@ def solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
 
     ``fixed`` holds two of ``alpha, zeta, theta, V`` and the actuator states, by name (SI units).
     """
-    names = basis(model.kind, set(fixed))
+    names = basis(model, set(fixed))
     fixed_names = tuple(n for n in names if n in fixed)
     solver, xu = _rootfinder(model, fixed_names)
     free = [n for n in names if n not in fixed]
     w_fixed = np.array([*(fixed[n] for n in fixed_names), depth])
     sgn = -1.0 if climb else 1.0
     attitude = [model.state_index(n) for n in ("theta", *_BALANCE_STATES)]
-    steady = [i for i, n in enumerate(model.state_names) if n not in _PATH_STATES]
+    steady = [model.state_index(n) for n in model.steady_states]
     best: TrimPoint | None = None
     for guess in _initial_guesses(model, fixed, climb, depth):
         sol = np.asarray(solver(np.array([guess[n] for n in free]), w_fixed)).ravel()
