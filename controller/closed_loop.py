@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from controller.mission import GLIDE_PHASES, Phase
 from controller.mission import STATUS_COMPLETED as MISSION_COMPLETED
+from controller.mission import Phase
 from plant.errors import FMUError, ParameterError, SolverError
 from plant.model import GliderModel, Signal, SignalNames
 from plant.simulate import (

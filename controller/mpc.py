@@ -126,8 +126,9 @@ def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec])
                                      f"'{where}.{name}{MOVE_SUFFIX}'. Got none for '{name}'.")
     expected = (*prediction_states(model), *DISTURBANCE_NAMES)
     noise = settings.estimator.process_noise
-    for where, table in (("estimator.process_noise", noise), ("mpc.level.process_noise", settings.mpc.level.process_noise),
-                         ("mpc.hover.process_noise", settings.mpc.hover.process_noise)):
+    mode_noise = (("mpc.level.process_noise", settings.mpc.level.process_noise),
+                  ("mpc.hover.process_noise", settings.mpc.hover.process_noise))
+    for where, table in (("estimator.process_noise", noise), *mode_noise):
         for key in table:
             if key not in expected and key not in OPTIONAL_SIGNALS:
                 raise ParameterError(f"The '{where}.{key}' setting names no predicted state or disturbance of the "
@@ -330,11 +331,6 @@ class MpcController(MissionController):
 
     def _predict_nonlinear(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return np.asarray(self._step(self._full_state(x), u, self.model.p0)).ravel()[self._idx]
-
-    def _depth_rate(self, x: np.ndarray) -> float:
-        """The model's depth rate ``z_dot`` (m/s, down positive) at a prediction-state estimate."""
-        self._full[self._idx] = x
-        return float(self._z_dot(self._full)[0][0])
 
     def _ltv_models(self, data: _PhaseData, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The one-sample map and its exact Jacobians (CasADi, fixed-step RK4 of the model, one

@@ -13,9 +13,10 @@ zero; level flight: all three; hover: the piston alone). Over ``N`` steps the co
       + xi_N' P xi_N + sum_j rho_j s_j + w_s s_j^2,       xi_N = (x_N - x_s, u_{N-1} - u_s)
 
 with ``Q``, ``R``, ``S`` diagonal from the weights by signal name (``mpc.weights``, or the phase's
-``mpc.level.weights`` / ``mpc.hover.weights``: a state, an input, ``<input>_move``), ``P`` the discrete Riccati solution of the model augmented with the
-previous input (``scipy.linalg.solve_discrete_are``), and the slacks ``s_j >= 0`` of the soft pitch
-and depth envelope rows (one per soft stage and quantity, an exact penalty ``rho``). The states are
+``mpc.level.weights`` / ``mpc.hover.weights``: a state, an input, ``<input>_move``), ``P`` the
+discrete Riccati solution of the model augmented with the previous input
+(``scipy.linalg.solve_discrete_are``), and the slacks ``s_j >= 0`` of the soft pitch and depth
+envelope rows (one per soft stage and quantity, an exact penalty ``rho``). The states are
 eliminated (condensed form, :mod:`controller.condensed`). Hard constraints: every input within the
 phase's bounds, the moves of each rate-limited input (the elevator) within its rate, and the travel
 of each rate-driven actuator state (the piston stroke) at every block end.

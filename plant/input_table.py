@@ -5,7 +5,8 @@ without regard to case, units converted to SI; see :mod:`plant.tables`). Its hea
 one column per model input (names as in :attr:`GliderModel.input_names`), each optionally followed by
 a unit, e.g. ``delta_cmd [rad]`` or ``delta_cmd [deg]``; a column without a unit is in SI units.
 Each row's inputs hold from its time until the next row's. Extra columns are an error, so a misspelt
-input name cannot be silently ignored.
+input name cannot be silently ignored. The thrust command (:data:`OPTIONAL_INPUTS`) may be left out:
+the thrusters are then off (0 N), so a glide's table serves the hybrid vehicle unchanged.
 """
 
 from __future__ import annotations
@@ -16,12 +17,17 @@ import numpy as np
 
 from plant.errors import DataError
 from plant.model import GliderModel
+from plant.signals import THRUST_INPUT
 from plant.tables import Column, read_table
+
+OPTIONAL_INPUTS = {THRUST_INPUT.name: 0.0}
+"""Inputs a table may leave out, and their value then (SI units)."""
 
 
 def _columns(model: GliderModel) -> tuple[Column, ...]:
     """The columns of an input table of ``model``: ``t`` (s), then its inputs in their SI units."""
-    return (Column("t", "s"), *(Column(s.name, s.unit) for s in model.inputs))
+    return (Column("t", "s"), *(Column(s.name, s.unit, required=s.name not in OPTIONAL_INPUTS)
+                                for s in model.inputs))
 
 
 def read_input_table(path: str | Path, model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +52,8 @@ def read_input_table(path: str | Path, model: GliderModel) -> tuple[np.ndarray, 
         k = int(np.argmax(steps <= 0))
         raise DataError(f"{table.source}: column 't' must be strictly increasing; line {table.lines[k + 1]} has "
                         f"t = {float(t[k + 1])!r} after t = {float(t[k])!r}")
-    return t, np.column_stack([table[name] for name in model.input_names])
+    return t, np.column_stack([table[name] if name in table else np.full(t.size, OPTIONAL_INPUTS[name])
+                               for name in model.input_names])
 
 
 def sample_input_table(t_table: np.ndarray, u_table: np.ndarray, t_grid: np.ndarray) -> np.ndarray:

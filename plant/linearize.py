@@ -101,9 +101,10 @@ class LinearModel(SignalNames):
         ii = _indices(self.input_names, inputs, "input")
         oi = _indices(self.output_names, outputs, "output")
         dropped = [i for i in range(len(self.states)) if i not in si]
-        coupling = np.abs(self.A[np.ix_(si, dropped)]).max() if dropped and si else 0.0
-        if coupling > 0:
-            raise LinearizationError(f"cannot drop states {[self.state_names[i] for i in dropped]}: kept states "
+        coupled = [i for i in dropped if si and np.any(self.A[si, i])]
+        if coupled:
+            coupling = float(np.abs(self.A[np.ix_(si, coupled)]).max())
+            raise LinearizationError(f"cannot drop states {[self.state_names[i] for i in coupled]}: kept states "
                                      f"depend on them (A coupling {coupling:.3g})")
         if dropped and np.abs(self.C[np.ix_(oi, dropped)]).max() > 0:
             raise LinearizationError("cannot drop states that the kept outputs measure")

@@ -121,9 +121,9 @@ import numpy as np
 
 from plant import water
 from plant.errors import ParameterError
-from plant.propulsion import propulsion_power, pumping_power, servo_rate, thrust_rate
 from plant.hydro import SHAPE_KEYS, at_rest_zero, body_force, damping_moment, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
+from plant.propulsion import propulsion_power, pumping_power, servo_rate, thrust_rate
 from plant.signals import (
     ENERGY_STATES,
     HTAUV_INPUTS,

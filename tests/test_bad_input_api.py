@@ -69,23 +69,23 @@ def test_tables_that_cannot_be_fitted(files, name):
     (lambda m: steady_glide(m, glide_angle=0.4, piston="0.05"), "'piston'"),
     (lambda m: steady_glide(m, glide_angle=0.4, speed=0.5, piston=0.05), "exactly 2"),
     (lambda m: steady_glide(m, glide_angle=0.2, piston=0.05), "feasible glide angles"),
-    (lambda m: simulate(m, np.zeros(3), np.arange(3.0), np.zeros(2)), "x0 must have 8 entries"),
-    (lambda m: simulate(m, np.zeros(8), [0.0], np.zeros(2)), "at least 2 points"),
-    (lambda m: simulate(m, np.zeros(8), [0.0, 1.0, 0.5], np.zeros(2)), "strictly increasing"),
-    (lambda m: simulate(m, np.zeros(8), np.arange(3.0), np.zeros(5)), "inputs must have 2 entries"),
-    (lambda m: simulate(m, np.zeros(8), np.arange(3.0), np.zeros(2), method="euler"), "'method'"),
-    (lambda m: simulate(m, np.zeros(8), np.arange(3.0), np.zeros(2), rtol=-1.0), "'rtol'"),
-    (lambda m: simulate(m, np.zeros(8), np.arange(2_000_001.0), np.zeros(2)), "at most 1000000 points"),
-    (lambda m: simulate(m, np.full(8, np.nan), np.arange(3.0), np.zeros(2)), "x0 must be finite"),
+    (lambda m: simulate(m, np.zeros(3), np.arange(3.0), np.zeros(3)), "x0 must have 12 entries"),
+    (lambda m: simulate(m, np.zeros(12), [0.0], np.zeros(3)), "at least 2 points"),
+    (lambda m: simulate(m, np.zeros(12), [0.0, 1.0, 0.5], np.zeros(3)), "strictly increasing"),
+    (lambda m: simulate(m, np.zeros(12), np.arange(3.0), np.zeros(5)), "inputs must have 3 entries"),
+    (lambda m: simulate(m, np.zeros(12), np.arange(3.0), np.zeros(3), method="euler"), "'method'"),
+    (lambda m: simulate(m, np.zeros(12), np.arange(3.0), np.zeros(3), rtol=-1.0), "'rtol'"),
+    (lambda m: simulate(m, np.zeros(12), np.arange(2_000_001.0), np.zeros(3)), "at most 1000000 points"),
+    (lambda m: simulate(m, np.full(12, np.nan), np.arange(3.0), np.zeros(3)), "x0 must be finite"),
     (lambda m: step_function(m, -1.0), "'dt'"),
     (lambda m: step_function(m, 0.5, method="rk4", substeps=0), "'substeps'"),
-    (lambda m: linearize(m, np.eye(8)[3] * 0.5, np.zeros(2)), "not an equilibrium"),
-    (lambda m: linearize(m, np.zeros(3), np.zeros(2)), "x0 must have 8 entries"),
+    (lambda m: linearize(m, np.eye(12)[3] * 0.5, np.zeros(3)), "not an equilibrium"),
+    (lambda m: linearize(m, np.zeros(3), np.zeros(3)), "x0 must have 12 entries"),
     (lambda m: CasadiPlant(m, method="rk4"), "'rk4_step'"),
     (lambda m: CasadiPlant(m, method="cvodes", rk4_step=0.1), "'rk4_step'"),
     (lambda m: CasadiPlant(m, params=np.zeros(3)), "params must have"),
     (lambda m: CasadiPlant(m).reset(None, 0.5), "start state"),
-    (lambda m: CasadiPlant(m, method="rk4", rk4_step=0.3).reset(np.zeros(8), 0.5), "must divide the sample time"),
+    (lambda m: CasadiPlant(m, method="rk4", rk4_step=0.3).reset(np.zeros(12), 0.5), "must divide the sample time"),
     (lambda m: GliderModel("htauv"), "params must be"),
     (lambda m: load_params("no_such_preset"), "no_such_preset"),
     (lambda m: load_settings(mpc={"horizon": -1}), "'mpc.horizon'"),
@@ -124,7 +124,7 @@ def test_a_result_written_to_a_bad_path_is_an_output_error(tmp_path, htauv_model
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
     result = simulate(htauv_model, steady_glide(htauv_model, glide_angle=0.44, piston=0.05).x, np.arange(3.0),
-                      np.zeros(2))
+                      np.zeros(3))
     with pytest.raises(HtauvError, match="file.txt") as info:
         result.to_csv(blocker / "run.csv")
     _refused(info.value)

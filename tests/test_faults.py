@@ -136,8 +136,8 @@ def test_a_parameter_burst_raises_the_parameter_over_its_interval(htauv_model):
 
 
 @pytest.mark.parametrize("build, match", [
-    (lambda m, plant: StuckActuator(plant, "thrust_cmd", time=1.0, value=0.0),
-     r"no input 'thrust_cmd' to fault"),
+    (lambda m, plant: StuckActuator(plant, "rudder_cmd", time=1.0, value=0.0),
+     r"no input 'rudder_cmd' to fault"),
     (lambda m, plant: SlowedActuator(plant, "piston_speed_cmd", time=1.0,
                                                                             fraction=1.5),
      r"'fraction' argument must be in \[0, 1\]"),

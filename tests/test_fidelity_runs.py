@@ -58,7 +58,7 @@ def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studi
         assert 10.0 < ex.time_outside < 100.0 and ex.time_alpha_outside <= ex.time_outside
         assert "outside the fitted range" in ex.describe() and ex.as_dict()["speed_max"] is None
     trim = steady_glide(htauv_model, glide_angle=math.radians(25), piston=0.05)
-    inside = simulate(htauv_model, trim.x, np.arange(0.0, 60.5, 0.5), trim.u + np.array([0.02, 0.0]))
+    inside = simulate(htauv_model, trim.x, np.arange(0.0, 60.5, 0.5), trim.u + np.array([0.02, 0.0, 0.0]))
     assert inside.fitted_range.inside and inside.fitted_range.alpha_range == h.fit_alpha_max
     assert inside.fitted_range.describe().startswith("within the fitted range")
 
@@ -133,7 +133,7 @@ def test_fmu_exposes_the_new_parameters_and_starts_at_rest(built_fmu, htauv_mode
 @pytest.mark.parametrize("fmi_version", (2, 3))
 def test_fmu_from_rest_with_a_current_change_is_casadis_rk4_bit_for_bit(built_fmu, htauv_model, fmi_version):
     m = htauv_model
-    u_dive = np.array([0.1, m.params.piston.max_speed])
+    u_dive = np.array([0.1, m.params.piston.max_speed, 2.0])  # and a little thrust
     with FmuPlant(built_fmu(m, fmi_version, "cs")) as fmu:
         ref = CasadiPlant(m, method="rk4", rk4_step=0.05)
         a, b = fmu.reset(None, 0.5), ref.reset(m.rest_state(), 0.5)

@@ -109,7 +109,7 @@ def test_uniform_current_moves_the_path_not_the_glide(htauv_model):
     trim = steady_glide(current, glide_angle=math.radians(25), piston=0.05)
     np.testing.assert_allclose(trim.x, still_trim.x, rtol=0, atol=1e-12)
     t = np.arange(0.0, 120.5, 0.5)
-    u = trim.u + np.array([0.05, 0.0])  # an elevator step: a transient through the water
+    u = trim.u + np.array([0.05, 0.0, 0.0])  # an elevator step: a transient through the water
     a = simulate(htauv_model, still_trim.x, t, u, method="rk4", stop_at_surface=False)
     b = simulate(current, trim.x, t, u, method="rk4", stop_at_surface=False)
     for name in ("theta", "v1", "v3", "q", "alpha", "V", "d_p", "delta"):

@@ -9,6 +9,7 @@ from scipy.optimize import linear_sum_assignment
 
 from plant import GliderModel, LinearizationError, ParameterError
 from plant.linearize import jacobian_function, linearize, linearize_trim
+from plant.signals import PATH_STATES
 from plant.simulate import simulate
 
 JACOBIAN_RTOL = 1e-6
@@ -66,8 +67,9 @@ def test_jacobians_match_central_differences_off_equilibrium(htauv_model, glide_
     _, trim = glide_trims["htauv-dive"]
     # An interior point with every rate non-zero but no limiter active (elevator error 0.02 rad
     # asks 0.1 rad/s, below the 0.1745 rad/s rate limit; piston far from its stroke ends).
-    x0 = trim.x + np.array([0.0, 0.0, 0.03, -0.02, 0.01, 0.02, -0.004, -0.01])
-    u0 = trim.u + np.array([0.01, 0.0005])
+    dx = {"theta": 0.03, "v1": -0.02, "v3": 0.01, "q": 0.02, "d_p": -0.004, "delta": -0.01, "thrust": 0.5}
+    x0 = trim.x + np.array([dx.get(n, 0.0) for n in htauv_model.state_names])
+    u0 = trim.u + np.array([0.01, 0.0005, 1.0])  # the thrust lags its command: a non-zero rate
     _assert_jacobians(htauv_model, x0, u0, linearize(htauv_model, x0, u0, affine=True))
 
 
@@ -121,7 +123,7 @@ def test_affine_form_keeps_the_drift(htauv_model, glide_trims):
     x[htauv_model.state_index("q")] += 0.01
     lin = linearize(htauv_model, x, trim.u, affine=True)
     f = htauv_model.rhs(x, trim.u)
-    f[[htauv_model.state_index("x"), htauv_model.state_index("z")]] = 0.0  # the glide path's own motion
+    f[[htauv_model.state_index(n) for n in PATH_STATES]] = 0.0  # the path's own motion and the energies spent
     np.testing.assert_allclose(lin.c, f, rtol=0, atol=1e-15)
     assert abs(lin.c[htauv_model.state_index("theta")] - 0.01) < 1e-15
 
@@ -133,7 +135,7 @@ def test_trim_linearisation_has_no_drift(glide_trims):
 
 def test_wrong_sizes_are_refused(htauv_model, glide_trims):
     _, trim = glide_trims["htauv-dive"]
-    with pytest.raises(ParameterError, match="x0 must have 8 entries and u0 2. Got 7 and 2 instead"):
+    with pytest.raises(ParameterError, match="x0 must have 12 entries and u0 3. Got 7 and 3 instead"):
         linearize(htauv_model, trim.x[:7], trim.u)
 
 
@@ -170,7 +172,8 @@ def test_zoh_of_affine_model_discretises_the_drift(htauv_model, glide_trims):
     lin = linearize(htauv_model, x, trim.u, affine=True)
     disc = lin.discretize(SAMPLE_TIME)
     # the drift is an extra constant input: its ZOH column equals B_d for a unit input along c
-    as_input = control.sample_system(control.ss(lin.A, lin.c[:, None], np.eye(8), 0), SAMPLE_TIME, method="zoh")
+    drift = control.ss(lin.A, lin.c[:, None], np.eye(lin.A.shape[0]), 0)
+    as_input = control.sample_system(drift, SAMPLE_TIME, method="zoh")
     np.testing.assert_allclose(disc.c, np.asarray(as_input.B).ravel(), atol=1e-12)
 
 
@@ -187,14 +190,14 @@ def test_statespace_carries_the_signal_names(glide_trims):
     model, trim = glide_trims["htauv-dive"]
     sys = linearize_trim(model, trim).to_statespace()
     assert sys.state_labels == list(model.state_names)
-    assert sys.input_labels == ["delta_cmd", "piston_speed_cmd"]
+    assert sys.input_labels == ["delta_cmd", "piston_speed_cmd", "thrust_cmd"]
     assert sys.output_labels == list(model.output_names)
 
 
 def test_select_refuses_to_drop_a_coupled_state(glide_trims):
     model, trim = glide_trims["htauv-dive"]
     lin = linearize_trim(model, trim)
-    with pytest.raises(LinearizationError, match=r"cannot drop states \[.*'d_p'\]: kept states depend on them"):
+    with pytest.raises(LinearizationError, match=r"cannot drop states \['d_p', 'thrust'\]: kept states depend on them"):
         lin.select(states=["theta", "v1", "v3", "q", "delta"], outputs=["theta"])
     with pytest.raises(ParameterError, match="unknown state 'pitch'"):
         lin.select(states=["pitch"])

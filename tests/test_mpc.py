@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from controller.closed_loop import run_mission
 from controller.condensed import block_lengths
-from controller.mission import Phase, SawtoothMission
+from controller.mission import GLIDE_PHASES, Phase, SawtoothMission
 from controller.mpc import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
 from plant.errors import ParameterError, TrimError
@@ -62,13 +62,13 @@ def _random_parameters(qp, rng: np.random.Generator) -> np.ndarray:
     return qp.parameters(dx0, d, xs, us, u_prev - dm.u_trim)
 
 
-@pytest.mark.parametrize("phase", list(Phase))
+@pytest.mark.parametrize("phase", GLIDE_PHASES)
 def test_qp_matches_clarabel_on_random_states(model, settings, phase):
     """Check 1: 20 random feasible starts, tight OSQP against Clarabel at 1e-10."""
     tight = replace_settings(settings, mpc={"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200000,
                                                      "polishing": True, "time_limit": 10.0}})
     qp = MpcController(model, tight).phase_qp(phase)
-    lo, hi = model.input_bounds
+    lo, hi = (np.array([a.low for a in qp.actuators]), np.array([a.high for a in qp.actuators]))
     rng = np.random.default_rng(4)
     worst = 0.0
     for _ in range(20):
@@ -81,7 +81,7 @@ def test_qp_matches_clarabel_on_random_states(model, settings, phase):
 
 
 @pytest.mark.parametrize("horizon", [1, 3, 12, 40, 80])
-@pytest.mark.parametrize("phase", list(Phase))
+@pytest.mark.parametrize("phase", GLIDE_PHASES)
 def test_unconstrained_gain_is_dlqr_for_any_horizon(model, settings, horizon, phase):
     """Check 2: no blocking + Riccati terminal cost -> the MPC's unconstrained law is dlqr's."""
     s = replace_settings(settings, mpc={"horizon": horizon, "blocks": horizon, "soft_stride": 1})
@@ -89,7 +89,8 @@ def test_unconstrained_gain_is_dlqr_for_any_horizon(model, settings, horizon, ph
     Aa, Ba, Qa, Ra, Na = qp.augmented_lqr_problem()
     K_lqr, _, _ = control.dlqr(Aa, Ba, Qa, Ra, Na)
     K = qp.unconstrained_gain()
-    assert K.shape == K_lqr.shape == (2, 8)
+    # cost states theta, v1, v3, q, d_p, delta, thrust and the two free inputs (the thrust is held at zero)
+    assert K.shape == K_lqr.shape == (2, 9)
     assert np.linalg.norm(K - K_lqr) <= LQR_MATCH_TOL * np.linalg.norm(K_lqr)
 
 
@@ -161,13 +162,14 @@ def test_offset_free_under_unmodelled_pitch_moment(model, settings):
 def test_projection_keeps_hard_limits(model, settings):
     ctrl = MpcController(model, settings)
     rng = np.random.default_rng(0)
-    for phase in Phase:
+    for phase in GLIDE_PHASES:
         spec = ctrl.mission.phases[phase]
         for _ in range(200):
-            u = rng.normal(0, [1.0, 0.01])
-            prev = np.array([rng.uniform(*spec.elevator_bounds), 0.0])
+            u = rng.normal(0, [1.0, 0.01, 10.0])
+            prev = np.array([rng.uniform(*spec.elevator_bounds), 0.0, 0.0])
             dp = rng.uniform(-0.06, 0.06)
             v = ctrl.project(u, prev, {"d_p": dp}, spec)
+            assert v[2] == 0.0  # gliding: no thrust
             assert spec.elevator_bounds[0] <= v[0] <= spec.elevator_bounds[1]
             assert abs(v[0] - prev[0]) <= model.actuator("delta_cmd").rate_limit * ctrl.sample_time + 1e-15
             assert abs(v[1]) <= model.actuator("piston_speed_cmd").high
@@ -247,8 +249,9 @@ def test_predicted_states_follow_the_model_recursion(model, settings):
     ps = _random_parameters(qp, np.random.default_rng(7))
     sol = qp.solve(ps)
     dm = qp.dm
-    x = ps[:7].copy()
-    d = ps[7:9]
+    n = len(dm.states)
+    x = ps[:n].copy()
+    d = ps[n:n + 2]
     for k in range(qp.N):
         x = dm.A @ x + dm.B @ (sol.plan[k] - dm.u_trim) + dm.c + dm.Bd @ d
         assert np.allclose(sol.states[k], x + dm.x_trim, rtol=0, atol=1e-10)
@@ -261,14 +264,16 @@ def test_failure_after_a_solved_step_applies_the_shifted_plan(model, settings):
     y = _trim_measurement(ctrl, theta=ctrl.mission.spec.trim["theta"] + 0.05)
     ctrl.step(0.0, y)
     plan = ctrl.phase_qp(Phase.DIVE).last.plan.copy()
-    for phase in Phase:
+    for phase in GLIDE_PHASES:
         ctrl.phase_qp(phase).solver.update_settings(max_iter=1)
     u1 = ctrl.step(0.5, y)
     u2 = ctrl.step(1.0, y)
     log = ctrl.log()
     assert list(log["fallback"]) == [FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_PLAN]
     assert ctrl.failures == 2
-    assert np.allclose(u1, plan[1], atol=1e-12) and np.allclose(u2, plan[2], atol=1e-12)
+    free = [model.input_index(n) for n in ctrl.mission.spec.free_inputs]
+    assert np.allclose(u1[free], plan[1], atol=1e-12) and np.allclose(u2[free], plan[2], atol=1e-12)
+    assert u1[model.input_index("thrust_cmd")] == u2[model.input_index("thrust_cmd")] == 0.0
 
 
 def test_public_osqp_api_gives_the_same_solution(model, settings):

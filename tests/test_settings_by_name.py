@@ -57,7 +57,7 @@ def test_a_q_weight_changed_by_signal_name(tmp_path, htauv_model):
 @pytest.mark.parametrize("changes, match", [
     ({"mpc": {"weights": {"x": 1.0}}}, r"unknown setting 'mpc\.weights\.x': expected a state other than x and z"),
     ({"mpc": {"weights": {"z": 1.0}}}, r"unknown setting 'mpc\.weights\.z'"),
-    ({"mpc": {"weights": {"thrust": 1.0}}}, r"unknown setting 'mpc\.weights\.thrust'"),
+    ({"mpc": {"weights": {"thrust_force": 1.0}}}, r"unknown setting 'mpc\.weights\.thrust_force'"),
     ({"mpc": {"weights": {"q": -2.0}}}, r"'mpc\.weights\.q' setting must be in \[0\.0, inf\] s\^2/rad\^2\. Got -2\.0"),
     ({"estimator": {"measurements": {"V": 0.0}}},
      r"'estimator\.measurements\.V' setting must be in \[1e-12, 1000000\.0\] m/s"),

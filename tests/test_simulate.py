@@ -32,7 +32,7 @@ def test_feedback_equals_table(htauv_model, dive):
 
 def test_rk4_is_fourth_order(htauv_model, dive):
     # Halving the step of a 4th-order method cuts its error about 16-fold.
-    u = dive.u + np.array([0.02, 0.0])
+    u = dive.u + np.array([0.02, 0.0, 0.0])
     ref = simulate(htauv_model, dive.x, [0.0, 20.0], u, rtol=1e-12, atol=1e-14).x[-1]
     errors = []
     for substeps in (200, 400):
@@ -43,7 +43,7 @@ def test_rk4_is_fourth_order(htauv_model, dive):
 
 
 def test_step_function_matches_simulate(htauv_model, dive):
-    u = dive.u + np.array([0.03, 0.0])
+    u = dive.u + np.array([0.03, 0.0, 0.0])
     F = step_function(htauv_model, 0.5)
     x1 = np.asarray(F(dive.x, u, htauv_model.p0)).ravel()
     ref = simulate(htauv_model, dive.x, [0.0, 0.5], u).x[-1]
@@ -88,10 +88,10 @@ def test_plot_has_six_panels(htauv_model, dive, tmp_path):
     ({"t_grid": [0.0]}, "at least 2 points"),
     ({"t_grid": [0.0, 1.0, 1.0]}, r"strictly increasing\. Got t\[1\] = 1\.0 then t\[2\] = 1\.0"),
     ({"t_grid": [0.0, math.nan]}, "finite"),
-    ({"inputs": np.zeros(3)}, r"inputs must have 2 entries \(delta_cmd, piston_speed_cmd\)\. Got 3"),
-    ({"inputs": np.zeros((5, 2))}, r"inputs must have shape .* Got \(5, 2\)"),
-    ({"inputs": np.array([math.nan, 0.0])}, "inputs must be finite"),
-    ({"x0": np.zeros(7)}, r"x0 must have 8 entries .* Got 7"),
+    ({"inputs": np.zeros(2)}, r"inputs must have 3 entries \(delta_cmd, piston_speed_cmd, thrust_cmd\)\. Got 2"),
+    ({"inputs": np.zeros((5, 3))}, r"inputs must have shape .* Got \(5, 3\)"),
+    ({"inputs": np.array([math.nan, 0.0, 0.0])}, "inputs must be finite"),
+    ({"x0": np.zeros(7)}, r"x0 must have 12 entries .* Got 7"),
     ({"rtol": -1.0}, "'rtol' argument must be a positive number"),
     ({"method": "euler"}, "'method' argument must be 'cvodes' or 'rk4'"),
 ])

@@ -72,9 +72,17 @@ def test_very_long_cell_is_refused_with_its_line(tmp_path):
 
 def test_header_is_matched_without_regard_to_case_in_both_tables(htauv_model, tmp_path):
     _, u = read_input_table(write(tmp_path, b"T,DELTA_CMD,Piston_Speed_Cmd\n0,0.1,0\n"), htauv_model)
-    np.testing.assert_array_equal(u, [[0.1, 0.0]])
+    np.testing.assert_array_equal(u, [[0.1, 0.0, 0.0]])  # no thrust_cmd column: the thrusters are off
     table = read_hydro_table(write(tmp_path, b"v,ALPHA,Delta,l,d,m\n1,0.1,0,30,7,-12\n", "h.csv"))
     assert table.M[0] == -12.0
+
+
+def test_the_thrust_column_is_optional_and_read_when_given(htauv_model, tmp_path):
+    _, u = read_input_table(write(tmp_path, b"t,delta_cmd,piston_speed_cmd,thrust_cmd [N]\n0,0.1,0,4.5\n"),
+                            htauv_model)
+    np.testing.assert_array_equal(u, [[0.1, 0.0, 4.5]])
+    with pytest.raises(DataError, match="header lacks column"):
+        read_input_table(write(tmp_path, b"t,delta_cmd,thrust_cmd\n0,0.1,4.5\n"), htauv_model)
 
 
 def test_expected_columns_differing_in_case_only_are_a_programming_error(tmp_path):

@@ -16,8 +16,16 @@ def test_units_parse_to_base_units():
     assert parse_unit("") == parse_unit("1") == {}
 
 
+def test_named_units_are_their_base_units():
+    assert parse_unit("N") == parse_unit("kg m/s^2")
+    assert parse_unit("J") == parse_unit("N m") == {"kg": 1, "m": 2, "s": -2}
+    assert parse_unit("W") == parse_unit("J/s") and parse_unit("Pa") == parse_unit("N/m^2")
+    assert parse_unit("N/s") == {"kg": 1, "m": 1, "s": -3}
+    assert inverse_square_unit("N") == "s^4/kg^2/m^2"
+
+
 @pytest.mark.parametrize("unit,match", [
-    ("furlong", "unit 'furlong': expected products of kg, m, s, A, K, mol, cd, rad, got 'furlong'"),
+    ("furlong", "unit 'furlong': expected products of kg, m, s, A, K, mol, cd, rad, N, J, W, Pa, got 'furlong'"),
     ("m^two", "unit 'm\\^two': expected an integer exponent, got 'two'"),
 ])
 def test_malformed_units_are_refused_by_name(unit, match):

@@ -216,8 +216,8 @@ class Energy:
     taking water in costs nothing (the sea pushes the piston).
     """
 
-    hotel_load: float = number("W", 0.0, 1e4, default=0.0, tunable=True, doc="constant electric load of sensors, computer "
-                                                               "and communications")
+    hotel_load: float = number("W", 0.0, 1e4, default=0.0, tunable=True,
+                               doc="constant electric load of sensors, computer and communications")
     pump_efficiency: float = number("", 0.0, 1.0, low_open=True, default=1.0,
                                     doc="buoyancy engine: hydraulic power over electric power")
 
