@@ -56,6 +56,9 @@ LEVEL_PITCH_SPAN = math.radians(10.0)
 """rad: the depth loop moves the pitch reference at most this far from the trim."""
 HOVER_BANDWIDTH = 0.05
 """rad/s: the triple pole of the hover's depth loop (the piston's 2 mm/s makes faster loops saturate)."""
+HOVER_RATE_FILTER = 0.05
+"""Weight of a new depth rate in the hover loop's slower filter (a time constant of ~10 s: the depth
+noise would otherwise move the piston back and forth)."""
 
 BASELINE_MEASUREMENTS = ("z", "theta", "q", "d_p")
 """Outputs the baselines need in the measurement set."""
@@ -272,12 +275,15 @@ class PidController(_Baseline):
     def _reset_law(self) -> None:
         self._integral = 0.0
         self._depth_integral = 0.0
+        self._slow_rate = getattr(self, "_z_rate", 0.0)
 
     def _law(self, m: dict[str, float], spec: PhaseSpec) -> dict[str, float]:
         if spec.phase is Phase.HOVER:
             k1, k2, k3 = self.hover[self.mission.key]
             e = m["z"] - spec.setpoints["z"]
-            return {"piston_speed_cmd": -(k1 * e + k2 * self._z_rate + k3 * (m["d_p"] - spec.trim["d_p"]))}
+            self._slow_rate += HOVER_RATE_FILTER * (self._z_rate - self._slow_rate)
+            return {"piston_speed_cmd": -(k1 * e + k2 * self._slow_rate + k3 * (m["d_p"] - spec.trim["d_p"]))}
+        self._slow_rate = self._z_rate
         return super()._law(m, spec)
 
     def _pitch_reference(self, m: dict[str, float], spec: PhaseSpec) -> float:

@@ -255,8 +255,8 @@ class MpcController(MissionController):
         """
         ym = self.measurement(y)
         data = self._phases[self.mission.key]
-        if self._filter is None:
-            x0 = data.dm.x_trim.copy()
+        if self._filter is None:  # from the mission's start (a plan may start at rest), measured states as measured
+            x0 = np.asarray(self.mission.initial_state(), dtype=float)[self._idx]
             for i, k in self._measured_states:
                 if math.isfinite(ym[i]):
                     x0[k] = ym[i]

@@ -28,7 +28,8 @@ the depth with the piston alone, elevator and thrust at zero (neither has author
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,6 +47,10 @@ from controller.settings import Settings
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
 from plant.trim import hover, steady_level
+
+if TYPE_CHECKING:
+    from controller.base import MissionController
+    from controller.closed_loop import MissionResult
 
 HOVER_SETTLED_RATE = 0.05
 """m/s: a hover is timed from when the depth rate stays below this..."""
@@ -333,3 +338,26 @@ class PlanMission:
         """One line: the plan's name and legs."""
         kinds = ", ".join(leg.kind for leg in self.legs)
         return f"plan '{self.plan.name}': {len(self.legs)} legs ({kinds})"
+
+
+def plan_controllers(model: GliderModel, plan: MissionPlan, settings: Settings, *,
+                     baselines: bool = True) -> list[MissionController]:
+    """The MPC (and with ``baselines`` the PID baseline) on the plan, each with its own :class:`PlanMission`."""
+    from controller.baselines import PidController
+    from controller.mpc import MpcController
+
+    controllers: list[MissionController] = [MpcController(model, settings, PlanMission(model, plan, settings))]
+    if baselines:
+        controllers.append(PidController(model, settings, PlanMission(model, plan, settings)))
+    return controllers
+
+
+def fly_plan(controllers: Sequence[MissionController], *, seed: int = 0,
+             progress: Callable[[str], Callable[[float], None]] | None = None, **run: Any) -> list[MissionResult]:
+    """Fly each controller's plan from the plan's start through :func:`controller.closed_loop.run_mission`
+    (same noise seed for all); ``progress(name)`` gives each run's progress callback, ``run`` more
+    arguments of ``run_mission`` (a plant, a disturbance)."""
+    from controller.closed_loop import run_mission
+
+    return [run_mission(c, seed=seed, progress=progress(c.name) if progress is not None else None, **run)
+            for c in controllers]

@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "htauv_cli.cmd_demo",
     "htauv_cli.cmd_analyze",
     "htauv_cli.cmd_mpc",
+    "htauv_cli.cmd_mission",
     "htauv_cli.cmd_fmu",
     "htauv_cli.cmd_cosim",
     "htauv_cli.cmd_campaign",

@@ -1,0 +1,212 @@
+"""Per-leg figures of a mission plan's runs: the summary table, its CSV, and the mission figure.
+
+:func:`leg_summaries` cuts a :class:`~controller.closed_loop.MissionResult` at its logged leg changes
+and reports per leg (SI units, angles in degrees, energies in Wh):
+
+* ``duration`` (s) and ``distance`` (m over ground, horizontal);
+* ``depth_error_rms`` / ``depth_error_max`` (m) against the leg's depth, for the legs that hold one
+  (inspect: after the first :data:`LEVEL_SETTLE_TIME` s; hover: from when it settled), else NaN;
+* ``pitch_error_rms_deg`` against the phase's pitch set point (glides and level flight);
+* ``energy_Wh`` (all loads) and ``energy_Wh_per_km`` (NaN over less than :data:`MIN_DISTANCE` m);
+* ``pumped_out_L`` (ballast water pumped out), ``piston_travel_mm`` and ``piston_reversals`` (changes
+  of the piston's direction by more than :data:`REVERSAL_STEP` each: chatter shows here);
+* ``solver_failures`` (steps on a fallback; the baselines have none).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from controller.closed_loop import MissionResult
+from controller.mission_report import csv_name
+from controller.mission import Phase
+from controller.plan import MissionPlan
+from plant.files import atomic_file
+from plant.plotting import new_figure
+
+LEVEL_SETTLE_TIME = 60.0
+"""s: an inspect leg's depth errors count from this long after the leg began (the pull-out)."""
+MIN_DISTANCE = 10.0
+"""m: below this distance a leg's energy per km is not given."""
+REVERSAL_STEP = 1e-4
+"""m: a change of the piston's direction counts once it has moved this far back."""
+J_PER_WH = 3600.0
+
+COLUMNS = (
+    ("leg", "", "{:d}"), ("kind", "", "{}"), ("controller", "", "{}"), ("start", "s", "{:.1f}"),
+    ("duration", "s", "{:.1f}"), ("distance", "m", "{:.1f}"), ("depth_error_rms", "m", "{:.3f}"),
+    ("depth_error_max", "m", "{:.3f}"), ("pitch_error_rms_deg", "deg", "{:.2f}"), ("energy_Wh", "Wh", "{:.3f}"),
+    ("energy_Wh_per_km", "Wh/km", "{:.2f}"), ("pumped_out_L", "L", "{:.3f}"), ("piston_travel_mm", "mm", "{:.1f}"),
+    ("piston_reversals", "", "{:d}"), ("solver_failures", "", "{:d}"),
+)
+"""The per-leg figures: ``(name, unit, format)``."""
+
+
+def reversals(position: np.ndarray, step: float = REVERSAL_STEP) -> int:
+    """Changes of direction of a trajectory, each counted once it has moved ``step`` back from its extreme."""
+    position = np.asarray(position, dtype=float)
+    if position.size == 0:
+        return 0
+    count, direction, extreme = 0, 0, float(position[0])
+    for p in position:
+        if direction == 0:
+            if abs(p - extreme) > step:
+                direction, extreme = (1 if p > extreme else -1), p
+        elif direction * (p - extreme) > 0:
+            extreme = p
+        elif direction * (extreme - p) > step:
+            count += 1
+            direction, extreme = -direction, p
+    return count
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(values ** 2))) if values.size else math.nan
+
+
+def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, float | int | str]]:
+    """One dict per leg the run reached, keys :data:`COLUMNS` (see the module docstring)."""
+    if "leg" not in result.log:
+        raise ValueError("the run has no leg log: it is not a mission plan's")
+    leg = result.log["leg"].astype(int)
+    t, Ts = result.t, result.sample_time
+    area = 2.0 * math.pi * result.model.params.piston.radius ** 2 if result.model is not None else math.nan
+    out: list[dict[str, float | int | str]] = []
+    edges = np.flatnonzero(np.diff(np.r_[-1, leg, -1]) != 0)
+    for a, b in zip(edges[:-1], edges[1:]):
+        index = int(leg[a])
+        spec = plan.legs[index]
+        sel = slice(a, b)
+        z, x = result["z"][sel], result["x"][sel]
+        held = np.zeros(b - a, dtype=bool)
+        if spec.kind == "inspect":
+            held = t[sel] >= t[a] + LEVEL_SETTLE_TIME
+        elif spec.kind == "hover":
+            rate = np.abs(result["z_dot"][sel])
+            settled = np.flatnonzero((np.abs(z - spec["depth"]) <= 0.5) & (rate < 0.05))
+            if settled.size:
+                held[settled[0]:] = True
+        error = z[held] - spec["depth"] if held.any() else np.zeros(0)
+        pitch_ref = result.log["theta_ref"][sel]
+        has_ref = np.isfinite(pitch_ref)
+        pitch_err = (result["theta"][sel] - pitch_ref)[has_ref]
+        energy = result["E_total"]
+        spent = float(energy[min(b, energy.size - 1)] - energy[a]) / J_PER_WH
+        distance = float(abs(x[-1] - x[0])) if b - a > 1 else 0.0
+        d_p = result["d_p"][a:min(b + 1, t.size)]
+        moves = np.diff(d_p)
+        fallback = result.log.get("fallback")
+        out.append({
+            "leg": index, "kind": spec.kind, "controller": result.name, "start": float(t[a]),
+            "duration": float((b - a) * Ts), "distance": distance,
+            "depth_error_rms": _rms(error), "depth_error_max": float(np.max(np.abs(error))) if error.size else math.nan,
+            "pitch_error_rms_deg": math.degrees(_rms(pitch_err)) if pitch_err.size else math.nan,
+            "energy_Wh": spent,
+            "energy_Wh_per_km": spent / (distance / 1000.0) if distance >= MIN_DISTANCE else math.nan,
+            "pumped_out_L": float(np.sum(np.maximum(-moves, 0.0)) * area * 1000.0),
+            "piston_travel_mm": float(np.sum(np.abs(moves)) * 1000.0),
+            "piston_reversals": reversals(d_p),
+            "solver_failures": int(np.count_nonzero(fallback[sel] > 0)) if fallback is not None else 0,
+        })
+    return out
+
+
+def _cell(value: float | int | str, fmt: str) -> str:
+    if isinstance(value, float) and math.isnan(value):
+        return "-"
+    return fmt.format(value)
+
+
+def leg_table(rows: Sequence[dict[str, float | int | str]]) -> str:
+    """The per-leg summaries as a Markdown table, one row per leg and controller."""
+    head = [f"{name} [{unit}]" if unit else name for name, unit, _ in COLUMNS]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(COLUMNS)]
+    for row in rows:
+        lines.append("| " + " | ".join(_cell(row[name], fmt) for name, _, fmt in COLUMNS) + " |")
+    return "\n".join(lines)
+
+
+def write_leg_csv(rows: Sequence[dict[str, float | int | str]], path: str | Path) -> Path:
+    """The per-leg summaries as CSV, a header ``name [unit]`` per column."""
+    path = Path(path)
+    with atomic_file(path, newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow([f"{name} [{unit}]" if unit else name for name, unit, _ in COLUMNS])
+        for row in rows:
+            writer.writerow(["" if isinstance(row[n], float) and math.isnan(row[n]) else row[n] for n, _, _ in COLUMNS])
+    return path
+
+
+_PANELS = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", math.degrees(1.0)),
+           ("delta", "elevator [deg]", math.degrees(1.0)), ("thrust", "thrust [N]", 1.0),
+           ("d_p", "piston d_p [mm]", 1000.0), ("V", "speed [m/s]", 1.0), ("E_total", "energy [Wh]", 1 / J_PER_WH))
+_LEG_COLOURS = {"glide": "tab:blue", "descend": "tab:cyan", "inspect": "tab:orange", "hover": "tab:green",
+                "surface": "tab:purple"}
+
+
+def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path: str | Path | None = None,
+                       title: str = ""):
+    """Depth, pitch, elevator, thrust, piston, speed and energy of the runs, the first run's legs shaded;
+    returns the figure (saved if ``path`` is given)."""
+    fig, axes = new_figure(len(_PANELS), 1, figsize=(11, 15), sharex=True)
+    first = results[0]
+    leg = first.log["leg"].astype(int)
+    edges = np.flatnonzero(np.diff(np.r_[-1, leg, -1]) != 0)
+    for a, b in zip(edges[:-1], edges[1:]):
+        kind = plan.legs[int(leg[a])].kind
+        t0, t1 = first.t[a], first.t[b - 1] + first.sample_time
+        for ax in axes:
+            ax.axvspan(t0, t1, color=_LEG_COLOURS[kind], alpha=0.08, lw=0)
+        axes[0].text(0.5 * (t0 + t1), 0.02, kind, transform=axes[0].get_xaxis_transform(), ha="center",
+                     va="bottom", fontsize=8)
+    for ax, (name, label, scale) in zip(axes, _PANELS):
+        for r in results:
+            if name in r.state_names or name in r.output_names:
+                ax.plot(r.t, r[name] * scale, lw=1, label=r.name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    deg = math.degrees(1.0)
+    axes[1].plot(first.t, first.log["theta_ref"] * deg, "k--", lw=0.8, label="set point")
+    if first.depth_envelope is not None:
+        axes[0].axhline(first.depth_envelope[0], color="k", lw=0.5)
+    axes[0].invert_yaxis()
+    axes[0].legend(loc="lower right", fontsize=8)
+    axes[1].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=100)
+    return fig
+
+
+PHASE_NAMES = {int(p): p.name.lower() for p in Phase}
+"""Names of the logged phase values."""
+
+
+def plan_output_names(runs: Sequence[object]) -> list[str]:
+    """The files :func:`write_plan_outputs` writes for runs (or controllers) with these ``name``s."""
+    return [csv_name(str(getattr(r, "name", ""))) for r in runs] + ["mission.png", "legs.csv", "summary.md"]
+
+
+def write_plan_outputs(results: Sequence[MissionResult], plan: MissionPlan, out: str | Path,
+                       title: str = "") -> list[dict[str, float | int | str]]:
+    """A CSV per run, the figure, the per-leg CSV and the summary (Markdown) into ``out``; returns the
+    per-leg summaries of every run, run by run."""
+    out = Path(out)
+    rows = [row for r in results for row in leg_summaries(r, plan)]
+    for r in results:
+        r.to_csv(out / csv_name(r.name))
+    plot_plan_missions(results, plan, out / "mission.png", title)
+    write_leg_csv(rows, out / "legs.csv")
+    status = "\n".join(f"- {r.name}: {r.status}" for r in results)
+    text = (f"# {title}\n\n" if title else "") + status + "\n\n" + leg_table(rows) + "\n"
+    with atomic_file(out / "summary.md") as handle:
+        handle.write(text)
+    return rows
