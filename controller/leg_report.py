@@ -18,15 +18,17 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
 
 from controller.closed_loop import MissionResult
-from controller.mission_report import csv_name
 from controller.mission import Phase
+from controller.mission_report import csv_name
 from controller.plan import MissionPlan
 from plant.files import atomic_file
+from plant.params import HtauvParams
 from plant.plotting import new_figure
 
 LEVEL_SETTLE_TIME = 60.0
@@ -75,10 +77,11 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
         raise ValueError("the run has no leg log: it is not a mission plan's")
     leg = result.log["leg"].astype(int)
     t, Ts = result.t, result.sample_time
-    area = 2.0 * math.pi * result.model.params.piston.radius ** 2 if result.model is not None else math.nan
+    params = result.model.params if result.model is not None else None
+    area = 2.0 * math.pi * params.piston.radius ** 2 if isinstance(params, HtauvParams) else math.nan
     out: list[dict[str, float | int | str]] = []
     edges = np.flatnonzero(np.diff(np.r_[-1, leg, -1]) != 0)
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in pairwise(edges):
         index = int(leg[a])
         spec = plan.legs[index]
         sel = slice(a, b)
@@ -116,7 +119,7 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
     return out
 
 
-def _cell(value: float | int | str, fmt: str) -> str:
+def _cell(value: float | str, fmt: str) -> str:
     if isinstance(value, float) and math.isnan(value):
         return "-"
     return fmt.format(value)
@@ -138,7 +141,8 @@ def write_leg_csv(rows: Sequence[dict[str, float | int | str]], path: str | Path
         writer = csv.writer(handle)
         writer.writerow([f"{name} [{unit}]" if unit else name for name, unit, _ in COLUMNS])
         for row in rows:
-            writer.writerow(["" if isinstance(row[n], float) and math.isnan(row[n]) else row[n] for n, _, _ in COLUMNS])
+            values = [row[name] for name, _, _ in COLUMNS]
+            writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in values])
     return path
 
 
@@ -157,7 +161,7 @@ def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path
     first = results[0]
     leg = first.log["leg"].astype(int)
     edges = np.flatnonzero(np.diff(np.r_[-1, leg, -1]) != 0)
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in pairwise(edges):
         kind = plan.legs[int(leg[a])].kind
         t0, t1 = first.t[a], first.t[b - 1] + first.sample_time
         for ax in axes:

@@ -58,7 +58,8 @@ def level_runs(model, settings):
                             increase=-0.5 * authority)
     runs = {}
     for cls in (MpcController, PidController):
-        runs[cls.name] = run_mission(cls(model, settings, PlanMission(model, plan, settings)), disturbance=burst, seed=0)
+        ctrl = cls(model, settings, PlanMission(model, plan, settings))
+        runs[cls.name] = run_mission(ctrl, disturbance=burst, seed=0)
     return plan, runs
 
 
