@@ -99,7 +99,7 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
         has_ref = np.isfinite(pitch_ref)
         pitch_err = (result["theta"][sel] - pitch_ref)[has_ref]
         energy = result["E_total"]
-        spent = float(energy[min(b, energy.size - 1)] - energy[a]) / J_PER_WH
+        spent = float(energy[min(int(b), energy.size - 1)] - energy[a]) / J_PER_WH
         distance = float(abs(x[-1] - x[0])) if b - a > 1 else 0.0
         d_p = result["d_p"][a:min(b + 1, t.size)]
         moves = np.diff(d_p)
