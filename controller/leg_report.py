@@ -169,9 +169,9 @@ def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path
         axes[0].text(0.5 * (t0 + t1), 0.02, kind, transform=axes[0].get_xaxis_transform(), ha="center",
                      va="bottom", fontsize=8)
     for ax, (name, label, scale) in zip(axes, _PANELS):
-        for r in results:
-            if name in r.state_names or name in r.output_names:
-                ax.plot(r.t, r[name] * scale, lw=1, label=r.name)
+        for i, r in enumerate(results):
+            if name in r.state_names or name in r.output_names:  # the first run (the MPC) on top
+                ax.plot(r.t, r[name] * scale, lw=1.2 if i == 0 else 0.8, label=r.name, zorder=3 if i == 0 else 2)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     deg = math.degrees(1.0)
@@ -194,9 +194,9 @@ PHASE_NAMES = {int(p): p.name.lower() for p in Phase}
 """Names of the logged phase values."""
 
 
-def plan_output_names(runs: Sequence[object]) -> list[str]:
-    """The files :func:`write_plan_outputs` writes for runs (or controllers) with these ``name``s."""
-    return [csv_name(str(getattr(r, "name", ""))) for r in runs] + ["mission.png", "legs.csv", "summary.md"]
+def plan_output_names(names: Sequence[str]) -> list[str]:
+    """The files :func:`write_plan_outputs` writes for runs of controllers with these names."""
+    return [csv_name(name) for name in names] + ["mission.png", "legs.csv", "summary.md"]
 
 
 def write_plan_outputs(results: Sequence[MissionResult], plan: MissionPlan, out: str | Path,

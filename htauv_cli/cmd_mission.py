@@ -39,8 +39,8 @@ def run(args: argparse.Namespace) -> int:
     plan = load_plan(args.plan)
     settings = load_settings(args.settings)
     model = load_model(args)
+    out = output_folder(args, plan_output_names(["MPC"] if args.no_baselines else ["MPC", "PID"]))
     controllers = plan_controllers(model, plan, settings, baselines=not args.no_baselines)
-    out = output_folder(args, plan_output_names(controllers))
     with out:
         results = fly_plan(controllers, seed=args.seed, progress=lambda name: progress_bar(f"{name:6s}"))
         title = f"{model.params.name}: {controllers[0].mission.describe()}"

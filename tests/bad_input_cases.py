@@ -57,6 +57,42 @@ dropout = 0.02
 """
 
 
+SURVEY = """name = "survey"
+[start]
+depth = 0.0
+rest = true
+[envelope]
+top = 0.0
+bottom = 60.0
+[[legs]]
+kind = "glide"
+cycles = 2
+shallow_depth = 5.0
+deep_depth = 50.0
+glide_angle = 0.4363
+[[legs]]
+kind = "descend"
+depth = 30.0
+[[legs]]
+kind = "inspect"
+depth = 30.0
+speed = 1.0
+distance = 200.0
+[[legs]]
+kind = "hover"
+depth = 30.0
+duration = 120.0
+[[legs]]
+kind = "surface"
+"""
+
+
+def _plan(old: str, new: str) -> str:
+    if old not in SURVEY:
+        raise KeyError(old)
+    return SURVEY.replace(old, new, 1)
+
+
 def _campaign(old: str, new: str) -> str:
     return _param(old, new, CAMPAIGN)
 
@@ -199,6 +235,19 @@ FILES: dict[str, str | bytes] = {
     "c_params_missing.toml": _campaign("runs = 4", 'runs = 4\nparams = "no_such_params.toml"'),
     "c_not_toml.toml": "runs = [\n",
     "c_timeseries.toml": CAMPAIGN + "[report]\ntimeseries = [-1]\n",
+    # mission plans
+    "p_good.toml": SURVEY,
+    "p_kind.toml": _plan('kind = "descend"', 'kind = "loiter"'),
+    "p_unknown_key.toml": _plan("speed = 1.0", "speeed = 1.0"),
+    "p_depth_envelope.toml": _plan("depth = 30.0\nspeed", "depth = 80.0\nspeed"),
+    "p_speed.toml": _plan("speed = 1.0", "speed = 2.0"),
+    "p_never.toml": _plan("duration = 120.0", "duration = 120.0\ntimeout = 60.0"),
+    "p_descend_up.toml": _plan('kind = "descend"\ndepth = 30.0', 'kind = "descend"\ndepth = 3.0'),
+    "p_glide_angle.toml": _plan("glide_angle = 0.4363", "glide_angle = 0.05"),
+    "p_degrees.toml": _plan("glide_angle = 0.4363", "glide_angle = 25.0"),
+    "p_no_legs.toml": 'name = "empty"\n',
+    "p_not_toml.toml": "legs = [\n",
+    "no_thruster.toml": HTAUV[:HTAUV.index("[thruster]")] + HTAUV[HTAUV.index("[energy]"):],
     # FMU files
     "junk.fmu": b"not a zip archive",
     "empty.fmu": b"",
@@ -515,6 +564,31 @@ case(["campaign", "{files}/c_good.toml", "--out", "{out}/keep.txt"], "keep.txt':
 case(["campaign", "{files}/c_good.toml", "--out", "{out}/keep.txt/below"], "'{out}/keep.txt' is a file, not a folder")
 case(["campaign", "{files}/c_good.toml", "--replay", "0", "--out", "{out}/taken"],
      "'{out}/taken/mission_mpc.csv' is a folder")
+
+# -- mission plans
+for name, text in [
+    ("p_kind.toml", "legs[1]: 'kind' must be one of glide, descend, inspect, hover, surface. Got 'loiter'"),
+    ("p_unknown_key.toml", "legs[2] (inspect): unknown key 'speeed'"),
+    ("p_depth_envelope.toml", "legs[2] (inspect): 'depth' 80 m lies outside the depth envelope [0, 60] m"),
+    ("p_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 2 m/s and 30 m: it needs thrust"),
+    ("p_never.toml", "legs[3] (hover): 'timeout' 60 s is shorter than the 120 s the leg takes"),
+    ("p_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
+    ("p_glide_angle.toml", "legs[0] (glide): 'glide_angle' cannot be flown"),
+    ("p_degrees.toml", "(angles are in rad, not degrees)"),
+    ("p_no_legs.toml", "'legs' must be a non-empty array of tables"),
+    ("p_not_toml.toml", "not valid TOML"),
+    ("no_such_plan.toml", "mission plan '{files}/no_such_plan.toml' does not exist"),
+]:
+    case(["mission", f"{{files}}/{name}", *OUT], text)
+for argv, text in [
+    (["--params", "slocum"], "a mission plan needs an htauv model"),
+    (["--params", "{files}/no_thruster.toml"], "legs[2] (inspect): 'kind' needs thrusters"),
+    (["--seed", "-1"], "--seed"),
+    (["--settings", "{files}/no_such_settings.toml"], "no_such_settings.toml"),
+]:
+    case(["mission", "{files}/p_good.toml", *argv, *OUT], text)
+case(["mission", "{files}/p_good.toml", "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
+case(["mission", *OUT], "PLAN.toml")
 
 # -- FMU files and co-simulation
 for argv, text in [
