@@ -65,7 +65,8 @@ class Tradeoff:
         g, lv = self.per_km_Wh(0.0)
         head = (f"gliding (the sawtooth under the MPC): {g:.2f} Wh/km for the buoyancy engine, "
                 f"{self.glide_time_per_km / 3600:.2f} h/km; level flight at {self.speed:g} m/s and {self.depth:g} m: "
-                f"{self.propulsion_power:.2f} W of thrust power, {lv:.2f} Wh/km, {self.level_time_per_km / 3600:.2f} h/km")
+                f"{self.propulsion_power:.2f} W of thrust power, {lv:.2f} Wh/km, "
+                f"{self.level_time_per_km / 3600:.2f} h/km")
         H = self.breakeven_hotel_load
         if not math.isfinite(H) or H <= 0:
             tail = ("gliding is cheaper per km at any hotel load" if H == math.inf

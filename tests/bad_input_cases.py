@@ -236,17 +236,17 @@ FILES: dict[str, str | bytes] = {
     "c_not_toml.toml": "runs = [\n",
     "c_timeseries.toml": CAMPAIGN + "[report]\ntimeseries = [-1]\n",
     # mission plans
-    "p_good.toml": SURVEY,
-    "p_kind.toml": _plan('kind = "descend"', 'kind = "loiter"'),
-    "p_unknown_key.toml": _plan("speed = 1.0", "speeed = 1.0"),
-    "p_depth_envelope.toml": _plan("depth = 30.0\nspeed", "depth = 80.0\nspeed"),
-    "p_speed.toml": _plan("speed = 1.0", "speed = 2.0"),
-    "p_never.toml": _plan("duration = 120.0", "duration = 120.0\ntimeout = 60.0"),
-    "p_descend_up.toml": _plan('kind = "descend"\ndepth = 30.0', 'kind = "descend"\ndepth = 3.0'),
-    "p_glide_angle.toml": _plan("glide_angle = 0.4363", "glide_angle = 0.05"),
-    "p_degrees.toml": _plan("glide_angle = 0.4363", "glide_angle = 25.0"),
-    "p_no_legs.toml": 'name = "empty"\n',
-    "p_not_toml.toml": "legs = [\n",
+    "plan_good.toml": SURVEY,
+    "plan_kind.toml": _plan('kind = "descend"', 'kind = "loiter"'),
+    "plan_unknown_key.toml": _plan("speed = 1.0", "speeed = 1.0"),
+    "plan_depth_envelope.toml": _plan("depth = 30.0\nspeed", "depth = 80.0\nspeed"),
+    "plan_speed.toml": _plan("speed = 1.0", "speed = 2.0"),
+    "plan_never.toml": _plan("duration = 120.0", "duration = 120.0\ntimeout = 60.0"),
+    "plan_descend_up.toml": _plan('kind = "descend"\ndepth = 30.0', 'kind = "descend"\ndepth = 3.0'),
+    "plan_glide_angle.toml": _plan("glide_angle = 0.4363", "glide_angle = 0.05"),
+    "plan_degrees.toml": _plan("glide_angle = 0.4363", "glide_angle = 25.0"),
+    "plan_no_legs.toml": 'name = "empty"\n',
+    "plan_not_toml.toml": "legs = [\n",
     "no_thruster.toml": HTAUV[:HTAUV.index("[thruster]")] + HTAUV[HTAUV.index("[energy]"):],
     # FMU files
     "junk.fmu": b"not a zip archive",
@@ -567,16 +567,16 @@ case(["campaign", "{files}/c_good.toml", "--replay", "0", "--out", "{out}/taken"
 
 # -- mission plans
 for name, text in [
-    ("p_kind.toml", "legs[1]: 'kind' must be one of glide, descend, inspect, hover, surface. Got 'loiter'"),
-    ("p_unknown_key.toml", "legs[2] (inspect): unknown key 'speeed'"),
-    ("p_depth_envelope.toml", "legs[2] (inspect): 'depth' 80 m lies outside the depth envelope [0, 60] m"),
-    ("p_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 2 m/s and 30 m: it needs thrust"),
-    ("p_never.toml", "legs[3] (hover): 'timeout' 60 s is shorter than the 120 s the leg takes"),
-    ("p_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
-    ("p_glide_angle.toml", "legs[0] (glide): 'glide_angle' cannot be flown"),
-    ("p_degrees.toml", "(angles are in rad, not degrees)"),
-    ("p_no_legs.toml", "'legs' must be a non-empty array of tables"),
-    ("p_not_toml.toml", "not valid TOML"),
+    ("plan_kind.toml", "legs[1]: 'kind' must be one of glide, descend, inspect, hover, surface. Got 'loiter'"),
+    ("plan_unknown_key.toml", "legs[2] (inspect): unknown key 'speeed'"),
+    ("plan_depth_envelope.toml", "legs[2] (inspect): 'depth' 80 m lies outside the depth envelope [0, 60] m"),
+    ("plan_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 2 m/s and 30 m: it needs thr"),
+    ("plan_never.toml", "legs[3] (hover): 'timeout' 60 s is shorter than the 120 s the leg takes"),
+    ("plan_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
+    ("plan_glide_angle.toml", "legs[0] (glide): 'glide_angle' cannot be flown"),
+    ("plan_degrees.toml", "(angles are in rad, not degrees)"),
+    ("plan_no_legs.toml", "'legs' must be a non-empty array of tables"),
+    ("plan_not_toml.toml", "not valid TOML"),
     ("no_such_plan.toml", "mission plan '{files}/no_such_plan.toml' does not exist"),
 ]:
     case(["mission", f"{{files}}/{name}", *OUT], text)
@@ -586,8 +586,8 @@ for argv, text in [
     (["--seed", "-1"], "--seed"),
     (["--settings", "{files}/no_such_settings.toml"], "no_such_settings.toml"),
 ]:
-    case(["mission", "{files}/p_good.toml", *argv, *OUT], text)
-case(["mission", "{files}/p_good.toml", "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
+    case(["mission", "{files}/plan_good.toml", *argv, *OUT], text)
+case(["mission", "{files}/plan_good.toml", "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
 case(["mission", *OUT], "PLAN.toml")
 
 # -- FMU files and co-simulation

@@ -11,7 +11,7 @@ import scipy.integrate
 
 from controller.settings import load_settings
 from controller.tradeoff import glide_level_tradeoff
-from plant import GliderModel, load_params
+from plant import GliderModel
 from plant.params import replace_params
 from plant.simulate import simulate
 from plant.trim import steady_level
