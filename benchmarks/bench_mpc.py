@@ -18,9 +18,10 @@ linesearch"), which its accuracy column shows; do-mpc/IPOPT matches Clarabel to 
 which also checks that the three formulations are the same problem.
 
 Accuracy: a first input is "within 1e-3" when each of its components is within
-1e-3 of that input's range (elevator 2 x 25 deg, piston 2 x 2 mm/s) of the
+1e-3 of that input's range (elevator 2 x 25 deg, piston 2 x 2 mm/s, thrust 10 N) of the
 reference. Times are wall times of the per-step update and solve. BLAS is
-pinned to one thread. Finally a 3600 s mission at Ts = 0.5 s is timed.
+pinned to one thread. The modes table replays the glide, level-flight and hover QPs
+their own recorded sequences (:func:`mode_table`). Finally a 3600 s mission at Ts = 0.5 s is timed.
 
 The "ratio" column is the median time relative to this MPC at N = 40 (first table) or to this
 MPC on the unblocked N = 20 problem (second table).
@@ -44,7 +45,7 @@ from collections.abc import Callable
 import numpy as np
 
 from controller.closed_loop import run_mission
-from controller.mission import Phase
+from controller.mission import GLIDE_PHASES, Phase
 from controller.mpc import MpcController
 from controller.qp import PhaseQP
 from controller.settings import Settings, load_settings, replace_settings
@@ -74,7 +75,7 @@ def record(model: GliderModel, settings: Settings) -> list[tuple[Phase, np.ndarr
 
 def clarabel_first_inputs(qps: dict[Phase, PhaseQP], seq) -> tuple[np.ndarray, np.ndarray]:
     """Reference first inputs and Clarabel's solve times (s) over the sequence."""
-    out = np.empty((len(seq), 2))
+    out = np.empty((len(seq), next(iter(qps.values())).nu))
     times = np.empty(len(seq))
     for k, (phase, ps) in enumerate(seq):
         qp = qps[phase]
@@ -113,7 +114,7 @@ def solve_clarabel(P, q, A, lo, hi, tol: float = REFERENCE_TOL) -> np.ndarray:
 
 def replay_osqp(qps: dict[Phase, PhaseQP], seq) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """First inputs, solve times (s), statuses and iteration counts of the replayed sequence."""
-    first = np.empty((len(seq), 2))
+    first = np.empty((len(seq), next(iter(qps.values())).nu))
     times = np.empty(len(seq))
     status = np.empty(len(seq), dtype=int)
     iters = np.empty(len(seq), dtype=int)
@@ -127,12 +128,19 @@ def replay_osqp(qps: dict[Phase, PhaseQP], seq) -> tuple[np.ndarray, np.ndarray,
 
 
 def build_qps(model: GliderModel, settings: Settings) -> dict[Phase, PhaseQP]:
-    return {ph: MpcController(model, settings).phase_qp(ph) for ph in Phase}
+    """The glide phases' QPs (their free inputs: elevator and piston)."""
+    ctrl = MpcController(model, settings)
+    return {ph: ctrl.phase_qp(ph) for ph in GLIDE_PHASES}
 
 
-def within(first: np.ndarray, ref: np.ndarray, model: GliderModel) -> np.ndarray:
-    lo, hi = model.input_bounds
-    return np.all(np.abs(first - ref) <= ACCURACY * (hi - lo), axis=1)
+GLIDE_INPUTS = ("delta_cmd", "piston_speed_cmd")
+"""The inputs a glide's QP moves (the thrust is held at zero)."""
+
+
+def within(first: np.ndarray, ref: np.ndarray, model: GliderModel, names=GLIDE_INPUTS) -> np.ndarray:
+    """Whether each first input is within ``ACCURACY`` of each input's range of the reference."""
+    span = np.array([model.actuator(n).high - model.actuator(n).low for n in names])
+    return np.all(np.abs(first - ref) <= ACCURACY * span, axis=1)
 
 
 def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
@@ -151,9 +159,9 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
     first = np.empty((len(seq), 2))
     times = np.empty(len(seq))
     for j, (phase, ps) in enumerate(seq):
-        dx0, d, xs, us, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
+        dx0, d, xs, us, du_prev = _split(qp, ps)
         w = dm.c + dm.Bd @ d
-        # state (dx (7), du_prev (2), 1), input (du (2), s_theta, s_z)
+        # state (dx (n), du_prev (2), 1), input (du (2), s_theta, s_z)
         A = np.zeros((nx + 3, nx + 3))
         A[:nx, :nx] = dm.A
         A[:nx, -1] = w
@@ -177,7 +185,7 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
 def _ocp_costs(qp: PhaseQP, xs: np.ndarray, us: np.ndarray) -> tuple[Callable, Callable]:
     """Stage and terminal cost of the python-control problem for the targets ``xs`` (cost states), ``us``.
 
-    Over the augmented state ``(dx (7), du_prev (2), 1)`` and input ``(du (2), s_theta, s_z)``.
+    Over the augmented state ``(dx (n), du_prev (2), 1)`` and input ``(du (2), s_theta, s_z)``.
     """
     dm, env = qp.dm, qp.settings.envelope
     nx, nu = dm.A.shape[0], 2
@@ -240,6 +248,13 @@ def _ocp_rows(qp: PhaseQP, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np
     return np.array(rows), np.array(lb), np.array(ub)
 
 
+def _split(qp: PhaseQP, ps: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(dx0, d, xs, us, du_prev)`` of an LTI parameter vector (:meth:`PhaseQP.parameters`)."""
+    n, nd, nc, nu = qp.nx, qp.nd, len(qp.cost_idx), qp.nu
+    cuts = np.cumsum([n, nd, nc, nu, nu])
+    return tuple(np.split(np.asarray(ps)[:cuts[-1]], cuts[:-1]))
+
+
 def _input_box(qp: PhaseQP) -> tuple[np.ndarray, np.ndarray]:
     """The phase's input bounds in deviations from the trim, in input order."""
     lo = np.array([qp.input_bounds[n][0] for n in qp.dm.inputs]) - qp.dm.u_trim
@@ -255,7 +270,7 @@ def _travel(qp: PhaseQP, state: str) -> tuple[float, float]:
 def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     """The QP of ``qp`` (no blocking, soft rows every stage) as a do-mpc problem solved by IPOPT.
 
-    Model: discrete, state ``(dx (7), du_prev (2))``, input ``(du (2), s_theta, s_z)``; the affine
+    Model: discrete, state ``(dx (n), du_prev (2))``, input ``(du (2), s_theta, s_z)``; the affine
     term and the target are time-varying parameters set each step. The move penalty and the
     terminal cost use the previous input carried in the state, the slacks are inputs with the
     same exact-penalty cost, and the soft rows act on the next state, as in the QP.
@@ -264,13 +279,14 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     import do_mpc
 
     dm, N = qp.dm, qp.N
+    n, nc = dm.A.shape[0], len(qp.cost_idx)
     env = qp.settings.envelope
     model = do_mpc.model.Model("discrete")
-    x = model.set_variable("_x", "x", (7, 1))
+    x = model.set_variable("_x", "x", (n, 1))
     up = model.set_variable("_x", "up", (2, 1))
     u = model.set_variable("_u", "u", (4, 1))
-    w = model.set_variable("_tvp", "w", (7, 1))
-    xs = model.set_variable("_tvp", "xs", (6, 1))
+    w = model.set_variable("_tvp", "w", (n, 1))
+    xs = model.set_variable("_tvp", "xs", (nc, 1))
     us = model.set_variable("_tvp", "us", (2, 1))
     x_next = ca.DM(dm.A) @ x + ca.DM(dm.B) @ u[:2] + w
     model.set_rhs("x", x_next)
@@ -299,7 +315,7 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     mpc.bounds["lower", "_u", "u"] = np.r_[lo_u, 0.0, 0.0]
     mpc.bounds["upper", "_u", "u"] = np.r_[hi_u, np.inf, np.inf]
     idp, ith, iz = dm.index("d_p"), dm.index("theta"), dm.index("z")
-    lo_x, hi_x = np.full(7, -np.inf), np.full(7, np.inf)
+    lo_x, hi_x = np.full(n, -np.inf), np.full(n, np.inf)
     stroke = _travel(qp, "d_p")
     lo_x[idp], hi_x[idp] = stroke[0] - dm.x_trim[idp], stroke[1] - dm.x_trim[idp]
     mpc.bounds["lower", "_x", "x"] = lo_x
@@ -311,7 +327,7 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     mpc.set_nl_cons("depth_hi", x_next[iz] - u[3], ub=qp.depth_envelope[1] - dm.x_trim[iz])
     mpc.set_nl_cons("depth_lo", -x_next[iz] - u[3], ub=-(qp.depth_envelope[0] - dm.x_trim[iz]))
     template = mpc.get_tvp_template()
-    current = {"w": np.zeros(7), "xs": np.zeros(6), "us": np.zeros(2)}
+    current = {"w": np.zeros(n), "xs": np.zeros(nc), "us": np.zeros(2)}
 
     def tvp_fun(t_now):
         for k in range(N + 1):
@@ -325,7 +341,7 @@ def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
     first = np.empty((len(seq), 2))
     times = np.empty(len(seq))
     for j, (phase, ps) in enumerate(seq):
-        dx0, d, xs_v, us_v, du_prev = ps[:7], ps[7:9], ps[9:15], ps[15:17], ps[17:19]
+        dx0, d, xs_v, us_v, du_prev = _split(qp, ps)
         current.update(w=dm.c + dm.Bd @ d, xs=xs_v, us=us_v)
         x0 = np.r_[dx0, du_prev]
         mpc.x0 = x0
@@ -368,6 +384,8 @@ def main() -> int:
                      int(np.sum(status != 1))))
         rows.append((f"Clarabel tol {REFERENCE_TOL:g} N={N} (reference)", *stats(t_ref), 1.0, 0))
     print(_table(rows, rows[2][1]))
+    print()
+    print(mode_table(model, base, seq))
 
     # python-control: the problem without move blocking, soft rows on every stage (what it can express)
     steps = list(range(0, len(seq), max(1, len(seq) // (8 if args.quick else 30))))
@@ -408,6 +426,41 @@ def main() -> int:
                   f"{sm['solve_time_p95_ms']:8.3f} {sm['solve_time_max_ms']:8.3f} {r.wall_time:7.2f}")
         print(long_mission_table(model))
     return 0
+
+
+def mode_table(model: GliderModel, settings: Settings, glide_seq) -> str:
+    """Solve times of the glide, level and hover modes' QPs (default N = 40), side by side: each mode's
+    recorded closed-loop parameter sequence replayed to its QP, first inputs against Clarabel at 1e-10.
+
+    Glide: the sawtooth recording above. Level and hover: a plan from rest at 30 m, an inspect leg of
+    300 m at 1 m/s with the same kind of pitch-moment burst (a tenth of a minute at 150 s), then a 120 s hover.
+    """
+    from controller.plan import plan_from_dict
+    from controller.plan_mission import PlanMission
+
+    plan = plan_from_dict({"name": "bench", "start": {"depth": 30.0, "rest": True},
+                           "legs": [{"kind": "inspect", "depth": 30.0, "speed": 1.0, "distance": 300.0},
+                                    {"kind": "hover", "depth": 30.0, "duration": 120.0}]})
+    ctrl = MpcController(model, settings, PlanMission(model, plan, settings))
+    run_mission(ctrl, disturbance=burst_disturbance(model, 150.0, 156.0, 5.0), seed=1)
+    plan_seq = ctrl.qp_parameters()
+    rows = []
+    glide_qps = build_qps(model, settings)
+    for label, qps, seq in (("glide (dive and climb)", glide_qps, glide_seq),
+                            ("level flight (inspect)", {(0, Phase.LEVEL): ctrl.phase_qp((0, Phase.LEVEL))},
+                             [e for e in plan_seq if e[0] == (0, Phase.LEVEL)]),
+                            ("hover", {(1, Phase.HOVER): ctrl.phase_qp((1, Phase.HOVER))},
+                             [e for e in plan_seq if e[0] == (1, Phase.HOVER)])):
+        ref, _ = clarabel_first_inputs(qps, seq)
+        first, times, status, iters = replay_osqp(qps, seq)
+        names = next(iter(qps.values())).dm.inputs
+        med, p95, mx = stats(times)
+        rows.append(f"{label:24s} {', '.join(names):44s} {len(seq):6d} {med * 1e3:10.3f} {p95 * 1e3:9.3f} "
+                    f"{mx * 1e3:9.3f} {np.median(iters):6.0f} {100 * within(first, ref, model, names).mean():11.1f}% "
+                    f"{int(np.sum(status != 1)):6d}")
+    head = (f"{'mode (N = 40)':24s} {'free inputs':44s} {'steps':>6s} {'median ms':>10s} {'p95 ms':>9s} "
+            f"{'max ms':>9s} {'iters':>6s} {'within 1e-3':>12s} {'fails':>6s}")
+    return "\n".join(["modes of the MPC, each its recorded sequence replayed to its QP:", head, "-" * len(head), *rows])
 
 
 FAST_PLANT_STEP = 0.005
