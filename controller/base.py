@@ -13,7 +13,8 @@ master)::
     ctrl.log(), ctrl.log_columns        # per-step arrays and their (name, unit)
 
 ``u`` is over the model's inputs, in their order (htauv: ``delta_cmd [rad]``,
-``piston_speed_cmd [m/s]``).
+``piston_speed_cmd [m/s]``, ``thrust_cmd [N]``). A phase holds some inputs (``low == high`` in its
+bounds: the thrust while gliding, elevator and thrust in a hover) and moves the others.
 """
 
 from __future__ import annotations

@@ -16,6 +16,10 @@ buoyancy, during which the vehicle keeps sinking (rising).
 The mission starts at ``surface_depth`` in the dive phase's steady glide (a
 launch at glide speed; :meth:`SawtoothMission.rest_state` gives the start at rest
 instead) and ends when the last climb turns at the shallow depth.
+
+The phases (:class:`Phase`, :class:`PhaseSpec`) and the interface a controller drives
+(:class:`Mission`: ``phases``, ``key``, ``spec``, ``update(Navigation)``, ``done``, ``status``) are
+shared with the mission plans of :mod:`controller.plan_mission`, which add level flight and hover.
 """
 
 from __future__ import annotations

@@ -2,15 +2,20 @@
 
 Overview
 --------
-Each mission phase (dive, climb) has its trim point, its ZOH-discretised linear
-model (:mod:`controller.phase_model`) and one condensed QP (:class:`controller.qp.PhaseQP`),
-built once. Each step the controller (:class:`MpcController`)
+Each mission phase (glide dive and climb; level flight and hover in a mission plan,
+:mod:`controller.plan_mission`) has its trim point, its ZOH-discretised linear model
+(:mod:`controller.phase_model`), its filter and one condensed QP (:class:`controller.qp.PhaseQP`)
+over the inputs it moves, built once; its weights and filter noise levels are the settings' with the
+level or hover tables over them (:func:`phase_weights`, :func:`phase_process_noise`). Each step the
+controller (:class:`MpcController`)
 
 1. filters the measurements (the settings' measurement set, by default ``z, theta, q, d_p,
    delta``) with a steady-state Kalman filter augmented with two constant disturbances
    (:mod:`controller.estimator`), for offset-free tracking;
-2. advances the mission's phase logic on the estimated depth and depth rate (the model's
-   ``z_dot`` output); at a phase change it switches the model, trim, QP and filter of the phase;
+2. advances the mission's phase logic on the estimated depth, depth rate (the model's ``z_dot``
+   output) and the distance dead-reckoned from the estimated speed; at a phase change it switches
+   the model, trim, QP and filter of the phase, keeping the estimate, and warm-starts the new QP from
+   the last plan shifted by one step;
 3. computes the steady-state target ``(x_s, u_s)`` that holds the phase's set points (pitch,
    piston) against the estimated disturbance;
 4. updates only the QP's vectors (linear term, bounds), warm-starts OSQP,
