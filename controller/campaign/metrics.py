@@ -10,8 +10,11 @@ violations, dropouts and solver failures are those of :meth:`MissionResult.summa
 - ``pumping_energy``: hydrostatic work of the buoyancy engine, pumping water out against the pressure
   at depth: the sum over samples of ``rho g max(z, 0) * 2 pi r^2 * max(-delta d_p, 0)`` (J; the plant's
   density, gravity and piston radius, both hulls);
+- ``energy_buoyancy``, ``energy_total``: electric energy the buoyancy engine, and all loads, spent (J;
+  the plant's energy outputs, the pump's efficiency and the hotel load included);
 - ``time_outside_fitted_range``: time (s) at an angle of attack or speed outside the range the
-  hydrodynamic coefficients were fitted on (:data:`FITTED_ANGLE_OF_ATTACK`, :data:`FITTED_SPEED`);
+  controller model's hydrodynamic coefficients were fitted over (``hydrodynamics.fit_alpha_max``,
+  ``fit_speed_min``, ``fit_speed_max``; :meth:`MissionResult.fitted_range`);
 - ``wall_time``: the run's wall time (s): the one metric that differs between two runs of a case.
 """
 
@@ -22,13 +25,8 @@ import math
 import numpy as np
 
 from controller.closed_loop import MissionResult
-from controller.mission import Phase
+from controller.mission import GLIDE_PHASES
 from plant.model import GliderModel
-
-FITTED_ANGLE_OF_ATTACK = math.radians(12.0)
-"""rad: largest |alpha| of the CFD data the preset's coefficients stand for (the source paper's range)."""
-FITTED_SPEED = (0.25, 1.5)
-"""m/s: speed range of that CFD data."""
 
 METRICS: tuple[tuple[str, str], ...] = (
     ("duration", "s"),
@@ -50,6 +48,8 @@ METRICS: tuple[tuple[str, str], ...] = (
     ("piston_speed_violation", "m/s"),
     ("piston_stroke_violation", "m"),
     ("pumping_energy", "J"),
+    ("energy_buoyancy", "J"),
+    ("energy_total", "J"),
     ("solver_failures", "-"),
     ("dropouts", "-"),
     ("time_outside_fitted_range", "s"),
@@ -96,7 +96,7 @@ def mission_metrics(result: MissionResult, model: GliderModel, plant_params: np.
     phase = result.log["phase"].astype(int)
     out["pitch_rms"] = _rms(err)
     out["pitch_error_max"] = float(np.max(np.abs(err), initial=0.0))
-    for ph in Phase:
+    for ph in GLIDE_PHASES:
         out[f"pitch_rms_{ph.name.lower()}"] = _rms(err[phase == int(ph)])
     delta = result["delta"]
     elevator_steps = np.abs(np.diff(delta))
@@ -112,9 +112,9 @@ def mission_metrics(result: MissionResult, model: GliderModel, plant_params: np.
     out["pumping_energy"] = float(np.sum(pressure * area * np.maximum(-np.diff(d_p), 0.0)))
     out["solver_failures"] = float(summary.get("solver_failures", 0))
     out["dropouts"] = float(summary.get("dropouts", 0))
-    outside = (np.abs(result["alpha"]) > FITTED_ANGLE_OF_ATTACK) | (result["V"] < FITTED_SPEED[0]) \
-        | (result["V"] > FITTED_SPEED[1])
-    out["time_outside_fitted_range"] = float(np.count_nonzero(outside) * Ts)
+    out["energy_buoyancy"] = float(result["E_buoyancy"][-1] - result["E_buoyancy"][0])
+    out["energy_total"] = float(result["E_total"][-1] - result["E_total"][0])
+    out["time_outside_fitted_range"] = float(summary["fit_range_time_s"])
     for name in ("dive", "climb"):
         if f"glide_angle_{name}_deg" in summary:
             out[f"glide_angle_{name}"] = math.radians(summary[f"glide_angle_{name}_deg"])
