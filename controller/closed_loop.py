@@ -225,6 +225,8 @@ class MissionResult(SignalNames):
 
 
 def _rms_deg(e: np.ndarray) -> float:
+    """RMS (deg) of the errors where a reference exists (a hover holds no pitch: NaN there)."""
+    e = e[np.isfinite(e)]
     return float(np.degrees(np.sqrt(np.mean(e ** 2)))) if e.size else math.nan
 
 

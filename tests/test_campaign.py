@@ -233,3 +233,53 @@ def test_the_plant_integrator_is_a_campaign_setting(tmp_path):
     for x, y in zip(a, b):
         assert x["pitch_rms"] == pytest.approx(y["pitch_rms"], rel=RK4_MATCH)
         assert x["depth_max"] == pytest.approx(y["depth_max"], rel=RK4_MATCH)
+
+
+PLAN = """name = "short"
+[start]
+depth = 10.0
+[[legs]]
+kind = "inspect"
+depth = 10.0
+speed = 1.0
+distance = 40.0
+[[legs]]
+kind = "hover"
+depth = 10.0
+duration = 20.0
+"""
+
+CAMPAIGN_PLAN = """runs = 3
+[mission]
+kind = "plan"
+plan = "short.toml"
+[controllers.MPC]
+kind = "mpc"
+[controllers.PID]
+kind = "pid"
+[uncertain.hydrodynamics]
+KM = {distribution = "uniform", relative = 0.2}
+[uncertain.energy]
+hotel_load = {distribution = "uniform", low = 1.0, high = 5.0}
+"""
+
+
+def test_a_campaign_flies_a_mission_plan(tmp_path):
+    """A campaign over a mission plan (level flight, then hover) with model error and an uncertain hotel
+    load: every run completes, the energy metrics come from the plant's energy outputs, and a plan that
+    needs the no-elevator baseline or cannot fly is refused naming the key."""
+    (tmp_path / "short.toml").write_text(PLAN, encoding="utf-8")
+    result = run_campaign(write_campaign(tmp_path, CAMPAIGN_PLAN, "plan.toml"), tmp_path / "out", executor="serial")
+    rows = result.rows.to_pylist()
+    assert [r["status"] for r in rows] == ["completed"] * 6 and {r["controller"] for r in rows} == {"MPC", "PID"}
+    for r in rows:
+        assert r["energy_total"] > r["energy_buoyancy"] >= 0.0
+        assert r["energy_total"] > r["energy.hotel_load"] * r["duration"]  # thrust power besides the hotel load
+        assert math.isfinite(r["pitch_rms"])  # over the level leg (the hover holds no pitch)
+    bad = CAMPAIGN_PLAN.replace('kind = "pid"', 'kind = "no_elevator"')
+    with pytest.raises(Exception, match=r"'campaign.controllers.PID.kind' key must be one of \['mpc', 'pid'\]"):
+        load_campaign(write_campaign(tmp_path, bad, "bad.toml"))
+    (tmp_path / "fast.toml").write_text(PLAN.replace("speed = 1.0", "speed = 3.0"), encoding="utf-8")
+    with pytest.raises(Exception, match=r"'campaign.mission.plan' with controller 'MPC': .*legs\[0\] \(inspect\): "
+                                        r"'speed' cannot be flown"):
+        load_campaign(write_campaign(tmp_path, CAMPAIGN_PLAN.replace("short.toml", "fast.toml"), "fast_c.toml"))

@@ -72,6 +72,8 @@ _FROM_SUMMARY = ("depth_envelope_violation", "depth_max", "elevator_sign_violati
 
 
 def _rms(e: np.ndarray) -> float:
+    """RMS where defined (a phase without a pitch set point gives NaN errors)."""
+    e = e[np.isfinite(e)]
     return float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan
 
 
@@ -95,7 +97,7 @@ def mission_metrics(result: MissionResult, model: GliderModel, plant_params: np.
     err = result.pitch_error()
     phase = result.log["phase"].astype(int)
     out["pitch_rms"] = _rms(err)
-    out["pitch_error_max"] = float(np.max(np.abs(err), initial=0.0))
+    out["pitch_error_max"] = float(np.max(np.abs(err[np.isfinite(err)]), initial=0.0))
     for ph in GLIDE_PHASES:
         out[f"pitch_rms_{ph.name.lower()}"] = _rms(err[phase == int(ph)])
     delta = result["delta"]

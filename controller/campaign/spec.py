@@ -14,6 +14,8 @@ A campaign file is TOML in SI units (angles in rad)::
 
     [mission]                 # kind "sawtooth": any key of the settings' [mission]
     cycles = 1
+    # or: kind = "plan", plan = "survey.toml" (a mission plan, relative to this file, flown by
+    # "mpc" and "pid" controllers; the settings' [mission] keys set its glides' piston and lead time)
 
     [controllers.MPC]         # name = the key; kind "mpc", "pid" or "no_elevator"
     kind = "mpc"
@@ -47,8 +49,9 @@ from typing import Any
 
 from controller.campaign.distributions import check_keys, number
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
+from controller.plan import MissionPlan, load_plan
 from controller.settings import Settings, load_settings
-from plant.errors import ParameterError
+from plant.errors import ParameterError, TrimError
 from plant.params import PRESETS, Params, load_params, params_to_dict
 
 if sys.version_info >= (3, 11):
@@ -65,8 +68,11 @@ PLANS = ("random", "lhs", "sobol", "grid")
 CONTROLLER_KINDS = ("mpc", "pid", "no_elevator")
 """Controller kinds a campaign can fly."""
 
-MISSION_KINDS = ("sawtooth",)
-"""Mission kinds (``[mission] kind``)."""
+MISSION_KINDS = ("sawtooth", "plan")
+"""Mission kinds (``[mission] kind``): the settings' sawtooth, or a mission plan file (``plan = "..."``)."""
+
+PLAN_CONTROLLER_KINDS = ("mpc", "pid")
+"""Controller kinds that fly a mission plan (the no-elevator baseline glides only)."""
 
 INTEGRATORS = ("cvodes", "rk4")
 """Plant integrators: variable-step CVODES (the default) or fixed-step RK4 of ``rk4_step``."""
@@ -111,6 +117,8 @@ class CampaignSpec:
         The base parameter set: the controllers' model and the plant's nominal values.
     mission_kind : str
     controllers : tuple of ControllerSpec
+    plan : MissionPlan or None
+        The mission plan of ``mission_kind = "plan"``.
     quantities : tuple of Quantity
         Fixed and sampled quantities, in file order (parameters, then faults).
     sampling : str
@@ -141,6 +149,7 @@ class CampaignSpec:
     integrator: str = "cvodes"
     rk4_step: float | None = None
     depth_tolerance: float = DEPTH_TOLERANCE
+    plan: MissionPlan | None = None
     timeseries: tuple[int, ...] = field(default=())
 
     @property
@@ -163,6 +172,7 @@ class CampaignSpec:
         """A hash of everything that decides the rows (not the name, the report options or ``--runs``)."""
         data = {
             "format": ROW_FORMAT, "params": params_to_dict(self.params), "mission": self.mission_kind,
+            "plan": repr(self.plan),
             "controllers": [[c.name, c.kind, repr(c.settings)] for c in self.controllers],
             "quantities": [[q.name, repr(q.distribution), q.known_to_controller] for q in self.quantities],
             "sampling": self.sampling, "runs": self.runs, "seed": self.seed, "integrator": self.integrator,
@@ -246,6 +256,22 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
     return tuple(out)
 
 
+def _check_plan(plan: MissionPlan, params: Params, controllers: tuple[ControllerSpec, ...]) -> None:
+    """The plan must fly on the base model with every controller's settings (trims, legs that complete)."""
+    from controller.plan_mission import PlanMission
+    from plant.model import GliderModel
+
+    model = GliderModel(params)
+    for c in controllers:
+        if c.kind not in PLAN_CONTROLLER_KINDS:
+            raise ParameterError(f"The '{ROOT}.controllers.{c.name}.kind' key must be one of "
+                                 f"{list(PLAN_CONTROLLER_KINDS)} to fly a mission plan. Got {c.kind!r} instead.")
+        try:
+            PlanMission(model, plan, c.settings)
+        except (ParameterError, TrimError) as exc:
+            raise ParameterError(f"'{ROOT}.mission.plan' with controller '{c.name}': {exc}") from None
+
+
 def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int]:
     sampling = data.get("sampling", "random")
     if sampling not in PLANS:
@@ -327,6 +353,14 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         if kind not in MISSION_KINDS:
             raise ParameterError(f"The '{ROOT}.mission.kind' key must be one of {list(MISSION_KINDS)}. "
                                  f"Got {kind!r} instead.")
+        plan = None
+        if kind == "plan":
+            if "plan" not in mission:
+                raise ParameterError(f"missing key '{ROOT}.mission.plan': the mission plan file of kind 'plan'")
+            plan = load_plan(_resolve(_string(mission.pop("plan"), f"{ROOT}.mission.plan"), base))
+        elif "plan" in mission:
+            raise ParameterError(f"The '{ROOT}.mission.plan' key applies to kind 'plan'; this mission is a "
+                                 f"{kind}")
         try:
             load_settings(settings, mission=mission)
         except ParameterError as exc:
@@ -334,6 +368,8 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         if "controllers" not in body:
             raise ParameterError(f"missing key '{ROOT}.controllers': the controllers to compare")
         controllers = _controllers(body["controllers"], settings, mission, base)
+        if plan is not None:
+            _check_plan(plan, params, controllers)
         quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
@@ -342,7 +378,8 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         tol, series = _report(body.get("report", {}))
         return CampaignSpec(name=name, source=source, params=params, mission_kind=kind, controllers=controllers,
                             quantities=tuple(quantities), sampling=sampling, runs=runs, seed=seed,
-                            integrator=integrator, rk4_step=rk4_step, depth_tolerance=tol, timeseries=series)
+                            integrator=integrator, rk4_step=rk4_step, depth_tolerance=tol, timeseries=series,
+                            plan=plan)
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
 

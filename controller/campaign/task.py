@@ -35,6 +35,7 @@ from controller.campaign.spec import CampaignSpec, ControllerSpec
 from controller.closed_loop import STATUS_COMPLETED, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT, MissionResult, run_mission
 from controller.faults import SlowedActuator, StuckActuator, parameter_burst
 from controller.mpc import MpcController
+from controller.plan_mission import PlanMission
 from plant.model import GliderModel
 from plant.params import Params, parameter_specs, replace_params
 from plant.simulate import CasadiPlant, Plant
@@ -89,6 +90,9 @@ def build_controller(spec: CampaignSpec, controller: ControllerSpec,
     known = {q.name: values[q.name] for q in spec.quantities
              if values is not None and q.is_parameter and q.known_to_controller}
     model = GliderModel(_with_values(spec.params, known))
+    if spec.plan is not None:
+        mission = PlanMission(model, spec.plan, controller.settings)
+        return _CONTROLLERS[controller.kind](model, controller.settings, mission)
     return _CONTROLLERS[controller.kind](model, controller.settings)
 
 
