@@ -154,8 +154,19 @@ def parse_unit(unit: str) -> dict[str, int]:
         raise FMUError(str(exc)) from None
 
 
-def derivative_unit(unit: str) -> str:
-    """The unit of the derivative variable of a state in ``unit`` (:func:`plant.units.derivative_unit`).
+def derivative_unit(unit: str, names: Iterable[str] = ()) -> str:
+    """The unit of the derivative variable of a state in ``unit``.
+
+    Parameters
+    ----------
+    unit : str
+        The state's unit (:mod:`plant.units`), e.g. ``"m"``, ``"N"``, ``"J"``.
+    names : iterable of str, optional
+        Unit strings the model already uses, in order of preference: the first of the same dimension
+        names the derivative (``"J"`` -> ``"W"`` when the model has a power in W, ``"N"`` -> ``"N/s"``
+        when it has a rate limit in N/s), so that one dimension has one name in the FMU's unit
+        definitions. Without one of that dimension, :func:`plant.units.derivative_unit`
+        (``"m"`` -> ``"m/s"``, ``"N"`` -> ``"kg m/s^3"``).
 
     Raises
     ------
@@ -163,6 +174,12 @@ def derivative_unit(unit: str) -> str:
         For a unit the FMU cannot declare.
     """
     try:
+        exps = units.parse_unit(unit)
+        exps["s"] = exps.get("s", 0) - 1
+        wanted = {k: v for k, v in exps.items() if v != 0}
+        for name in names:
+            if units.parse_unit(name) == wanted:
+                return name
         return units.derivative_unit(unit)
     except ParameterError as exc:
         raise FMUError(str(exc)) from None
@@ -280,9 +297,11 @@ def layout(model: GliderModel, *, x0: Sequence[float] | None = None, u0: Sequenc
     for i, s in enumerate(model.states):
         causality = "output" if state_rows[i] >= 0 else "local"
         vs.append(Variable(s.name, s.unit, s.description, len(vs), "state", causality, "continuous", float(xs[i]), i))
+    known_units = tuple(dict.fromkeys(s.unit for s in (*model.states, *model.inputs, *model.outputs,
+                                                         *model.parameters) if s.unit))
     for i, s in enumerate(model.states):
-        vs.append(Variable(f"der({s.name})", derivative_unit(s.unit), f"time derivative of {s.name}", len(vs),
-                           "derivative", "local", "continuous", None, i))
+        vs.append(Variable(f"der({s.name})", derivative_unit(s.unit, known_units), f"time derivative of {s.name}",
+                           len(vs), "derivative", "local", "continuous", None, i))
     for i, s in enumerate(model.inputs):
         vs.append(Variable(s.name, s.unit, s.description, len(vs), "input", "input", "continuous", float(us[i]), i))
     for j in output_rows:

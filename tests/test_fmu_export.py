@@ -78,9 +78,53 @@ def test_variables_follow_the_model_names_units_and_parameters(built_fmu, htauv_
     assert len(md.derivatives) == m.nx
     assert [d.variable.derivative.name for d in md.derivatives] == list(m.state_names)
     assert md.defaultExperiment.stepSize == "0.5"
-    # outputs depend only on states (no direct feed-through of the commands)
-    for unknown in md.outputs:
-        assert all(dep.causality != "input" for dep in unknown.dependencies)
+    # the outputs depend on the states only, but for the buoyancy engine's power, which follows the piston
+    # speed command without a lag (the command is the piston's speed, gated at the stroke ends)
+    feed_through = {u.variable.name: {d.name for d in u.dependencies if d.causality == "input"} for u in md.outputs}
+    assert {name: deps for name, deps in feed_through.items() if deps} == {"P_buoyancy": {"piston_speed_cmd"}}
+    # the thrusters and the energy bookkeeping: units and descriptions from the model's signal tables
+    for name, unit in (("thrust_cmd", "N"), ("thrust", "N"), ("P_propulsion", "W"), ("P_buoyancy", "W"),
+                       ("P_hotel", "W"), ("E_propulsion", "J"), ("E_buoyancy", "J"), ("E_hotel", "J"),
+                       ("E_total", "J")):
+        v = by_name[name]
+        assert v.unit == unit and v.description == m.signal(name).description != "", name
+    assert by_name["thrust_cmd"].causality == "input"
+    assert by_name["E_hotel"].causality == "output" and by_name["E_hotel"].initial == "exact"  # a state
+    assert by_name["P_hotel"].initial == "calculated" and by_name["E_total"].initial == "calculated"
+    # a derivative is named in the unit the model already uses for its dimension
+    assert by_name["der(thrust)"].unit == "N/s" and by_name["der(E_propulsion)"].unit == "W"
+    assert by_name["der(d_p)"].unit == "m/s" and by_name["der(q)"].unit == "rad/s^2"
+
+
+BASE_UNITS_OF = {"N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
+                 "N/s": {"kg": 1, "m": 1, "s": -3}, "m/s": {"m": 1, "s": -1}, "kg/m^3": {"kg": 1, "m": -3}}
+"""Base-unit exponents of units the FMU declares (the SI brochure, 9th edition, table 4: N = kg m s^-2,
+J = N m, W = J/s)."""
+
+
+@pytest.mark.parametrize("fmi_version", (2, 3))
+def test_unit_definitions_carry_the_base_unit_exponents(built_fmu, htauv_model, fmi_version):
+    """Every unit a variable uses is defined once, with the exponents of its SI base units: the named units
+    N, J and W resolved (a named unit is no base unit of FMI)."""
+    import xml.etree.ElementTree as ET
+
+    with zipfile.ZipFile(built_fmu(htauv_model, fmi_version, "both")) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    defined = {}
+    for unit in root.iter("Unit"):
+        base = unit.find("BaseUnit")
+        exps = {} if base is None else {k: int(v) for k, v in base.attrib.items()}
+        assert set(exps) <= {"kg", "m", "s", "A", "K", "mol", "cd", "rad"}, unit.get("name")
+        assert unit.get("name") not in defined, unit.get("name")
+        defined[unit.get("name")] = exps
+    used = {el.get("unit") for el in root.iter() if el.get("unit")}
+    assert used == set(defined)
+    for name, exps in BASE_UNITS_OF.items():
+        assert defined[name] == exps, name
+    for name, exps in defined.items():
+        assert exps == parse_unit(name), name
+    dimensions = [tuple(sorted(e.items())) for e in defined.values()]
+    assert len(dimensions) == len(set(dimensions)), "one dimension, one unit name"
 
 
 def test_fixed_internal_step_is_declared(built_fmu, htauv_model):
@@ -141,14 +185,26 @@ def test_no_compiler_is_a_clear_error(tmp_path, htauv_model, monkeypatch):
     ({"interface": "xx"}, "'interface' must be one of cs, me, both. Got 'xx'"),
     ({"step_size": 0.0}, "'step_size' must be a positive number"),
     ({"step_size": float("nan")}, "'step_size' must be a positive number"),
-    ({"x0": [0.0, 1.0]}, "x0 must have 8 entries"),
-    ({"u0": [float("inf"), 0.0]}, "u0 must be finite. Got inf for 'delta_cmd'"),
     ({"tunable": ["hydrodynamics.nope"]}, "unknown tunable parameter"),
     ({"model_identifier": "1bad"}, "must be a C identifier"),
 ])
 def test_bad_options_raise_parameter_error(tmp_path, htauv_model, kwargs, match):
     with pytest.raises(ParameterError, match=match):
         build_fmu(htauv_model, tmp_path / "x.fmu", **kwargs)
+
+
+def test_bad_start_values_name_the_entry(tmp_path, htauv_model):
+    m = htauv_model
+    with pytest.raises(ParameterError, match=f"x0 must have {m.nx} entries"):
+        build_fmu(m, tmp_path / "x.fmu", x0=[0.0, 1.0])
+    with pytest.raises(ParameterError, match=f"u0 must have {m.nu} entries"):
+        build_fmu(m, tmp_path / "x.fmu", u0=[0.0, 0.0])
+    for j, name in enumerate(m.input_names):
+        u0 = [0.0] * m.nu
+        u0[j] = float("inf")
+        with pytest.raises(ParameterError, match=f"u0 must be finite. Got inf for '{name}'"):
+            build_fmu(m, tmp_path / "x.fmu", u0=u0)
+    assert not (tmp_path / "x.fmu").exists()
 
 
 def test_output_file_must_be_an_fmu(tmp_path, htauv_model):
@@ -173,6 +229,10 @@ def test_units_parse_to_base_units():
     assert derivative_unit("m/s") == "m/s^2"
     assert derivative_unit("rad/s") == "rad/s^2"
     assert derivative_unit("kg") == "kg/s"
+    assert derivative_unit("N") == "kg m/s^3"  # no name for the dimension given
+    assert derivative_unit("N", ("m", "N/s")) == "N/s" and derivative_unit("J", ("J", "W")) == "W"
+    assert derivative_unit("m", ("kg", "m/s", "m s^-1")) == "m/s"  # the first of the dimension
+    assert parse_unit("N") == {"kg": 1, "m": 1, "s": -2} and parse_unit("W/m^2") == {"kg": 1, "s": -3}
     with pytest.raises(FMUError, match="unit 'furlong': expected products of"):
         parse_unit("furlong")
 
@@ -203,15 +263,21 @@ def test_value_reference_macros_are_the_layouts_first_value_references(request, 
 
 
 def test_a_layout_whose_kinds_are_not_contiguous_is_refused(htauv_model):
+    nx = htauv_model.nx
     lay = layout(htauv_model)
     funcs = casadi_functions(htauv_model)
     v = list(lay.variables)
-    v[2], v[9] = dataclasses.replace(v[2], vr=9), dataclasses.replace(v[9], vr=2)  # swap the second state and der(x)
-    with pytest.raises(FMUError, match=r"'state' must be one contiguous range 1\.\.8; got 1, 3, 4, 5, 6, 7, 8, 9$"):
+    d = nx + 1  # der(x), the first derivative
+    v[2], v[d] = dataclasses.replace(v[2], vr=d), dataclasses.replace(v[d], vr=2)  # swap the second state and der(x)
+    got = ", ".join(map(str, [1, *range(3, nx + 2)]))
+    with pytest.raises(FMUError, match=rf"'state' must be one contiguous range 1\.\.{nx}; got {got}$"):
         model_config(htauv_model, dataclasses.replace(lay, variables=tuple(v)), funcs, interface="cs",
                      step_size=DEFAULT_STEP_SIZE, token="{token}")
+    first = lay.by_kind("parameter")[0].vr
+    assert first == 1 + 2 * nx + htauv_model.nu + len(lay.by_kind("output"))
     shifted = tuple(dataclasses.replace(x, vr=x.vr + 1) if x.kind == "parameter" else x for x in lay.variables)
-    with pytest.raises(FMUError, match=r"'parameter' must start at 24, right after those of kind 'output'; got 25$"):
+    with pytest.raises(FMUError, match=rf"'parameter' must start at {first}, right after those of kind 'output'; "
+                                       rf"got {first + 1}$"):
         model_config(htauv_model, dataclasses.replace(lay, variables=shifted), funcs, interface="cs",
                      step_size=DEFAULT_STEP_SIZE, token="{token}")
 
