@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import math
 import re
+import struct
 
 import numpy as np
 import pytest
@@ -72,11 +73,40 @@ def test_unknown_value_reference_on_set_writes_nothing(cs):
     assert get_real(fmu, [vr["delta_cmd"]]).tolist() == before.tolist()
 
 
+@pytest.mark.parametrize("name", ("delta_cmd", "piston_speed_cmd", "thrust_cmd"))
 @pytest.mark.parametrize("value,text", ((math.nan, "nan"), (math.inf, "inf"), (-math.inf, "-inf")))
-def test_non_finite_input(cs, value, text):
+def test_non_finite_input(cs, htauv_model, name, value, text):
+    """Every input, the thrust command too, refuses a non-finite value (and the instance then stays in the
+    error state until reset); a finite value out of the actuator's range is the model's to clip."""
+    assert set(htauv_model.input_names) == {"delta_cmd", "piston_speed_cmd", "thrust_cmd"}
     fmu, log, vr = cs
-    expect_error(log, set_real, fmu, [vr["delta_cmd"]], [value],
-                 match=f"value reference {vr['delta_cmd']} must be set to a finite number, got {text}")
+    expect_error(log, set_real, fmu, [vr[name]], [value],
+                 match=f"value reference {vr[name]} must be set to a finite number, got {text}")
+    expect_error(log, do_step, fmu, 0.0, DT, match="error state")
+
+
+def test_out_of_range_inputs_are_accepted_and_clipped_by_the_model(cs, htauv_model):
+    """A command beyond an actuator's limit is stored as set, and the actuator goes only to its limit."""
+    fmu, log, vr = cs
+    m = htauv_model
+    _, hi = m.input_bounds
+    commands = 10.0 * hi  # every input ten times its upper limit
+    set_real(fmu, [vr[n] for n in m.input_names], commands)
+    for k in range(20):
+        do_step(fmu, k * DT, DT)
+    assert get_real(fmu, [vr[n] for n in m.input_names]).tolist() == commands.tolist()
+    delta, thrust = get_real(fmu, [vr["delta"], vr["thrust"]])
+    max_angle = m.actuator("delta_cmd").travel[1]
+    assert delta == pytest.approx(max_angle, rel=1e-9) and delta <= max_angle
+    # 10 s after the step: the lag's 2 N left of the ramp decays as exp(-t / 0.5 s), to 2e-8 N
+    assert thrust == pytest.approx(m.actuator("thrust_cmd").travel[1], rel=1e-8)
+    assert thrust <= m.actuator("thrust_cmd").travel[1]
+    set_real(fmu, [vr["thrust_cmd"]], [-1e6])  # below the forward-only thrusters' zero
+    for k in range(20, 40):
+        do_step(fmu, k * DT, DT)
+    thrust = get_real(fmu, [vr["thrust"]])[0]
+    assert m.actuator("thrust_cmd").travel[0] <= thrust <= m.actuator("thrust_cmd").travel[0] + 1e-7  # N, as above
+    assert log.errors() == []
 
 
 @pytest.mark.parametrize("h,text", ((0.0, "0"), (-0.5, "-0.5"), (-1e-300, "-1e-300")))
@@ -129,24 +159,26 @@ def test_call_in_the_wrong_state(fmu_path):
         do_step(fmu, 0.0, DT)  # usable again after reset
 
 
-def test_model_exchange_call_on_a_co_simulation_instance(cs):
+def test_model_exchange_call_on_a_co_simulation_instance(cs, htauv_model):
     fmu, log, _ = cs
-    x = (ctypes.c_double * 8)()
+    nx = htauv_model.nx
+    x = (ctypes.c_double * nx)()
     call = getattr(fmu.dll, "fmi2GetContinuousStates" if hasattr(fmu, "setupExperiment") else
                    "fmi3GetContinuousStates")
     call.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.c_size_t]
     call.restype = ctypes.c_int
-    assert call(fmu.component, x, 8) == FMI_ERROR
+    assert call(fmu.component, x, nx) == FMI_ERROR
     assert any("not allowed in step mode" in m or "only allowed for Model Exchange" in m for m in log.errors())
 
 
-def test_wrong_array_size(fmu_path):
+def test_wrong_array_size(fmu_path, htauv_model):
+    nx = htauv_model.nx
     with instance(fmu_path, "me") as (fmu, log):
         initialize(fmu)
         fmu.enterContinuousTimeMode()
-        x = (ctypes.c_double * 7)()
-        expect_error(log, fmu.getContinuousStates, x, 7, match="expected continuousStates of 8 continuous states, "
-                                                               "got 7")
+        x = (ctypes.c_double * (nx - 1))()
+        expect_error(log, fmu.getContinuousStates, x, nx - 1,
+                     match=f"expected continuousStates of {nx} continuous states, got {nx - 1}")
         if hasattr(fmu, "getFloat64"):
             vr = vrs(fmu_path)
             expect_error(log, fmu.getFloat64, [vr["x"]], 2, match="expected nValues = nValueReferences = 1")
@@ -176,14 +208,19 @@ def test_wrong_token_is_refused_with_a_message(fmu_path):
 
 
 # --------------------------------------------------------------------------- state and instances
+INPUT_NAMES = ("delta_cmd", "piston_speed_cmd", "thrust_cmd")
+"""The inputs :func:`inputs` drives."""
+
+
 def inputs(k: int) -> list[float]:
-    """A varying input sequence (rad, m/s)."""
-    return [0.2 * math.sin(0.05 * k), 0.002 * math.cos(0.03 * k)]
+    """A varying input sequence over :data:`INPUT_NAMES` (rad, m/s, N)."""
+    return [0.2 * math.sin(0.05 * k), 0.002 * math.cos(0.03 * k), 5.0 + 5.0 * math.sin(0.02 * k)]
 
 
 def run(fmu, vr, k0: int, n: int, t0: float) -> np.ndarray:
-    u_vr = [vr["delta_cmd"], vr["piston_speed_cmd"]]
-    y_vr = [vr[n] for n in ("x", "z", "theta", "q", "alpha", "V", "d_p", "delta")]
+    u_vr = [vr[n] for n in INPUT_NAMES]
+    y_vr = [vr[n] for n in ("x", "z", "theta", "q", "alpha", "V", "d_p", "delta", "thrust", "P_propulsion",
+                            "P_buoyancy", "E_total")]
     out = []
     for k in range(k0, k0 + n):
         set_real(fmu, u_vr, inputs(k))
@@ -231,6 +268,21 @@ def test_corrupt_serialized_state_is_refused(cs):
     expect_error(log, fmu.deserializeFMUState, b"short", match="expected a serialized FMU state of")
 
 
+def test_a_serialized_state_with_a_non_finite_input_is_refused(cs):
+    """A serialized state carries the inputs and parameters: a non-finite one is refused as not written by
+    this FMU (setting it directly would have been refused)."""
+    fmu, log, vr = cs
+    marker = 7.0625  # N: a thrust command no other value of the state has
+    set_real(fmu, [vr["thrust_cmd"]], [marker])
+    state = fmu.getFMUState()
+    blob = bytes(fmu.serializeFMUState(state))
+    fmu.freeFMUState(state)
+    packed = struct.pack("=d", marker)
+    assert blob.count(packed) == 1
+    expect_error(log, fmu.deserializeFMUState, blob.replace(packed, struct.pack("=d", math.nan)),
+                 match="not written by this FMU")
+
+
 def test_instances_in_one_process_are_independent(fmu_path):
     vr = vrs(fmu_path)
     alone = []
@@ -257,11 +309,11 @@ def test_instances_in_one_process_are_independent(fmu_path):
         free(b)
 
 
-def test_model_exchange_state_round_trip(fmu_path):
+def test_model_exchange_state_round_trip(fmu_path, htauv_model):
     with instance(fmu_path, "me") as (fmu, log):
         initialize(fmu)
         fmu.enterContinuousTimeMode()
-        nx = 8
+        nx = htauv_model.nx
         x = (ctypes.c_double * nx)()
         fmu.getContinuousStates(x, nx)
         x0 = list(x)

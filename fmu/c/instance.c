@@ -627,7 +627,8 @@ Status instance_deserialize(Instance *inst, const char *function, const unsigned
                              sizeof(Snapshot), size);
     }
     memcpy(&tmp, bytes, sizeof(Snapshot));
-    if (!snapshot_valid(&tmp) || !all_finite(tmp.x, NX) || !isfinite(tmp.time) || !(tmp.mode & ANY_MODE)
+    if (!snapshot_valid(&tmp) || !all_finite(tmp.x, NX) || !all_finite(tmp.u, NU) || !all_finite(tmp.p, NP)
+        || !isfinite(tmp.time) || !(tmp.mode & ANY_MODE)
         || (tmp.mode & (tmp.mode - 1)) != 0) {
         return instance_fail(inst, function, "the serialized FMU state was not written by this FMU");
     }
