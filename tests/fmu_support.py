@@ -50,21 +50,32 @@ def fmu_variant(factory: pytest.TempPathFactory, model: GliderModel, fmi_version
     return _BUILT[key]
 
 
+PHASE_STARTS = (0.0, 100.0, 200.0)
+"""Start times (s) of the three phases of :func:`piecewise_inputs`."""
+
+PHASE_COMMANDS: dict[str, tuple[tuple[str, float], ...]] = {
+    "delta_cmd": (("high", 0.5), ("low", 0.7), ("high", 0.25)),
+    "piston_speed_cmd": (("high", 1.0), ("low", 1.0), ("high", 0.5)),
+    "thrust_cmd": (("low", 1.0), ("high", 1.0), ("high", 0.3)),
+}
+"""Command of each input in each phase: a fraction of its upper or lower limit (``model.input_bounds``).
+The thrusters are off in the dive, at full thrust in the climb and at 30 % in the last dive."""
+
+
 def piecewise_inputs(model: GliderModel, t: np.ndarray) -> np.ndarray:
     """Input of each interval ``[t_k, t_k+1)``, shape (n - 1, nu): dive, climb, then a shallower dive.
 
-    Each phase saturates the elevator rate and runs the piston, so the actuator limits (fmin/fmax) act.
+    Each phase saturates the elevator rate and runs the piston, so the actuator limits (fmin/fmax) act;
+    the thrust steps between its limits. Every input of the model must have a row in :data:`PHASE_COMMANDS`.
     """
     lo, hi = model.input_bounds
-    U = np.empty((t.size - 1, model.nu))
-    for k, tk in enumerate(t[:-1]):
-        if tk < 100.0:
-            U[k] = [0.5 * hi[0], hi[1]]
-        elif tk < 200.0:
-            U[k] = [0.7 * lo[0], lo[1]]
-        else:
-            U[k] = [0.25 * hi[0], 0.5 * hi[1]]
-    return U
+    missing = [n for n in model.input_names if n not in PHASE_COMMANDS]
+    if missing:
+        raise KeyError(f"no open-loop command for the input(s) {', '.join(missing)}")
+    phase_values = np.array([[frac * (hi[j] if side == "high" else lo[j]) for side, frac in PHASE_COMMANDS[name]]
+                             for j, name in enumerate(model.input_names)]).T  # (phases, nu)
+    phase = np.searchsorted(PHASE_STARTS, t[:-1], side="right") - 1
+    return phase_values[phase]
 
 
 def fmpy_input(model: GliderModel, t: np.ndarray, U: np.ndarray) -> np.ndarray:
@@ -79,22 +90,37 @@ def fmpy_input(model: GliderModel, t: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.array(rows, dtype=dtype)
 
 
+def held_outputs(model: GliderModel, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """Outputs (n, ny) at states ``X`` (n, nx) as a Co-Simulation master reads them at each communication
+    point, right after the step that ends there and before it sets the next input: ``h(x_k, u_{k-1})``
+    (``h(x_0, u_0)`` at the start), ``U`` of shape (n - 1, nu).
+
+    An output with direct feed-through of an input (the buoyancy engine's power depends on the piston
+    speed command) takes the value of the input held over the step that ends at ``t_k``.
+    """
+    held = np.vstack([U[0], U])
+    return np.asarray(model.h.map(X.shape[0])(X.T, held.T, model.p0)).T
+
+
 def reference_rk4(model: GliderModel, x0: np.ndarray, U: np.ndarray, dt: float = DT,
                   step_size: float = DEFAULT_STEP_SIZE) -> tuple[np.ndarray, np.ndarray]:
-    """CasADi fixed-step RK4 run (the CS FMU's method): states (n, nx) and outputs (n, ny)."""
+    """CasADi fixed-step RK4 run (the CS FMU's method): states (n, nx) and outputs (n, ny) as a
+    Co-Simulation master reads them (:func:`held_outputs`)."""
     F = step_function(model, dt, method="rk4", substeps=round(dt / step_size))
     X = [np.asarray(x0, dtype=float)]
     for u in U:
         X.append(np.asarray(F(X[-1], u, model.p0)).ravel())
     X = np.array(X)
-    Uf = np.vstack([U, U[-1]])
-    Y = np.asarray(model.h.map(X.shape[0])(X.T, Uf.T, model.p0)).T
-    return X, Y
+    return X, held_outputs(model, X, U)
 
 
-def reference_cvodes(model: GliderModel, x0: np.ndarray, t: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """CasADi CVODES run at tight tolerances: outputs (n, ny)."""
-    return simulate(model, x0, t, U, rtol=1e-11, atol=1e-12, stop_at_surface=False).y
+def reference_cvodes(model: GliderModel, x0: np.ndarray, t: np.ndarray,
+                     U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CasADi CVODES run at tight tolerances: outputs (n, ny) twice, with the input applied from each sample
+    on (``h(x_k, u_k)``, as a Model-Exchange master reads them after an input change) and as a
+    Co-Simulation master reads them (:func:`held_outputs`)."""
+    res = simulate(model, x0, t, U, rtol=1e-11, atol=1e-12, stop_at_surface=False)
+    return res.y, held_outputs(model, res.x, U)
 
 
 def relative_deviation(Y: np.ndarray, Y_ref: np.ndarray) -> np.ndarray:

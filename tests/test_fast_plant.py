@@ -22,9 +22,16 @@ needs_compiler = pytest.mark.skipif(shutil.which("cc") is None and shutil.which(
                                     reason="the compiled plant needs a C compiler")
 
 
-def _inputs(t: np.ndarray) -> np.ndarray:
-    """An input history that saturates the elevator rate and runs the piston both ways, shape (n - 1, 2)."""
-    return np.array([[0.3 * math.sin(tk / 20) ** 2, 0.002 * math.sin(tk / 60)] for tk in t[:-1]])
+COMMANDS = {"delta_cmd": lambda t: 0.3 * math.sin(t / 20) ** 2,      # rad
+            "piston_speed_cmd": lambda t: 0.002 * math.sin(t / 60),   # m/s
+            "thrust_cmd": lambda t: 5.0 * (1.0 + math.sin(t / 40))}  # N
+"""The command of each input as a function of time (s)."""
+
+
+def _inputs(model, t: np.ndarray) -> np.ndarray:
+    """An input history that saturates the elevator rate, runs the piston both ways and the thrusters
+    between zero and full thrust, shape (n - 1, nu)."""
+    return np.array([[COMMANDS[name](tk) for name in model.input_names] for tk in t[:-1]])
 
 
 def _run(plant: CasadiPlant, x0: np.ndarray, U: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
@@ -39,7 +46,7 @@ def _run(plant: CasadiPlant, x0: np.ndarray, U: np.ndarray, names: tuple[str, ..
 def case(htauv_model):
     trim = steady_glide(htauv_model, glide_angle=math.radians(25), piston=0.05)
     t = np.arange(0.0, 300.5, 0.5)
-    U = _inputs(t)
+    U = _inputs(htauv_model, t)
     reference = simulate(htauv_model, trim.x, t, U, rtol=1e-12, atol=1e-14)
     return trim, t, U, reference
 

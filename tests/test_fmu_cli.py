@@ -12,6 +12,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from htauv_cli.main import main
+from plant import GliderModel, load_params
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,7 +22,10 @@ def test_fmu_build_writes_a_valid_fmu(tmp_path, capsys):
     assert main(["fmu", "build", "--params", "htauv", "--fmi", "3", "--interface", "cs", "--out", str(out),
                  "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["fmu"] == str(out) and summary["state"] == 8 and summary["output"] == 11
+    model = GliderModel(load_params("htauv"))
+    assert summary["fmu"] == str(out) and summary["state"] == model.nx and summary["input"] == model.nu
+    # outputs: the model's outputs, of which the states among them are one variable each
+    assert summary["output"] == model.ny and summary["parameter"] == model.n_params
     assert validate_fmu(str(out)) == []
     md = read_model_description(out)
     assert md.fmiVersion == "3.0" and md.coSimulation is not None and md.modelExchange is None

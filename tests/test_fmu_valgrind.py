@@ -45,11 +45,14 @@ static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String c
     if (status > fmi3Warning) fprintf(stderr, "%s\n", message);
 }
 
-static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_vr, size_t nx)
+#define MAX_INPUTS 16
+
+static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_vr, size_t nx, size_t nu,
+                const double *u0)
 {
     fmi2CallbackFunctions cb = {logger2, calloc, free, NULL, NULL};
-    fmi2ValueReference u[2] = {u_vr, u_vr + 1}, y = y_vr, bad = 99999;
-    fmi2Real uv[2] = {0.2, 0.002}, yv = 0.0, x[64], dx[64], seed = 1.0, sens = 0.0;
+    fmi2ValueReference u[MAX_INPUTS], y = y_vr, bad = 99999;
+    fmi2Real uv[MAX_INPUTS], yv = 0.0, x[64], dx[64], seed = 1.0, sens = 0.0;
     fmi2FMUstate state = NULL, copy = NULL;
     fmi2Byte *buffer;
     size_t size = 0, i;
@@ -79,6 +82,10 @@ static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     SYM(fmi2SetTimeTYPE, fmi2SetTime)
     SYM(fmi2CompletedIntegratorStepTYPE, fmi2CompletedIntegratorStep)
     SYM(fmi2GetDirectionalDerivativeTYPE, fmi2GetDirectionalDerivative)
+    for (i = 0; i < nu; i++) {
+        u[i] = u_vr + (unsigned int)i;
+        uv[i] = u0[i];
+    }
 
     fmi2Component c = fmi2Instantiate("cs", fmi2CoSimulation, token, "file:///tmp", &cb, fmi2False, fmi2False);
     if (!c) return 1;
@@ -86,8 +93,8 @@ static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     CHECK(fmi2EnterInitializationMode(c));
     CHECK(fmi2ExitInitializationMode(c));
     for (k = 0; k < 200; k++) {
-        uv[0] = 0.2 * (k < 100 ? 1 : -1);
-        CHECK(fmi2SetReal(c, u, 2, uv));
+        uv[0] = u0[0] * (k < 100 ? 1 : -1);
+        CHECK(fmi2SetReal(c, u, nu, uv));
         CHECK(fmi2DoStep(c, 0.5 * k, 0.5, fmi2True));
         CHECK(fmi2GetReal(c, &y, 1, &yv));
         if (k == 50) CHECK(fmi2GetFMUstate(c, &state));
@@ -113,7 +120,7 @@ static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     CHECK(fmi2ExitInitializationMode(c));
     CHECK(fmi2NewDiscreteStates(c, &info));
     CHECK(fmi2EnterContinuousTimeMode(c));
-    CHECK(fmi2SetReal(c, u, 2, uv));
+    CHECK(fmi2SetReal(c, u, nu, uv));
     for (k = 0; k < 1000; k++) {
         fmi2Boolean enter, stop;
         CHECK(fmi2GetContinuousStates(c, x, nx));
@@ -129,10 +136,11 @@ static int run2(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     return 0;
 }
 
-static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_vr, size_t nx)
+static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_vr, size_t nx, size_t nu,
+                const double *u0)
 {
-    fmi3ValueReference u[2] = {u_vr, u_vr + 1}, y = y_vr, bad = 99999;
-    fmi3Float64 uv[2] = {0.2, 0.002}, yv = 0.0, x[64], dx[64], seed = 1.0, sens = 0.0, last = 0.0;
+    fmi3ValueReference u[MAX_INPUTS], y = y_vr, bad = 99999;
+    fmi3Float64 uv[MAX_INPUTS], yv = 0.0, x[64], dx[64], seed = 1.0, sens = 0.0, last = 0.0;
     fmi3FMUState state = NULL, copy = NULL;
     fmi3Byte *buffer;
     fmi3Boolean event, stop, early, need, nom, val, next;
@@ -163,6 +171,10 @@ static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     SYM(fmi3SetTimeTYPE, fmi3SetTime)
     SYM(fmi3CompletedIntegratorStepTYPE, fmi3CompletedIntegratorStep)
     SYM(fmi3GetDirectionalDerivativeTYPE, fmi3GetDirectionalDerivative)
+    for (i = 0; i < nu; i++) {
+        u[i] = u_vr + (unsigned int)i;
+        uv[i] = u0[i];
+    }
 
     fmi3Instance c = fmi3InstantiateCoSimulation("cs", token, "/tmp/", fmi3False, fmi3False, fmi3False, fmi3False,
                                                  NULL, 0, NULL, logger3, NULL);
@@ -170,8 +182,8 @@ static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     CHECK(fmi3EnterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3True, 1000.0));
     CHECK(fmi3ExitInitializationMode(c));
     for (k = 0; k < 200; k++) {
-        uv[0] = 0.2 * (k < 100 ? 1 : -1);
-        CHECK(fmi3SetFloat64(c, u, 2, uv, 2));
+        uv[0] = u0[0] * (k < 100 ? 1 : -1);
+        CHECK(fmi3SetFloat64(c, u, nu, uv, nu));
         CHECK(fmi3DoStep(c, 0.5 * k, 0.5, fmi3True, &event, &stop, &early, &last));
         CHECK(fmi3GetFloat64(c, &y, 1, &yv, 1));
         if (k == 50) CHECK(fmi3GetFMUState(c, &state));
@@ -195,7 +207,7 @@ static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_
     CHECK(fmi3ExitInitializationMode(c));
     CHECK(fmi3UpdateDiscreteStates(c, &need, &stop, &nom, &val, &next, &next_time));
     CHECK(fmi3EnterContinuousTimeMode(c));
-    CHECK(fmi3SetFloat64(c, u, 2, uv, 2));
+    CHECK(fmi3SetFloat64(c, u, nu, uv, nu));
     for (k = 0; k < 1000; k++) {
         CHECK(fmi3GetContinuousStates(c, x, nx));
         CHECK(fmi3GetContinuousStateDerivatives(c, dx, nx));
@@ -213,19 +225,30 @@ static int run3(void *lib, const char *token, unsigned int u_vr, unsigned int y_
 int main(int argc, char **argv)
 {
     void *lib;
-    int status;
-    if (argc != 7) { fprintf(stderr, "usage: driver LIB VERSION TOKEN INPUT_VR OUTPUT_VR NX\n"); return 2; }
+    int status, i;
+    double u0[MAX_INPUTS];
+    size_t nu = (size_t)(argc - 7);
+    if (argc < 8 || nu > MAX_INPUTS) {
+        fprintf(stderr, "usage: driver LIB VERSION TOKEN INPUT_VR OUTPUT_VR NX U0 [U1 ...] (at most %d inputs)\n",
+                MAX_INPUTS);
+        return 2;
+    }
+    for (i = 0; i < (int)nu; i++) u0[i] = atof(argv[7 + i]);
     lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) { fprintf(stderr, "%s\n", dlerror()); return 1; }
     if (argv[2][0] == '2')
-        status = run2(lib, argv[3], (unsigned)atoi(argv[4]), (unsigned)atoi(argv[5]), (size_t)atoi(argv[6]));
+        status = run2(lib, argv[3], (unsigned)atoi(argv[4]), (unsigned)atoi(argv[5]), (size_t)atoi(argv[6]), nu, u0);
     else
-        status = run3(lib, argv[3], (unsigned)atoi(argv[4]), (unsigned)atoi(argv[5]), (size_t)atoi(argv[6]));
+        status = run3(lib, argv[3], (unsigned)atoi(argv[4]), (unsigned)atoi(argv[5]), (size_t)atoi(argv[6]), nu, u0);
     dlclose(lib);
     printf("driver done: %d\n", status);
     return status;
 }
 """
+
+
+DRIVER_INPUTS = {"delta_cmd": 0.2, "piston_speed_cmd": 0.002, "thrust_cmd": 5.0}
+"""Inputs the driver holds (rad, m/s, N; the elevator command changes sign half-way through the run)."""
 
 
 @pytest.fixture(scope="module")
@@ -251,7 +274,8 @@ def test_driver_runs_clean_under_valgrind(built_fmu, tmp_path, htauv_model, driv
     vr = vrs(path)
     cmd = ["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=definite",
            "--error-exitcode=99", str(driver), str(lib), str(fmi_version), md.guid, str(vr["delta_cmd"]),
-           str(vr["theta"]), str(htauv_model.nx)]
+           str(vr["theta"]), str(htauv_model.nx), *(repr(DRIVER_INPUTS[n]) for n in htauv_model.input_names)]
+    assert [vr[n] for n in htauv_model.input_names] == list(range(vr["delta_cmd"], vr["delta_cmd"] + htauv_model.nu))
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
     report = proc.stderr
     assert proc.returncode == 0, report[-3000:]
