@@ -24,7 +24,7 @@ import enum
 import math
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -164,9 +164,11 @@ class Mission(Protocol):
     """What a controller needs of a mission (:class:`SawtoothMission`,
     :class:`controller.plan_mission.PlanMission`)."""
 
-    phases: Mapping[Hashable, PhaseSpec]
     done: bool
     status: str
+
+    @property
+    def phases(self) -> Mapping[Any, PhaseSpec]: ...
 
     @property
     def key(self) -> Hashable: ...
