@@ -9,6 +9,7 @@ holds a file the command must leave untouched.
 from __future__ import annotations
 
 from importlib import resources
+from pathlib import Path
 
 HTAUV = resources.files("plant").joinpath("presets", "htauv.toml").read_text("utf-8")
 SLOCUM = resources.files("plant").joinpath("presets", "slocum.toml").read_text("utf-8")
@@ -61,6 +62,15 @@ def _campaign(old: str, new: str) -> str:
     return _param(old, new, CAMPAIGN)
 
 
+SURVEY_PLAN_PATH = Path(__file__).resolve().parents[1] / "examples" / "missions" / "survey.toml"
+"""The reference mission plan, which ``cosim --plan`` cases fly or spoil."""
+
+
+def _survey_plan(old: str, new: str) -> str:
+    """The survey plan file's text with its first ``old`` replaced."""
+    return _param(old, new, SURVEY_PLAN_PATH.read_text("utf-8"))
+
+
 FILES: dict[str, str | bytes] = {
     # parameter files
     "p_huge_int.toml": _param("KL0 = 0.0", "KL0 = 1" + "0" * 400),
@@ -102,7 +112,7 @@ FILES: dict[str, str | bytes] = {
     "s_unknown.toml": "[mpc]\nhorizonn = 2\n",
     "s_unknown_section.toml": "[controller]\nhorizon = 2\n",
     "s_weight_negative.toml": "[mpc.weights]\ntheta = -1.0\n",
-    "s_weight_unknown.toml": "[mpc.weights]\nthrust = 1.0\n",
+    "s_weight_unknown.toml": "[mpc.weights]\nthrust_force = 1.0\n",
     "s_weight_path.toml": "[mpc.weights]\nz = 1.0\n",
     "s_noise_tiny.toml": "[estimator.measurements]\nz = 1e-300\n",
     "s_noise_zero.toml": "[estimator.measurements]\ntheta = 0.0\n",
@@ -199,6 +209,16 @@ FILES: dict[str, str | bytes] = {
     "c_params_missing.toml": _campaign("runs = 4", 'runs = 4\nparams = "no_such_params.toml"'),
     "c_not_toml.toml": "runs = [\n",
     "c_timeseries.toml": CAMPAIGN + "[report]\ntimeseries = [-1]\n",
+    # mission plans flown against the FMU (cosim --plan)
+    "cp_unknown_key.toml": _survey_plan("speed = 1.0", "speeed = 1.0"),
+    "cp_missing_key.toml": _survey_plan("distance = 200.0", ""),
+    "cp_degrees.toml": _survey_plan("glide_angle = 0.4363", "glide_angle = 25.0"),
+    "cp_speed.toml": _survey_plan("speed = 1.0", "speed = 5.0"),
+    "cp_descend_up.toml": _survey_plan("depth = 30.0", "depth = 3.0"),
+    "cp_timeout.toml": _survey_plan("duration = 120.0", "duration = 120.0\ntimeout = 10.0"),
+    "cp_kind.toml": _survey_plan('kind = "hover"', 'kind = "loiter"'),
+    "cp_outside.toml": _survey_plan("deep_depth = 50.0", "deep_depth = 70.0"),
+    "cp_not_toml.toml": "[[legs]\n",
     # FMU files
     "junk.fmu": b"not a zip archive",
     "empty.fmu": b"",
@@ -272,7 +292,7 @@ SETTINGS_DEFECTS = {
     "s_unknown.toml": "unknown setting 'mpc.horizonn'",
     "s_unknown_section.toml": "unknown setting 'controller'",
     "s_weight_negative.toml": "'mpc.weights.theta'",
-    "s_weight_unknown.toml": "'mpc.weights.thrust'",
+    "s_weight_unknown.toml": "'mpc.weights.thrust_force'",
     "s_weight_path.toml": "'mpc.weights.z'",
     "s_noise_tiny.toml": "'estimator.measurements.z'",
     "s_noise_zero.toml": "'estimator.measurements.theta'",
@@ -533,3 +553,25 @@ for argv, text in [
     (["cosim", *OUT], "--fmu"),
 ]:
     case(argv, text)
+
+# -- mission plans flown against the FMU: refused before any run, naming the leg and key
+for name, text in [
+    ("cp_unknown_key.toml", "cp_unknown_key.toml: legs[2] (inspect): unknown key 'speeed'"),
+    ("cp_missing_key.toml", "legs[2] (inspect): missing key 'distance'"),
+    ("cp_degrees.toml", "legs[0] (glide): 'glide_angle' must be in"),
+    ("cp_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 5 m/s"),
+    ("cp_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
+    ("cp_timeout.toml", "legs[3] (hover): 'timeout' 10 s is shorter"),
+    ("cp_kind.toml", "legs[3]: 'kind' must be one of"),
+    ("cp_outside.toml", "legs[0] (glide): 'deep_depth' 70 m lies outside the depth envelope"),
+    ("cp_not_toml.toml", "not valid TOML"),
+    ("no_such_cosim_plan.toml", "mission plan '{files}/no_such_cosim_plan.toml' does not exist"),
+]:
+    case(["cosim", "--fmu", "{fmu}", "--plan", f"{{files}}/{name}", *OUT], text)
+for argv, text in [
+    (["--cycles", "2"], "--cycles does not apply to --plan"),
+    (["--params", "slocum", "--fmu", "{fmu_slocum}"], "a mission plan needs an htauv model"),
+]:
+    case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), *argv, *OUT], text)
+case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), "--out", "{out}/taken"],
+     "'{out}/taken/difference.json' is a folder")
