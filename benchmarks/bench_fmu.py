@@ -1,7 +1,7 @@
 """Wall time of 3600 s of Co-Simulation of the plant FMU at a 0.5 s communication step.
 
 The FMU runs through FMPy's low-level API (FMU2Slave / FMU3Slave): once with the inputs held (doStep
-only), once setting both inputs and reading all outputs every step as a master does. Beside it, the
+only), once setting every input and reading all outputs every step as a master does. Beside it, the
 CasADi simulation of the same run: the same fixed-step RK4 map called step by step from Python, the
 same map unrolled in one call (``mapaccum``), and CVODES over the whole grid. Each time is the median of
 ``--repeat`` runs, all measured side by side in one run; ratios are to the FMI 2.0 doStep-only run.
@@ -33,6 +33,13 @@ from plant.simulate import simulate, step_function
 DURATION = 3600.0
 STEP = 0.5
 TARGET = 0.050
+HELD_INPUTS = {"delta_cmd": 0.1, "piston_speed_cmd": 0.001, "thrust_cmd": 0.0}
+"""The inputs held over the run (rad, m/s, N), by name."""
+
+
+def held_inputs(model: GliderModel) -> list[float]:
+    """:data:`HELD_INPUTS` over the model's inputs, in their order."""
+    return [HELD_INPUTS[n] for n in model.input_names]
 
 
 def median_of(repeat: int, run) -> float:
@@ -56,7 +63,7 @@ def fmu_runner(path: Path, model: GliderModel, with_io: bool):
     n = round(DURATION / STEP)
     u_refs = (ctypes.c_uint32 * len(u_vr))(*u_vr)
     y_refs = (ctypes.c_uint32 * len(y_vr))(*y_vr)
-    u_vals = (ctypes.c_double * len(u_vr))(0.1, 0.001)
+    u_vals = (ctypes.c_double * len(u_vr))(*held_inputs(model))
     y_vals = (ctypes.c_double * len(y_vr))()
     if md.fmiVersion == "2.0":
         def do_step(t: float) -> None:
@@ -108,7 +115,7 @@ def main() -> None:
     model = GliderModel(load_params("htauv"))
     x0, _ = steady_dive_start(model)
     n = round(DURATION / STEP)
-    u = np.array([0.1, 0.001])
+    u = np.array(held_inputs(model))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for version in (2, 3):

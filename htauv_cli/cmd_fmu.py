@@ -63,7 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                 description="Generate C code of the model with CasADi, compile it with the "
                                             "FMI layer using the system C compiler (warnings as errors) and "
                                             "package binary, sources and buildDescription.xml as an FMU. "
-                                            "States start at a steady dive; all values in SI units.")
+                                            "States start at rest and neutral at the surface (energies at "
+                                            "zero), inputs at zero; all values in SI units.")
     add_params_flag(build)
     build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     build.add_argument("--interface", choices=("cs", "me", "both"), default="both",
