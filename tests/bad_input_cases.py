@@ -9,6 +9,7 @@ holds a file the command must leave untouched.
 from __future__ import annotations
 
 from importlib import resources
+from pathlib import Path
 
 HTAUV = resources.files("plant").joinpath("presets", "htauv.toml").read_text("utf-8")
 SLOCUM = resources.files("plant").joinpath("presets", "slocum.toml").read_text("utf-8")
@@ -57,44 +58,17 @@ dropout = 0.02
 """
 
 
-SURVEY = """name = "survey"
-[start]
-depth = 0.0
-rest = true
-[envelope]
-top = 0.0
-bottom = 60.0
-[[legs]]
-kind = "glide"
-cycles = 2
-shallow_depth = 5.0
-deep_depth = 50.0
-glide_angle = 0.4363
-[[legs]]
-kind = "descend"
-depth = 30.0
-[[legs]]
-kind = "inspect"
-depth = 30.0
-speed = 1.0
-distance = 200.0
-[[legs]]
-kind = "hover"
-depth = 30.0
-duration = 120.0
-[[legs]]
-kind = "surface"
-"""
-
-
-def _plan(old: str, new: str) -> str:
-    if old not in SURVEY:
-        raise KeyError(old)
-    return SURVEY.replace(old, new, 1)
-
-
 def _campaign(old: str, new: str) -> str:
     return _param(old, new, CAMPAIGN)
+
+
+SURVEY_PLAN_PATH = Path(__file__).resolve().parents[1] / "examples" / "missions" / "survey.toml"
+"""The reference mission plan, which ``cosim --plan`` cases fly or spoil."""
+
+
+def _survey_plan(old: str, new: str) -> str:
+    """The survey plan file's text with its first ``old`` replaced."""
+    return _param(old, new, SURVEY_PLAN_PATH.read_text("utf-8"))
 
 
 FILES: dict[str, str | bytes] = {
@@ -235,18 +209,19 @@ FILES: dict[str, str | bytes] = {
     "c_params_missing.toml": _campaign("runs = 4", 'runs = 4\nparams = "no_such_params.toml"'),
     "c_not_toml.toml": "runs = [\n",
     "c_timeseries.toml": CAMPAIGN + "[report]\ntimeseries = [-1]\n",
-    # mission plans
-    "plan_good.toml": SURVEY,
-    "plan_kind.toml": _plan('kind = "descend"', 'kind = "loiter"'),
-    "plan_unknown_key.toml": _plan("speed = 1.0", "speeed = 1.0"),
-    "plan_depth_envelope.toml": _plan("depth = 30.0\nspeed", "depth = 80.0\nspeed"),
-    "plan_speed.toml": _plan("speed = 1.0", "speed = 2.0"),
-    "plan_never.toml": _plan("duration = 120.0", "duration = 120.0\ntimeout = 60.0"),
-    "plan_descend_up.toml": _plan('kind = "descend"\ndepth = 30.0', 'kind = "descend"\ndepth = 3.0'),
-    "plan_glide_angle.toml": _plan("glide_angle = 0.4363", "glide_angle = 0.05"),
-    "plan_degrees.toml": _plan("glide_angle = 0.4363", "glide_angle = 25.0"),
+    # mission plans flown against the FMU (cosim --plan)
+    "cp_unknown_key.toml": _survey_plan("speed = 1.0", "speeed = 1.0"),
+    "cp_missing_key.toml": _survey_plan("distance = 200.0", ""),
+    "cp_degrees.toml": _survey_plan("glide_angle = 0.4363", "glide_angle = 25.0"),
+    "cp_speed.toml": _survey_plan("speed = 1.0", "speed = 5.0"),
+    "cp_descend_up.toml": _survey_plan("depth = 30.0", "depth = 3.0"),
+    "cp_timeout.toml": _survey_plan("duration = 120.0", "duration = 120.0\ntimeout = 10.0"),
+    "cp_kind.toml": _survey_plan('kind = "hover"', 'kind = "loiter"'),
+    "cp_outside.toml": _survey_plan("deep_depth = 50.0", "deep_depth = 70.0"),
+    "cp_not_toml.toml": "[[legs]\n",
+    # mission plans (htauv mission; the cp_ files above serve it too)
+    "plan_glide_angle.toml": _survey_plan("glide_angle = 0.4363", "glide_angle = 0.05"),
     "plan_no_legs.toml": 'name = "empty"\n',
-    "plan_not_toml.toml": "legs = [\n",
     "no_thruster.toml": HTAUV[:HTAUV.index("[thruster]")] + HTAUV[HTAUV.index("[energy]"):],
     # FMU files
     "junk.fmu": b"not a zip archive",
@@ -567,16 +542,16 @@ case(["campaign", "{files}/c_good.toml", "--replay", "0", "--out", "{out}/taken"
 
 # -- mission plans
 for name, text in [
-    ("plan_kind.toml", "legs[1]: 'kind' must be one of glide, descend, inspect, hover, surface. Got 'loiter'"),
-    ("plan_unknown_key.toml", "legs[2] (inspect): unknown key 'speeed'"),
-    ("plan_depth_envelope.toml", "legs[2] (inspect): 'depth' 80 m lies outside the depth envelope [0, 60] m"),
-    ("plan_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 2 m/s and 30 m: it needs thr"),
-    ("plan_never.toml", "legs[3] (hover): 'timeout' 60 s is shorter than the 120 s the leg takes"),
-    ("plan_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
+    ("cp_kind.toml", "legs[3]: 'kind' must be one of glide, descend, inspect, hover, surface. Got 'loiter'"),
+    ("cp_unknown_key.toml", "legs[2] (inspect): unknown key 'speeed'"),
+    ("cp_outside.toml", "legs[0] (glide): 'deep_depth' 70 m lies outside the depth envelope [0, 60] m"),
+    ("cp_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 5 m/s and 30 m: it needs thr"),
+    ("cp_timeout.toml", "legs[3] (hover): 'timeout' 10 s is shorter than the 120 s the leg takes"),
+    ("cp_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
     ("plan_glide_angle.toml", "legs[0] (glide): 'glide_angle' cannot be flown"),
-    ("plan_degrees.toml", "(angles are in rad, not degrees)"),
+    ("cp_degrees.toml", "(angles are in rad, not degrees)"),
     ("plan_no_legs.toml", "'legs' must be a non-empty array of tables"),
-    ("plan_not_toml.toml", "not valid TOML"),
+    ("cp_not_toml.toml", "not valid TOML"),
     ("no_such_plan.toml", "mission plan '{files}/no_such_plan.toml' does not exist"),
 ]:
     case(["mission", f"{{files}}/{name}", *OUT], text)
@@ -586,8 +561,8 @@ for argv, text in [
     (["--seed", "-1"], "--seed"),
     (["--settings", "{files}/no_such_settings.toml"], "no_such_settings.toml"),
 ]:
-    case(["mission", "{files}/plan_good.toml", *argv, *OUT], text)
-case(["mission", "{files}/plan_good.toml", "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
+    case(["mission", str(SURVEY_PLAN_PATH), *argv, *OUT], text)
+case(["mission", str(SURVEY_PLAN_PATH), "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")
 case(["mission", *OUT], "PLAN.toml")
 
 # -- FMU files and co-simulation
@@ -607,3 +582,25 @@ for argv, text in [
     (["cosim", *OUT], "--fmu"),
 ]:
     case(argv, text)
+
+# -- mission plans flown against the FMU: refused before any run, naming the leg and key
+for name, text in [
+    ("cp_unknown_key.toml", "cp_unknown_key.toml: legs[2] (inspect): unknown key 'speeed'"),
+    ("cp_missing_key.toml", "legs[2] (inspect): missing key 'distance'"),
+    ("cp_degrees.toml", "legs[0] (glide): 'glide_angle' must be in"),
+    ("cp_speed.toml", "legs[2] (inspect): 'speed' cannot be flown: no level flight at 5 m/s"),
+    ("cp_descend_up.toml", "legs[1] (descend): 'depth' 3 m is not below 5 m"),
+    ("cp_timeout.toml", "legs[3] (hover): 'timeout' 10 s is shorter"),
+    ("cp_kind.toml", "legs[3]: 'kind' must be one of"),
+    ("cp_outside.toml", "legs[0] (glide): 'deep_depth' 70 m lies outside the depth envelope"),
+    ("cp_not_toml.toml", "not valid TOML"),
+    ("no_such_cosim_plan.toml", "mission plan '{files}/no_such_cosim_plan.toml' does not exist"),
+]:
+    case(["cosim", "--fmu", "{fmu}", "--plan", f"{{files}}/{name}", *OUT], text)
+for argv, text in [
+    (["--cycles", "2"], "--cycles does not apply to --plan"),
+    (["--params", "slocum", "--fmu", "{fmu_slocum}"], "a mission plan needs an htauv model"),
+]:
+    case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), *argv, *OUT], text)
+case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), "--out", "{out}/taken"],
+     "'{out}/taken/difference.json' is a folder")
