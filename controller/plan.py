@@ -170,7 +170,9 @@ def _leg(index: int, table: dict[str, Any], source: str) -> Leg:
     names = [s[0] for s in spec]
     unknown = sorted(set(table) - set(names) - {"kind"})
     if unknown:
-        raise ParameterError(f"{source}: {label}: unknown key '{unknown[0]}'; {"an" if kind[0] in "aeiou" else "a"} {kind} leg takes: {', '.join(names)}")
+        article = "an" if kind[0] in "aeiou" else "a"
+        raise ParameterError(f"{source}: {label}: unknown key '{unknown[0]}'; {article} {kind} leg takes: "
+                             f"{', '.join(names)}")
     values: dict[str, Any] = {}
     for name, kind_, low, high, low_open, unit, required, default in spec:
         if name not in table:
