@@ -32,11 +32,32 @@ def dive(glide_trims):
 
 
 # ----------------------------------------------------------------- modes
+GLIDE_INPUTS = ("delta_cmd", "piston_speed_cmd")
+"""The inputs of a glide: the thrusters are off (zero thrust)."""
+
+
 def test_htauv_dive_modes_are_named(dive):
     names = [m.name for m in an.modes(dive)]
-    assert names == ["elevator servo", "short-period-like pitch oscillation", "pitch subsidence",
+    # the thrust lag (time constant 0.5 s of the preset) is a mode of its own; the energy accumulators are none
+    assert names == ["elevator servo", "thruster lag", "short-period-like pitch oscillation", "pitch subsidence",
                      "phugoid-like speed/glide-path subsidence", "along-track position (path integrator)",
                      "depth offset (path integrator)", "piston integrator"]
+    lag = next(m for m in an.modes(dive) if m.name == "thruster lag")
+    assert lag.eigenvalue == pytest.approx(-2.0) and lag.dominant == ("thrust",)
+
+
+def test_energy_accumulators_are_no_part_of_the_dynamics(dive):
+    assert set(an.ACCUMULATOR_STATES) <= set(dive.state_names)
+    dyn = an.vehicle_dynamics(dive)
+    assert dyn.state_names == ("x", "z", "theta", "v1", "v3", "q", "d_p", "delta", "thrust")
+    assert not any(n.startswith("E_") for n in dyn.output_names)
+    # they only add zero eigenvalues: the full A has three more, all exactly 0
+    full, kept = np.linalg.eigvals(dive.A), np.linalg.eigvals(dyn.A)
+    assert full.size == kept.size + 3
+    assert np.sum(np.abs(full) == 0.0) == np.sum(np.abs(kept) == 0.0) + 3
+    for m in an.modes(dive):
+        assert not set(m.participation) & set(an.ACCUMULATOR_STATES)
+    assert an.controllability(dive).n == 9 and an.vehicle_dynamics(dyn) is dyn
 
 
 @pytest.mark.parametrize("case", ["htauv-dive", "htauv-climb", "slocum-dive", "slocum-climb"])
@@ -48,12 +69,12 @@ def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(glide_trims, c
     for m in ms:
         listed += [m.eigenvalue, m.eigenvalue.conjugate()] if m.oscillatory else [m.eigenvalue]
         assert sum(m.participation.values()) == pytest.approx(1.0, abs=1e-12)
-    eigs = np.linalg.eigvals(lin.A)
-    assert len(listed) == eigs.size
+    eigs = np.linalg.eigvals(an.vehicle_dynamics(lin).A)  # every eigenvalue but the accumulators' zeros
+    assert len(listed) == eigs.size == lin.A.shape[0] - sum(n in an.ACCUMULATOR_STATES for n in lin.state_names)
     for lam in eigs:
         assert min(abs(lam - np.array(listed))) < 1e-9
     with np.errstate(invalid="ignore"):  # zeta of the zero eigenvalues is 0/0
-        wn, zeta, poles = control.damp(lin.to_statespace(), doprint=False)
+        wn, zeta, poles = control.damp(an.vehicle_dynamics(lin).to_statespace(), doprint=False)
     for m in ms:
         if m.natural_frequency > 0:
             k = int(np.argmin(abs(poles - m.eigenvalue)))
@@ -74,26 +95,39 @@ def test_least_damped_ignores_structural_zeros(dive):
     lam = an.least_damped(dive)
     pitch = next(m for m in an.modes(dive) if m.name == "short-period-like pitch oscillation")
     assert lam == pytest.approx(pitch.eigenvalue, abs=1e-12)
-    assert set(an.dynamic_states(dive)) == {"theta", "v1", "v3", "q", "delta"}
+    assert set(an.dynamic_states(dive)) == {"theta", "v1", "v3", "q", "delta", "thrust"}  # the thrust drives v1
 
 
 # ----------------------------------------------------- controllability
 def test_controllability_per_actuator(dive):
     elevator = an.controllability(dive, ["delta_cmd"])
     piston = an.controllability(dive, ["piston_speed_cmd"])
-    both = an.controllability(dive)
-    assert (elevator.rank, piston.rank, both.rank) == (6, 6, 8)
-    assert both.full and both.missing == [] and both.sigma_min > 0
-    # the elevator cannot move the piston; the piston cannot move the elevator servo
-    assert [(m["eigenvalue"], m["states"]) for m in elevator.missing] == [(0j, ("d_p",))]
+    thrust = an.controllability(dive, ["thrust_cmd"])
+    glide = an.controllability(dive, GLIDE_INPUTS)
+    every = an.controllability(dive)
+    # nine states (the energy accumulators are no part of the dynamics); one input never reaches both x and z
+    assert (elevator.rank, piston.rank, thrust.rank, glide.rank, every.rank) == (6, 6, 6, 8, 9)
+    assert every.full and every.missing == [] and every.sigma_min > 0 and every.lost == ()
+    # the elevator cannot move the piston nor the thrust; the piston cannot move the elevator servo
+    assert [(m["eigenvalue"], m["states"]) for m in elevator.missing] == [(0j, ("d_p",)), (-2.0 + 0j, ("thrust",))]
     assert any(m["states"] == ("delta",) and m["eigenvalue"] == pytest.approx(-5.0) for m in piston.missing)
     assert np.isfinite(elevator.condition) and elevator.condition >= 1.0
+    # the named modes lost; the path position only as a combination of along-track and depth
+    assert elevator.lost_names == ("thruster lag", "piston integrator")
+    assert [(k, [m.name for m in opts]) for k, opts in elevator.lost_either] == [
+        (1, ["along-track position (path integrator)", "depth offset (path integrator)"])]
+    assert glide.lost_names == ("thruster lag",) and glide.lost_either == ()
+    assert thrust.lost_names == ("elevator servo", "piston integrator")
+    assert piston.lost_names == ("elevator servo", "thruster lag")
+    assert elevator.lost_text() == ("thruster lag, piston integrator and 1 of (along-track position (path "
+                                    "integrator), depth offset (path integrator))")
 
 
 def test_observability_default_and_chosen_outputs(dive):
     default = an.observability(dive)
     assert default.signals == an.DEFAULT_MEASURED
-    assert default.rank == 7 and [m["states"] for m in default.missing] == [("x",)]
+    assert default.rank == 8 and [m["states"] for m in default.missing] == [("x",)]  # 9 states, thrust seen in V
+    assert default.lost_names == ("along-track position (path integrator)",)
     with_x = an.observability(dive, ("x", "theta", "q", "z", "V"))
     assert with_x.full
     with pytest.raises(ParameterError, match="unknown output 'depth'; expected one of: x, z, theta"):
@@ -214,18 +248,20 @@ def test_delay_margin_is_the_delay_that_destabilises(dive):
 ])
 def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
     design = an.design_lqr(dive)
-    idx = [dive.state_names.index(n) for n in design.states]
+    # the six states the glide inputs place (the thrust lag is out of their reach, and stays at zero)
+    states = tuple(n for n in design.states if n != "thrust")
+    idx = [dive.state_names.index(n) for n in states]
     iu = [dive.input_names.index(u) for u in design.inputs]
     K = control.place(dive.A[np.ix_(idx, idx)], dive.B[np.ix_(idx, iu)], poles)
-    m = an.loop_margins(dive, K, states=design.states, inputs=design.inputs)
-    L = an.broken_loop(dive, K, states=design.states, inputs=design.inputs)
+    m = an.loop_margins(dive, K, states=states, inputs=design.inputs)
+    L = an.broken_loop(dive, K, states=states, inputs=design.inputs)
     w = np.concatenate([[0.0], np.logspace(-6, 3, 100_000)])
     S = 1.0 / (1.0 + np.asarray(L(1j * w)).ravel())
     assert m.sensitivity_peak == pytest.approx(np.abs(S).max(), rel=1e-6)
     assert m.sensitivity_peak > 1.0 and m.closed_loop_stable
     # a gain with finite gain and stability margins: the reported ones are python-control's
     gm, pm, sm, wpc, _, _ = control.stability_margins(
-        _independent_loop(dive, K, design.states, design.inputs, "delta_cmd"))
+        _independent_loop(dive, K, states, design.inputs, "delta_cmd"))
     assert np.isfinite(gm) and np.isfinite(m.gain_margin_db)
     for ours, ref in ((m.gain_margin, gm), (m.phase_margin_deg, pm), (m.stability_margin, sm),
                       (m.phase_crossover, wpc)):
@@ -235,9 +271,11 @@ def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
 
 
 def test_any_state_feedback_gain_full_state_and_discrete(dive):
-    # a full-state gain (2 x 8, zeros on x), as an MPC's unconstrained equivalent gain would be
+    # a full-state gain (2 x 9 over the glide inputs and the vehicle's states, zeros on x and z), as an MPC's
+    # unconstrained equivalent gain would be
     design = an.design_lqr(dive)
-    K = np.zeros((2, 8))
+    assert design.inputs == GLIDE_INPUTS  # in a glide the thrusters are off
+    K = np.zeros((2, 9))
     for j, n in enumerate(design.states):
         K[:, dive.state_names.index(n)] = design.K[:, j]
     full = an.loop_margins(dive, K)
@@ -246,7 +284,8 @@ def test_any_state_feedback_gain_full_state_and_discrete(dive):
     # a discrete-time gain on the ZOH model gives a discrete loop
     disc = dive.discretize(0.5)
     idx = [dive.state_names.index(n) for n in design.states]
-    Kd, _, _ = control.dlqr(disc.A[np.ix_(idx, idx)], disc.B[idx], design.Q, design.R)
+    iu = [dive.input_names.index(u) for u in design.inputs]
+    Kd, _, _ = control.dlqr(disc.A[np.ix_(idx, idx)], disc.B[np.ix_(idx, iu)], design.Q, design.R)
     m = an.loop_margins(disc, Kd, states=design.states, inputs=design.inputs)
     L = an.broken_loop(disc, Kd, states=design.states, inputs=design.inputs)
     assert L.dt == 0.5
@@ -261,23 +300,25 @@ def test_discrete_gain_with_controller_memory_as_an_mpc_with_move_penalty(dive):
     st, ins = list(design.states), list(design.inputs)
     idx, iu = [dive.state_names.index(n) for n in st], [dive.input_names.index(u) for u in ins]
     A, B = disc.A[np.ix_(idx, idx)], disc.B[np.ix_(idx, iu)]
+    n, nu = len(st), len(ins)  # 7 states (the thrust among them) and the 2 glide inputs
+    assert (n, nu) == (7, 2)
     S = np.diag(np.diag(design.R))  # move penalty (u - u_prev)' S (u - u_prev)
     R = design.R * np.diag([0.1, 1.0])
-    Aa = np.block([[A, np.zeros((6, 2))], [np.zeros((2, 8))]])
-    Ba = np.vstack([B, np.eye(2)])
-    Qa = np.block([[design.Q, np.zeros((6, 2))], [np.zeros((2, 6)), S]])
-    Na = np.vstack([np.zeros((6, 2)), -S])
+    Aa = np.block([[A, np.zeros((n, nu))], [np.zeros((nu, n + nu))]])
+    Ba = np.vstack([B, np.eye(nu)])
+    Qa = np.block([[design.Q, np.zeros((n, nu))], [np.zeros((nu, n)), S]])
+    Na = np.vstack([np.zeros((n, nu)), -S])
     K, _, _ = control.dlqr(Aa, Ba, Qa, R + S, Na)
     cols = st + [f"{u}_prev" for u in ins]
 
     m = an.loop_margins(disc, K, "delta_cmd", states=cols, inputs=ins)
     poles = an.closed_loop_poles(disc, K, states=cols, inputs=ins)
-    assert poles.size == 10 and m.closed_loop_stable
+    assert poles.size == 9 + nu and m.closed_loop_stable  # the vehicle's 9 states and the memory
     assert np.sum(np.abs(poles) >= 1 - 1e-12) == 2  # only the two path states stay at z = 1
 
     # independently: discrete plant with state outputs + dynamic controller y = -Kx x - Kp p, p' = y
-    Kx, Kp = K[:, :6], K[:, 6:]
-    plant = control.ss(A, B, np.eye(6), 0, 0.5, inputs=ins, outputs=st, name="plant")
+    Kx, Kp = K[:, :n], K[:, n:]
+    plant = control.ss(A, B, np.eye(n), 0, 0.5, inputs=ins, outputs=st, name="plant")
     ctrl = control.ss(-Kp, -Kx, -Kp, -Kx, 0.5, inputs=st, outputs=[f"{u}_fb" for u in ins], name="ctrl")
     closed = control.interconnect(
         [plant, ctrl], connections=[[f"ctrl.{n}", f"plant.{n}"] for n in st]
@@ -306,13 +347,16 @@ def test_closed_loop_poles_of_the_lqr(dive):
 
 
 def test_gain_errors_name_the_expected_shape(dive):
-    with pytest.raises(ParameterError, match=r"gain K must have shape \(2, 8\).*Got \(2, 6\) instead"):
+    # rows: the glide inputs; columns: the vehicle's nine states (no energy accumulators)
+    with pytest.raises(ParameterError, match=r"gain K must have shape \(2, 9\).*Got \(2, 6\) instead"):
         an.loop_margins(dive, np.zeros((2, 6)))
     with pytest.raises(ParameterError, match="broken at an input of K: expected one of delta_cmd"):
-        an.loop_margins(dive, np.zeros((1, 8)), "piston_speed_cmd", inputs=["delta_cmd"])
+        an.loop_margins(dive, np.zeros((1, 9)), "piston_speed_cmd", inputs=["delta_cmd"])
     with pytest.raises(ParameterError, match="gain K must be finite"):
-        an.loop_margins(dive, np.full((2, 8), np.nan))
-    with pytest.raises(ParameterError, match=r"'Q' weight must be a finite \(6, 6\) matrix"):
+        an.loop_margins(dive, np.full((2, 9), np.nan))
+    with pytest.raises(ParameterError, match="unknown gain column 'E_hotel'; expected one of: x, z"):
+        an.loop_margins(dive, np.zeros((2, 1)), states=["E_hotel"])
+    with pytest.raises(ParameterError, match=r"'Q' weight must be a finite \(7, 7\) matrix"):
         an.design_lqr(dive, Q=np.eye(3))
     with pytest.raises(LinearizationError, match="needs a continuous-time model"):
         an.design_lqr(dive.discretize(0.5))
@@ -357,8 +401,12 @@ def test_analyze_glide_bundles_everything(glide_trims):
     extra = an.design_lqr(linearize_trim(model, trim), R=[1.0, 1e6])
     result = an.analyze_glide(model, trim, gains={"custom": (extra.K, extra.states, extra.inputs)})
     assert set(result.margins) == {"lqr", "custom"}
-    assert [c.signals for c in result.controllability] == [("delta_cmd",), ("piston_speed_cmd",),
-                                                           ("delta_cmd", "piston_speed_cmd")]
+    # each input alone, the glide's inputs, and all inputs with the thrusters
+    assert [c.signals for c in result.controllability] == [("delta_cmd",), ("piston_speed_cmd",), ("thrust_cmd",),
+                                                           ("delta_cmd", "piston_speed_cmd"),
+                                                           ("delta_cmd", "piston_speed_cmd", "thrust_cmd")]
+    assert result.inputs == GLIDE_INPUTS and all(result.authority.values())
+    assert result.absent_loops == {} and result.absent_transfer_functions == {} and result.authority_notes() == []
     data = result.to_dict()
     assert data["margins"]["lqr"]["phase_margin_deg"] == result.margins["lqr"].phase_margin_deg
     assert data["trim"]["climb"] is False

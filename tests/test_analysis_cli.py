@@ -33,7 +33,9 @@ def test_analyze_writes_every_report_file(tmp_path, capsys):
     lqr = data["margins"]["lqr"]
     assert lqr["input"] == "delta_cmd" and lqr["phase_margin_deg"] >= 60.0
     assert f"{lqr['phase_margin_deg']:.1f}" in md
-    assert [m["name"] for m in data["modes"]][:2] == ["elevator servo", "short-period-like pitch oscillation"]
+    # the thrust lag (-2 1/s) sits between the elevator servo and the pitch oscillation
+    assert [m["name"] for m in data["modes"]][:3] == ["elevator servo", "thruster lag",
+                                                      "short-period-like pitch oscillation"]
     assert "| short-period-like pitch oscillation |" in md and "## Controllability and observability" in md
     assert set(data["transfer_functions"]) == {"delta_cmd->theta", "piston_speed_cmd->theta",
                                                "piston_speed_cmd->z_dot"}

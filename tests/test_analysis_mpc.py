@@ -17,17 +17,20 @@ def controller(htauv_model):
 
 
 def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
-    # the gain acts on the cost states and the previous inputs (move penalty): u - u_s = -K xi
-    previous = tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in htauv_model.input_names)
-    cols = controller.phase_qp(controller.phase).cost_states + previous
+    # the gain acts on the cost states and the previous inputs (move penalty) of the phase's free inputs
+    # (a glide holds the thrust at zero): u - u_s = -K xi
     for phase, spec in controller.mission.phases.items():
+        inputs = spec.free_inputs
+        assert inputs == ("delta_cmd", "piston_speed_cmd")
+        cols = controller.phase_qp(phase).cost_states + tuple(f"{u}{an.PREVIOUS_SUFFIX}" for u in inputs)
         K = controller.unconstrained_gain(phase)
+        assert K.shape == (len(inputs), len(cols))
         disc = linearize_trim(htauv_model, spec.trim).discretize(controller.sample_time)
-        margins = an.loop_margins(disc, K, "delta_cmd", states=cols)
-        L = an.broken_loop(disc, K, "delta_cmd", states=cols)
+        margins = an.loop_margins(disc, K, "delta_cmd", states=cols, inputs=inputs)
+        L = an.broken_loop(disc, K, "delta_cmd", states=cols, inputs=inputs)
         gm, pm, _, _, _, _ = control.stability_margins(L)
         assert margins.closed_loop_stable, phase
         assert margins.phase_margin_deg == pytest.approx(pm) and margins.gain_margin == pytest.approx(gm)
         assert 0.0 < margins.phase_margin_deg < 180.0 and margins.delay_margin_s > controller.sample_time
-        poles = an.closed_loop_poles(disc, K, states=cols)
+        poles = an.closed_loop_poles(disc, K, states=cols, inputs=inputs)
         assert np.sum(np.abs(poles) > 1.0 - 1e-9) == 2  # only the path states x, z stay on the unit circle

@@ -1,7 +1,8 @@
-"""Stability and frequency analysis of the linearised glide model, through python-control.
+"""Stability and frequency analysis of the linearised vehicle model, through python-control.
 
 Everything here starts from a :class:`plant.linearize.LinearModel` (deviation
-coordinates around a steady glide) and returns plain dataclasses of numbers:
+coordinates around a trim point: a steady glide, level flight or hover) and returns plain
+dataclasses of numbers:
 
 * :func:`modes` -- eigenvalues, natural frequency, damping ratio, time constant
   and eigenvector participation of each state, with a physical name
@@ -18,39 +19,56 @@ coordinates around a steady glide) and returns plain dataclasses of numbers:
   (:mod:`~controller.analysis.lqr`, :mod:`~controller.analysis.margins`);
 * :func:`stability_map`, :func:`zero_deflection_glides` -- the least-damped
   eigenvalue over a grid of steady glides (:mod:`~controller.analysis.maps`);
-* :func:`analyze_glide` -- all of the above at one steady glide, as a
+* :func:`analyze_glide` -- all of the above at one trim point, as a
   :class:`GlideAnalysis` (:mod:`~controller.analysis.glide`).
 
-Shared constants and helpers (input roles, :func:`dynamic_states`) live in
-``controller.analysis._common``; every public name is re-exported here, so
-``from controller.analysis import X`` works for all of them.
+Shared constants and helpers (input roles, :func:`operating_inputs`, :func:`vehicle_dynamics`,
+:func:`dynamic_states`) live in ``controller.analysis._common``; every public name is re-exported
+here, so ``from controller.analysis import X`` works for all of them.
 
 Input roles
 -----------
 The analyses speak of a *pitch actuator* (``delta_cmd`` of the htauv; the
 Slocum-like glider has no elevator, so its sliding mass, ``slider_speed_cmd``,
 takes that role) and a *buoyancy actuator* (``piston_speed_cmd``, or
-``ballast_rate_cmd`` of the Slocum). :func:`pitch_input` and
-:func:`buoyancy_input` pick them from the model's input names.
+``ballast_rate_cmd`` of the Slocum), and the *thrusters* (``thrust_cmd``) of a vehicle that has
+them. :func:`pitch_input`, :func:`buoyancy_input` and :func:`thrust_input` pick them from the
+model's input names; :func:`operating_inputs` says which are in use at the operating point (the
+thrusters not in a glide, where they are off).
+
+Energy accumulators
+-------------------
+The states ``E_propulsion``, ``E_buoyancy`` and ``E_hotel`` integrate the electric powers and feed
+nothing back. They are no part of the vehicle's dynamics: every analysis drops them first
+(:func:`vehicle_dynamics`), so they appear as neither modes nor integrators, and a gain has no
+columns for them.
 
 Structural zero eigenvalues
 ---------------------------
 The path states ``x`` and ``z`` enter no state equation (their columns of
-``A`` are zero) and the integrating actuators (piston, sliding mass, ballast)
-have a zero row of ``A`` away from their stroke ends. Each contributes an
+``A`` are zero; that of ``z`` in a uniform water column) and the integrating actuators
+(piston, sliding mass, ballast) have a zero row of ``A`` away from their stroke ends. Each contributes an
 eigenvalue exactly at 0 whatever the glide; :func:`dynamic_states` names the
 others, whose block of ``A`` carries every remaining eigenvalue (the matrix is
 block triangular), and the stability map uses only those.
 """
 
 from ._common import (
+                      ACCUMULATOR_STATES,
                       BUOYANCY_INPUTS,
                       DEFAULT_MEASURED,
                       DOMINANT_SHARE,
                       PITCH_INPUTS,
+                      THRUST_INPUTS,
+                      at_rest,
                       buoyancy_input,
                       dynamic_states,
+                      held_path_states,
+                      input_label,
+                      operating_inputs,
                       pitch_input,
+                      thrust_input,
+                      vehicle_dynamics,
 )
 from .eigenmodes import Mode, least_damped, modes, participation_factors
 from .frequency import (
@@ -59,21 +77,27 @@ from .frequency import (
                       bode_data,
                       default_frequencies,
                       pole_zero,
+                      responds,
+                      standard_pairs,
                       standard_transfer_functions,
                       transfer_function,
 )
-from .glide import JSON_BODE_POINTS, GlideAnalysis, analyze_glide
+from .glide import JSON_BODE_POINTS, GlideAnalysis, analyze_glide, no_authority_reason
 from .lqr import DEFAULT_MAX_INPUT, DEFAULT_MAX_STATE, LqrDesign, design_lqr
 from .maps import GlideFamily, StabilityMap, buoyancy_state, pitch_state, stability_map, zero_deflection_glides
 from .margins import PREVIOUS_SUFFIX, Margins, broken_loop, closed_loop_poles, loop_margins, margins_of_loop
-from .structure import EIG_CLUSTER_TOL, PBH_TOL, RankTest, controllability, observability
+from .structure import EIG_CLUSTER_TOL, PBH_TOL, RankTest, controllability, moves_vehicle, observability
 
 __all__ = [
-    "BUOYANCY_INPUTS", "DEFAULT_MAX_INPUT", "DEFAULT_MAX_STATE", "DEFAULT_MEASURED", "DOMINANT_SHARE",
-    "EIG_CLUSTER_TOL", "JSON_BODE_POINTS", "NUM_NOISE", "PBH_TOL", "PITCH_INPUTS", "PREVIOUS_SUFFIX",
+    "ACCUMULATOR_STATES", "BUOYANCY_INPUTS", "DEFAULT_MAX_INPUT", "DEFAULT_MAX_STATE", "DEFAULT_MEASURED",
+    "DOMINANT_SHARE", "EIG_CLUSTER_TOL", "JSON_BODE_POINTS", "NUM_NOISE", "PBH_TOL", "PITCH_INPUTS",
+    "PREVIOUS_SUFFIX", "THRUST_INPUTS",
     "GlideAnalysis", "GlideFamily", "LqrDesign", "Margins", "Mode", "PoleZero", "RankTest", "StabilityMap",
-    "analyze_glide", "bode_data", "broken_loop", "buoyancy_input", "buoyancy_state", "closed_loop_poles",
-    "controllability", "default_frequencies", "design_lqr", "dynamic_states", "least_damped", "loop_margins",
-    "margins_of_loop", "modes", "observability", "participation_factors", "pitch_input", "pitch_state",
-    "pole_zero", "stability_map", "standard_transfer_functions", "transfer_function", "zero_deflection_glides",
+    "analyze_glide", "at_rest", "bode_data", "broken_loop", "buoyancy_input", "buoyancy_state",
+    "closed_loop_poles", "controllability", "default_frequencies", "design_lqr", "dynamic_states",
+    "held_path_states", "input_label", "least_damped", "loop_margins", "margins_of_loop", "modes",
+    "moves_vehicle", "no_authority_reason", "observability", "operating_inputs", "participation_factors",
+    "pitch_input", "pitch_state", "pole_zero", "responds", "stability_map", "standard_pairs",
+    "standard_transfer_functions", "thrust_input", "transfer_function", "vehicle_dynamics",
+    "zero_deflection_glides",
 ]

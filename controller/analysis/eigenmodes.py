@@ -1,8 +1,13 @@
-"""Modes of a linear glide model.
+"""Modes of a linear model of the vehicle (steady glide, level flight or hover).
 
 :func:`modes` -- eigenvalues, natural frequency, damping ratio, time constant and
 eigenvector participation of each state, with a physical name; :func:`least_damped` -- the
 least-damped eigenvalue of the :func:`~controller.analysis.dynamic_states` block.
+
+The energy accumulators are no modes of the vehicle (:func:`~controller.analysis.vehicle_dynamics`
+drops them). At rest (hover) there is no flow over the hull: the hydrodynamic forces and their
+derivatives vanish, so surge and heave have no damping (zero eigenvalues, named *drift*) and the
+pitch oscillation is the undamped pendulum of the gravity moment.
 """
 
 from __future__ import annotations
@@ -16,10 +21,14 @@ import scipy.linalg
 from plant.errors import LinearizationError
 from plant.linearize import LinearModel
 
-from ._common import DOMINANT_SHARE, _continuous_eigs, _names_index, dynamic_states
+from ._common import DOMINANT_SHARE, _continuous_eigs, _names_index, at_rest, dynamic_states, vehicle_dynamics
 
-_ACTUATOR_MODE_NAMES = {"delta": "elevator servo", "d_p": "piston integrator",
+_ACTUATOR_MODE_NAMES = {"delta": "elevator servo", "d_p": "piston integrator", "thrust": "thruster lag",
                         "r_p1": "sliding-mass integrator", "m_b": "ballast integrator"}
+_DRIFT_MODE_NAMES = {"v1": "surge drift (no drag at rest)", "v3": "heave drift (no drag at rest)",
+                     "theta": "pitch drift", "q": "pitch drift"}
+ZERO_EIG_TOL = 1e-9
+"""Eigenvalues smaller than this (1/s) are zero: a structural integrator or, at rest, a drift."""
 _PATH_MODE_NAMES = {"x": "along-track position (path integrator)", "z": "depth offset (path integrator)"}
 
 
@@ -93,14 +102,18 @@ def participation_factors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _mode_name(lin: LinearModel, lam: complex, share: dict[str, float], dominant: str) -> str:
-    if dominant in _PATH_MODE_NAMES and abs(lam) < 1e-9:
+    if dominant in _PATH_MODE_NAMES and abs(lam) < ZERO_EIG_TOL:
         return _PATH_MODE_NAMES[dominant]
     if dominant in _ACTUATOR_MODE_NAMES:
         return _ACTUATOR_MODE_NAMES[dominant]
+    if abs(lam) < ZERO_EIG_TOL and dominant in _DRIFT_MODE_NAMES:
+        return _DRIFT_MODE_NAMES[dominant]
     pitch = share.get("theta", 0.0) + share.get("q", 0.0)
     speed = share.get("v1", 0.0)
     heave = share.get("v3", 0.0)
     oscillatory = abs(lam.imag) > 0.0
+    if oscillatory and pitch >= max(speed, heave) and at_rest(lin):
+        return "pitch pendulum (undamped at rest)"
     if speed >= max(pitch, heave):
         return "phugoid-like speed/glide-path " + ("oscillation" if oscillatory else "subsidence")
     if oscillatory:
@@ -114,7 +127,7 @@ def modes(lin: LinearModel) -> list[Mode]:
     The eigenvalues and participation factors come from the :func:`dynamic_states` block of
     ``A`` (exact, ``A`` being block triangular: a path state has zero share in every other mode,
     and so has an integrating actuator); each other state contributes one zero eigenvalue of
-    its own, named after it.
+    its own, named after it. The energy accumulators are left out (:func:`vehicle_dynamics`).
 
     Parameters
     ----------
@@ -124,7 +137,9 @@ def modes(lin: LinearModel) -> list[Mode]:
     Returns
     -------
     list of Mode
+        One per eigenvalue of :func:`vehicle_dynamics` (a conjugate pair counted once).
     """
+    lin = vehicle_dynamics(lin)
     dyn = dynamic_states(lin)
     idx = _names_index(lin.state_names, dyn, "state")
     out = []

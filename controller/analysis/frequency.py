@@ -1,13 +1,16 @@
-"""Transfer functions, Bode data and pole/zero data of a linear glide model.
+"""Transfer functions, Bode data and pole/zero data of a linear model of the vehicle.
 
 :func:`transfer_function`, :func:`bode_data`, :func:`pole_zero` -- the SISO transfer
-functions elevator -> pitch, piston -> pitch and piston -> depth rate
-(:func:`standard_transfer_functions`).
+functions elevator -> pitch, piston -> pitch and piston -> depth rate, and with the thrusters in
+use thrust -> speed (level flight) or thrust -> along-track position (hover)
+(:func:`standard_transfer_functions`); :func:`responds` tells a transfer function that is
+identically zero (an input without authority on that output).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TypedDict
 
 import control
@@ -15,7 +18,7 @@ import numpy as np
 
 from plant.linearize import PATH_STATES, LinearModel
 
-from ._common import _names_index, _restrict, buoyancy_input, pitch_input
+from ._common import _names_index, _restrict, at_rest, buoyancy_input, operating_inputs, pitch_input, thrust_input
 
 NUM_NOISE = 1e-10
 """Relative size below which a leading transfer-function numerator coefficient is round-off."""
@@ -59,15 +62,56 @@ def transfer_function(lin: LinearModel, input: str, output: str) -> control.Tran
     return control.tf(tf.num, tf.den, tf.dt, inputs=[input], outputs=[output], name=f"{input}->{output}")
 
 
-def standard_transfer_functions(lin: LinearModel) -> dict[str, control.TransferFunction]:
-    """pitch actuator -> pitch, buoyancy actuator -> pitch, buoyancy actuator -> depth rate.
-
-    For the htauv: ``delta_cmd->theta``, ``piston_speed_cmd->theta``, ``piston_speed_cmd->z_dot``;
-    for the Slocum the sliding mass and the ballast pump take the elevator's and piston's places.
-    """
+def standard_pairs(lin: LinearModel, inputs: Sequence[str] | None = None) -> tuple[tuple[str, str], ...]:
+    """The ``(input, output)`` pairs of :func:`standard_transfer_functions`."""
+    used = operating_inputs(lin) if inputs is None else tuple(inputs)
     pitch, buoy = pitch_input(lin), buoyancy_input(lin)
-    pairs = ((pitch, "theta"), (buoy, "theta"), (buoy, "z_dot"))
-    return {f"{u}->{y}": transfer_function(lin, u, y) for u, y in pairs}
+    pairs = [(pitch, "theta"), (buoy, "theta"), (buoy, "z_dot")]
+    thrust = thrust_input(lin)
+    if thrust is not None and thrust in used:
+        pairs.append((thrust, "x" if at_rest(lin) else "V"))
+    return tuple(pairs)
+
+
+def standard_transfer_functions(lin: LinearModel,
+                                inputs: Sequence[str] | None = None) -> dict[str, control.TransferFunction]:
+    """pitch actuator -> pitch, buoyancy actuator -> pitch, buoyancy actuator -> depth rate, and thrust ->
+    speed or, at rest, thrust -> along-track position when the thrusters are among ``inputs``.
+
+    For the htauv: ``delta_cmd->theta``, ``piston_speed_cmd->theta``, ``piston_speed_cmd->z_dot``, and in
+    level flight ``thrust_cmd->V`` (in a hover ``thrust_cmd->x``: at rest the speed ``V = |v|`` has no
+    derivative); for the Slocum the sliding mass and the ballast pump take the elevator's and piston's
+    places.
+
+    Parameters
+    ----------
+    lin : LinearModel
+    inputs : sequence of str, optional
+        The inputs in use; default :func:`~controller.analysis.operating_inputs` (no thrust in a glide).
+    """
+    return {f"{u}->{y}": transfer_function(lin, u, y) for u, y in standard_pairs(lin, inputs)}
+
+
+RESPONSE_TOL = 1e-9
+"""Largest ``|C_o Q|`` (relative to ``|C_o|``, ``Q`` an orthonormal basis of what the input reaches) of an
+output that does not respond to an input."""
+
+
+def responds(lin: LinearModel, input: str, output: str) -> bool:
+    """Whether ``output`` responds to ``input`` at all: False when their transfer function is identically
+    zero (the input reaches no state the output measures, and there is no feedthrough), e.g. the pitch
+    from the elevator at rest."""
+    (i,) = _names_index(lin.input_names, [input], "input")
+    (o,) = _names_index(lin.output_names, [output], "output")
+    if lin.D[o, i] != 0.0:
+        return True
+    K = control.ctrb(lin.A, lin.B[:, [i]])
+    rank = int(np.linalg.matrix_rank(K))
+    if rank == 0:
+        return False
+    Q = np.linalg.svd(K)[0][:, :rank]
+    c = lin.C[o]
+    return bool(np.max(np.abs(c @ Q)) > RESPONSE_TOL * max(float(np.max(np.abs(c))), 1e-300))
 
 
 def default_frequencies(dt: float | None = None, n: int = 400) -> np.ndarray:

@@ -1,9 +1,25 @@
-"""Every analysis of one steady glide: :func:`analyze_glide` and :class:`GlideAnalysis`."""
+"""Every analysis of one trim point (steady glide, level flight, hover): :func:`analyze_glide` and
+:class:`GlideAnalysis`.
+
+Inputs in use
+-------------
+A glide flies on the elevator and the piston (the thrusters are off, at zero thrust); level flight and
+hover use the thrusters too (:func:`~controller.analysis.operating_inputs`). The LQR, its loops and the
+transfer functions are those of the inputs in use; controllability is tested from each input alone, from
+the inputs in use and from all inputs.
+
+Inputs without authority
+------------------------
+An input that moves no state of the vehicle beyond its own actuator (the elevator at rest: no flow over
+it, :func:`~controller.analysis.moves_vehicle`) has no loop through the vehicle and no transfer function
+to it: the analysis lists such loops and transfer functions with the reason instead of margins and
+frequency responses, and names the modes lost from that input (:attr:`RankTest.lost`).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -12,12 +28,12 @@ from plant.linearize import LinearModel, linearize_trim
 from plant.model import GliderModel
 from plant.trim import TrimPoint
 
-from ._common import DEFAULT_MEASURED, buoyancy_input, pitch_input
+from ._common import DEFAULT_MEASURED, at_rest, input_label, operating_inputs, pitch_input, vehicle_dynamics
 from .eigenmodes import Mode, modes
-from .frequency import bode_data, default_frequencies, pole_zero, standard_transfer_functions
+from .frequency import bode_data, default_frequencies, pole_zero, responds, standard_pairs, transfer_function
 from .lqr import LqrDesign, design_lqr
 from .margins import Margins, loop_margins
-from .structure import RankTest, controllability, observability
+from .structure import RankTest, controllability, moves_vehicle, observability
 
 JSON_BODE_POINTS = 121
 """Frequencies of the Bode data stored by :meth:`GlideAnalysis.to_dict` (1e-4..1e2 rad/s)."""
@@ -26,20 +42,33 @@ JSON_BODE_POINTS = 121
 # -------------------------------------------------------------- whole analysis
 @dataclass
 class GlideAnalysis:
-    """Every analysis of one steady glide; see :func:`analyze_glide`.
+    """Every analysis of one trim point; see :func:`analyze_glide`.
 
     Attributes
     ----------
     trim : TrimPoint
     lin : LinearModel
+        The linear model of the vehicle's dynamics (:func:`~controller.analysis.vehicle_dynamics`: the
+        energy accumulators left out).
     modes : list of Mode
     controllability : list of RankTest
-        Pitch actuator alone, buoyancy actuator alone, both.
+        Each input alone, then the inputs in use (if more than one) and all inputs (if more); for a glide
+        of a vehicle without thrusters: pitch actuator alone, buoyancy actuator alone, both.
     observability : RankTest
     transfer_functions : dict of str to control.TransferFunction
+        The standard transfer functions that are not identically zero.
     lqr : LqrDesign
     margins : dict of str to Margins
-        ``"lqr"`` and one entry per extra gain passed in.
+        ``"lqr"`` (broken at the pitch actuator), in level flight and hover ``"lqr at <input>"`` for the
+        other inputs in use, and one entry per extra gain passed in; only loops through the vehicle.
+    inputs : tuple of str
+        The inputs in use.
+    authority : dict of str to bool
+        Whether each input moves the vehicle (:func:`~controller.analysis.moves_vehicle`).
+    absent_transfer_functions : dict of str to str
+        The standard transfer functions that are identically zero, with the reason.
+    absent_loops : dict of str to (str, str)
+        The loops that do not pass through the vehicle: ``{label: (input, reason)}``.
     """
 
     trim: TrimPoint
@@ -50,6 +79,31 @@ class GlideAnalysis:
     transfer_functions: dict[str, control.TransferFunction]
     lqr: LqrDesign
     margins: dict[str, Margins]
+    inputs: tuple[str, ...] = ()
+    authority: dict[str, bool] = field(default_factory=dict)
+    absent_transfer_functions: dict[str, str] = field(default_factory=dict)
+    absent_loops: dict[str, tuple[str, str]] = field(default_factory=dict)
+
+    def controllability_of(self, inputs: Sequence[str]) -> RankTest:
+        """The controllability test of exactly these inputs (``KeyError`` if it was not run)."""
+        for test in self.controllability:
+            if set(test.signals) == set(inputs):
+                return test
+        raise KeyError(f"no controllability test of {', '.join(inputs)}; tested: "
+                       f"{'; '.join(', '.join(t.signals) for t in self.controllability)}")
+
+    def authority_notes(self) -> list[str]:
+        """Sentences on the inputs without authority and the modes lost from them and from all inputs
+        (empty when every input moves the vehicle)."""
+        lacking = [u for u, moves in self.authority.items() if not moves]
+        if not lacking:
+            return []
+        notes = [f"{no_authority_reason(self.lin, u)}; lost from it: {self.controllability_of([u]).lost_text()}."
+                 for u in lacking]
+        every = self.controllability_of(self.lin.input_names)
+        notes.append("From all inputs together every mode is reachable." if not (every.lost or every.lost_either)
+                     else f"From all inputs together: lost {every.lost_text()}.")
+        return notes
 
     def to_dict(self) -> dict:
         """The numbers as plain Python types (SI units; complex numbers split in real and imaginary
@@ -67,19 +121,24 @@ class GlideAnalysis:
                          "bode": {"omega_rad_s": bode["omega"].tolist(), "magnitude_db": bode["magnitude_db"].tolist(),
                                   "phase_deg": bode["phase_deg"].tolist()}}
         return {
-            "vehicle": self.trim.model.params.name, "kind": self.trim.model.kind,
+            "vehicle": self.trim.model.params.name, "kind": self.trim.model.kind, "trim_kind": self.trim.kind,
             "trim": {k: (v if isinstance(v, bool) else float(v)) for k, v in self.trim.as_dict().items()},
             "states": [{"name": s.name, "unit": s.unit} for s in lin.states],
             "inputs": [{"name": s.name, "unit": s.unit} for s in lin.inputs],
+            "inputs_in_use": list(self.inputs),
+            "authority": dict(self.authority),
+            "authority_notes": self.authority_notes(),
             "A": lin.A.tolist(), "B": lin.B.tolist(),
             "modes": [m.to_dict() for m in self.modes],
             "controllability": [c.to_dict() for c in self.controllability],
             "observability": self.observability.to_dict(),
             "transfer_functions": tfs,
+            "absent_transfer_functions": dict(self.absent_transfer_functions),
             "lqr": {"states": list(self.lqr.states), "inputs": list(self.lqr.inputs), "K": self.lqr.K.tolist(),
                     "Q_diag": np.diag(self.lqr.Q).tolist(), "R_diag": np.diag(self.lqr.R).tolist(),
                     "closed_loop_poles": [[p.real, p.imag] for p in self.lqr.closed_loop_poles]},
             "margins": {k: m.to_dict() for k, m in self.margins.items()},
+            "absent_loops": {k: {"input": u, "reason": r} for k, (u, r) in self.absent_loops.items()},
         }
 
 
@@ -87,15 +146,30 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
+def no_authority_reason(lin: LinearModel, input: str) -> str:
+    """``"the elevator (delta_cmd) moves no state of the vehicle at rest (V = 0: no flow over it), only its
+    own actuator"``: why an input without authority (:func:`moves_vehicle` False) has no loop."""
+    where = "at rest (V = 0: no flow over it)" if at_rest(lin) else "at this trim"
+    return f"the {input_label(input)} moves no state of the vehicle {where}, only its own actuator"
+
+
+def _controllability_tests(lin: LinearModel, used: tuple[str, ...]) -> list[RankTest]:
+    sets: list[tuple[str, ...]] = [(u,) for u in lin.input_names]
+    for group in (used, tuple(lin.input_names)):
+        if len(group) > 1 and group not in sets:
+            sets.append(group)
+    return [controllability(lin, list(group)) for group in sets]
+
+
 def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str] = DEFAULT_MEASURED,
                   gains: dict[str, tuple[np.ndarray, Sequence[str], Sequence[str]]] | None = None) -> GlideAnalysis:
-    """Modes, controllability, observability, transfer functions, LQR and loop margins at one glide.
+    """Modes, controllability, observability, transfer functions, LQR and loop margins at one trim point.
 
     Parameters
     ----------
     model : GliderModel
     trim : TrimPoint
-        A steady glide of ``model``.
+        A steady glide, level flight or hover of ``model``.
     measured : sequence of str
         Outputs for the observability test.
     gains : dict, optional
@@ -106,12 +180,33 @@ def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str
     -------
     GlideAnalysis
     """
-    lin = linearize_trim(model, trim)
-    pitch, buoy = pitch_input(lin), buoyancy_input(lin)
-    ctrb = [controllability(lin, [pitch]), controllability(lin, [buoy]), controllability(lin, [pitch, buoy])]
-    lqr = design_lqr(lin)
-    margins = {"lqr": loop_margins(lin, lqr.K, pitch, states=lqr.states, inputs=lqr.inputs)}
-    for label, (K, st, ins) in (gains or {}).items():
-        margins[label] = loop_margins(lin, K, pitch, states=st, inputs=ins)
-    return GlideAnalysis(trim, lin, modes(lin), ctrb, observability(lin, measured),
-                         standard_transfer_functions(lin), lqr, margins)
+    lin = vehicle_dynamics(linearize_trim(model, trim))
+    used = operating_inputs(lin)
+    pitch = pitch_input(lin)
+    authority = {u: moves_vehicle(lin, u) for u in lin.input_names}
+    ctrb = _controllability_tests(lin, used)
+    lqr = design_lqr(lin, inputs=used)
+    loops: list[tuple[str, str, tuple[np.ndarray, Sequence[str], Sequence[str]]]] = [
+        ("lqr", pitch, (lqr.K, lqr.states, lqr.inputs))]
+    if trim.kind != "glide":
+        loops += [(f"lqr at {u}", u, (lqr.K, lqr.states, lqr.inputs)) for u in used if u != pitch]
+    loops += [(label, pitch, gain) for label, gain in (gains or {}).items()]
+    margins: dict[str, Margins] = {}
+    absent_loops: dict[str, tuple[str, str]] = {}
+    for label, u, (K, st, ins) in loops:
+        if authority[u]:
+            margins[label] = loop_margins(lin, K, u, states=st, inputs=ins)
+        else:
+            absent_loops[label] = (u, f"no loop through the vehicle: {no_authority_reason(lin, u)}")
+    tfs: dict[str, control.TransferFunction] = {}
+    absent_tfs: dict[str, str] = {}
+    for u, y in standard_pairs(lin, used):
+        name = f"{u}->{y}"
+        if responds(lin, u, y):
+            tfs[name] = transfer_function(lin, u, y)
+        elif not authority[u]:
+            absent_tfs[name] = f"identically zero: {no_authority_reason(lin, u)}"
+        else:
+            absent_tfs[name] = f"identically zero: {y} does not respond to {u} at this trim"
+    return GlideAnalysis(trim, lin, modes(lin), ctrb, observability(lin, measured), tfs, lqr, margins,
+                         used, authority, absent_tfs, absent_loops)

@@ -1,7 +1,9 @@
 """Continuous-time LQR design on the pitch/speed/actuator states.
 
 :func:`design_lqr` -- ``control.lqr`` with Bryson's-rule default weights
-(:data:`DEFAULT_MAX_STATE`, :data:`DEFAULT_MAX_INPUT`).
+(:data:`DEFAULT_MAX_STATE`, :data:`DEFAULT_MAX_INPUT`), on the inputs in use at the operating point
+(:func:`~controller.analysis.operating_inputs`) and, where the depth is held (level flight, hover),
+with the depth among its states.
 """
 
 from __future__ import annotations
@@ -16,13 +18,15 @@ import numpy as np
 from plant.errors import LinearizationError, ParameterError, SolverError
 from plant.linearize import PATH_STATES, LinearModel
 
-from ._common import _restrict
+from ._common import _restrict, held_path_states, operating_inputs
+from .structure import controllability
 
-# Bryson's rule: largest acceptable deviation of each state and input, SI units.
+# Bryson's rule: largest acceptable deviation of each state and input, SI units (thrust in N).
 DEFAULT_MAX_STATE = {"theta": math.radians(5.0), "v1": 0.1, "v3": 0.05, "q": math.radians(5.0),
-                     "d_p": 0.01, "delta": math.radians(10.0), "r_p1": 0.01, "m_b": 0.05, "z": 1.0}
+                     "d_p": 0.01, "delta": math.radians(10.0), "r_p1": 0.01, "m_b": 0.05, "z": 1.0,
+                     "thrust": 1.0}
 DEFAULT_MAX_INPUT = {"delta_cmd": math.radians(10.0), "piston_speed_cmd": 0.002,
-                     "slider_speed_cmd": 0.005, "ballast_rate_cmd": 0.005}
+                     "slider_speed_cmd": 0.005, "ballast_rate_cmd": 0.005, "thrust_cmd": 1.0}
 
 
 # ----------------------------------------------------------------------- LQR
@@ -78,9 +82,11 @@ def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | No
         Weights (matrix or diagonal). Defaults: Bryson's rule with :data:`DEFAULT_MAX_STATE`
         and :data:`DEFAULT_MAX_INPUT` (both diagonal).
     states : sequence of str, optional
-        Design states; default every state but the path states ``x`` and ``z``.
+        Design states; default every state but the path states (``x``, ``z`` and the energy
+        accumulators), with the depth ``z`` where the operating point holds it (level flight, hover).
     inputs : sequence of str, optional
-        Design inputs; default all (elevator and piston).
+        Design inputs; default :func:`~controller.analysis.operating_inputs` (elevator and piston, and
+        the thrusters in level flight and hover).
 
     Returns
     -------
@@ -91,18 +97,27 @@ def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | No
     LinearizationError
         For a discrete model, or dropped states that the design states depend on.
     SolverError
-        If the Riccati equation has no stabilising solution (e.g. an unreachable unstable mode).
+        If the Riccati equation has no stabilising solution (e.g. a mode that does not decay and that
+        the inputs cannot reach, which the message names).
     """
     if lin.dt is not None:
         raise LinearizationError("design_lqr needs a continuous-time model; got one with dt = "
                                  f"{lin.dt!r} s")
-    st = tuple(n for n in lin.state_names if n not in PATH_STATES) if states is None else tuple(states)
-    ins = tuple(lin.input_names) if inputs is None else tuple(inputs)
+    if states is None:
+        held = held_path_states(lin)
+        st = tuple(n for n in lin.state_names if n not in PATH_STATES or n in held)
+    else:
+        st = tuple(states)
+    ins = operating_inputs(lin) if inputs is None else tuple(inputs)
     sub = _restrict(lin, st, ins)
     Qm = _bryson(st, DEFAULT_MAX_STATE, "state") if Q is None else _square("Q", Q, len(st))
     Rm = _bryson(ins, DEFAULT_MAX_INPUT, "input") if R is None else _square("R", R, len(ins))
     try:
         K, _, poles = control.lqr(sub.A, sub.B, Qm, Rm)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
-        raise SolverError(f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}: {exc}") from None
+        stuck = [m for m in controllability(sub).lost if m.eigenvalue.real >= 0.0]
+        reason = (f"the modes {', '.join(m.name for m in stuck)} do not decay and the inputs cannot reach them"
+                  if stuck else str(exc))
+        raise SolverError(f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}: "
+                          f"{reason}") from None
     return LqrDesign(np.asarray(K), st, ins, Qm, Rm, np.asarray(poles))

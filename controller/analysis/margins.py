@@ -18,8 +18,11 @@ import numpy as np
 from plant.errors import ParameterError
 from plant.linearize import LinearModel
 
-from ._common import _is_stable, _names_index, pitch_input
+from ._common import _is_stable, _names_index, operating_inputs, pitch_input, vehicle_dynamics
 from .frequency import bode_data
+
+INTEGRATOR_GAIN_TOL = 1e-12
+"""A gain margin below this at zero frequency is the infinite static gain of an open-loop pole at the origin."""
 
 PREVIOUS_SUFFIX = "_prev"
 """Gain columns ``"{input}_prev"`` weigh the controller's output of the previous sample."""
@@ -36,12 +39,17 @@ class Margins:
         Where the loop is broken.
     gain_margin : float
         From ``control.stability_margins`` (the crossing closest to 1 in log); ``inf`` if the
-        Nyquist plot never crosses the negative real axis.
+        Nyquist plot never crosses the negative real axis. Below 1 (negative dB) it is the factor by which
+        the gain may fall. A loop that integrates (an open-loop pole at the origin, such as the surge at
+        rest with the loop broken at the thrusters) has no crossing at zero frequency: its infinite static
+        gain is left out (:data:`INTEGRATOR_GAIN_TOL`).
     gain_margin_db : float
     phase_margin_deg : float
         The smallest over all gain crossovers; ``inf`` if the loop gain never reaches 1.
     delay_margin_s : float
-        Smallest ``PM_i / w_gc_i`` (s) over the gain crossovers.
+        Smallest delay (s) that turns a gain crossover onto -180 deg: ``PM_i / w_gc_i`` over the gain
+        crossovers, ``(PM_i + 360 deg) / w_gc_i`` for a crossover already below -180 deg (a loop whose
+        open loop has poles on or right of the imaginary axis); 0 if the closed loop is unstable.
     sensitivity_peak : float
         ``|S|max = max |1/(1 + L)|``: the largest of ``1/sm``, the frequency response of ``S`` on
         :func:`default_frequencies`, its static value and (continuous time) its high-frequency limit.
@@ -88,8 +96,9 @@ class _Feedback:
 
 def _feedback(lin: LinearModel, K: np.ndarray, states: Sequence[str] | None,
               inputs: Sequence[str] | None) -> _Feedback:
+    """The gain on ``lin`` (which must be :func:`vehicle_dynamics` already)."""
     st = tuple(lin.state_names if states is None else states)
-    ins = tuple(lin.input_names if inputs is None else inputs)
+    ins = operating_inputs(lin) if inputs is None else tuple(inputs)
     K = np.atleast_2d(np.asarray(K, dtype=float))
     if K.shape != (len(ins), len(st)):
         raise ParameterError(f"The gain K must have shape ({len(ins)}, {len(st)}) (rows {', '.join(ins)}; "
@@ -121,8 +130,10 @@ def closed_loop_poles(lin: LinearModel, K: np.ndarray, *, states: Sequence[str] 
                       inputs: Sequence[str] | None = None) -> np.ndarray:
     """Eigenvalues of the closed loop ``du = -K (dx, p)`` (continuous: 1/s; discrete: z-plane).
 
-    Shape (nx + number of previous-input columns,); arguments as in :func:`broken_loop`.
+    Shape (nx + number of previous-input columns,), nx counting the states of :func:`vehicle_dynamics`;
+    arguments as in :func:`broken_loop`.
     """
+    lin = vehicle_dynamics(lin)
     fb = _feedback(lin, K, states, inputs)
     B = lin.B[:, _names_index(lin.input_names, fb.inputs, "input")]
     mem = [fb.inputs.index(m) for m in fb.memory]
@@ -155,15 +166,18 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
         Input at which the loop is broken; default the pitch actuator (:func:`pitch_input`).
     states : sequence of str, optional
         Names of the columns of ``K``: states of ``lin`` and, for a discrete model, previous
-        inputs ``"{input}_prev"`` (default: all states of ``lin``, in order).
+        inputs ``"{input}_prev"`` (default: all states of :func:`vehicle_dynamics`, in order: the energy
+        accumulators are no part of a feedback).
     inputs : sequence of str, optional
-        Names of the rows of ``K`` (default: all inputs of ``lin``, in order).
+        Names of the rows of ``K`` (default: the inputs in use at the operating point,
+        :func:`~controller.analysis.operating_inputs`: elevator and piston in a glide).
 
     Returns
     -------
     control.StateSpace
         SISO, input ``{input}``, output ``{input}_fb``.
     """
+    lin = vehicle_dynamics(lin)
     fb = _feedback(lin, K, states, inputs)
     ins = fb.inputs
     e = pitch_input(lin) if input is None else input
@@ -207,17 +221,21 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | 
         Known closed-loop stability; computed from ``control.feedback(L, 1)`` if omitted.
     """
     gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
-    _, pms, _, _, wgcs, _ = control.stability_margins(L, returnall=True)
-    pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
-    if pms.size == 0:
-        delay = math.inf
-    elif np.any(pms <= 0.0):
-        delay = 0.0
-    else:
-        delay = float(np.min(np.radians(pms) / wgcs))
+    gms, pms, _, wpcs, wgcs, _ = (np.asarray(v, dtype=float) for v in control.stability_margins(L, returnall=True))
+    integrating = (wpcs == 0.0) & (gms < INTEGRATOR_GAIN_TOL)
+    if np.any(integrating):  # an open-loop pole at the origin: its infinite static gain is no phase crossing
+        rest, w_rest = gms[~integrating], wpcs[~integrating]
+        k = int(np.argmin(np.abs(np.log(rest)))) if rest.size and np.any(np.isfinite(rest)) else -1
+        gm, wpc = (float(rest[k]), float(w_rest[k])) if k >= 0 else (math.inf, math.nan)
     S = control.feedback(1.0, L)  # 1/(1 + L); a scalar adopts the loop's time base
     if closed_loop_stable is None:
         closed_loop_stable = _is_stable(np.asarray(control.poles(S)), L.dt if L.dt else None)
+    if not closed_loop_stable:
+        delay = 0.0
+    elif pms.size == 0:
+        delay = math.inf
+    else:  # the delay that turns some gain crossover onto -180 deg (a crossover below it turns a full circle)
+        delay = float(np.min(np.radians(np.where(pms > 0.0, pms, pms + 360.0)) / wgcs))
     resp = bode_data(S)
     peak = float(np.max(resp["magnitude"]))
     with np.errstate(divide="ignore", invalid="ignore"):  # the static value, S(0) or S(z=1)
