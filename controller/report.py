@@ -1,9 +1,11 @@
-"""Report files of a glide analysis: Markdown, JSON and PNG figures.
+"""Report files of the analysis of a trim point (steady glide, level flight, hover): Markdown, JSON and
+PNG figures.
 
 :func:`write_report` writes, into one directory,
 
-* ``analysis.md`` -- trim, mode table, controllability/observability, transfer
-  functions, margins table and a summary of the stability map;
+* ``analysis.md`` -- trim, mode table, the actuators' authority (where an input has none, as the
+  elevator at rest), controllability/observability with the modes lost, transfer functions, margins
+  table and a summary of the stability map;
 * ``analysis.json`` -- the same numbers (SI units; complex numbers as
   ``[re, im]`` or split ``*_real``/``*_imag`` fields; NaN as ``null``, infinities
   as the strings ``"inf"``/``"-inf"``, so the file is strict JSON);
@@ -12,6 +14,9 @@
   LQR closed-loop eigenvalues;
 * ``stability_map.png`` -- damping ratio of the least-damped eigenvalue over
   glide angle and speed, dive and climb, with the zero-deflection glides.
+
+Transfer functions that are identically zero and loops that do not pass through the vehicle (an
+input without authority) are listed with the reason, not plotted or given numbers.
 
 Angles are shown in degrees in the Markdown and on the plot axes only.
 """
@@ -26,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from controller.analysis import GlideAnalysis, GlideFamily, StabilityMap, bode_data, pole_zero
+from controller.analysis import GlideAnalysis, GlideFamily, StabilityMap, at_rest, bode_data, pole_zero
 from plant.plotting import new_figure
 
 REPORT_FILES = ("analysis.md", "analysis.json", "bode.png", "poles.png", "stability_map.png")
@@ -72,12 +77,18 @@ def _num(v: float, fmt: str = ".4g") -> str:
         return "-"
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
-    return format(v, fmt)
+    return format(v + 0.0, fmt)  # + 0.0: no "-0"
+
+
+ROUND_OFF = 1e-12
+"""A real or imaginary part of an eigenvalue, pole or zero smaller than this relative to its modulus
+(1/s) is round-off of the polynomial conversion, shown as 0."""
 
 
 def _eig(lam: complex) -> str:
-    re = lam.real + 0.0  # no "-0"
-    if lam.imag > 0:
+    scale = ROUND_OFF * max(abs(lam), 1.0)
+    re = 0.0 if abs(lam.real) < scale else lam.real + 0.0  # + 0.0: no "-0"
+    if lam.imag > scale:
         return f"{re:.4g} ± {lam.imag:.4g}j"
     return f"{re:.4g}"
 
@@ -107,13 +118,45 @@ def margins_table(analysis: GlideAnalysis) -> str:
 
 
 def _rank_rows(tests) -> list[str]:
-    rows = ["| test | signals | rank | condition | σ_min | missing modes (PBH) |", "|---|---|---|---|---|---|"]
+    rows = ["| test | signals | rank | condition | σ_min | missing eigenvalues (PBH) | modes lost |",
+            "|---|---|---|---|---|---|---|"]
     for t in tests:
         missing = "; ".join(f"λ={_eig(m['eigenvalue'])} ×{m['count']} ({', '.join(m['states'])})"
                             for m in t.missing) or "none"
         rows.append(f"| {t.kind} | {', '.join(t.signals)} | {t.rank}/{t.n} | {_num(t.condition, '.3g')} "
-                    f"| {_num(t.sigma_min, '.3g')} | {missing} |")
+                    f"| {_num(t.sigma_min, '.3g')} | {missing} | {t.lost_text()} |")
     return rows
+
+
+_TITLES = {"glide": "a steady {what}", "level": "level flight", "hover": "a hover"}
+"""Markdown title of each trim kind."""
+
+
+def trim_title(trim) -> str:
+    """``"a steady dive"``, ``"level flight"`` or ``"a hover"``."""
+    return _TITLES.get(trim.kind, "a trim point").format(what="climb" if trim.climb else "dive")
+
+
+def _trim_rows(analysis: GlideAnalysis) -> list[str]:
+    trim, lin = analysis.trim, analysis.lin
+    model = trim.model
+    rows = ["| quantity | value |", "|---|---|"]
+    if trim.kind != "glide":
+        rows.append(f"| depth z | {trim['z']:.4g} m |")
+    rows += [f"| glide angle ζ | {math.degrees(trim['zeta']) + 0.0:.3f} deg |",
+             f"| speed V | {trim['V']:.4g} m/s |",
+             f"| pitch θ | {math.degrees(trim['theta']) + 0.0:.3f} deg |",
+             f"| angle of attack α | {math.degrees(trim['alpha']) + 0.0:.3f} deg |",
+             f"| depth rate | {trim['z_dot'] + 0.0:.4g} m/s |",
+             f"| net buoyancy m_0 | {trim['m_0'] + 0.0:.4g} kg |"]
+    for s in lin.states[6:]:
+        value = trim[s.name]
+        shown = f"{math.degrees(value) + 0.0:.3f} deg" if s.unit == "rad" else f"{value + 0.0:.4g} {s.unit}"
+        rows.append(f"| {s.description} ({s.name}) | {shown} |")
+    if trim.kind != "glide":
+        rows += [f"| {sig.description} ({sig.name}) | {trim[sig.name] + 0.0:.4g} {sig.unit} |"
+                 for sig in model.outputs if sig.name.startswith("P_")]
+    return rows + [f"| trim residual | {trim.residual:.2g} |"]
 
 
 def _map_summary(m: StabilityMap) -> str:
@@ -143,28 +186,21 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
     """The Markdown report."""
     trim, lin = analysis.trim, analysis.lin
     model = trim.model
-    what = "climb" if trim.climb else "dive"
-    lines = [f"# Linear analysis of a steady {what} — {model.params.name}", "",
-             "## Trim point", "",
-             "| quantity | value |", "|---|---|",
-             f"| glide angle ζ | {math.degrees(trim['zeta']):.3f} deg |",
-             f"| speed V | {trim['V']:.4g} m/s |",
-             f"| pitch θ | {math.degrees(trim['theta']):.3f} deg |",
-             f"| angle of attack α | {math.degrees(trim['alpha']):.3f} deg |",
-             f"| depth rate | {trim['z_dot']:.4g} m/s |",
-             f"| net buoyancy m_0 | {trim['m_0']:.4g} kg |"]
-    for s in lin.states[6:]:
-        value = trim[s.name]
-        shown = f"{math.degrees(value):.3f} deg" if s.unit == "rad" else f"{value:.4g} {s.unit}"
-        lines.append(f"| {s.description} ({s.name}) | {shown} |")
-    lines += [f"| trim residual | {trim.residual:.2g} |", "",
-              "## Modes", "",
+    lines = [f"# Linear analysis of {trim_title(trim)} — {model.params.name}", "", "## Trim point", ""]
+    lines += _trim_rows(analysis)
+    rest = (" At rest there is no flow over the hull: surge and heave have no damping (drift) and the pitch "
+            "oscillation is the undamped pendulum of the gravity moment." if at_rest(lin) else "")
+    lines += ["", "## Modes", "",
               ("Participation factors from the left and right eigenvectors. The path states x, z and the "
-               "integrating actuators have a structural zero eigenvalue each."), "",
-              mode_table(analysis), "",
-              "## Controllability and observability", "",
-              ("Kalman matrices in SI units (condition = σ_max/σ_rank); PBH test for the modes an input set "
-               "cannot move or a measurement set cannot see."), ""]
+               "integrating actuators have a structural zero eigenvalue each." + rest), "",
+              mode_table(analysis), ""]
+    notes = analysis.authority_notes()
+    if notes:
+        lines += ["## Actuator authority", ""] + [f"- {n[0].upper()}{n[1:]}" for n in notes] + [""]
+    lines += ["## Controllability and observability", "",
+              ("Kalman matrices in SI units (condition = σ_max/σ_rank); PBH test for the eigenvalues an input "
+               "set cannot move or a measurement set cannot see, and the modes so lost (\"k of (...)\": modes "
+               "sharing an eigenvalue of which only combinations are reachable)."), ""]
     lines += _rank_rows(analysis.controllability + [analysis.observability])
     lines += ["", "## Transfer functions", "",
               "| transfer function | poles [1/s] | zeros [1/s] | DC gain |", "|---|---|---|---|"]
@@ -173,12 +209,21 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
         poles = ", ".join(_eig(p) for p in pz["poles"] if p.imag >= 0)
         zeros = ", ".join(_eig(z) for z in pz["zeros"] if z.imag >= 0) or "none"
         lines.append(f"| {name} | {poles} | {zeros} | {_num(pz['dc_gain'].real, '.4g')} |")
+    if analysis.absent_transfer_functions:
+        lines += [""] + [f"- {name}: {why} (no frequency response)"
+                         for name, why in analysis.absent_transfer_functions.items()]
     lqr = analysis.lqr
+    where = ("the pitch actuator input" if trim.kind == "glide"
+             else "each input in use in turn (" + ", ".join(analysis.inputs) + ")")
+    design = (f"The LQR is continuous-time on states {', '.join(lqr.states)} and inputs {', '.join(lqr.inputs)} "
+              "with diagonal Q and R (Bryson's rule)." if lqr is not None
+              else f"No LQR: {analysis.lqr_failure}.")
     lines += ["", "## Loop margins", "",
-              (f"State feedback `du = -K dx`, loop broken at the pitch actuator input with every other feedback "
-               f"closed. The LQR is continuous-time on states {', '.join(lqr.states)} and inputs "
-               f"{', '.join(lqr.inputs)} with diagonal Q and R (Bryson's rule)."), "",
+              (f"State feedback `du = -K dx`, loop broken at {where} with every other feedback closed. {design} "
+               "A gain margin below 0 dB is the factor by which the gain may fall."), "",
               margins_table(analysis), ""]
+    if analysis.absent_loops:
+        lines += [f"- {label} at {u}: {why}" for label, (u, why) in analysis.absent_loops.items()] + [""]
     if maps or families:
         lines += ["## Stability map", "",
                   ("Least-damped eigenvalue of the pitch and velocity dynamics (with the elevator servo of the "
@@ -193,9 +238,20 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
 
 
 # ------------------------------------------------------------------- figures
+def _note_figure(analysis: GlideAnalysis, path: str | Path, text: str) -> Path:
+    """A figure that says, in words, why it has nothing to plot."""
+    fig, axes = new_figure(1, 1, figsize=(6, 2.5), squeeze=False)
+    axes[0, 0].axis("off")
+    axes[0, 0].text(0.5, 0.5, f"{trim_title(analysis.trim)}: {text}", ha="center", va="center", wrap=True)
+    fig.savefig(path, dpi=110)
+    return Path(path)
+
+
 def plot_bode(analysis: GlideAnalysis, path: str | Path) -> Path:
     """Bode diagrams (``control.frequency_response`` data) of the transfer functions."""
     tfs = analysis.transfer_functions
+    if not tfs:
+        return _note_figure(analysis, path, "no transfer function: every one is identically zero")
     fig, axes = new_figure(2, len(tfs), figsize=(4.2 * len(tfs), 6), sharex=True, squeeze=False)
     for k, (name, tf) in enumerate(tfs.items()):
         data = bode_data(tf)
@@ -225,8 +281,9 @@ def plot_poles(analysis: GlideAnalysis, path: str | Path) -> Path:
     eig = np.array([m.eigenvalue for m in analysis.modes])
     eig = np.concatenate([eig, eig[eig.imag > 0].conj()])
     ax.plot(eig.real, eig.imag, "x", ms=8, label="open loop")
-    cl = analysis.lqr.closed_loop_poles
-    ax.plot(cl.real, cl.imag, "+", ms=10, label="LQR closed loop")
+    if analysis.lqr is not None:
+        cl = analysis.lqr.closed_loop_poles
+        ax.plot(cl.real, cl.imag, "+", ms=10, label="LQR closed loop")
     ax.set_title("eigenvalues", fontsize=10)
     for ax in axes[0]:
         ax.axvline(0.0, color="k", lw=0.6)
@@ -303,8 +360,8 @@ def write_report(analysis: GlideAnalysis, out_dir: str | Path, *, maps: Sequence
     paths = {"bode": plot_bode(analysis, out / "bode.png"), "poles": plot_poles(analysis, out / "poles.png")}
     if maps:
         trim = analysis.trim
-        paths["stability_map"] = plot_stability_map(maps, families, out / "stability_map.png",
-                                                    (abs(trim["zeta"]), trim["V"], trim.climb))
+        point = (abs(trim["zeta"]), trim["V"], trim.climb) if trim.kind == "glide" else None
+        paths["stability_map"] = plot_stability_map(maps, families, out / "stability_map.png", point)
     paths["json"] = out / "analysis.json"
     paths["json"].write_text(json.dumps(report_data(analysis, maps, families), indent=1, allow_nan=False) + "\n",
                              encoding="utf-8")

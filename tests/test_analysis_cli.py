@@ -84,7 +84,7 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, argv, message):
 @pytest.mark.parametrize("argv, message", [
     (["--glide-angle", "-3"], "expected a positive number, got '-3'"),
     (["--glide-angle", "25", "--speed", "fast"], "expected a number, got 'fast'"),
-    ([], "the following arguments are required: --glide-angle"),
+    ([], "one of the arguments --glide-angle --level --hover is required"),
 ])
 def test_malformed_flags_exit_2_with_one_line(capsys, argv, message):
     with pytest.raises(SystemExit) as exc:

@@ -146,7 +146,8 @@ def modes(lin: LinearModel) -> list[Mode]:
     for n in lin.state_names:  # structural zeros: path states and integrating actuators
         if n not in dyn:
             share = {m: float(m == n) for m in lin.state_names}
-            name = _PATH_MODE_NAMES.get(n) or _ACTUATOR_MODE_NAMES.get(n) or f"{n} integrator"
+            name = (_PATH_MODE_NAMES.get(n) or _ACTUATOR_MODE_NAMES.get(n) or _DRIFT_MODE_NAMES.get(n)
+                    or f"{n} integrator")  # a velocity with a zero row: nothing acts on it (at rest)
             out.append(Mode(0j, 0.0, math.nan, math.inf, math.nan, share, (n,), name))
     if not idx:
         return out

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from plant.errors import SolverError
 from plant.linearize import LinearModel, linearize_trim
 from plant.model import GliderModel
 from plant.trim import TrimPoint
@@ -57,7 +58,8 @@ class GlideAnalysis:
     observability : RankTest
     transfer_functions : dict of str to control.TransferFunction
         The standard transfer functions that are not identically zero.
-    lqr : LqrDesign
+    lqr : LqrDesign or None
+        None when no stabilising LQR exists from the inputs in use (:attr:`lqr_failure` says why).
     margins : dict of str to Margins
         ``"lqr"`` (broken at the pitch actuator), in level flight and hover ``"lqr at <input>"`` for the
         other inputs in use, and one entry per extra gain passed in; only loops through the vehicle.
@@ -68,7 +70,9 @@ class GlideAnalysis:
     absent_transfer_functions : dict of str to str
         The standard transfer functions that are identically zero, with the reason.
     absent_loops : dict of str to (str, str)
-        The loops that do not pass through the vehicle: ``{label: (input, reason)}``.
+        The loops that do not pass through the vehicle (or that have no LQR): ``{label: (input, reason)}``.
+    lqr_failure : str
+        Why no LQR was designed, or ``""``.
     """
 
     trim: TrimPoint
@@ -77,12 +81,13 @@ class GlideAnalysis:
     controllability: list[RankTest]
     observability: RankTest
     transfer_functions: dict[str, control.TransferFunction]
-    lqr: LqrDesign
+    lqr: LqrDesign | None
     margins: dict[str, Margins]
     inputs: tuple[str, ...] = ()
     authority: dict[str, bool] = field(default_factory=dict)
     absent_transfer_functions: dict[str, str] = field(default_factory=dict)
     absent_loops: dict[str, tuple[str, str]] = field(default_factory=dict)
+    lqr_failure: str = ""
 
     def controllability_of(self, inputs: Sequence[str]) -> RankTest:
         """The controllability test of exactly these inputs (``KeyError`` if it was not run)."""
@@ -134,9 +139,11 @@ class GlideAnalysis:
             "observability": self.observability.to_dict(),
             "transfer_functions": tfs,
             "absent_transfer_functions": dict(self.absent_transfer_functions),
-            "lqr": {"states": list(self.lqr.states), "inputs": list(self.lqr.inputs), "K": self.lqr.K.tolist(),
-                    "Q_diag": np.diag(self.lqr.Q).tolist(), "R_diag": np.diag(self.lqr.R).tolist(),
-                    "closed_loop_poles": [[p.real, p.imag] for p in self.lqr.closed_loop_poles]},
+            "lqr": None if self.lqr is None else {
+                "states": list(self.lqr.states), "inputs": list(self.lqr.inputs), "K": self.lqr.K.tolist(),
+                "Q_diag": np.diag(self.lqr.Q).tolist(), "R_diag": np.diag(self.lqr.R).tolist(),
+                "closed_loop_poles": [[p.real, p.imag] for p in self.lqr.closed_loop_poles]},
+            "lqr_failure": self.lqr_failure,
             "margins": {k: m.to_dict() for k, m in self.margins.items()},
             "absent_loops": {k: {"input": u, "reason": r} for k, (u, r) in self.absent_loops.items()},
         }
@@ -185,19 +192,27 @@ def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str
     pitch = pitch_input(lin)
     authority = {u: moves_vehicle(lin, u) for u in lin.input_names}
     ctrb = _controllability_tests(lin, used)
-    lqr = design_lqr(lin, inputs=used)
-    loops: list[tuple[str, str, tuple[np.ndarray, Sequence[str], Sequence[str]]]] = [
-        ("lqr", pitch, (lqr.K, lqr.states, lqr.inputs))]
-    if trim.kind != "glide":
-        loops += [(f"lqr at {u}", u, (lqr.K, lqr.states, lqr.inputs)) for u in used if u != pitch]
+    lqr: LqrDesign | None = None
+    failure = ""
+    try:
+        lqr = design_lqr(lin, inputs=used)
+    except SolverError as exc:
+        failure = str(exc)
+    broken = [pitch] + ([u for u in used if u != pitch] if trim.kind != "glide" else [])
+    loops: list[tuple[str, str, tuple[np.ndarray, Sequence[str], Sequence[str]] | None]] = [
+        ("lqr" if u == pitch else f"lqr at {u}", u, None if lqr is None else (lqr.K, lqr.states, lqr.inputs))
+        for u in broken]
     loops += [(label, pitch, gain) for label, gain in (gains or {}).items()]
     margins: dict[str, Margins] = {}
     absent_loops: dict[str, tuple[str, str]] = {}
-    for label, u, (K, st, ins) in loops:
-        if authority[u]:
-            margins[label] = loop_margins(lin, K, u, states=st, inputs=ins)
-        else:
+    for label, u, gain in loops:
+        if not authority[u]:
             absent_loops[label] = (u, f"no loop through the vehicle: {no_authority_reason(lin, u)}")
+        elif gain is None:
+            absent_loops[label] = (u, f"no loop: {failure}")
+        else:
+            K, st, ins = gain
+            margins[label] = loop_margins(lin, K, u, states=st, inputs=ins)
     tfs: dict[str, control.TransferFunction] = {}
     absent_tfs: dict[str, str] = {}
     for u, y in standard_pairs(lin, used):
@@ -209,4 +224,4 @@ def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str
         else:
             absent_tfs[name] = f"identically zero: {y} does not respond to {u} at this trim"
     return GlideAnalysis(trim, lin, modes(lin), ctrb, observability(lin, measured), tfs, lqr, margins,
-                         used, authority, absent_tfs, absent_loops)
+                         used, authority, absent_tfs, absent_loops, failure)

@@ -116,7 +116,7 @@ def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | No
         K, _, poles = control.lqr(sub.A, sub.B, Qm, Rm)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
         stuck = [m for m in controllability(sub).lost if m.eigenvalue.real >= 0.0]
-        reason = (f"the modes {', '.join(m.name for m in stuck)} do not decay and the inputs cannot reach them"
+        reason = (f"modes that do not decay and that the inputs cannot reach: {', '.join(m.name for m in stuck)}"
                   if stuck else str(exc))
         raise SolverError(f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}: "
                           f"{reason}") from None
