@@ -127,3 +127,46 @@ def test_progress_bar_draws_on_a_terminal_only(monkeypatch):
         for fraction in (0.0, 0.5, 1.0):
             progress(fraction)
         assert ("stability map" in stream.getvalue()) is shown
+
+
+LEVEL_FILES = ("analysis.md", "analysis.json", "bode.png", "poles.png")
+"""What analyze writes at level flight and hover (the stability map covers glides)."""
+
+
+def test_analyze_hover_writes_its_files_and_names_the_lost_modes(tmp_path, capsys):
+    out = tmp_path / "hover"
+    rc = main(["analyze", "--hover", "--depth", "30", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    assert sorted(p.name for p in out.iterdir()) == sorted(LEVEL_FILES)
+    for name in ("bode.png", "poles.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    lines = captured.out.splitlines()
+    assert lines[0] == ("hover at 30 m: LQR loops at delta_cmd: no loop through the vehicle; piston_speed_cmd: "
+                        "phase margin 68.0 deg, |S|max 1.000; thrust_cmd: phase margin 96.6 deg, |S|max 1.000")
+    assert lines[1].startswith("the elevator (delta_cmd) has no authority here (V = 0 m/s); modes lost from it: "
+                               "thruster lag, pitch pendulum (undamped at rest), along-track position")
+    assert lines[2] == "From all inputs together every mode is reachable."
+    data = json.loads((out / "analysis.json").read_text(), parse_constant=pytest.fail)  # strict JSON
+    assert data["trim_kind"] == "hover" and data["authority"]["delta_cmd"] is False
+    assert data["absent_loops"]["lqr"]["input"] == "delta_cmd" and "lqr" not in data["margins"]
+    assert "delta_cmd->theta" in data["absent_transfer_functions"]
+    assert "delta_cmd->theta" not in data["transfer_functions"]
+    lost = [m["name"] for m in data["controllability"][0]["lost_modes"]]
+    assert data["controllability"][0]["signals"] == ["delta_cmd"] and "surge drift (no drag at rest)" in lost
+    assert "## Actuator authority" in (out / "analysis.md").read_text()
+
+
+def test_analyze_level_flight(tmp_path, capsys):
+    out = tmp_path / "level"
+    rc = main(["analyze", "--level", "--speed", "1.0", "--depth", "30", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    assert sorted(p.name for p in out.iterdir()) == sorted(LEVEL_FILES)
+    assert captured.out.startswith("level flight at 1.000 m/s, 30 m, pitch 0.00 deg, thrust 6.000 N: LQR loops at "
+                                   "delta_cmd: phase margin")
+    data = json.loads((out / "analysis.json").read_text(), parse_constant=pytest.fail)
+    assert data["trim_kind"] == "level" and data["inputs_in_use"] == ["delta_cmd", "piston_speed_cmd", "thrust_cmd"]
+    assert set(data["margins"]) == {"lqr", "lqr at piston_speed_cmd", "lqr at thrust_cmd"}
+    assert "thrust_cmd->V" in data["transfer_functions"] and data["absent_loops"] == {}
+    assert data["trim"]["thrust"] == pytest.approx(6.0, rel=1e-12)  # KD0 V^2 of the preset (6 kg/m, 1 m/s)

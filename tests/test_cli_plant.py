@@ -76,3 +76,19 @@ def test_bad_flags_exit_2_with_one_line(args, message, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert message in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_trim_level_and_hover(capsys):
+    assert main(["trim", "--level", "--speed", "1.0", "--depth", "30", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["kind"] == "level" and data["residual"] <= 1e-9 and data["z"] == 30.0
+    assert data["thrust"] == pytest.approx(6.0, rel=1e-12) and data["P_propulsion"] > 0
+    assert main(["trim", "--level", "--speed", "1.0", "--depth", "30", "--pitch", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("level flight of 'htauv' at 30 m and 1 m/s (residual ")
+    assert "  theta                         1 deg    pitch angle" in out
+    assert main(["trim", "--hover", "--depth", "30"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("hover of 'htauv' at 30 m (residual ") and "-0 " not in out
+    assert main(["trim", "--params", "slocum", "--hover", "--depth", "10", "--json"]) == 0  # no thrusters needed
+    assert json.loads(capsys.readouterr().out)["kind"] == "hover"
