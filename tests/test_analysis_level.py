@@ -160,3 +160,8 @@ def test_operating_inputs_follow_the_trim(htauv_model, glide_trims):
     for t in (steady_level(htauv_model, DEPTH, SPEED), hover(htauv_model, DEPTH)):
         lin = linearize_trim(htauv_model, t)
         assert an.operating_inputs(lin) == htauv_model.input_names and an.held_path_states(lin) == ("z",)
+
+
+def test_controllability_of_an_untested_set_is_refused(at_hover):
+    with pytest.raises(KeyError, match="no controllability test of delta_cmd, thrust_cmd; tested: delta_cmd; "):
+        at_hover.controllability_of(["delta_cmd", "thrust_cmd"])

@@ -12,9 +12,13 @@ orthogonal complement is invariant under ``A^T``, and the eigenvalues of ``A^T``
 the eigenvalues the inputs cannot move, with their multiplicities (Kalman decomposition). Where one
 such eigenvalue belongs to one mode, that mode is lost. Where several modes share it (the zero
 eigenvalue of the path states, the integrating actuators and, at rest, the drifts) and only some of
-them are lost, the lost ones are those whose states weigh most in the unreachable generalised
-eigenspace of that eigenvalue. Observability is the same on the dual system. The energy
-accumulators are left out first (:func:`~controller.analysis.vehicle_dynamics`).
+them are lost, a mode is lost if its leading state alone (a unit vector) lies outside ``R``; if more
+modes than the lost count are so, the sets of that many of them that, driven directly at their
+leading states, make the eigenvalue reachable tell which are lost for certain (those in every set)
+and which only in combination (:attr:`RankTest.lost_either`: one input reaches either the
+along-track position or the depth, not both). Subspace membership does not depend on the units of
+the states. Observability is the same on the dual system (a state alone seen by the outputs). The
+energy accumulators are left out first (:func:`~controller.analysis.vehicle_dynamics`).
 """
 
 from __future__ import annotations
