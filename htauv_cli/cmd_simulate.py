@@ -7,7 +7,14 @@ import math
 
 import numpy as np
 
-from htauv_cli.cmd_trim import add_trim_flags, trim_from_args
+from htauv_cli.cmd_trim import (
+    GLIDE_ONLY_FLAGS,
+    add_level_flags,
+    add_trim_flags,
+    check_level_flags,
+    level_trim_from_args,
+    trim_from_args,
+)
 from htauv_cli.common import (
     add_out_flag,
     add_params_flag,
@@ -21,11 +28,15 @@ from plant.errors import ParameterError
 from plant.input_table import read_input_table, sample_input_table
 from plant.simulate import MAX_SAMPLES, level_glide_state, simulate
 
-_TRIM_FLAGS = ("glide_angle", "speed", "net_buoyancy", "piston", "elevator", "slider")
+_TRIM_FLAGS = ("glide_angle", "pitch", "speed", "net_buoyancy", "piston", "elevator", "slider")
 
 
 def initial_state(model, args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
-    """Start state and the input that holds it (a trim point if any trim flag is given)."""
+    """Start state and the input that holds it (a trim point if any trim flag, --level or --hover is given)."""
+    if args.level or args.hover:
+        check_level_flags(model, args, GLIDE_ONLY_FLAGS)
+        trim = level_trim_from_args(model, args)
+        return trim.x, trim.u
     if any(getattr(args, name) is not None for name in _TRIM_FLAGS):
         trim = trim_from_args(model, args)
         return trim.x, trim.u
@@ -40,9 +51,14 @@ def run(args: argparse.Namespace) -> int:
     if samples > MAX_SAMPLES:
         raise ParameterError(f"--duration {args.duration:g} s at --dt {args.dt:g} s gives {samples:.3g} samples; at "
                              f"most {MAX_SAMPLES} are allowed (a longer --dt or a shorter --duration)")
-    if args.inputs is not None and (args.elevator_cmd is not None or args.piston_speed_cmd is not None):
-        flag = "--elevator-cmd" if args.elevator_cmd is not None else "--piston-speed-cmd"
-        raise ParameterError(f"{flag} cannot be combined with --inputs: the table gives every input")
+    commands = {"--elevator-cmd": args.elevator_cmd, "--piston-speed-cmd": args.piston_speed_cmd,
+                "--thrust-cmd": args.thrust_cmd}
+    given = [flag for flag, value in commands.items() if value is not None]
+    if args.inputs is not None and given:
+        raise ParameterError(f"{given[0]} cannot be combined with --inputs: the table gives every input")
+    if args.thrust_cmd is not None and not model.has_thruster:
+        raise ParameterError(f"--thrust-cmd needs a vehicle with thrusters; the '{model.params.name}' parameter set "
+                             "has none")
     out = output_folder(args, ["simulation.csv", "simulation.png"])
     x0, u_hold = initial_state(model, args)
     t = np.arange(0.0, args.duration + args.dt / 2, args.dt)
@@ -59,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
                 u[model.input_index("delta_cmd")] = math.radians(args.elevator_cmd)
             if args.piston_speed_cmd is not None:
                 u[model.input_index("piston_speed_cmd")] = args.piston_speed_cmd
+        if args.thrust_cmd is not None:
+            u[model.input_index("thrust_cmd")] = args.thrust_cmd
         inputs = u
     with out:
         result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
@@ -79,12 +97,14 @@ def run(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("simulate", help="open-loop simulation with CSV and figure",
                             description="Simulate the nonlinear model. Starts from the steady glide the trim "
-                                        "flags fix, else from a slow level glide (0.1 m/s) at --depth. Inputs: "
+                                        "flags fix (or the level flight or hover of --level, --hover), else "
+                                        "from a slow level glide (0.1 m/s) at --depth. Inputs: "
                                         "the trim input held, constant commands, or a CSV table (t and the "
                                         "model's input names, SI units, held until the next row). Angles on "
                                         "the command line in degrees.")
     add_params_flag(parser)
     add_trim_flags(parser)
+    add_level_flags(parser)
     parser.add_argument("--duration", type=positive_float, default=600.0, metavar="S",
                         help="simulated time in s (default 600)")
     parser.add_argument("--dt", type=positive_float, default=1.0, metavar="S",
@@ -94,6 +114,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="htauv: constant elevator command in degrees")
     parser.add_argument("--piston-speed-cmd", type=finite_float, metavar="M_S",
                         help="htauv: constant piston speed command in m/s")
+    parser.add_argument("--thrust-cmd", type=finite_float, metavar="N",
+                        help="constant thrust command in N (vehicles with thrusters)")
     parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator")
     parser.add_argument("--rtol", type=positive_float, default=1e-8, help="CVODES relative tolerance")
     parser.add_argument("--atol", type=positive_float, default=1e-10, help="CVODES absolute tolerance")

@@ -49,4 +49,5 @@ def propulsion_power(thrust: Any, v1: Any, rho: Any, P: Mapping[str, Any]) -> An
 def pumping_power(volume_rate_in: Any, pressure: Any, P: Mapping[str, Any]) -> Any:
     """Electric power (W) of the buoyancy engine taking in ``volume_rate_in`` (m^3/s, negative pumps out)
     at gauge pressure ``pressure`` (Pa)."""
-    return ca.fmax(-volume_rate_in, 0.0) * ca.fmax(pressure, 0.0) / P["energy.pump_efficiency"]
+    # fmax(0, .) rather than fmax(., 0): at rest the power is +0, never -0 (as printed)
+    return ca.fmax(0.0, -volume_rate_in) * ca.fmax(0.0, pressure) / P["energy.pump_efficiency"]

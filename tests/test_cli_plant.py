@@ -92,3 +92,15 @@ def test_trim_level_and_hover(capsys):
     assert out.startswith("hover of 'htauv' at 30 m (residual ") and "-0 " not in out
     assert main(["trim", "--params", "slocum", "--hover", "--depth", "10", "--json"]) == 0  # no thrusters needed
     assert json.loads(capsys.readouterr().out)["kind"] == "hover"
+
+
+def test_simulate_starts_in_level_flight_and_takes_a_thrust_command(tmp_path, capsys):
+    """More thrust than the level trim's: the vehicle speeds up; a hover stays put."""
+    assert main(["simulate", "--level", "--speed", "1.0", "--depth", "30", "--thrust-cmd", "9", "--duration", "60",
+                 "--json", "--out", str(tmp_path / "a")]) == 0
+    fast = json.loads(capsys.readouterr().out)
+    assert fast["V"] > 1.15 and fast["thrust"] == pytest.approx(9.0) and fast["E_propulsion"] > 0.0
+    assert main(["simulate", "--hover", "--depth", "30", "--duration", "60", "--json",
+                 "--out", str(tmp_path / "b")]) == 0
+    still = json.loads(capsys.readouterr().out)
+    assert still["z"] == pytest.approx(30.0, abs=1e-9) and still["V"] == 0.0 and still["E_hotel"] > 0.0
