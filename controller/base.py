@@ -19,6 +19,7 @@ bounds: the thrust while gliding, elevator and thrust in a hover) and moves the 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 
@@ -89,7 +90,7 @@ class MissionController:
         """How the mission ended (``"completed"``, or why a leg could not complete); ``""`` while it runs."""
         return getattr(self.mission, "status", "")
 
-    @property
+    @functools.cached_property
     def setpoint_names(self) -> tuple[str, ...]:
         """The states any phase of the mission holds, each logged as ``<name>_ref``."""
         return tuple(dict.fromkeys(n for spec in self.mission.phases.values() for n in spec.setpoints))
@@ -117,7 +118,7 @@ class MissionController:
         refs = [spec.setpoints.get(n, math.nan) for n in self.setpoint_names]
         return [t, int(spec.phase), *([spec.leg] if self._legs else []), self._step_dropouts, *refs, *u]
 
-    @property
+    @functools.cached_property
     def _legs(self) -> bool:
         """Whether the mission is a plan of legs (its logs then carry the leg)."""
         return hasattr(self.mission, "legs")
@@ -162,11 +163,8 @@ class MissionController:
         """The previous command inside the phase's input bounds: across a phase change the
         command-rate limit counts from the new bound (the servo's own rate limit carries the
         actual elevator through zero)."""
-        out = np.asarray(u_prev, dtype=float).copy()
-        for j, a in enumerate(self.actuators):
-            lo, hi = spec.bounds(a)
-            out[j] = min(max(out[j], lo), hi)
-        return out
+        lo, hi = spec.box
+        return np.minimum(np.maximum(np.asarray(u_prev, dtype=float), lo), hi)
 
     def project(self, u: np.ndarray, u_prev: np.ndarray, states: Mapping[str, float], spec: PhaseSpec) -> np.ndarray:
         """Projection onto the hard limits: each input within the phase's bounds, a rate-limited

@@ -25,6 +25,7 @@ shared with the mission plans of :mod:`controller.plan_mission`, which add level
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
@@ -115,6 +116,12 @@ class PhaseSpec:
     def bounds(self, actuator: Actuator) -> tuple[float, float]:
         """``(low, high)`` of an actuator's input in this phase."""
         return self.input_bounds.get(actuator.input, (actuator.low, actuator.high))
+
+    @functools.cached_property
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(low, high)`` of every input in this phase, in model order, shapes (nu,)."""
+        bounds = [self.bounds(a) for a in self.trim.model.actuators]
+        return np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
 
     @property
     def free_inputs(self) -> tuple[str, ...]:

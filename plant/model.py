@@ -114,6 +114,7 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -238,7 +239,7 @@ class GliderModel(ModelNames):
         return tuple(np.asarray(c, dtype=float) for c in np.broadcast_arrays(CL, CD, CM))
 
     # ----------------------------------------------------------- actuators
-    @property
+    @functools.cached_property
     def actuators(self) -> tuple[Actuator, ...]:
         """The actuators in input order: each input, the state it drives and their limits."""
         p = self.params

@@ -14,6 +14,7 @@ interface only::
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, Protocol
 
@@ -25,6 +26,9 @@ from plant.model import GliderModel, Signal
 from plant.simulate.buffered import BufferedFunction
 from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, compiled_step_map, step_function
 from plant.validate import check_positive, check_vector
+
+_FUSED: weakref.WeakKeyDictionary[GliderModel, dict[Any, ca.Function]] = weakref.WeakKeyDictionary()
+"""The one-sample maps with outputs of the compiled plants of each model, gone with the model."""
 
 
 class SignalValues(Mapping[str, float]):
@@ -180,12 +184,17 @@ class CasadiPlant:
         bound arrays (built once per sample time)."""
         Ts = float(sample_time)
         if Ts not in self._steps:
-            F = compiled_step_map(self.model, Ts, self._substeps(Ts)) if self.compiled else self.step_map(Ts)
-            sym: Any = ca.SX if self.rk4_step is not None and not self.compiled else ca.MX
-            x, u = sym.sym("x", self.model.nx), sym.sym("u", self.model.nu)
-            p = sym.sym("p", self.model.n_params)
-            x_next = F(x, u, p)
-            self._steps[Ts] = BufferedFunction(ca.Function("sample", [x, u, p], [x_next, self.model.h(x_next, u, p)]))
+            # the fused map of a compiled plant depends on the model, sample time and step only: shared
+            shared = _FUSED.setdefault(self.model, {}) if self.compiled else {}
+            key = (Ts, self._substeps(Ts)) if self.compiled else None
+            if key not in shared:
+                F = compiled_step_map(self.model, Ts, self._substeps(Ts)) if self.compiled else self.step_map(Ts)
+                sym: Any = ca.SX if self.rk4_step is not None and not self.compiled else ca.MX
+                x, u = sym.sym("x", self.model.nx), sym.sym("u", self.model.nu)
+                p = sym.sym("p", self.model.n_params)
+                x_next = F(x, u, p)
+                shared[key] = ca.Function("sample", [x, u, p], [x_next, self.model.h(x_next, u, p)])
+            self._steps[Ts] = BufferedFunction(shared[key])
         return self._steps[Ts]
 
     def reset(self, x0: np.ndarray | None, sample_time: float) -> SignalValues:

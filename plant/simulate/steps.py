@@ -8,6 +8,7 @@ step with itself, compiled and interpreted.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import casadi as ca
@@ -92,7 +93,8 @@ def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol
     return ca.Function("step", [xm, um, pm], [F(x0=xm, u=um, p=pm)["xf"]], ["x", "u", "p"], ["x_next"])
 
 
-_COMPILED: dict[tuple[int, float, int], ca.Function] = {}
+_COMPILED: weakref.WeakKeyDictionary[GliderModel, dict[tuple[float, int], ca.Function]] = weakref.WeakKeyDictionary()
+"""The compiled maps of each model (by sample time and step count), gone with the model."""
 
 
 def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Function:
@@ -106,8 +108,9 @@ def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Functi
     SolverError
         If no C compiler is found or the compilation fails.
     """
-    key = (id(model), float(dt), int(substeps))
-    if key not in _COMPILED:
+    maps = _COMPILED.setdefault(model, {})
+    key = (float(dt), int(substeps))
+    if key not in maps:
         one = rk4_step(model)
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
@@ -124,5 +127,5 @@ def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Functi
         xk = X
         for _ in range(substeps):
             xk = step(xk, U, P)
-        _COMPILED[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
-    return _COMPILED[key]
+        maps[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
+    return maps[key]
