@@ -114,13 +114,11 @@ commands held constant between samples, as a zero-order hold gives).
 
 from __future__ import annotations
 
-import functools
-import math
-
 import casadi as ca
 import numpy as np
 
 from plant import water
+from plant.actuation import Actuation
 from plant.errors import ParameterError
 from plant.hydro import SHAPE_KEYS, at_rest_zero, body_force, damping_moment, force_coefficients
 from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
@@ -137,7 +135,6 @@ from plant.signals import (
     SLOCUM_STATES,
     VEHICLE_SIGNALS,
     Actuator,
-    ModelNames,
     Signal,
     SignalNames,
     known_signals,
@@ -160,7 +157,7 @@ def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> c
     return ca.fmax(ca.fmin(v, (hi - pos) / END_STOP_TIME_CONSTANT), (lo - pos) / END_STOP_TIME_CONSTANT)
 
 
-class GliderModel(ModelNames):
+class GliderModel(Actuation):
     """The nonlinear vertical-plane glide model of one parameter set.
 
     Parameters
@@ -209,9 +206,6 @@ class GliderModel(ModelNames):
         self.states, self.inputs, self.outputs = vehicle_signals(self.kind, self.has_thruster)
         self._build()
 
-    def _p(self, p: np.ndarray | None) -> np.ndarray:
-        return self.p0 if p is None else np.asarray(p, dtype=float).ravel()
-
     @property
     def drag_form(self) -> str:
         """The elevator drag's form, ``"abs"`` or ``"square"`` (``"abs"`` without an elevator)."""
@@ -237,80 +231,6 @@ class GliderModel(ModelNames):
         CL, CD, CM = force_coefficients(np.asarray(alpha, dtype=float), np.asarray(delta, dtype=float), 0.0,
                                         self.hydro_coefficients(p, depth), drag_form=self.drag_form)
         return tuple(np.asarray(c, dtype=float) for c in np.broadcast_arrays(CL, CD, CM))
-
-    # ----------------------------------------------------------- actuators
-    @functools.cached_property
-    def actuators(self) -> tuple[Actuator, ...]:
-        """The actuators in input order: each input, the state it drives and their limits."""
-        p = self.params
-        if isinstance(p, HtauvParams):
-            e, pis, t = p.elevator, p.piston, p.thruster
-            glider = (Actuator("delta_cmd", "delta", POSITION, -e.max_angle, e.max_angle,
-                               (-e.max_angle, e.max_angle), e.max_rate),
-                      Actuator("piston_speed_cmd", "d_p", RATE, -pis.max_speed, pis.max_speed,
-                               (pis.stroke_min, pis.stroke_max)))
-            if t is None:
-                return glider
-            return glider + (Actuator("thrust_cmd", "thrust", POSITION, t.min_thrust, t.max_thrust,
-                                      (t.min_thrust, t.max_thrust), t.max_rate),)
-        s, b = p.sliding_mass, p.ballast
-        return (Actuator("slider_speed_cmd", "r_p1", RATE, -s.max_speed, s.max_speed,
-                         (s.position_min, s.position_max)),
-                Actuator("ballast_rate_cmd", "m_b", RATE, -b.max_rate, b.max_rate, (b.mass_min, b.mass_max)))
-
-    def actuator(self, name: str) -> Actuator:
-        """The actuator of an input or actuator state by name; ``KeyError`` listing them if unknown."""
-        for a in self.actuators:
-            if name in (a.input, a.state):
-                return a
-        raise KeyError(f"unknown actuator '{name}'; expected one of: "
-                       f"{', '.join(n for a in self.actuators for n in (a.input, a.state))}")
-
-    @property
-    def input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper limits of the inputs, each shape (nu,)."""
-        return (np.array([a.low for a in self.actuators]), np.array([a.high for a in self.actuators]))
-
-    @property
-    def actuator_state_bounds(self) -> dict[str, tuple[float, float]]:
-        """Travel limits of the actuator states, by state name, in state order."""
-        return {a.state: a.travel for a in sorted(self.actuators, key=lambda a: self.state_index(a.state))}
-
-    @property
-    def glide_actuator_bounds(self) -> dict[str, tuple[float, float]]:
-        """Travel limits of the actuator states a glide trims (the thrust, if any, is zero in a glide)."""
-        return {name: lim for name, lim in self.actuator_state_bounds.items() if name != "thrust"}
-
-    @property
-    def has_thruster(self) -> bool:
-        """Whether the vehicle has thrusters (an input ``thrust_cmd`` and a state ``thrust``)."""
-        return isinstance(self.params, HtauvParams) and self.params.thruster is not None
-
-    @property
-    def buoyancy_state(self) -> str:
-        """The actuator state that sets the net buoyancy (``d_p`` of the htauv, ``m_b`` of the Slocum)."""
-        return "d_p" if isinstance(self.params, HtauvParams) else "m_b"
-
-    def net_buoyancy(self, actuator: float, depth: float = 0.0, p: np.ndarray | None = None) -> float:
-        """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum) and a depth (m)."""
-        return float(self.net_buoyancy_function(actuator, depth, self._p(p)))
-
-    def buoyancy_actuator(self, net_buoyancy: float, depth: float = 0.0, p: np.ndarray | None = None) -> float:
-        """The piston displacement (HTAUV) or ballast mass (Slocum) that gives ``net_buoyancy`` (kg) at ``depth``
-        (the inverse of :meth:`net_buoyancy`, which is affine in the actuator)."""
-        at0 = self.net_buoyancy(0.0, depth, p)
-        return (net_buoyancy - at0) / (self.net_buoyancy(1.0, depth, p) - at0)
-
-    def rest_state(self, depth: float = 0.0) -> np.ndarray:
-        """At rest and neutral at ``depth``: zero velocity, the buoyancy actuator where ``m_0 = 0``, the other
-        actuators at zero, and the pitch at which gravity's moment vanishes; shape (nx,)."""
-        x0 = np.zeros(self.nx)
-        x0[self.state_index("z")] = depth
-        lo, hi = self.actuator_state_bounds[self.buoyancy_state]
-        x0[self.state_index(self.buoyancy_state)] = min(max(self.buoyancy_actuator(0.0, depth), lo), hi)
-        m1, m3 = (float(v) for v in self.mass_moment(x0, self.p0))
-        x0[self.state_index("theta")] = math.atan2(-m1, m3) if m1 or m3 else 0.0
-        return x0
 
     # ---------------------------------------------------------------- build
     def _build(self) -> None:
