@@ -148,8 +148,9 @@ class MissionController:
                                      f"({', '.join(self.measured)}) or {self.model.ny} (the plant outputs). "
                                      f"Got {arr.size} instead.")
         missing = ~np.isfinite(v)
-        v[missing] = math.nan
-        self._step_dropouts = int(missing.sum())
+        self._step_dropouts = int(np.count_nonzero(missing))
+        if self._step_dropouts:
+            v[missing] = math.nan
         self._dropouts += self._step_dropouts
         return v
 

@@ -388,7 +388,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         if lost is not None:
             y[lost.random(len(names)) < dropout] = math.nan
         u = np.asarray(controller.step(t, y), dtype=float).ravel()
-        if u.size != nu or not np.all(np.isfinite(u)):
+        if u.size != nu or not np.isfinite(u).all():
             raise ParameterError(f"controller.step must return {nu} finite inputs "
                                  f"({', '.join(s.name for s in plant.inputs)}). "
                                  f"Got {u.tolist()} at t = {t:g} s instead.")

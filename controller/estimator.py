@@ -182,7 +182,9 @@ class DisturbanceKalmanFilter:
             innovation = (y - m.C @ self.x_pred - m.y_offset)[available]
             gain = m.gain(available) @ innovation
         self.x_hat = self.x_pred + gain[:n]
-        self.x_hat[list(m.held)] = m.x_trim[list(m.held)]
+        if m.held:
+            held = list(m.held)
+            self.x_hat[held] = m.x_trim[held]
         self.d_hat = self.d_pred + gain[n:]
         return self.x_hat, self.d_hat
 

@@ -57,6 +57,11 @@ STATUS_SOLVED = int(osqp.SolverStatus.OSQP_SOLVED)
 _OSQP_INF = float(osqp.constant("OSQP_INFTY"))
 
 
+def _largest(v: np.ndarray) -> float:
+    """The largest entry of ``v``, 0 for an empty vector (a slack's value in the log)."""
+    return max(float(v.max()), 0.0) if v.size else 0.0
+
+
 @dataclass(frozen=True)
 class QpSolution:
     """Result of one QP solve.
@@ -230,11 +235,12 @@ class PhaseQP(Condensing):
             raise SolverError(f"no steady-state target: the phase model cannot hold {', '.join(tracked)} "
                               "independently (singular target equations)")
         self._target_inv = np.linalg.inv(K)
+        self._target_Bd = dm.Bd[self.cost_idx]
         self._target_ref = np.array([setpoints[n] for n in tracked]) - dm.x_trim[[dm.index(n) for n in tracked]]
 
     def target(self, d_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Steady-state target deviations ``(x_s over the cost states, u_s (nu))`` against ``d_hat``."""
-        rhs = np.concatenate([-(self.dm.Bd[self.cost_idx] @ d_hat), self._target_ref])
+        rhs = np.concatenate([-(self._target_Bd @ d_hat), self._target_ref])
         sol = self._target_inv @ rhs
         nc = len(self.cost_idx)
         return sol[:nc], sol[nc:]
@@ -275,6 +281,8 @@ class PhaseQP(Condensing):
                           eps_abs=o.eps_abs, eps_rel=o.eps_rel, rho=o.rho, max_iter=o.max_iter,
                           time_limit=o.time_limit, polishing=o.polishing, scaling=o.scaling,
                           check_termination=o.check_termination,
+                          adaptive_rho_interval=o.adaptive_rho_interval,
+                          adaptive_rho_tolerance=o.adaptive_rho_tolerance,
                           warm_starting=True, verbose=False, adaptive_rho=True)
         self._Pfull = Pfull
         self._Arows = Arows
@@ -338,15 +346,14 @@ class PhaseQP(Condensing):
                                                      np.minimum(self._u0 + bias, _OSQP_INF))
         elapsed = time.perf_counter() - start
         nbu = self.nb * self.nu
-        if v.size != nbu + 2 * self.ns or not np.all(np.isfinite(v)):
+        if v.size != nbu + 2 * self.ns or not np.isfinite(v).all():
             v = np.zeros(nbu + 2 * self.ns)
             status = status if status != STATUS_SOLVED else -1
         plan = self.plan_from_decision(v)
         dU = (plan - self.dm.u_trim).ravel()
         sol = QpSolution(u0=plan[0].copy(), plan=plan,
                          predict=functools.partial(self._predict_states, ps, dU, self._lti_pred, pred),
-                         slack_pitch=float(np.max(v[nbu:nbu + self.ns], initial=0.0)),
-                         slack_depth=float(np.max(v[nbu + self.ns:], initial=0.0)),
+                         slack_pitch=_largest(v[nbu:nbu + self.ns]), slack_depth=_largest(v[nbu + self.ns:]),
                          status=status, iterations=iterations, solve_time=elapsed)
         self.last = sol
         return sol

@@ -122,6 +122,10 @@ class OsqpSettings:
     polishing: bool = _bool()
     scaling: int = _int(0, 100)
     check_termination: int = _int(0, 100000)
+    adaptive_rho_interval: int = _int(0, 100000)
+    """Iterations between updates of rho (0: OSQP's choice, 4 x ``check_termination``)."""
+    adaptive_rho_tolerance: float = _num(1.0, 1e6)
+    """rho is updated when the new value differs from the present one by more than this factor."""
 
 
 @dataclass(frozen=True)
