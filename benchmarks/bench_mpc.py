@@ -26,7 +26,8 @@ their own recorded sequences (:func:`mode_table`). Finally a 3600 s mission at T
 The "ratio" column is the median time relative to this MPC at N = 40 (first table) or to this
 MPC on the unblocked N = 20 problem (second table).
 
-Run: ``python benchmarks/bench_mpc.py`` (``--quick``: fewer steps, no LTV run, no long mission).
+Run: ``python benchmarks/bench_mpc.py`` (``--quick``: fewer steps, no LTV run, no long mission;
+``--long-mission``: only the 3600 s mission).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse
 import importlib.util
+import math
 import time
 import warnings
 from collections.abc import Callable
@@ -361,6 +363,7 @@ def stats(times: np.ndarray) -> tuple[float, float, float]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer python-control steps, no LTV run, no long mission")
+    parser.add_argument("--long-mission", action="store_true", help="only the timing of the 3600 s mission")
     args = parser.parse_args()
     # third-party chatter: SLSQP's early stops (visible in the accuracy column), do-mpc's optional
     # features, casadi's numpy-mode notice
@@ -368,6 +371,9 @@ def main() -> int:
     warnings.filterwarnings("ignore", module=r"do_mpc(\..*)?")
     warnings.filterwarnings("ignore", category=FutureWarning, module="casadi")
     model = GliderModel(load_params("htauv"))
+    if args.long_mission:
+        print(long_mission_table(model))
+        return 0
     base = load_settings(mission={"cycles": 1})
     print("recording one closed-loop mission (1 cycle, pitch-moment burst 60-90 s) ...", flush=True)
     seq = record(model, base)
@@ -463,6 +469,9 @@ def mode_table(model: GliderModel, settings: Settings, glide_seq) -> str:
     return "\n".join(["modes of the MPC, each its recorded sequence replayed to its QP:", head, "-" * len(head), *rows])
 
 
+LONG_MISSION_TARGET_S = 3.0
+"""s of CPU: the target for the 3600 s mission on the fast plant, one core."""
+
 FAST_PLANT_STEP = 0.005
 """s: the RK4 step of the fast (campaign) plant, compiled; as accurate as CVODES at its default tolerance."""
 
@@ -477,7 +486,7 @@ def long_mission_table(model, repeats: int = 3) -> str:
               f"RK4 {FAST_PLANT_STEP * 1e3:g} ms, compiled (campaigns)":
                   lambda: CasadiPlant(model, method="rk4", rk4_step=FAST_PLANT_STEP, compiled=True)}
     CasadiPlant(model, method="rk4", rk4_step=FAST_PLANT_STEP, compiled=True).reset(np.zeros(model.nx), 0.5)
-    rows, base = [], None
+    rows, base, fast_cpu = [], None, math.nan
     for label, make in plants.items():
         walls, cpus = [], []
         for _ in range(repeats):
@@ -488,11 +497,14 @@ def long_mission_table(model, repeats: int = 3) -> str:
             walls.append(r.wall_time)
         wall = float(np.median(walls))
         base = base or wall
+        fast_cpu = float(np.median(cpus))
         rows.append(f"{label:44s} {wall:8.2f} {float(np.median(cpus)):8.2f} {wall / base:7.2f} "
                     f"{r.summary()['pitch_rms_deg']:10.4f} {ctrl.failures:6d}")
     head = f"{'plant':44s} {'wall s':>8s} {'cpu s':>8s} {'ratio':>7s} {'pitch RMS':>10s} {'fails':>6s}"
+    verdict = "meets" if fast_cpu <= LONG_MISSION_TARGET_S else "MISSES"
     return ("\n3600 s mission at Ts = 0.5 s (7200 steps, N = 40), median of "
-            f"{repeats} runs:\n" + "\n".join([head, "-" * len(head), *rows]))
+            f"{repeats} runs:\n" + "\n".join([head, "-" * len(head), *rows])
+            + f"\nfast plant: {fast_cpu:.2f} s of CPU, {verdict} the {LONG_MISSION_TARGET_S:g} s target")
 
 
 def _table(rows, base_median) -> str:

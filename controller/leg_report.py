@@ -29,7 +29,7 @@ from controller.mission_report import csv_name
 from controller.plan import MissionPlan
 from plant.files import atomic_file
 from plant.params import HtauvParams
-from plant.plotting import new_figure
+from plant.plotting import finish_figure, new_figure
 
 LEVEL_SETTLE_TIME = 60.0
 """s: an inspect leg's depth errors count from this long after the leg began (the pull-out)."""
@@ -182,12 +182,7 @@ def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path
     axes[0].legend(loc="lower right", fontsize=8)
     axes[1].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=100)
-    return fig
+    return finish_figure(fig, title, path, dpi=100)
 
 
 PHASE_NAMES = {int(p): p.name.lower() for p in Phase}

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from controller.closed_loop import MissionResult
-from plant.plotting import new_figure
+from plant.plotting import finish_figure, new_figure
 
 TABLE_ROWS = (
     ("pitch_rms_deg", "pitch RMS error, whole mission [deg]", "{:.3f}"),
@@ -106,12 +106,7 @@ def plot_missions(results: Sequence[MissionResult], path: str | Path | None = No
     ax.set_xlabel("time [s]")
     for a in axes:
         a.grid(True, alpha=0.3)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-    return fig
+    return finish_figure(fig, title, path)
 
 
 def csv_name(name: str) -> str:

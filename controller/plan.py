@@ -47,18 +47,13 @@ kinds or keys, wrong types and out-of-range values naming the leg and key; what 
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from plant.errors import ParameterError
+from plant.toml_files import read_toml
 from plant.validate import range_text, toml_number
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
 
 LEG_KINDS = ("glide", "descend", "inspect", "hover", "surface")
 """The kinds of legs a plan may hold."""
@@ -254,13 +249,4 @@ def load_plan(path: str | Path) -> MissionPlan:
     ParameterError
         If the file is missing, unreadable, not TOML, or any leg or key is invalid.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"mission plan '{path}' does not exist")
-    try:
-        data = tomllib.loads(path.read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path}: cannot read the mission plan: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-    return plan_from_dict(data, str(path))
+    return plan_from_dict(read_toml(path, "mission plan"), str(path))

@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,13 +20,9 @@ from controller.disturbances import DISTURBANCES
 from plant.errors import ParameterError
 from plant.model import known_signals
 from plant.signals import PATH_STATES
+from plant.toml_files import read_toml, tomllib
 from plant.units import inverse_square_unit
 from plant.validate import range_text, toml_number
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
 
 _INF = math.inf
 
@@ -377,20 +372,12 @@ def load_settings(path: str | Path | None = None, **overrides: Mapping[str, Any]
     data = default_settings_dict()
     source = "settings"
     if path is not None:
-        p = Path(path)
-        source = str(p)
-        if not p.is_file():
-            raise ParameterError(f"settings file '{p}' does not exist")
-        try:
-            user = tomllib.loads(p.read_text("utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"{p}: cannot read settings file: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{p}: not valid TOML: {exc}") from None
+        source = str(Path(path))
+        user = read_toml(path, "settings file")
         try:
             data = _merge(data, user)
         except ParameterError as exc:
-            raise ParameterError(f"{p}: {exc}") from None
+            raise ParameterError(f"{source}: {exc}") from None
     try:
         data = _merge(data, overrides)
     except ParameterError as exc:

@@ -133,7 +133,7 @@ def format_table(runs: Sequence[StudyRun]) -> str:
 
 def plot_study(runs: Sequence[StudyRun], path: str | Path | None = None):
     """Pitch, glide speed and depth over time, dive (left) and climb (right). Returns the figure."""
-    from plant.plotting import new_figure
+    from plant.plotting import finish_figure, new_figure
 
     fig, axes = new_figure(3, 2, figsize=(11, 8), sharex=True)
     for run in runs:
@@ -153,8 +153,4 @@ def plot_study(runs: Sequence[StudyRun], path: str | Path | None = None):
         axes[0, col].legend(fontsize=8)
         for ax in axes[:, col]:
             ax.grid(True, alpha=0.3)
-    fig.suptitle("Elevator effect at equal net buoyancy")
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig
+    return finish_figure(fig, "Elevator effect at equal net buoyancy", path, dpi=120)

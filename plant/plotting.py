@@ -8,6 +8,7 @@ changes the caller's backend or keeps figures alive in pyplot's registry; they s
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,6 +29,16 @@ def new_figure(nrows: int, ncols: int, *, figsize: tuple[float, float], **subplo
     """A figure and its grid of axes, ``Figure(figsize).subplots(nrows, ncols, **subplots)``."""
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **subplots)
+
+
+def finish_figure(fig: Figure, title: str = "", path: str | Path | None = None, dpi: int = 110) -> Figure:
+    """Give ``fig`` its title (if any) and a tight layout, and save it to ``path`` (if given) at ``dpi``."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
 
 
 def plot_runs(runs: Sequence[tuple[str, SimulationResult]], fig: Figure | None = None, title: str = "") -> Figure:
@@ -56,7 +67,4 @@ def plot_runs(runs: Sequence[tuple[str, SimulationResult]], fig: Figure | None =
         ax.set_xlabel("time [s]")
     if any(label for label, _ in runs):
         axes[0].legend(loc="best", fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return finish_figure(fig, title)

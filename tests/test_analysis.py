@@ -7,6 +7,7 @@ import math
 import control
 import numpy as np
 import pytest
+from margin_support import stable_with_delays
 
 from controller import analysis as an
 from plant import LinearizationError, ParameterError
@@ -18,11 +19,6 @@ LQR_PHASE_MARGIN_DEG = 60.0
 
 MARGIN_RTOL = 1e-9
 """Margins from analysis vs control.stability_margins on an independently built loop."""
-
-DELAY_FACTORS = (0.9, 1.1)
-"""A delay 10 % inside / outside the delay margin must keep / lose closed-loop stability."""
-
-PADE_ORDER = 8
 
 
 @pytest.fixture(scope="module")
@@ -234,12 +230,7 @@ def test_delay_margin_is_the_delay_that_destabilises(dive):
     L = an.broken_loop(dive, design.K, "delta_cmd", states=design.states, inputs=design.inputs)
     dm = an.loop_margins(dive, design.K, states=design.states, inputs=design.inputs).delay_margin_s
     assert 0 < dm < math.inf
-    stable = []
-    for factor in DELAY_FACTORS:
-        num, den = control.pade(factor * dm, PADE_ORDER)
-        loop = control.series(control.tf(num, den), L)
-        stable.append(bool(np.all(control.poles(control.feedback(loop, 1)).real < 0)))
-    assert stable == [True, False]
+    assert stable_with_delays(L, dm) == [True, False]
 
 
 @pytest.mark.parametrize("poles", [

@@ -10,6 +10,7 @@ import re
 import control
 import numpy as np
 import pytest
+from margin_support import stable_with_delays
 
 from controller import analysis as an
 from controller.report import markdown, report_data
@@ -20,10 +21,6 @@ DEPTH = 30.0
 """Depth (m) of the level flight and the hover."""
 SPEED = 1.0
 """Level speed (m/s)."""
-
-DELAY_FACTORS = (0.9, 1.1)
-"""A delay 10 % inside / outside the delay margin must keep / lose closed-loop stability."""
-PADE_ORDER = 8
 
 ELEVATOR_LOST_AT_REST = ("thruster lag", "pitch pendulum (undamped at rest)", "along-track position (path integrator)",
                          "depth offset (path integrator)", "piston integrator", "surge drift (no drag at rest)",
@@ -107,12 +104,7 @@ def test_hover_delay_margin_is_the_delay_that_destabilises(at_hover, broken):
     lqr = at_hover.lqr
     L = an.broken_loop(at_hover.lin, lqr.K, broken, states=lqr.states, inputs=lqr.inputs)
     dm = at_hover.margins[f"lqr at {broken}"].delay_margin_s
-    stable = []
-    for factor in DELAY_FACTORS:
-        num, den = control.pade(factor * dm, PADE_ORDER)
-        loop = control.series(control.tf(num, den), L)
-        stable.append(bool(np.all(control.poles(control.feedback(loop, 1)).real < 0)))
-    assert stable == [True, False]
+    assert stable_with_delays(L, dm) == [True, False]
 
 
 def test_hover_report_says_which_modes_are_lost(at_hover):

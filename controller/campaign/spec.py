@@ -41,7 +41,6 @@ import hashlib
 import json
 import math
 import re
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,11 +52,7 @@ from controller.plan import MissionPlan, load_plan
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, TrimError
 from plant.params import PRESETS, Params, load_params, params_to_dict
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
+from plant.toml_files import read_toml
 
 ROOT = "campaign"
 """How the file's top level is named in messages."""
@@ -392,13 +387,5 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     ParameterError
         If the file is missing, unreadable or not TOML, or any key is unknown or any value invalid.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"campaign file '{p}' does not exist")
-    try:
-        data = tomllib.loads(p.read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{p}: cannot read campaign file: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{p}: not valid TOML: {exc}") from None
-    return campaign_from_dict(data, str(path), p.parent)
+    data = read_toml(path, "campaign file")
+    return campaign_from_dict(data, str(path), Path(path).parent)

@@ -4,20 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]  # 3.10 backport, absent on 3.11+
-
 from plant.errors import ParameterError
 from plant.params.fields import NUMBER, OPTION, kind_of, range_text
 from plant.params.sections import CLASSES, OPTIONAL_SECTIONS, SECTIONS, HtauvParams, Params, present_sections
+from plant.toml_files import read_toml, tomllib
 from plant.validate import toml_number
 
 PRESETS: tuple[str, ...] = ("htauv", "slocum")
@@ -207,13 +202,10 @@ def load_params(name_or_path: str | Path) -> Params:
         if not path.is_file():
             raise ParameterError(f"unknown parameter set '{name_or_path}': not a preset "
                                  f"({', '.join(PRESETS)}) and no such file")
-        try:
-            text = path.read_text("utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"{path}: cannot read parameter file: {exc}") from None
+        return params_from_dict(read_toml(path, "parameter file"), source)
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except tomllib.TOMLDecodeError as exc:  # a shipped preset: never, unless the package is damaged
         raise ParameterError(f"{source}: not valid TOML: {exc}") from None
     return params_from_dict(data, source)
 
