@@ -37,6 +37,10 @@ MIN_FIGURE_BYTES = 10_000
 RK4_MATCH = 1e-3
 """Relative agreement of a run's metrics on RK4 (0.1 s step) and on CVODES."""
 
+COMPILED_MATCH = 1e-12
+"""Relative agreement of a run's metrics on the compiled RK4 step and on the same step uncompiled
+(the same arithmetic; only the evaluation order of CasADi's virtual machine and the C compiler's may differ)."""
+
 CAMPAIGN_SHORT = """runs = 4
 [mission]
 cycles = 1
@@ -233,6 +237,21 @@ def test_the_plant_integrator_is_a_campaign_setting(tmp_path):
     for x, y in zip(a, b):
         assert x["pitch_rms"] == pytest.approx(y["pitch_rms"], rel=RK4_MATCH)
         assert x["depth_max"] == pytest.approx(y["depth_max"], rel=RK4_MATCH)
+
+
+def test_a_compiled_plant_flies_the_runs_of_the_uncompiled_one(tmp_path):
+    """The RK4 step in machine code (one compilation for every run's model) against the same step on
+    CasADi's virtual machine: the same rows."""
+    body = CAMPAIGN_SHORT + '[plant]\nintegrator = "rk4"\nrk4_step = 0.1\n'
+    plain = run_campaign(write_campaign(tmp_path, body, "plain.toml"), tmp_path / "a", executor="serial")
+    fast = run_campaign(write_campaign(tmp_path, body + "compiled = true\n", "fast.toml"), tmp_path / "b",
+                        executor="serial")
+    assert "plant integrator rk4, step 0.1 s, compiled" in fast.report.read_text()
+    a, b = plain.rows.to_pylist(), fast.rows.to_pylist()
+    assert [r["status"] for r in b] == ["completed"] * 4
+    for x, y in zip(a, b):
+        for metric in ("pitch_rms", "depth_max", "elevator_travel", "energy_total"):
+            assert x[metric] == pytest.approx(y[metric], rel=COMPILED_MATCH, abs=0.0)
 
 
 PLAN = """name = "short"

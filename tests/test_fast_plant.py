@@ -92,3 +92,16 @@ def test_buffered_function_reuses_its_arrays():
     assert again is doubled and again.tolist() == [0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match="sparse"):
         BufferedFunction(ca.Function("g", [x], [ca.SX(ca.Sparsity.diag(3), 1)]))
+
+
+def test_models_that_differ_in_values_only_share_one_compiled_map(htauv_model):
+    from plant.model import GliderModel
+    from plant.params import replace_params
+    from plant.simulate.steps import compiled_step_map, structure_key
+
+    other_values = GliderModel(replace_params(htauv_model.params, hydrodynamics={"KM": -100.0}))
+    other_form = GliderModel(replace_params(htauv_model.params, hydrodynamics={"damping_form": "qV"}))
+    assert structure_key(other_values) == structure_key(htauv_model)
+    assert structure_key(other_form) != structure_key(htauv_model)
+    if shutil.which("cc") is not None or shutil.which("gcc") is not None:
+        assert compiled_step_map(other_values, 0.5, 10) is compiled_step_map(htauv_model, 0.5, 10)

@@ -275,7 +275,7 @@ def _summary(spec: CampaignSpec, rows: pa.Table, out: Path, counts: dict[str, di
              correlations: list[dict[str, Any]], quantities: list[str]) -> str:
     controllers = spec.controller_names
     cases = len(set(rows["run_id"].to_pylist()))
-    integrator = spec.integrator if spec.rk4_step is None else f"rk4, step {spec.rk4_step:g} s"
+    integrator = spec.integrator_label
     lines = [f"# Campaign '{spec.name}'", "",
              (f"{cases} run{'s' if cases != 1 else ''} x {len(controllers)} controller"
               f"{'s' if len(controllers) != 1 else ''} ({rows.num_rows} missions) from `{spec.source}`; "

@@ -10,7 +10,8 @@ A campaign file is TOML in SI units (angles in rad)::
     sampling = "lhs"          # "random", "lhs" (Latin hypercube), "sobol", or "grid" (full factorial)
 
     [plant]
-    integrator = "cvodes"     # or "rk4" with rk4_step = 0.1 (s, dividing the sample time)
+    integrator = "cvodes"     # or "rk4" with rk4_step = 0.005 (s, dividing the sample time) and
+                              # compiled = true (the step in machine code: as accurate, faster)
 
     [mission]                 # kind "sawtooth": any key of the settings' [mission]
     cycles = 1
@@ -126,6 +127,9 @@ class CampaignSpec:
         One of :data:`INTEGRATORS`.
     rk4_step : float or None
         Internal RK4 step (s) with ``integrator = "rk4"``.
+    compiled : bool
+        With ``integrator = "rk4"``: the RK4 step compiled to machine code (a C compiler is needed;
+        one compilation per worker process serves every run).
     depth_tolerance : float
         m: largest depth-envelope violation of a successful run.
     timeseries : tuple of int
@@ -143,9 +147,17 @@ class CampaignSpec:
     seed: int
     integrator: str = "cvodes"
     rk4_step: float | None = None
+    compiled: bool = False
     depth_tolerance: float = DEPTH_TOLERANCE
     plan: MissionPlan | None = None
     timeseries: tuple[int, ...] = field(default=())
+
+    @property
+    def integrator_label(self) -> str:
+        """The plant's integrator in words, e.g. ``"rk4, step 0.005 s, compiled"``."""
+        if self.rk4_step is None:
+            return self.integrator
+        return f"rk4, step {self.rk4_step:g} s" + (", compiled" if self.compiled else "")
 
     @property
     def controller_names(self) -> tuple[str, ...]:
@@ -173,6 +185,8 @@ class CampaignSpec:
             "sampling": self.sampling, "runs": self.runs, "seed": self.seed, "integrator": self.integrator,
             "rk4_step": self.rk4_step,
         }
+        if self.compiled:  # only then: the fingerprints of the other campaigns stay as they were
+            data["compiled"] = True
         return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -290,18 +304,22 @@ def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int
     return sampling, _whole(data["runs"], f"{ROOT}.runs", 1, MAX_RUNS)
 
 
-def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, float | None]:
+def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, float | None, bool]:
     where = f"{ROOT}.plant"
     body = _table(table, where)
-    check_keys(body, ("integrator", "rk4_step"), where)
+    check_keys(body, ("integrator", "rk4_step", "compiled"), where)
+    compiled = body.get("compiled", False)
+    if not isinstance(compiled, bool):
+        raise ParameterError(f"The '{where}.compiled' key must be true or false. Got {compiled!r} instead.")
     integrator = body.get("integrator", "cvodes")
     if integrator not in INTEGRATORS:
         raise ParameterError(f"The '{where}.integrator' key must be one of {list(INTEGRATORS)}. "
                              f"Got {integrator!r} instead.")
     if integrator == "cvodes":
-        if "rk4_step" in body:
-            raise ParameterError(f"The '{where}.rk4_step' key applies to integrator 'rk4'. Got 'cvodes'.")
-        return integrator, None
+        for key in ("rk4_step", "compiled"):
+            if key in body:
+                raise ParameterError(f"The '{where}.{key}' key applies to integrator 'rk4'. Got 'cvodes'.")
+        return integrator, None, False
     if "rk4_step" not in body:
         raise ParameterError(f"missing key '{where}.rk4_step': the RK4 step in seconds")
     step = number(body["rk4_step"], f"{where}.rk4_step", "a positive number of seconds")
@@ -311,7 +329,7 @@ def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, fl
         if step <= 0 or n < 1 or abs(n * step - Ts) > 1e-9 * Ts:
             raise ParameterError(f"The '{where}.rk4_step' key must divide the sample time {Ts:g} s of controller "
                                  f"'{c.name}'. Got {body['rk4_step']!r} instead.")
-    return integrator, step
+    return integrator, step, compiled
 
 
 def _report(table: Any) -> tuple[float, tuple[int, ...]]:
@@ -369,12 +387,12 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
         seed = _whole(body.get("seed", 0), f"{ROOT}.seed", 0, 2 ** 63 - 1)
-        integrator, rk4_step = _plant(body.get("plant", {}), controllers)
+        integrator, rk4_step, compiled = _plant(body.get("plant", {}), controllers)
         tol, series = _report(body.get("report", {}))
         return CampaignSpec(name=name, source=source, params=params, mission_kind=kind, controllers=controllers,
                             quantities=tuple(quantities), sampling=sampling, runs=runs, seed=seed,
-                            integrator=integrator, rk4_step=rk4_step, depth_tolerance=tol, timeseries=series,
-                            plan=plan)
+                            integrator=integrator, rk4_step=rk4_step, compiled=compiled, depth_tolerance=tol,
+                            timeseries=series, plan=plan)
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
 

@@ -67,7 +67,7 @@ def manifest(spec: CampaignSpec) -> dict[str, Any]:
     return {"name": spec.name, "source": spec.source, "fingerprint": spec.fingerprint(),
             "controllers": [{"name": c.name, "kind": c.kind} for c in spec.controllers],
             "sampling": spec.sampling, "runs": spec.runs, "seed": spec.seed,
-            "integrator": spec.integrator if spec.rk4_step is None else f"{spec.integrator} {spec.rk4_step:g} s",
+            "integrator": spec.integrator_label,
             "quantities": [{"name": q.name, "unit": q.unit, "distribution": q.distribution.describe(),
                             "known_to_controller": q.known_to_controller} for q in spec.quantities],
             "metrics": [{"name": n, "unit": u} for n, u in METRICS]}

@@ -106,9 +106,10 @@ def _plant(spec: CampaignSpec, model: GliderModel, values: Mapping[str, float]) 
         burst = parameter_burst(model, p, BURST_PARAMETER, start=values[f"{f}pitch_burst.start"],
                                 duration=values[f"{f}pitch_burst.duration"],
                                 increase=values[f"{f}pitch_burst.moment_coefficient"])
-        plant: Plant = CasadiPlant(model, method=method, rk4_step=spec.rk4_step, disturbance=burst)
+        plant: Plant = CasadiPlant(model, method=method, rk4_step=spec.rk4_step, disturbance=burst,
+                                  compiled=spec.compiled)
     else:
-        plant = CasadiPlant(model, method=method, rk4_step=spec.rk4_step, params=p)
+        plant = CasadiPlant(model, method=method, rk4_step=spec.rk4_step, params=p, compiled=spec.compiled)
     if f"{f}stuck_elevator.time" in values:
         plant = StuckActuator(plant, "delta_cmd", time=values[f"{f}stuck_elevator.time"],
                               value=values[f"{f}stuck_elevator.angle"])

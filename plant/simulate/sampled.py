@@ -14,7 +14,6 @@ interface only::
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, Protocol
 
@@ -24,11 +23,19 @@ import numpy as np
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel, Signal
 from plant.simulate.buffered import BufferedFunction
-from plant.simulate.steps import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, compiled_step_map, step_function
+from plant.simulate.steps import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    METHODS,
+    compiled_step_map,
+    step_function,
+    structure_key,
+)
 from plant.validate import check_positive, check_vector
 
-_FUSED: weakref.WeakKeyDictionary[GliderModel, dict[Any, ca.Function]] = weakref.WeakKeyDictionary()
-"""The one-sample maps with outputs of the compiled plants of each model, gone with the model."""
+_FUSED: dict[tuple[str, float, int], ca.Function] = {}
+"""The one-sample maps with outputs of the compiled plants, by model structure
+(:func:`plant.simulate.steps.structure_key`), sample time and step count."""
 
 
 class SignalValues(Mapping[str, float]):
@@ -184,18 +191,23 @@ class CasadiPlant:
         bound arrays (built once per sample time)."""
         Ts = float(sample_time)
         if Ts not in self._steps:
-            # the fused map of a compiled plant depends on the model, sample time and step only: shared
-            shared = _FUSED.setdefault(self.model, {}) if self.compiled else {}
-            key = (Ts, self._substeps(Ts)) if self.compiled else None
-            if key not in shared:
-                F = compiled_step_map(self.model, Ts, self._substeps(Ts)) if self.compiled else self.step_map(Ts)
-                sym: Any = ca.SX if self.rk4_step is not None and not self.compiled else ca.MX
-                x, u = sym.sym("x", self.model.nx), sym.sym("u", self.model.nu)
-                p = sym.sym("p", self.model.n_params)
-                x_next = F(x, u, p)
-                shared[key] = ca.Function("sample", [x, u, p], [x_next, self.model.h(x_next, u, p)])
-            self._steps[Ts] = BufferedFunction(shared[key])
+            if not self.compiled:
+                self._steps[Ts] = BufferedFunction(self._fused(self.step_map(Ts)))
+            else:
+                # the compiled plant's map depends on the equations, sample time and step only: shared
+                key = (structure_key(self.model), Ts, self._substeps(Ts))
+                if key not in _FUSED:
+                    _FUSED[key] = self._fused(compiled_step_map(self.model, Ts, self._substeps(Ts)))
+                self._steps[Ts] = BufferedFunction(_FUSED[key])
         return self._steps[Ts]
+
+    def _fused(self, F: ca.Function) -> ca.Function:
+        """``(x, u, p) -> (x_next, y_next)`` from a step map ``F(x, u, p) -> x_next``."""
+        sym: Any = ca.SX if self.rk4_step is not None and not self.compiled else ca.MX
+        x, u = sym.sym("x", self.model.nx), sym.sym("u", self.model.nu)
+        p = sym.sym("p", self.model.n_params)
+        x_next = F(x, u, p)
+        return ca.Function("sample", [x, u, p], [x_next, self.model.h(x_next, u, p)])
 
     def reset(self, x0: np.ndarray | None, sample_time: float) -> SignalValues:
         """Start at ``x0`` (shape (nx,), required) at t = 0; see :class:`Plant`."""

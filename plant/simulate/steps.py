@@ -8,6 +8,7 @@ step with itself, compiled and interpreted.
 
 from __future__ import annotations
 
+import hashlib
 import weakref
 from collections.abc import Sequence
 
@@ -93,24 +94,36 @@ def step_function(model: GliderModel, dt: float, *, method: str = "cvodes", rtol
     return ca.Function("step", [xm, um, pm], [F(x0=xm, u=um, p=pm)["xf"]], ["x", "u", "p"], ["x_next"])
 
 
-_COMPILED: weakref.WeakKeyDictionary[GliderModel, dict[tuple[float, int], ca.Function]] = weakref.WeakKeyDictionary()
-"""The compiled maps of each model (by sample time and step count), gone with the model."""
+_COMPILED: dict[tuple[str, float, int], ca.Function] = {}
+"""The compiled maps by model structure (:func:`structure_key`), sample time and step count."""
+
+_STRUCTURE: weakref.WeakKeyDictionary[GliderModel, str] = weakref.WeakKeyDictionary()
+
+
+def structure_key(model: GliderModel) -> str:
+    """A fingerprint of the model's equations (its RK4 step and its outputs), independent of the
+    parameter values, which every map takes as an input: models built from parameter sets that differ
+    only in values (e.g. the runs of a campaign) share one compiled map; a different form
+    (``damping_form``, a thruster, a density table) gives another."""
+    if model not in _STRUCTURE:
+        text = rk4_step(model).serialize() + model.h.serialize()
+        _STRUCTURE[model] = hashlib.sha256(text.encode()).hexdigest()
+    return _STRUCTURE[model]
 
 
 def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Function:
     """:func:`step_function`'s RK4 map with its step compiled to machine code (CasADi's JIT with the
     system C compiler): ``substeps`` calls of one compiled :func:`rk4_step` of ``dt / substeps``.
 
-    Built once per model, sample time and step count in a process.
+    Built once per model structure (:func:`structure_key`), sample time and step count in a process.
 
     Raises
     ------
     SolverError
         If no C compiler is found or the compilation fails.
     """
-    maps = _COMPILED.setdefault(model, {})
-    key = (float(dt), int(substeps))
-    if key not in maps:
+    key = (structure_key(model), float(dt), int(substeps))
+    if key not in _COMPILED:
         one = rk4_step(model)
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
@@ -127,5 +140,5 @@ def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Functi
         xk = X
         for _ in range(substeps):
             xk = step(xk, U, P)
-        maps[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
-    return maps[key]
+        _COMPILED[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
+    return _COMPILED[key]
