@@ -99,17 +99,26 @@ def open_executor(kind: str, workers: int | None = None, scheduler: str | None =
         yield client.get_executor(pure=False), slots, description
 
 
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+"""Dask settings of the workers of a LocalCluster started here (workers of an existing cluster keep
+their own: ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False dask worker ADDRESS`` does the same)."""
+
+
 @contextlib.contextmanager
 def _dask_client(n: int, scheduler: str | None) -> Iterator[tuple[Any, str]]:
     try:
+        import dask.config
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - a dependency of the package
         raise ExecutorError(f"--executor dask needs the 'distributed' package ({exc})") from None
     cluster = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+            # the workers' statistical profiler samples every thread's stack every 10 ms, which takes
+            # the interpreter from the missions; its figures serve the dashboard, which is off
+            with dask.config.set(LOCAL_WORKER_CONFIG):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
             client = Client(cluster)
             description = f"Dask LocalCluster of {n} worker process{'es' if n > 1 else ''}"
         else:
