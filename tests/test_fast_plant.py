@@ -105,3 +105,12 @@ def test_models_that_differ_in_values_only_share_one_compiled_map(htauv_model):
     assert structure_key(other_form) != structure_key(htauv_model)
     if shutil.which("cc") is not None or shutil.which("gcc") is not None:
         assert compiled_step_map(other_values, 0.5, 10) is compiled_step_map(htauv_model, 0.5, 10)
+
+
+@needs_compiler
+def test_compiling_writes_nothing_in_the_working_folder(htauv_model, tmp_path, monkeypatch):
+    from plant.simulate.steps import compiled_step_map
+
+    monkeypatch.chdir(tmp_path)
+    compiled_step_map(htauv_model, 0.25, 7)  # a sample time and step count no other test compiles
+    assert list(tmp_path.iterdir()) == []

@@ -9,6 +9,8 @@ step with itself, compiled and interpreted.
 from __future__ import annotations
 
 import hashlib
+import os
+import tempfile
 import weakref
 from collections.abc import Sequence
 
@@ -132,7 +134,10 @@ def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Functi
         try:
             step = ca.Function("rk4_fixed", [x, u, p], [one(x, u, p, h)],
                                {"jit": True, "compiler": "shell", "jit_cleanup": True,
-                                "jit_options": {"flags": ["-O2"], "verbose": False}})
+                                # the generated C and the library in the temporary folder, not the
+                                # caller's working folder
+                                "jit_options": {"flags": ["-O2"], "verbose": False,
+                                                "directory": tempfile.gettempdir() + os.sep}})
         except RuntimeError as exc:
             raise SolverError(f"compiling the plant's RK4 step failed (a C compiler is needed for "
                               f"'compiled'): {' '.join(str(exc).split())[:300]}") from None
