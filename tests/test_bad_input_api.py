@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from bad_input_cases import FILES
+from bad_input_files import FILES
 
 from controller.campaign import case_values, load_campaign, replay_run, run_campaign
 from controller.closed_loop import run_mission
