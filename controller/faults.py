@@ -21,6 +21,7 @@ The controller sees none of this: it measures the plant's outputs as before.
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Callable
 
@@ -35,7 +36,7 @@ TIME_TOL = 1e-9
 """s: a fault whose time is within this of a sample time acts from that sample on."""
 
 
-class _InputFault:
+class _InputFault(abc.ABC):
     """A plant wrapper that changes one input, by name, from ``time`` on (shared by the faults)."""
 
     def __init__(self, plant: Plant, input_name: str, time: float) -> None:
@@ -61,7 +62,7 @@ class _InputFault:
     def advance(self, u: np.ndarray) -> SignalValues:
         """One sample with ``u`` held, the faulted input changed once the fault is active."""
         applied = np.array(u, dtype=float)
-        if self._t >= self.time - TIME_TOL:
+        if self.active:
             applied[self._position] = self._faulted(float(applied[self._position]))
         self._t += self._sample_time
         return self.inner.advance(applied)
@@ -71,8 +72,9 @@ class _InputFault:
         """True once the fault acts (from the sample at or after its time)."""
         return self._t >= self.time - TIME_TOL
 
+    @abc.abstractmethod
     def _faulted(self, value: float) -> float:
-        raise NotImplementedError
+        """The value the plant receives instead of the commanded ``value``."""
 
 
 class StuckActuator(_InputFault):

@@ -192,22 +192,18 @@ def load_params(name_or_path: str | Path) -> Params:
         If the preset is unknown, the file is missing or unreadable, is not valid TOML, or any
         value is invalid.
     """
-    text: str
-    source = str(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in PRESETS:
-        text = resources.files("plant").joinpath("presets").joinpath(f"{name_or_path}.toml").read_text("utf-8")
         source = f"preset '{name_or_path}'"
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise ParameterError(f"unknown parameter set '{name_or_path}': not a preset "
-                                 f"({', '.join(PRESETS)}) and no such file")
-        return params_from_dict(read_toml(path, "parameter file"), source)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:  # a shipped preset: never, unless the package is damaged
-        raise ParameterError(f"{source}: not valid TOML: {exc}") from None
-    return params_from_dict(data, source)
+        text = resources.files("plant").joinpath("presets").joinpath(f"{name_or_path}.toml").read_text("utf-8")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:  # a shipped preset: never, unless the package is damaged
+            raise ParameterError(f"{source}: not valid TOML: {exc}") from None
+        return params_from_dict(data, source)
+    if not Path(name_or_path).is_file():
+        raise ParameterError(f"unknown parameter set '{name_or_path}': not a preset "
+                             f"({', '.join(PRESETS)}) and no such file")
+    return params_from_dict(read_toml(name_or_path, "parameter file"), str(name_or_path))
 
 
 def params_to_dict(params: Params) -> dict[str, Any]:
