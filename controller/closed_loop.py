@@ -224,10 +224,16 @@ class MissionResult(SignalNames):
         return out
 
 
-def _rms_deg(e: np.ndarray) -> float:
-    """RMS (deg) of the errors where a reference exists (a hover holds no pitch: NaN there)."""
+def rms(e: np.ndarray) -> float:
+    """Root mean square of the finite entries of ``e`` (an error is NaN where there is no reference,
+    e.g. the pitch in a hover), NaN if there are none."""
     e = e[np.isfinite(e)]
-    return float(np.degrees(np.sqrt(np.mean(e ** 2)))) if e.size else math.nan
+    return float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan
+
+
+def _rms_deg(e: np.ndarray) -> float:
+    """:func:`rms` of errors in rad, in deg."""
+    return float(np.degrees(rms(e)))
 
 
 def _sample_time(controller: Any) -> float:

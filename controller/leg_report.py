@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.closed_loop import MissionResult
+from controller.closed_loop import MissionResult, rms
 from controller.mission import Phase
 from controller.mission_report import csv_name
 from controller.plan import MissionPlan
@@ -67,10 +67,6 @@ def reversals(position: np.ndarray, step: float = REVERSAL_STEP) -> int:
     return count
 
 
-def _rms(values: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(values ** 2))) if values.size else math.nan
-
-
 def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, float | int | str]]:
     """One dict per leg the run reached, keys :data:`COLUMNS` (see the module docstring)."""
     if "leg" not in result.log:
@@ -107,8 +103,8 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
         out.append({
             "leg": index, "kind": spec.kind, "controller": result.name, "start": float(t[a]),
             "duration": float((b - a) * Ts), "distance": distance,
-            "depth_error_rms": _rms(error), "depth_error_max": float(np.max(np.abs(error))) if error.size else math.nan,
-            "pitch_error_rms_deg": math.degrees(_rms(pitch_err)) if pitch_err.size else math.nan,
+            "depth_error_rms": rms(error), "depth_error_max": float(np.max(np.abs(error))) if error.size else math.nan,
+            "pitch_error_rms_deg": math.degrees(rms(pitch_err)),
             "energy_Wh": spent,
             "energy_Wh_per_km": spent / (distance / 1000.0) if distance >= MIN_DISTANCE else math.nan,
             "pumped_out_L": float(np.sum(np.maximum(-moves, 0.0)) * area * 1000.0),

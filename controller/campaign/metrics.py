@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from controller.closed_loop import MissionResult
+from controller.closed_loop import MissionResult, rms
 from controller.mission import GLIDE_PHASES
 from plant.model import GliderModel
 
@@ -71,12 +71,6 @@ _FROM_SUMMARY = ("depth_envelope_violation", "depth_max", "elevator_sign_violati
                  "piston_stroke_violation", "duration", "steps")
 
 
-def _rms(e: np.ndarray) -> float:
-    """RMS where defined (a phase without a pitch set point gives NaN errors)."""
-    e = e[np.isfinite(e)]
-    return float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan
-
-
 def mission_metrics(result: MissionResult, model: GliderModel, plant_params: np.ndarray) -> dict[str, float]:
     """Every metric of :data:`METRICS` for one run (NaN where a phase never came).
 
@@ -96,15 +90,15 @@ def mission_metrics(result: MissionResult, model: GliderModel, plant_params: np.
     Ts = result.sample_time
     err = result.pitch_error()
     phase = result.log["phase"].astype(int)
-    out["pitch_rms"] = _rms(err)
+    out["pitch_rms"] = rms(err)
     out["pitch_error_max"] = float(np.max(np.abs(err[np.isfinite(err)]), initial=0.0))
     for ph in GLIDE_PHASES:
-        out[f"pitch_rms_{ph.name.lower()}"] = _rms(err[phase == int(ph)])
+        out[f"pitch_rms_{ph.name.lower()}"] = rms(err[phase == int(ph)])
     delta = result["delta"]
     elevator_steps = np.abs(np.diff(delta))
     out["elevator_travel"] = float(np.sum(elevator_steps))
     out["elevator_rate_max"] = float(np.max(elevator_steps, initial=0.0) / Ts)
-    out["elevator_rate_rms"] = _rms(elevator_steps / Ts)
+    out["elevator_rate_rms"] = rms(elevator_steps / Ts)
     d_p = result["d_p"]
     out["piston_travel"] = float(np.sum(np.abs(np.diff(d_p))))
     p = {name: float(plant_params[model.parameter_index(name)])

@@ -23,6 +23,7 @@ import scipy.optimize
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
 from plant.trim.point import TRIM_RESIDUAL_TOL, TrimPoint
+from plant.trim.solve import violated_limit
 from plant.validate import check_finite
 
 _LEVEL_UNKNOWNS = ("alpha", "theta", "thrust", "delta", "d_p")
@@ -122,15 +123,15 @@ def _trim_point(model: GliderModel, w: np.ndarray, speed: float, depth: float, k
 
 
 def _limit_error(model: GliderModel, trim: TrimPoint) -> str | None:
-    names = {"thrust": ("thrust", "N", 1.0), "delta": ("elevator angle", "deg", 180 / math.pi),
-             "d_p": ("piston stroke", "m", 1.0)}
-    for name, (label, unit, scale) in names.items():
-        lo, hi = model.actuator(name).travel
-        value = trim[name]
-        if not lo - 1e-12 <= value <= hi + 1e-12:
-            return (f"it needs {name} = {value * scale:.4g} {unit}, beyond the {label} limit "
-                    f"[{lo * scale:.4g}, {hi * scale:.4g}] {unit}")
-    return None
+    labels = {"thrust": ("thrust", "N", 1.0), "delta": ("elevator angle", "deg", 180 / math.pi),
+              "d_p": ("piston stroke", "m", 1.0)}
+    violated = violated_limit(model, trim, tuple(labels))
+    if violated is None:
+        return None
+    name, value, lo, hi = violated
+    label, unit, scale = labels[name]
+    return (f"it needs {name} = {value * scale:.4g} {unit}, beyond the {label} limit "
+            f"[{lo * scale:.4g}, {hi * scale:.4g}] {unit}")
 
 
 def level_solution(model: GliderModel, speed: float, depth: float, pitch: float | None) -> TrimPoint | None:

@@ -179,8 +179,15 @@ def solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
     return best
 
 
-def violated_limit(model: GliderModel, trim: TrimPoint) -> tuple[str, float, float, float] | None:
-    for name, (lo, hi) in model.actuator_state_bounds.items():
+def violated_limit(model: GliderModel, trim: TrimPoint,
+                   names: tuple[str, ...] | None = None) -> tuple[str, float, float, float] | None:
+    """The first actuator state of ``trim`` beyond its travel, as ``(name, value, low, high)``, or None.
+
+    ``names`` sets the states checked and their order (default every actuator state, in state order).
+    """
+    bounds = model.actuator_state_bounds
+    for name in bounds if names is None else names:
+        lo, hi = bounds[name]
         value = trim[name]
         if not lo - 1e-12 <= value <= hi + 1e-12:
             return name, value, lo, hi
