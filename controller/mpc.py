@@ -191,6 +191,8 @@ class MpcController(MissionController):
         self._idx = [model.state_index(n) for n in self.states]
         self._measured_states = [(i, self.states.index(n)) for i, n in enumerate(self.measured) if n in self.states]
         self._navigation = BufferedFunction(_output_function(model, ("z_dot", "V", "zeta")))
+        self._z = self.states.index("z")
+        self._rate_driven = [(a, self.states.index(a.state)) for a in self.actuators if a.kind == RATE]
         self._full = np.zeros(model.nx)
         self.reset()
 
@@ -275,10 +277,8 @@ class MpcController(MissionController):
             self._switch_plan(previous, data)
         qp, dm, spec = data.qp, data.dm, data.spec
         x_use = x_hat.copy()
-        for a in self.actuators:
-            if a.kind == RATE:  # the travel reachable in one sample counts from inside the end stops
-                i = self.states.index(a.state)
-                x_use[i] = self.clipped_travel(a.state, x_use[i])
+        for a, i in self._rate_driven:  # the travel reachable in one sample counts from inside the end stops
+            x_use[i] = self.clipped_travel(a.state, x_use[i])
         u_prev = self.previous_in_bounds(self._u_prev, spec)
         xs, us = qp.target(d_hat)
         ps = qp.parameters(x_use - dm.x_trim, d_hat, xs, us, u_prev[data.free] - qp.dm.u_trim)
@@ -297,8 +297,8 @@ class MpcController(MissionController):
         """The mission's view from the estimate: depth, depth rate, and the distance dead-reckoned from the
         estimated speed and glide angle."""
         self._full[self._idx] = x_hat
-        z_dot, V, zeta = (float(v) for v in np.asarray(self._navigation(self._full)[0]).ravel())
-        nav = Navigation(t, float(x_hat[self.states.index("z")]), z_dot, self._distance)
+        z_dot, V, zeta = self._navigation(self._full)[0].tolist()
+        nav = Navigation(t, float(x_hat[self._z]), z_dot, self._distance)
         self._distance += V * math.cos(zeta) * self.sample_time
         return nav
 

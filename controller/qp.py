@@ -29,6 +29,8 @@ benchmark: 100 % of first inputs within 1e-3 instead of 98 %)::
       s_theta_0, ..., s_theta_(ns-1),                                 # pitch-envelope slacks, soft stages
       s_z_0, ..., s_z_(ns-1) ]                                        # depth-envelope slacks
 
+The slacks are in units of :data:`controller.condensed.SLACK_UNIT`.
+
 Constraint-row order (OSQP ``A``)::
 
     [ input box (nb*nu) | moves of each rate-limited input (nb each) | travel of each rate-driven
@@ -47,7 +49,7 @@ import numpy as np
 import osqp
 import scipy.linalg
 
-from controller.condensed import Condensing, block_lengths, csc, pattern
+from controller.condensed import SLACK_UNIT, Condensing, block_lengths, csc, pattern
 from controller.phase_model import DiscreteModel
 from controller.settings import MOVE_SUFFIX, PATH_STATES, MpcSettings
 from plant.errors import ParameterError, SolverError
@@ -251,15 +253,19 @@ class PhaseQP(Condensing):
         self._Fq_s = Fq @ T
         self._L_s = Lmap @ T
         self._l0, self._u0 = self._const_bounds()
+        # OSQP's infinity in place of inf: a finite bias added to it stays OSQP's infinity
+        self._l0_osqp = np.maximum(self._l0, -_OSQP_INF)
+        self._u0_osqp = np.minimum(self._u0, _OSQP_INF)
         env = self.settings.envelope
-        self._q_slack = np.concatenate([np.full(self.ns, env.pitch_penalty), np.full(self.ns, env.depth_penalty)])
+        self._q_slack = SLACK_UNIT * np.concatenate([np.full(self.ns, env.pitch_penalty),
+                                                     np.full(self.ns, env.depth_penalty)])
 
     def _setup_osqp(self, H: np.ndarray, Arows: np.ndarray) -> None:
         nbu = self.nb * self.nu
         nv = nbu + 2 * self.ns
         Pfull = np.zeros((nv, nv))
         Pfull[:nbu, :nbu] = H
-        Pfull[nbu:, nbu:] = np.eye(2 * self.ns) * self.settings.envelope.slack_weight
+        Pfull[nbu:, nbu:] = np.eye(2 * self.ns) * (self.settings.envelope.slack_weight * SLACK_UNIT ** 2)
         # Structural patterns (kept for LTV updates of the values): dense upper triangle of the
         # input block, slack diagonal; every input column of the prediction rows.
         p_mask = np.zeros((nv, nv), dtype=bool)
@@ -279,7 +285,8 @@ class PhaseQP(Condensing):
         self.solver.setup(P, np.concatenate([self._Fq_s @ ps0, self._q_slack]), A,
                           self._l0 + self._L_s @ ps0, self._u0 + self._L_s @ ps0,
                           eps_abs=o.eps_abs, eps_rel=o.eps_rel, rho=o.rho, max_iter=o.max_iter,
-                          time_limit=o.time_limit, polishing=o.polishing, scaling=o.scaling,
+                          time_limit=o.time_limit, polishing=o.polishing,
+                          polish_refine_iter=o.polish_refine_iter, scaling=o.scaling,
                           check_termination=o.check_termination,
                           adaptive_rho_interval=o.adaptive_rho_interval,
                           adaptive_rho_tolerance=o.adaptive_rho_tolerance,
@@ -342,8 +349,7 @@ class PhaseQP(Condensing):
             self.solver.update(Px=self._Pfull[self._P_pattern[0], self._P_pattern[1]],
                                Ax=Arows[self._A_pattern[0], self._A_pattern[1]])
             pred = (A_seq, B_seq, p)
-        status, iterations, v = self._solve_vectors(q, np.maximum(self._l0 + bias, -_OSQP_INF),
-                                                     np.minimum(self._u0 + bias, _OSQP_INF))
+        status, iterations, v = self._solve_vectors(q, self._l0_osqp + bias, self._u0_osqp + bias)
         elapsed = time.perf_counter() - start
         nbu = self.nb * self.nu
         if v.size != nbu + 2 * self.ns or not np.isfinite(v).all():
@@ -353,7 +359,8 @@ class PhaseQP(Condensing):
         dU = (plan - self.dm.u_trim).ravel()
         sol = QpSolution(u0=plan[0].copy(), plan=plan,
                          predict=functools.partial(self._predict_states, ps, dU, self._lti_pred, pred),
-                         slack_pitch=_largest(v[nbu:nbu + self.ns]), slack_depth=_largest(v[nbu + self.ns:]),
+                         slack_pitch=SLACK_UNIT * _largest(v[nbu:nbu + self.ns]),
+                         slack_depth=SLACK_UNIT * _largest(v[nbu + self.ns:]),
                          status=status, iterations=iterations, solve_time=elapsed)
         self.last = sol
         return sol

@@ -115,6 +115,8 @@ class OsqpSettings:
     max_iter: int = _int(1, 10_000_000)
     time_limit: float = _num(0.0, 1e3, low_open=True, unit="s")
     polishing: bool = _bool()
+    polish_refine_iter: int = _int(0, 100)
+    """Iterative-refinement steps of the polished solution."""
     scaling: int = _int(0, 100)
     check_termination: int = _int(0, 100000)
     adaptive_rho_interval: int = _int(0, 100000)

@@ -9,6 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
+from plant.errors import SolverError
 from plant.simulate import CasadiPlant, simulate
 from plant.simulate.buffered import BufferedFunction
 from plant.trim import steady_glide
@@ -114,3 +115,27 @@ def test_compiling_writes_nothing_in_the_working_folder(htauv_model, tmp_path, m
     monkeypatch.chdir(tmp_path)
     compiled_step_map(htauv_model, 0.25, 7)  # a sample time and step count no other test compiles
     assert list(tmp_path.iterdir()) == []
+
+
+@needs_compiler
+def test_a_compiler_without_the_extra_flag_compiles_with_the_first_alone(htauv_model, monkeypatch):
+    from plant.simulate import steps
+
+    monkeypatch.setattr(steps, "JIT_FLAGS", ("-O2", "-fno-such-flag-anywhere"))
+    compiled = steps.compiled_step_map(htauv_model, 0.25, 3)  # a step count no other test compiles
+    reference = steps.step_function(htauv_model, 0.25, method="rk4", substeps=3)
+    x0 = np.zeros(htauv_model.nx)
+    x0[htauv_model.state_index("v1")] = 0.4
+    u = np.array([0.1, 0.001, 2.0])
+    got = np.asarray(compiled(x0, u, htauv_model.p0)).ravel()
+    want = np.asarray(reference(x0, u, htauv_model.p0)).ravel()
+    assert np.allclose(got, want, rtol=SAME_ARITHMETIC_TOL, atol=0.0)
+
+
+@needs_compiler
+def test_a_failed_compilation_says_a_c_compiler_is_needed(htauv_model, monkeypatch):
+    from plant.simulate import steps
+
+    monkeypatch.setattr(steps, "JIT_FLAGS", ("-fno-such-flag-anywhere", "-fno-such-flag-either"))
+    with pytest.raises(SolverError, match="a C compiler is needed for 'compiled'"):
+        steps.compiled_step_map(htauv_model, 0.25, 11)

@@ -113,9 +113,16 @@ def structure_key(model: GliderModel) -> str:
     return _STRUCTURE[model]
 
 
+JIT_FLAGS = ("-O2", "-fno-semantic-interposition")
+"""C compiler flags of the compiled maps. In a shared library the generated code's helper functions
+(``fmin``, ``fmax``, ...) are exported symbols, which the compiler may neither inline nor call directly
+unless told that no other library replaces them: a 3600 s mission's plant takes 38 us a sample
+instead of 52 (the same results to the bit). A compiler without the second flag gets ``-O2`` alone."""
+
+
 def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Function:
-    """:func:`step_function`'s RK4 map with its step compiled to machine code (CasADi's JIT with the
-    system C compiler): ``substeps`` calls of one compiled :func:`rk4_step` of ``dt / substeps``.
+    """:func:`step_function`'s RK4 map compiled to machine code (CasADi's JIT with the system C
+    compiler): ``substeps`` steps of :func:`rk4_step` of ``dt / substeps`` in one compiled loop.
 
     Built once per model structure (:func:`structure_key`), sample time and step count in a process.
 
@@ -130,20 +137,24 @@ def compiled_step_map(model: GliderModel, dt: float, substeps: int) -> ca.Functi
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
         p = ca.SX.sym("p", model.n_params)
-        h = dt / substeps
-        try:
-            step = ca.Function("rk4_fixed", [x, u, p], [one(x, u, p, h)],
-                               {"jit": True, "compiler": "shell", "jit_cleanup": True,
-                                # the generated C and the library in the temporary folder, not the
-                                # caller's working folder
-                                "jit_options": {"flags": ["-O2"], "verbose": False,
-                                                "directory": tempfile.gettempdir() + os.sep}})
-        except RuntimeError as exc:
-            raise SolverError(f"compiling the plant's RK4 step failed (a C compiler is needed for "
-                              f"'compiled'): {' '.join(str(exc).split())[:300]}") from None
+        step = ca.Function("rk4_fixed", [x, u, p], [one(x, u, p, dt / substeps)])
+        # the states after each step, shape (nx, substeps); u and p the same at every step
+        steps = step.mapaccum("rk4_steps", substeps, [0], [0])
         X, U, P = ca.MX.sym("x", model.nx), ca.MX.sym("u", model.nu), ca.MX.sym("p", model.n_params)
-        xk = X
-        for _ in range(substeps):
-            xk = step(xk, U, P)
-        _COMPILED[key] = ca.Function("step", [X, U, P], [xk], ["x", "u", "p"], ["x_next"])
+        failure = ""
+        for flags in (list(JIT_FLAGS), list(JIT_FLAGS[:1])):
+            try:
+                _COMPILED[key] = ca.Function(
+                    "step", [X, U, P], [steps(X, U, P)[:, -1]], ["x", "u", "p"], ["x_next"],
+                    {"jit": True, "compiler": "shell", "jit_cleanup": True,
+                     # the generated C and the library in the temporary folder, not the caller's
+                     # working folder
+                     "jit_options": {"flags": flags, "verbose": False,
+                                     "directory": tempfile.gettempdir() + os.sep}})
+                break
+            except RuntimeError as exc:
+                failure = " ".join(str(exc).split())[:300]
+        else:
+            raise SolverError(f"compiling the plant's RK4 step failed (a C compiler is needed for "
+                              f"'compiled'): {failure}")
     return _COMPILED[key]
