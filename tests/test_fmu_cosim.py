@@ -2,7 +2,7 @@
 
 On a two-cycle mission with the same measurement noise: the same phase switch times (within one sample)
 and inputs within 1e-4 of their range, for FMI 2.0 and FMI 3.0 Co-Simulation FMUs, with the MPC's QP
-solved to 1e-8 and the CasADi plant on CVODES. With the MPC's default QP tolerance (1e-5) the solver's
+solved to 1e-8 and the CasADi plant on CVODES. With the MPC's default QP tolerance (1e-4, polished) the solver's
 early termination amplifies the plants' integration differences (RK4 at the FMU's step against CVODES)
 to a few 1e-4 of the input range -- the CasADi closed loop differs from itself by as much when only its
 integrator tolerance is tightened -- so at the default tolerance the check compares the FMU with the
