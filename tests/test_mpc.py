@@ -80,6 +80,26 @@ def test_qp_matches_clarabel_on_random_states(model, settings, phase):
     assert worst <= QP_MATCH_TOL
 
 
+DEFAULT_ACCURACY = 1e-3
+"""A first input at the default OSQP settings is 'accurate' within this fraction of its range of Clarabel's."""
+DEFAULT_ACCURATE_SHARE = 0.99
+"""Share of the steps of a mission whose first input must be accurate (issue #4's requirement)."""
+
+
+def test_default_settings_are_accurate_on_99_percent_of_a_mission(model, settings):
+    """The shipped OSQP settings (eps 1e-4, polished) against Clarabel at 1e-10 on the QPs of a
+    closed-loop cycle, each with the state, estimate and warm start the mission gave it."""
+    ctrl = MpcController(model, settings)
+    result = run_mission(ctrl, rk4_step=0.05, seed=1)
+    names = ("delta_cmd", "piston_speed_cmd")
+    span = np.array([model.actuator(n).high - model.actuator(n).low for n in names])
+    got = np.column_stack([result.log[f"qp_{n}"] for n in names])
+    want = np.array([ctrl.phase_qp(phase).plan_from_decision(_clarabel(*ctrl.phase_qp(phase).qp_data(ps)))[0]
+                     for phase, ps in ctrl.qp_parameters()])
+    accurate = np.all(np.abs(got - want) <= DEFAULT_ACCURACY * span, axis=1)
+    assert len(accurate) > 500 and accurate.mean() >= DEFAULT_ACCURATE_SHARE
+
+
 @pytest.mark.parametrize("horizon", [1, 3, 12, 40, 80])
 @pytest.mark.parametrize("phase", GLIDE_PHASES)
 def test_unconstrained_gain_is_dlqr_for_any_horizon(model, settings, horizon, phase):
