@@ -65,14 +65,19 @@ def test_fast_plant_is_as_accurate_as_the_default_cvodes_plant(htauv_model, case
     assert fast_error <= default_error, (fast_error, default_error)
 
 
+def _compiled_against_interpreted(model, case, rk4_step: float) -> float:
+    """Largest relative state difference of the compiled and the interpreted RK4 plant over 50 s."""
+    trim, _, U, _ = case
+    names = model.state_names
+    compiled = _run(CasadiPlant(model, method="rk4", rk4_step=rk4_step, compiled=True), trim.x, U[:100], names)
+    interpreted = _run(CasadiPlant(model, method="rk4", rk4_step=rk4_step), trim.x, U[:100], names)
+    scale = np.maximum(np.abs(interpreted), 1.0)
+    return float(np.max(np.abs(compiled - interpreted) / scale))
+
+
 @needs_compiler
 def test_compiled_step_computes_what_the_interpreted_step_does(htauv_model, case):
-    trim, _, U, _ = case
-    names = htauv_model.state_names
-    compiled = _run(CasadiPlant(htauv_model, method="rk4", rk4_step=0.05, compiled=True), trim.x, U[:100], names)
-    interpreted = _run(CasadiPlant(htauv_model, method="rk4", rk4_step=0.05), trim.x, U[:100], names)
-    scale = np.maximum(np.abs(interpreted), 1.0)
-    assert np.max(np.abs(compiled - interpreted) / scale) < SAME_ARITHMETIC_TOL
+    assert _compiled_against_interpreted(htauv_model, case, 0.05) < SAME_ARITHMETIC_TOL
 
 
 def test_compiled_applies_to_rk4_only(htauv_model):
@@ -118,18 +123,12 @@ def test_compiling_writes_nothing_in_the_working_folder(htauv_model, tmp_path, m
 
 
 @needs_compiler
-def test_a_compiler_without_the_extra_flag_compiles_with_the_first_alone(htauv_model, monkeypatch):
+def test_a_compiler_without_the_extra_flag_compiles_with_the_first_alone(htauv_model, case, monkeypatch):
     from plant.simulate import steps
 
     monkeypatch.setattr(steps, "JIT_FLAGS", ("-O2", "-fno-such-flag-anywhere"))
-    compiled = steps.compiled_step_map(htauv_model, 0.25, 3)  # a step count no other test compiles
-    reference = steps.step_function(htauv_model, 0.25, method="rk4", substeps=3)
-    x0 = np.zeros(htauv_model.nx)
-    x0[htauv_model.state_index("v1")] = 0.4
-    u = np.array([0.1, 0.001, 2.0])
-    got = np.asarray(compiled(x0, u, htauv_model.p0)).ravel()
-    want = np.asarray(reference(x0, u, htauv_model.p0)).ravel()
-    assert np.allclose(got, want, rtol=SAME_ARITHMETIC_TOL, atol=0.0)
+    # three steps a sample: a step count no other test compiles, so this one compiles anew
+    assert _compiled_against_interpreted(htauv_model, case, 0.5 / 3) < SAME_ARITHMETIC_TOL
 
 
 @needs_compiler
