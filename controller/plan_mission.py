@@ -50,7 +50,7 @@ from plant.trim import hover, steady_level
 
 if TYPE_CHECKING:
     from controller.base import MissionController
-    from controller.closed_loop import MissionResult
+    from controller.mission_result import MissionResult
 
 HOVER_SETTLED_RATE = 0.05
 """m/s: a hover is timed from when the depth rate stays below this..."""

@@ -32,8 +32,9 @@ from controller.campaign.metrics import METRIC_NAMES, mission_metrics
 from controller.campaign.quantities import FAULT_PREFIX
 from controller.campaign.sampling import case_values, run_seed
 from controller.campaign.spec import CampaignSpec, ControllerSpec
-from controller.closed_loop import STATUS_COMPLETED, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT, MissionResult, run_mission
+from controller.closed_loop import run_mission
 from controller.faults import SlowedActuator, StuckActuator, parameter_burst
+from controller.mission_result import STATUS_COMPLETED, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT, MissionResult
 from controller.mpc import MpcController
 from controller.plan_mission import PlanMission
 from plant.model import GliderModel
