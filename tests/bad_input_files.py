@@ -1,4 +1,5 @@
-"""The files of the bad-input corpus (``tests/bad_input_cases.py``, ``tests/test_bad_input_api.py``):
+"""The files of the bad-input corpus (``tests/bad_input_cases.py``, ``tests/bad_input_mission_cases.py``,
+``tests/test_bad_input_api.py``):
 ``FILES`` maps a file name to its content, written once per session into the ``{files}`` folder of
 the command lines. Each is a defective parameter, settings, plan, campaign or table file (or a
 valid edge case, named ``ok_*``)."""

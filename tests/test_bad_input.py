@@ -1,6 +1,7 @@
 """Bad input never crashes or corrupts: every command answers a bad flag, file or request with exit
 status 2 and one line on stderr naming what is wrong, writes nothing new and leaves existing files
-alone (the corpus is in ``tests/bad_input_cases.py``); valid edge inputs are accepted."""
+alone (the corpus is in ``tests/bad_input_cases.py`` and ``tests/bad_input_mission_cases.py``); valid
+edge inputs are accepted."""
 
 from __future__ import annotations
 
@@ -10,8 +11,12 @@ from pathlib import Path
 
 import pytest
 from bad_input_cases import CASES, FILES
+from bad_input_mission_cases import MISSION_CASES
 
 from htauv_cli.main import main
+
+ALL_CASES = CASES + MISSION_CASES
+"""Every bad command line of the corpus."""
 
 KEEP = b"results of an earlier run\n"
 """Content of the file that waits in every output folder."""
@@ -63,7 +68,7 @@ def _tree(folder: Path) -> dict[str, str]:
 def _ids() -> list[str]:
     seen: dict[str, int] = {}
     ids = []
-    for argv, _ in CASES:
+    for argv, _ in ALL_CASES:
         key = " ".join(a.replace("{files}/", "").replace("{out}", "OUT") for a in argv)[:70]
         seen[key] = seen.get(key, 0) + 1
         ids.append(key if seen[key] == 1 else f"{key} #{seen[key]}")
@@ -71,12 +76,12 @@ def _ids() -> list[str]:
 
 
 def test_the_corpus_is_large():
-    assert len(CASES) >= 200
-    commands = {argv[0] for argv, _ in CASES}
+    assert len(ALL_CASES) >= 200
+    commands = {argv[0] for argv, _ in ALL_CASES}
     assert {"trim", "simulate", "fit-hydro", "demo", "analyze", "mpc", "fmu", "cosim", "campaign"} <= commands
 
 
-@pytest.mark.parametrize("argv, expected", CASES, ids=_ids())
+@pytest.mark.parametrize("argv, expected", ALL_CASES, ids=_ids())
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, expected, corpus_files, fmus, tmp_path, capsys,
                                                         monkeypatch):
     out = tmp_path / "out"
