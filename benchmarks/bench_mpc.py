@@ -49,9 +49,9 @@ import numpy as np
 from mpc_other_tools import do_mpc_first_inputs, python_control_first_inputs
 
 from controller.closed_loop import run_mission
-from controller.mission import GLIDE_PHASES, Phase
+from controller.modes.phases import GLIDE_PHASES, Phase
 from controller.mpc import MpcController
-from controller.qp import PhaseQP
+from controller.mpc.qp import PhaseQP
 from controller.settings import Settings, load_settings, replace_settings
 from plant import GliderModel, load_params
 
@@ -232,8 +232,8 @@ def mode_table(model: GliderModel, settings: Settings, glide_seq) -> str:
     Glide: the sawtooth recording above. Level and hover: a plan from rest at 30 m, an inspect leg of
     300 m at 1 m/s with the same kind of pitch-moment burst (a tenth of a minute at 150 s), then a 120 s hover.
     """
-    from controller.plan import plan_from_dict
-    from controller.plan_mission import PlanMission
+    from controller.missions.plan import plan_from_dict
+    from controller.missions.plan_flight import PlanMission
 
     plan = plan_from_dict({"name": "bench", "start": {"depth": 30.0, "rest": True},
                            "legs": [{"kind": "inspect", "depth": 30.0, "speed": 1.0, "distance": 300.0},

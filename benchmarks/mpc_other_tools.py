@@ -10,7 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controller.qp import PhaseQP
+from controller.mpc.qp import PhaseQP
 
 
 def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:

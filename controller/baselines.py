@@ -28,9 +28,10 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from controller.base import Measurement, MissionController
-from controller.mission import GLIDE_PHASES, Mission, Navigation, Phase, PhaseSpec, SawtoothMission
-from controller.phase_model import DiscreteModel, discrete_model
+from controller.modes.interface import Measurement, MissionController
+from controller.modes.phases import GLIDE_PHASES, Mission, Navigation, Phase, PhaseSpec
+from controller.modes.sawtooth import SawtoothMission
+from controller.mpc.phase_model import DiscreteModel, discrete_model
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, SolverError
 from plant.linearize import linearize_trim
@@ -188,7 +189,7 @@ class _Baseline(MissionController):
         return (*self._reference_columns(), ("elevator_low", unit), ("elevator_high", unit))
 
     def step(self, t: float, y: Measurement) -> np.ndarray:
-        """One step: same signature and return value as :meth:`controller.mpc.MpcController.step`."""
+        """One step: same signature and return value as :meth:`controller.mpc.controller.MpcController.step`."""
         m = self._held(self.measurement(y))
         if self._z_prev is not None:
             rate = (m["z"] - self._z_prev) / self.sample_time

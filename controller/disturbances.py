@@ -4,7 +4,7 @@
 - ``buoyancy_offset`` (m): a buoyancy / trim error expressed as an equivalent piston offset,
   entering the velocities and pitch rate as a piston displacement would.
 
-Kept apart from :mod:`controller.estimator` so that the settings can name them without importing
+Kept apart from :mod:`controller.mpc.estimator` so that the settings can name them without importing
 the filter's dependencies.
 """
 

@@ -197,7 +197,7 @@ class MissionSettings:
 
 @dataclass(frozen=True)
 class Settings:
-    """Everything :mod:`controller.mpc` and :mod:`controller.mission` need."""
+    """Everything :mod:`controller.mpc.controller` and :mod:`controller.modes` need."""
 
     mpc: MpcSettings
     estimator: EstimatorSettings

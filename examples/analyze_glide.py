@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from controller.analysis import analyze_glide, design_lqr, stability_map, zero_deflection_glides
-from controller.report import margins_table, mode_table, write_report
+from controller.analysis.report import margins_table, mode_table, write_report
 from plant import GliderModel, load_params
 from plant.linearize import linearize_trim
 from plant.trim import steady_glide

@@ -9,11 +9,12 @@ as ``htauv mission examples/missions/survey.toml --out OUT_DIR``; the README's f
 import sys
 from pathlib import Path
 
-from controller.leg_report import leg_table, write_plan_outputs
-from controller.plan import load_plan
-from controller.plan_mission import fly_plan, plan_controllers
+from controller.kinds import plan_controllers
+from controller.missions.plan import load_plan
+from controller.missions.plan_flight import fly_plan
+from controller.reports.legs import leg_table, write_plan_outputs
+from controller.reports.tradeoff import glide_level_tradeoff
 from controller.settings import load_settings
-from controller.tradeoff import glide_level_tradeoff
 from plant import GliderModel, load_params
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/example_hybrid")

@@ -8,8 +8,8 @@ import sys
 
 from controller.baselines import PidController
 from controller.closed_loop import run_mission
-from controller.mission_report import summary_table, write_mission_outputs
 from controller.mpc import MpcController
+from controller.reports.mission import summary_table, write_mission_outputs
 from controller.settings import load_settings
 from plant import GliderModel, load_params
 

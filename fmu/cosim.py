@@ -3,7 +3,7 @@
 :class:`FmuPlant` is one Co-Simulation instance of an FMI 2.0 or 3.0 FMU (FMPy's ``FMU2Slave`` or
 ``FMU3Slave``), addressed by variable name. It implements the sampled-plant interface of
 :class:`plant.simulate.Plant` (``reset(x0, sample_time)``, ``advance(u)``, signals by name), so the
-one closed-loop master, :func:`controller.closed_loop.run_mission`, drives a controller against the
+one closed-loop master, :func:`controller.missions.closed_loop.run_mission`, drives a controller against the
 FMU exactly as against the CasADi plant::
 
     with FmuPlant("htauv.fmu") as plant:

@@ -183,7 +183,7 @@ def _check_glide_flags(model: GliderModel, args: argparse.Namespace) -> tuple[fl
 def run(args: argparse.Namespace) -> int:
     # python-control and scipy.signal are imported here, not at start-up of every htauv command.
     from controller.analysis import analyze_glide, stability_map, zero_deflection_glides
-    from controller.report import write_report
+    from controller.analysis.report import write_report
 
     model = load_model(args)
     glide = not (args.level or args.hover)

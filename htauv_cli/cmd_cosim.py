@@ -1,7 +1,7 @@
 """``htauv cosim``: the MPC against the plant FMU (FMPy master), beside the MPC against the CasADi plant.
 
-Flies the settings' sawtooth, or with ``--plan`` a mission plan (:mod:`controller.plan`) leg by leg,
-twice through the one closed-loop master (:func:`controller.closed_loop.run_mission`): against the FMU
+Flies the settings' sawtooth, or with ``--plan`` a mission plan (:mod:`controller.missions.plan`) leg by leg,
+twice through the one closed-loop master (:func:`controller.missions.closed_loop.run_mission`): against the FMU
 and against the CasADi plant. Writes into ``--out``: one CSV per run (``mission_mpc_vs_fmu.csv``,
 ``mission_mpc_vs_casadi.csv``: every state, input, output and controller-log column per step, SI units),
 ``mission.png`` (the standard mission figure of both runs), ``summary.md`` (the summary table of both
@@ -104,8 +104,8 @@ def _check_flags(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from controller.closed_loop import run_mission
-    from controller.mpc import MpcController
+    from controller.missions.closed_loop import run_mission
+    from controller.mpc.controller import MpcController
     from controller.settings import load_settings
     from fmu.cosim import FmuPlant
 
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         raise FMUError(f"FMU file '{args.fmu}' does not exist")
     plan = None
     if args.plan is not None:
-        from controller.plan import load_plan
+        from controller.missions.plan import load_plan
 
         plan = load_plan(args.plan)
     model = load_model(args)
@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     mpc = {} if args.qp_tol is None else {"osqp": {"eps_abs": args.qp_tol, "eps_rel": args.qp_tol}}
     settings = load_settings(args.settings, mission={} if args.cycles is None else {"cycles": args.cycles}, mpc=mpc)
 
-    from controller.plan_mission import PlanMission
+    from controller.missions.plan_flight import PlanMission
 
     def controller() -> tuple[MpcController, PlanMission | None]:
         """A fresh controller and its plan mission, if any (each run keeps its own leg events)."""
@@ -174,8 +174,8 @@ def run(args: argparse.Namespace) -> int:
 def _write(folder: Path, model: GliderModel, ctrl, fmu_run, reference, args: argparse.Namespace,
            events: dict[str, list[tuple[float, int, str]]] | None) -> dict[str, Any]:
     """The two runs' outputs and their difference into ``folder``; the texts to print."""
-    from controller.closed_loop import compare
-    from controller.mission_report import summary_table, write_mission_outputs
+    from controller.missions.closed_loop import compare
+    from controller.reports.mission import summary_table, write_mission_outputs
 
     compared = compared_signals(model)
     diff = compare(fmu_run, reference, compared)

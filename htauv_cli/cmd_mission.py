@@ -31,9 +31,10 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from controller.leg_report import leg_table, plan_output_names, write_plan_outputs
-    from controller.plan import load_plan
-    from controller.plan_mission import fly_plan, plan_controllers
+    from controller.kinds import plan_controllers
+    from controller.missions.plan import load_plan
+    from controller.missions.plan_flight import fly_plan
+    from controller.reports.legs import leg_table, plan_output_names, write_plan_outputs
     from controller.settings import load_settings
 
     plan = load_plan(args.plan)

@@ -60,11 +60,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from controller.base import MissionController
-    from controller.baselines import NoElevatorController, PidController
-    from controller.closed_loop import run_mission
-    from controller.mission_report import mission_output_names, summary_table, write_mission_outputs
-    from controller.mpc import MpcController
+    from controller.kinds import sawtooth_controllers
+    from controller.missions.closed_loop import run_mission
+    from controller.reports.mission import mission_output_names, summary_table, write_mission_outputs
     from controller.settings import load_settings
 
     mission: dict = {}
@@ -94,9 +92,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{getattr(base, key)} to {mpc['horizon']} (at most the horizon)", file=sys.stderr)
     settings = load_settings(args.settings, mission=mission, mpc=mpc)
     model = load_model(args)
-    controllers: list[MissionController] = [MpcController(model, settings)]
-    if not args.no_baselines:
-        controllers += [PidController(model, settings), NoElevatorController(model, settings)]
+    controllers = sawtooth_controllers(model, settings, baselines=not args.no_baselines)
     out = output_folder(args, mission_output_names(controllers))
     results = []
     with out:

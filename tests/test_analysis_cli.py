@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from controller.report import REPORT_FILES
+from controller.analysis.report import REPORT_FILES
 from htauv_cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]

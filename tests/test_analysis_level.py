@@ -13,7 +13,7 @@ import pytest
 from margin_support import stable_with_delays
 
 from controller import analysis as an
-from controller.report import markdown, report_data
+from controller.analysis.report import markdown, report_data
 from plant.linearize import linearize_trim
 from plant.trim import hover, steady_level
 

@@ -10,8 +10,8 @@ import pytest
 from bad_input_files import FILES
 
 from controller.campaign import case_values, load_campaign, replay_run, run_campaign
-from controller.closed_loop import run_mission
-from controller.mpc import MpcController
+from controller.missions.closed_loop import run_mission
+from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from plant import GliderModel, HtauvError, load_params
 from plant.files import OutputFolder, atomic_file

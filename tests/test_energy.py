@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from controller.reports.tradeoff import glide_level_tradeoff
 from controller.settings import load_settings
-from controller.tradeoff import glide_level_tradeoff
 from plant import GliderModel
 from plant.params import replace_params
 from plant.simulate import simulate

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from controller.baselines import PidController
-from controller.closed_loop import STATUS_PLANT_FAILURE, run_mission
-from controller.faults import SlowedActuator, StuckActuator, parameter_burst
-from controller.mission import SawtoothMission
-from controller.mpc import MpcController
+from controller.missions.closed_loop import STATUS_PLANT_FAILURE, run_mission
+from controller.missions.faults import SlowedActuator, StuckActuator, parameter_burst
+from controller.modes.sawtooth import SawtoothMission
+from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from plant.errors import ParameterError, SolverError
 from plant.simulate import CasadiPlant

@@ -64,9 +64,9 @@ def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studi
 
 
 def test_mpc_mission_from_rest(htauv_model):
-    from controller.closed_loop import run_mission
-    from controller.mission_report import summary_table
-    from controller.mpc import MpcController
+    from controller.missions.closed_loop import run_mission
+    from controller.mpc.controller import MpcController
+    from controller.reports.mission import summary_table
     from controller.settings import load_settings
 
     ctrl = MpcController(htauv_model, load_settings(mission={"cycles": 1, "shallow_depth": 3.0,

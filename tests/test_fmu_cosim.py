@@ -7,7 +7,7 @@ early termination amplifies the plants' integration differences (RK4 at the FMU'
 to a few 1e-4 of the input range -- the CasADi closed loop differs from itself by as much when only its
 integrator tolerance is tightened -- so at the default tolerance the check compares the FMU with the
 CasADi plant on the FMU's own RK4 step, which isolates the FMU from integration error.
-Both closed loops are the one master loop (:func:`controller.closed_loop.run_mission`) over two plants;
+Both closed loops are the one master loop (:func:`controller.missions.closed_loop.run_mission`) over two plants;
 on the RK4 plant of the FMU's own step they produce identical logs. Also: the master drives any object
 with the controller interface, and its error paths.
 
@@ -27,11 +27,11 @@ import numpy as np
 import pytest
 from fmu_support import fmu_variant as built_fmu
 
-from controller.closed_loop import compare, run_mission
-from controller.mission import Phase
-from controller.mpc import MpcController
-from controller.plan import load_plan
-from controller.plan_mission import PlanMission
+from controller.missions.closed_loop import compare, run_mission
+from controller.missions.plan import load_plan
+from controller.missions.plan_flight import PlanMission
+from controller.modes.phases import Phase
+from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from fmu.cosim import FmuPlant
 from htauv_cli.cmd_cosim import leg_end_times

@@ -12,7 +12,7 @@ from importlib import resources
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from controller.mpc import MpcController
+from controller.mpc.controller import MpcController
 from controller.settings import default_settings_dict, load_settings
 from htauv_cli.main import main
 from plant import HtauvError

@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 
 from controller.baselines import PidController
-from controller.closed_loop import LIMIT_TOL, run_mission
-from controller.faults import parameter_burst
-from controller.leg_report import leg_summaries, reversals
-from controller.mission import Phase
-from controller.mpc import MpcController
-from controller.plan import load_plan, plan_from_dict
-from controller.plan_mission import PlanMission, fly_plan, plan_controllers
+from controller.kinds import plan_controllers
+from controller.missions.closed_loop import LIMIT_TOL, run_mission
+from controller.missions.faults import parameter_burst
+from controller.missions.plan import load_plan, plan_from_dict
+from controller.missions.plan_flight import PlanMission, fly_plan
+from controller.modes.phases import Phase
+from controller.mpc.controller import MpcController
+from controller.reports.legs import leg_summaries, reversals
 from controller.settings import load_settings
 
 LEVEL_DEPTH_RMS = 0.1

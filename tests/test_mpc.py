@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from controller.closed_loop import run_mission
-from controller.condensed import block_lengths
-from controller.mission import GLIDE_PHASES, Phase, SawtoothMission
-from controller.mpc import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
+from controller.missions.closed_loop import run_mission
+from controller.modes.phases import GLIDE_PHASES, Phase
+from controller.modes.sawtooth import SawtoothMission
+from controller.mpc.condensed import block_lengths
+from controller.mpc.controller import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
 from plant.errors import ParameterError, TrimError
 

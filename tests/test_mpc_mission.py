@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from controller.baselines import PHASE_MARGIN, NoElevatorController, PidController, tune_pid
-from controller.closed_loop import LIMIT_TOL, run_mission
-from controller.mission import Phase
-from controller.mission_report import summary_table, write_mission_outputs
-from controller.mpc import MpcController
-from controller.phase_model import discrete_model
+from controller.missions.closed_loop import LIMIT_TOL, run_mission
+from controller.modes.phases import Phase
+from controller.mpc.controller import MpcController
+from controller.mpc.phase_model import discrete_model
+from controller.reports.mission import summary_table, write_mission_outputs
 from controller.settings import load_settings
 
 SIGN_TOL = 1e-6

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from controller.plan import DEFAULT_GLIDE_ANGLE, LEG_KINDS, load_plan, plan_from_dict
+from controller.missions.plan import DEFAULT_GLIDE_ANGLE, LEG_KINDS, load_plan, plan_from_dict
 from plant.errors import ParameterError
 
 SURVEY = {

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.closed_loop import run_mission
-from controller.mission import Phase
-from controller.mpc import MpcController
+from controller.missions.closed_loop import run_mission
+from controller.modes.phases import Phase
+from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from plant.errors import ParameterError
 

@@ -112,7 +112,7 @@ class GlideAnalysis:
 
     def to_dict(self) -> dict:
         """The numbers as plain Python types (SI units; complex numbers split in real and imaginary
-        parts). Infinities and NaN stay floats; :func:`controller.report.report_data` makes them
+        parts). Infinities and NaN stay floats; :func:`controller.analysis.report.report_data` makes them
         strict JSON."""
         lin = self.lin
         tfs = {}

@@ -1,4 +1,4 @@
-"""The metrics of one campaign run, from its :class:`~controller.mission_result.MissionResult` (SI units).
+"""The metrics of one campaign run, from its :class:`~controller.missions.result.MissionResult` (SI units).
 
 :data:`METRICS` lists them with units; :func:`mission_metrics` computes them. Limit and envelope
 violations, dropouts and solver failures are those of :meth:`MissionResult.summary`; the others:
@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
-from controller.mission import GLIDE_PHASES
-from controller.mission_result import MissionResult, rms
+from controller.missions.result import MissionResult, rms
+from controller.modes.phases import GLIDE_PHASES
 from plant.model import GliderModel
 
 METRICS: tuple[tuple[str, str], ...] = (

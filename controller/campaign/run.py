@@ -29,7 +29,7 @@ from controller.campaign.sampling import check_runs
 from controller.campaign.spec import CampaignSpec, load_campaign
 from controller.campaign.store import RunStore, missing_runs, read_rows, row_schema
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
-from controller.mission_report import mission_output_names, write_mission_outputs
+from controller.reports.mission import mission_output_names, write_mission_outputs
 from plant.errors import ExecutorError, HtauvError, ParameterError
 from plant.files import OutputFolder
 

@@ -49,7 +49,7 @@ from typing import Any
 
 from controller.campaign.distributions import check_keys, number
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
-from controller.plan import MissionPlan, load_plan
+from controller.missions.plan import MissionPlan, load_plan
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, TrimError
 from plant.params import PRESETS, Params, load_params, params_to_dict
@@ -61,14 +61,10 @@ ROOT = "campaign"
 PLANS = ("random", "lhs", "sobol", "grid")
 """Sampling plans."""
 
-CONTROLLER_KINDS = ("mpc", "pid", "no_elevator")
-"""Controller kinds a campaign can fly."""
 
 MISSION_KINDS = ("sawtooth", "plan")
 """Mission kinds (``[mission] kind``): the settings' sawtooth, or a mission plan file (``plan = "..."``)."""
 
-PLAN_CONTROLLER_KINDS = ("mpc", "pid")
-"""Controller kinds that fly a mission plan (the no-elevator baseline glides only)."""
 
 INTEGRATORS = ("cvodes", "rk4")
 """Plant integrators: variable-step CVODES (the default) or fixed-step RK4 of ``rk4_step``."""
@@ -235,6 +231,8 @@ def _in_table(key: str, exc: ParameterError) -> ParameterError:
 
 def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str, Any],
                  base_dir: Path) -> tuple[ControllerSpec, ...]:
+    from controller.kinds import CONTROLLER_KINDS, controller_kind
+
     where = f"{ROOT}.controllers"
     body = _table(table, where)
     if not body:
@@ -248,9 +246,7 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
                                  f"(it names files). Got {name!r} instead.")
         entry = _table(entry, key)
         check_keys(entry, _CONTROLLER_KEYS, key)
-        kind = entry.get("kind")
-        if kind not in CONTROLLER_KINDS:
-            raise ParameterError(f"The '{key}.kind' key must be one of {list(CONTROLLER_KINDS)}. Got {kind!r} instead.")
+        kind = controller_kind(entry.get("kind"), f"{key}.kind").name
         path = _resolve(_string(entry["settings"], f"{key}.settings"), base_dir) if "settings" in entry \
             else base_settings
         mpc = dict(_table(entry.get("mpc", {}), f"{key}.mpc"))
@@ -267,14 +263,13 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
 
 def _check_plan(plan: MissionPlan, params: Params, controllers: tuple[ControllerSpec, ...]) -> None:
     """The plan must fly on the base model with every controller's settings (trims, legs that complete)."""
-    from controller.plan_mission import PlanMission
+    from controller.kinds import controller_kind
+    from controller.missions.plan_flight import PlanMission
     from plant.model import GliderModel
 
     model = GliderModel(params)
     for c in controllers:
-        if c.kind not in PLAN_CONTROLLER_KINDS:
-            raise ParameterError(f"The '{ROOT}.controllers.{c.name}.kind' key must be one of "
-                                 f"{list(PLAN_CONTROLLER_KINDS)} to fly a mission plan. Got {c.kind!r} instead.")
+        controller_kind(c.kind, f"{ROOT}.controllers.{c.name}.kind", plan=True)
         try:
             PlanMission(model, plan, c.settings)
         except (ParameterError, TrimError) as exc:

@@ -3,16 +3,16 @@
 :func:`run_task` derives everything from its arguments -- the run's quantity values and noise seed
 (:mod:`controller.campaign.sampling`), the plant's and the controller's parameter sets, the
 controller, the plant with its faults -- flies the mission with
-:func:`controller.closed_loop.run_mission` and returns one row. Nothing is shared between tasks, so
+:func:`controller.missions.closed_loop.run_mission` and returns one row. Nothing is shared between tasks, so
 any executor, in any order, on any number of workers, gives the same rows. A run that raises is a
 row with status ``"error"`` and the error's text, never an exception; a plant failure is a row with
 its status and the metrics of the run so far.
 
 The plant: the base parameter set's model with the run's parameter values, integrated by the
 campaign's integrator (CVODES, or RK4 of a fixed step); a pitch-moment burst raises
-``hydrodynamics.KM0`` over its interval (:func:`controller.faults.parameter_burst`); a stuck elevator
-and a slowed piston wrap it (:class:`controller.faults.StuckActuator`,
-:class:`controller.faults.SlowedActuator`). The controller: its kind and settings on the base set's
+``hydrodynamics.KM0`` over its interval (:func:`controller.missions.faults.parameter_burst`); a stuck elevator
+and a slowed piston wrap it (:class:`controller.missions.faults.StuckActuator`,
+:class:`controller.missions.faults.SlowedActuator`). The controller: its kind and settings on the base set's
 model (with the run's ``known_to_controller`` parameters).
 """
 
@@ -26,17 +26,15 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from controller.base import MissionController
-from controller.baselines import NoElevatorController, PidController
 from controller.campaign.metrics import METRIC_NAMES, mission_metrics
 from controller.campaign.quantities import FAULT_PREFIX
 from controller.campaign.sampling import case_values, run_seed
 from controller.campaign.spec import CampaignSpec, ControllerSpec
-from controller.closed_loop import run_mission
-from controller.faults import SlowedActuator, StuckActuator, parameter_burst
-from controller.mission_result import STATUS_COMPLETED, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT, MissionResult
-from controller.mpc import MpcController
-from controller.plan_mission import PlanMission
+from controller.kinds import make_controller
+from controller.missions.closed_loop import run_mission
+from controller.missions.faults import SlowedActuator, StuckActuator, parameter_burst
+from controller.missions.result import STATUS_COMPLETED, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT, MissionResult
+from controller.modes.interface import MissionController
 from plant.model import GliderModel
 from plant.params import Params, parameter_specs, replace_params
 from plant.simulate import CasadiPlant, Plant
@@ -48,9 +46,6 @@ STATUSES = (STATUS_COMPLETED, STATUS_TIME_LIMIT, STATUS_PLANT_FAILURE, STATUS_ER
 
 KEY_COLUMNS = ("run_id", "controller")
 """Columns that identify a row."""
-
-_CONTROLLERS: dict[str, type[MissionController]] = {"mpc": MpcController, "pid": PidController,
-                                                    "no_elevator": NoElevatorController}
 
 BURST_PARAMETER = "hydrodynamics.KM0"
 """The parameter a pitch-moment burst raises (kg: a moment of the raise times V^2)."""
@@ -91,10 +86,7 @@ def build_controller(spec: CampaignSpec, controller: ControllerSpec,
     known = {q.name: values[q.name] for q in spec.quantities
              if values is not None and q.is_parameter and q.known_to_controller}
     model = GliderModel(_with_values(spec.params, known))
-    if spec.plan is not None:
-        mission = PlanMission(model, spec.plan, controller.settings)
-        return _CONTROLLERS[controller.kind](model, controller.settings, mission)
-    return _CONTROLLERS[controller.kind](model, controller.settings)
+    return make_controller(controller.kind, model, controller.settings, spec.plan)
 
 
 def _plant(spec: CampaignSpec, model: GliderModel, values: Mapping[str, float]) -> tuple[Plant, np.ndarray]:

@@ -3,7 +3,7 @@
 A :class:`Plant` is reset to a state, then advanced one sample at a time with the inputs held
 (zero-order hold), and returns its signals by name. :class:`CasadiPlant` is the nonlinear model
 on CVODES or on fixed-step RK4; :class:`fmu.cosim.FmuPlant` is the exported FMU through FMPy. The
-closed-loop engine (:func:`controller.closed_loop.run_mission`) drives either through this
+closed-loop engine (:func:`controller.missions.closed_loop.run_mission`) drives either through this
 interface only::
 
     values = plant.reset(x0, sample_time)     # SignalValues at t = 0

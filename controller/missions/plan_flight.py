@@ -1,6 +1,6 @@
 """A mission plan flown leg by leg: gliding, descending, level inspection on the thrusters, hovering, surfacing.
 
-Each leg of a :class:`controller.plan.MissionPlan` becomes one or two phases (:class:`PhaseSpec`), each
+Each leg of a :class:`controller.missions.plan.MissionPlan` becomes one or two phases (:class:`PhaseSpec`), each
 with its trim, built once before the run:
 
 ========  ==============  ============================================================================
@@ -33,24 +33,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from controller.mission import (
-    STATUS_COMPLETED,
-    Navigation,
-    Phase,
-    PhaseSpec,
-    glide_phase,
-    held_thrust,
-    turn,
-)
-from controller.plan import TIMEOUT_MARGIN, TIMEOUT_SLACK, Leg, MissionPlan
+from controller.missions.closed_loop import run_mission
+from controller.missions.plan import TIMEOUT_MARGIN, TIMEOUT_SLACK, Leg, MissionPlan
+from controller.modes.phases import STATUS_COMPLETED, Navigation, Phase, PhaseSpec, glide_phase, held_thrust, turn
 from controller.settings import Settings
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
 from plant.trim import hover, steady_level
 
 if TYPE_CHECKING:
-    from controller.base import MissionController
-    from controller.mission_result import MissionResult
+    from controller.missions.result import MissionResult
+    from controller.modes.interface import MissionController
 
 HOVER_SETTLED_RATE = 0.05
 """m/s: a hover is timed from when the depth rate stays below this..."""
@@ -67,7 +60,7 @@ LegKey = tuple[int, Phase]
 
 
 class PlanMission:
-    """The phase logic and phase data of a mission plan (the interface of :class:`controller.mission.Mission`).
+    """The phase logic and phase data of a mission plan (the interface of :class:`controller.modes.phases.Mission`).
 
     Parameters
     ----------
@@ -340,24 +333,10 @@ class PlanMission:
         return f"plan '{self.plan.name}': {len(self.legs)} legs ({kinds})"
 
 
-def plan_controllers(model: GliderModel, plan: MissionPlan, settings: Settings, *,
-                     baselines: bool = True) -> list[MissionController]:
-    """The MPC (and with ``baselines`` the PID baseline) on the plan, each with its own :class:`PlanMission`."""
-    from controller.baselines import PidController
-    from controller.mpc import MpcController
-
-    controllers: list[MissionController] = [MpcController(model, settings, PlanMission(model, plan, settings))]
-    if baselines:
-        controllers.append(PidController(model, settings, PlanMission(model, plan, settings)))
-    return controllers
-
-
 def fly_plan(controllers: Sequence[MissionController], *, seed: int = 0,
              progress: Callable[[str], Callable[[float], None]] | None = None, **run: Any) -> list[MissionResult]:
-    """Fly each controller's plan from the plan's start through :func:`controller.closed_loop.run_mission`
+    """Fly each controller's plan from the plan's start through :func:`controller.missions.closed_loop.run_mission`
     (same noise seed for all); ``progress(name)`` gives each run's progress callback, ``run`` more
     arguments of ``run_mission`` (a plant, a disturbance)."""
-    from controller.closed_loop import run_mission
-
     return [run_mission(c, seed=seed, progress=progress(c.name) if progress is not None else None, **run)
             for c in controllers]

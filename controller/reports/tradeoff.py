@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from controller.closed_loop import run_mission
-from controller.mpc import MpcController
+from controller.missions.closed_loop import run_mission
+from controller.mpc.controller import MpcController
 from controller.settings import Settings
 from plant.model import GliderModel
 from plant.trim import steady_level

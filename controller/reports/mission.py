@@ -2,9 +2,9 @@
 
 :func:`plot_missions` draws depth profile, pitch against its reference,
 elevator command and angle within the phase's sign bounds, piston position
-and glide speed for one or more :class:`~controller.mission_result.MissionResult`
+and glide speed for one or more :class:`~controller.missions.result.MissionResult`
 (the first one's reference and bounds are drawn). :func:`summary_table`
-formats :meth:`~controller.mission_result.MissionResult.summary` side by side.
+formats :meth:`~controller.missions.result.MissionResult.summary` side by side.
 Angles are shown in degrees (plot axes and table only).
 """
 
@@ -14,7 +14,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from controller.mission_result import MissionResult
+from controller.missions.result import MissionResult
 from plant.plotting import finish_figure, new_figure
 
 TABLE_ROWS = (

@@ -3,15 +3,15 @@
 Overview
 --------
 Each mission phase (glide dive and climb; level flight and hover in a mission plan,
-:mod:`controller.plan_mission`) has its trim point, its ZOH-discretised linear model
-(:mod:`controller.phase_model`), its filter and one condensed QP (:class:`controller.qp.PhaseQP`)
+:mod:`controller.missions.plan_flight`) has its trim point, its ZOH-discretised linear model
+(:mod:`controller.mpc.phase_model`), its filter and one condensed QP (:class:`controller.mpc.qp.PhaseQP`)
 over the inputs it moves, built once; its weights and filter noise levels are the settings' with the
 level or hover tables over them (:func:`phase_weights`, :func:`phase_process_noise`). Each step the
 controller (:class:`MpcController`)
 
 1. filters the measurements (the settings' measurement set, by default ``z, theta, q, d_p,
    delta``) with a steady-state Kalman filter augmented with two constant disturbances
-   (:mod:`controller.estimator`), for offset-free tracking;
+   (:mod:`controller.mpc.estimator`), for offset-free tracking;
 2. advances the mission's phase logic on the estimated depth, depth rate (the model's ``z_dot``
    output) and the distance dead-reckoned from the estimated speed; at a phase change it switches
    the model, trim, QP and filter of the phase, keeping the estimate, and warm-starts the new QP from
@@ -27,7 +27,7 @@ controller (:class:`MpcController`)
    applies the shifted previous plan or the clipped unconstrained law
    (:meth:`PhaseQP.unconstrained_gain`), and logs the step.
 
-The controller interface (shared with the baselines) is described in :mod:`controller.base`.
+The controller interface (shared with the baselines) is described in :mod:`controller.modes.interface`.
 
 Phase change and the elevator rate: the command-rate limit counts from the previous
 command projected onto the new phase's sign bound, so at a phase change the command
@@ -44,12 +44,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controller.base import Measurement, MissionController
 from controller.disturbances import DISTURBANCE_NAMES, DISTURBANCES
-from controller.estimator import DisturbanceKalmanFilter, FilterModel, filter_model
-from controller.mission import Mission, Navigation, Phase, PhaseSpec
-from controller.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
-from controller.qp import PhaseQP, QpSolution
+from controller.modes.interface import Measurement, MissionController
+from controller.modes.phases import Mission, Navigation, Phase, PhaseSpec
+from controller.mpc.estimator import DisturbanceKalmanFilter, FilterModel, filter_model
+from controller.mpc.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
+from controller.mpc.qp import PhaseQP, QpSolution
 from controller.settings import MOVE_SUFFIX, Settings
 from plant.errors import ParameterError
 from plant.model import RATE, GliderModel
@@ -147,7 +147,7 @@ def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec])
 class MpcController(MissionController):
     """Output-feedback MPC of the HTAUV pitch over a sawtooth mission.
 
-    Takes the parameters of :class:`controller.base.MissionController` (model, settings, mission).
+    Takes the parameters of :class:`controller.modes.interface.MissionController` (model, settings, mission).
 
     Raises
     ------

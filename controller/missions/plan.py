@@ -41,7 +41,7 @@ Every leg may set ``timeout`` (s); by default it is derived from the leg (see :d
 A leg that cannot complete ends the mission with a clear status. :func:`load_plan` refuses unknown
 kinds or keys, wrong types and out-of-range values naming the leg and key; what needs the vehicle
 (depths within the envelope, reachable speeds and glides) is checked when the plan is flown
-(:class:`controller.plan_mission.PlanMission`).
+(:class:`controller.missions.plan_flight.PlanMission`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The result of one closed-loop mission: what :func:`controller.closed_loop.run_mission` returns.
+"""The result of one closed-loop mission: what :func:`controller.missions.closed_loop.run_mission` returns.
 
 :class:`MissionResult` holds the true states, inputs, outputs and the controller's own log; it
 writes CSV and computes the summary numbers (:meth:`MissionResult.summary`). :func:`compare`
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.mission import STATUS_COMPLETED as MISSION_COMPLETED
-from controller.mission import Phase
+from controller.modes.phases import STATUS_COMPLETED as MISSION_COMPLETED
+from controller.modes.phases import Phase
 from plant.errors import ParameterError
 from plant.model import GliderModel, Signal, SignalNames
 from plant.simulate import (

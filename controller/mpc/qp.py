@@ -3,7 +3,7 @@
 The QP
 ------
 Prediction states (deviations from the phase trim): the model's states without the horizontal
-position and the energies (:func:`controller.phase_model.prediction_states`; htauv ``(z, theta, v1,
+position and the energies (:func:`controller.mpc.phase_model.prediction_states`; htauv ``(z, theta, v1,
 v3, q, d_p, delta, thrust)``). In a glide ``z`` is the depth along the nominal glide path, used only by
 the depth envelope (it does not feed back); level flight and hover hold it (``tracked``). Inputs
 ``u``: the inputs the phase moves (a glide: ``(delta_cmd, piston_speed_cmd)``, the thrust held at
@@ -17,7 +17,7 @@ with ``Q``, ``R``, ``S`` diagonal from the weights by signal name (``mpc.weights
 discrete Riccati solution of the model augmented with the previous input
 (``scipy.linalg.solve_discrete_are``), and the slacks ``s_j >= 0`` of the soft pitch and depth
 envelope rows (one per soft stage and quantity, an exact penalty ``rho``). The states are
-eliminated (condensed form, :mod:`controller.condensed`). Hard constraints: every input within the
+eliminated (condensed form, :mod:`controller.mpc.condensed`). Hard constraints: every input within the
 phase's bounds, the moves of each rate-limited input (the elevator) within its rate, and the travel
 of each rate-driven actuator state (the piston stroke) at every block end.
 
@@ -29,7 +29,7 @@ benchmark: 100 % of first inputs within 1e-3 instead of 98 %)::
       s_theta_0, ..., s_theta_(ns-1),                                 # pitch-envelope slacks, soft stages
       s_z_0, ..., s_z_(ns-1) ]                                        # depth-envelope slacks
 
-The slacks are in units of :data:`controller.condensed.SLACK_UNIT`.
+The slacks are in units of :data:`controller.mpc.condensed.SLACK_UNIT`.
 
 Constraint-row order (OSQP ``A``)::
 
@@ -49,8 +49,8 @@ import numpy as np
 import osqp
 import scipy.linalg
 
-from controller.condensed import SLACK_UNIT, Condensing, block_lengths, csc, pattern
-from controller.phase_model import DiscreteModel
+from controller.mpc.condensed import SLACK_UNIT, Condensing, block_lengths, csc, pattern
+from controller.mpc.phase_model import DiscreteModel
 from controller.settings import MOVE_SUFFIX, PATH_STATES, MpcSettings
 from plant.errors import ParameterError, SolverError
 from plant.model import POSITION, Actuator

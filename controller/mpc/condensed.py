@@ -2,8 +2,8 @@
 
 The states are eliminated: over ``N`` stages the stacked prediction is ``X = Sx dx0 + Su U + Se E``
 (:meth:`Condensing._prediction`), and the cost and every constraint row become functions of the
-blocked, scaled inputs alone. :class:`Condensing` holds this algebra; :class:`controller.qp.PhaseQP`
-owns the solver. The decision-vector and constraint-row orders are documented in :mod:`controller.qp`.
+blocked, scaled inputs alone. :class:`Condensing` holds this algebra; :class:`controller.mpc.qp.PhaseQP`
+owns the solver. The decision-vector and constraint-row orders are documented in :mod:`controller.mpc.qp`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from controller.phase_model import DiscreteModel
+from controller.mpc.phase_model import DiscreteModel
 from controller.settings import MpcSettings
 from plant.errors import ParameterError
 from plant.model import RATE, Actuator
@@ -55,7 +55,7 @@ def csc(M: np.ndarray, entries: tuple[np.ndarray, np.ndarray]) -> sp.csc_matrix:
 
 
 class Condensing:
-    """The condensed-QP algebra of a phase (see :class:`controller.qp.PhaseQP` for the attributes)."""
+    """The condensed-QP algebra of a phase (see :class:`controller.mpc.qp.PhaseQP` for the attributes)."""
 
     dm: DiscreteModel
     settings: MpcSettings

@@ -1,7 +1,7 @@
 """What every mission controller shares: settings and mission defaults, the measurement set,
 projection onto the actuator limits, and the per-step log.
 
-The interface a closed-loop master drives (:func:`controller.closed_loop.run_mission`, any FMI
+The interface a closed-loop master drives (:func:`controller.missions.closed_loop.run_mission`, any FMI
 master)::
 
     ctrl.sample_time                    # s: hold each input this long
@@ -25,7 +25,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from controller.mission import Mission, Phase, PhaseSpec, SawtoothMission
+from controller.modes.phases import Mission, Phase, PhaseSpec
+from controller.modes.sawtooth import SawtoothMission
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError
 from plant.model import POSITION, RATE, GliderModel
@@ -44,7 +45,7 @@ class MissionController:
     settings : Settings, optional
         Defaults to :func:`controller.settings.load_settings`.
     mission : SawtoothMission or PlanMission, optional
-        The mission (:class:`controller.mission.Mission`); a sawtooth built from ``settings.mission`` if
+        The mission (:class:`controller.modes.phases.Mission`); a sawtooth built from ``settings.mission`` if
         not given.
 
     Raises

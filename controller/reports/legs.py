@@ -1,6 +1,6 @@
 """Per-leg figures of a mission plan's runs: the summary table, its CSV, and the mission figure.
 
-:func:`leg_summaries` cuts a :class:`~controller.mission_result.MissionResult` at its logged leg changes
+:func:`leg_summaries` cuts a :class:`~controller.missions.result.MissionResult` at its logged leg changes
 and reports per leg (SI units, angles in degrees, energies in Wh):
 
 * ``duration`` (s) and ``distance`` (m over ground, horizontal);
@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.mission import Phase
-from controller.mission_report import csv_name
-from controller.mission_result import MissionResult, rms
-from controller.plan import MissionPlan
+from controller.missions.plan import MissionPlan
+from controller.missions.result import MissionResult, rms
+from controller.modes.phases import Phase
+from controller.reports.mission import csv_name
 from plant.files import atomic_file
 from plant.params import HtauvParams
 from plant.plotting import finish_figure, new_figure
