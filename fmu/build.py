@@ -22,9 +22,10 @@ from pathlib import Path
 import casadi as ca
 
 from fmu.codegen import casadi_functions, model_config
+from fmu.errors import FMUError
 from fmu.layout import FMULayout, layout
 from fmu.model_description import DEFAULT_COMMUNICATION_STEP, build_description, model_description
-from plant.errors import FMUError, OutputError, ParameterError
+from plant.errors import OutputError, ParameterError
 from plant.files import atomic_file, check_writable_folder
 from plant.model import GliderModel
 

@@ -27,7 +27,8 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from fmu.codegen import MAX_INTERNAL_STEPS_PER_DO_STEP
-from plant.errors import FMUError, ParameterError
+from fmu.errors import FMUError, FMUStepError
+from plant.errors import ParameterError
 from plant.model import Signal
 from plant.simulate import SignalValues, signal_index
 from plant.validate import check_positive
@@ -178,12 +179,12 @@ class FmuPlant:
         if status >= 1:
             self.messages.append((message or b"").decode(errors="replace"))
 
-    def _call(self, what: str, fn: Callable, *args) -> Any:
+    def _call(self, what: str, fn: Callable, *args, error: type[FMUError] = FMUError) -> Any:
         try:
             return fn(*args)
         except FMICallException as exc:
             detail = self.messages[-1] if self.messages else "no message logged"
-            raise FMUError(f"{what} failed with status {exc.status}: {detail}") from None
+            raise error(f"{what} failed with status {exc.status}: {detail}") from None
 
     def vr(self, names: Sequence[str]) -> list[int]:
         """Value references of variables by name; ``FMUError`` naming an unknown one."""
@@ -222,8 +223,15 @@ class FmuPlant:
         return np.asarray(self._call("getting values", self._get, self.vr(names)), dtype=float)
 
     def do_step(self, step_size: float) -> None:
-        """Advance the FMU from its current time by ``step_size`` seconds."""
-        self._call(f"doStep at t = {self.time!r} s", self._fmu.doStep, self.time, float(step_size))
+        """Advance the FMU from its current time by ``step_size`` seconds.
+
+        Raises
+        ------
+        FMUStepError
+            If the step fails (a :class:`~plant.errors.PlantStepError`: a closed loop ends the run there).
+        """
+        self._call(f"doStep at t = {self.time!r} s", self._fmu.doStep, self.time, float(step_size),
+                   error=FMUStepError)
         self.time += float(step_size)
 
     def close(self) -> None:

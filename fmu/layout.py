@@ -23,8 +23,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from fmu.errors import FMUError
 from plant import units
-from plant.errors import FMUError, ParameterError
+from plant.errors import ParameterError
 from plant.model import GliderModel
 from plant.params import field_of
 from plant.validate import check_vector

@@ -14,7 +14,7 @@ import sys
 
 from htauv_cli.boundary import EXIT_FAILED, EXIT_INTERRUPTED, one_line
 from htauv_cli.common import positive_int, seed_int
-from plant.errors import ExecutorError, ParameterError
+from plant.errors import ParameterError
 
 
 def register(subparsers) -> None:
@@ -54,6 +54,7 @@ def _check_flags(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     _check_flags(args)
     from controller.campaign import load_campaign, replay_run, run_campaign
+    from controller.campaign.executors import ExecutorError
 
     spec = load_campaign(args.campaign)
     if args.replay is not None:

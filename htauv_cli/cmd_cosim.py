@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from fmu.errors import FMUError
 from htauv_cli.common import (
     add_out_flag,
     add_params_flag,
@@ -31,7 +32,7 @@ from htauv_cli.common import (
     progress_bar,
     seed_int,
 )
-from plant.errors import FMUError, ParameterError
+from plant.errors import ParameterError
 from plant.model import GliderModel
 
 COMPARED_OUTPUTS = ("z", "theta", "q", "V")

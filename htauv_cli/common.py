@@ -9,8 +9,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from plant.files import OutputFolder
 from plant.model import GliderModel
+from plant.output_folder import OutputFolder
 from plant.params import PRESETS, load_params
 
 

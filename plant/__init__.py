@@ -2,11 +2,11 @@
 
 from plant.errors import (
                           DataError,
-                          FMUError,
                           HtauvError,
                           LinearizationError,
                           OutputError,
                           ParameterError,
+                          PlantStepError,
                           SolverError,
                           TrimError,
 )
@@ -14,6 +14,6 @@ from plant.model import GliderModel, Signal
 from plant.params import HtauvParams, SlocumParams, load_params
 
 __all__ = [
-    "DataError", "FMUError", "GliderModel", "HtauvError", "HtauvParams", "LinearizationError", "OutputError",
-    "ParameterError", "Signal", "SlocumParams", "SolverError", "TrimError", "load_params",
+    "DataError", "GliderModel", "HtauvError", "HtauvParams", "LinearizationError", "OutputError",
+    "ParameterError", "PlantStepError", "Signal", "SlocumParams", "SolverError", "TrimError", "load_params",
 ]

@@ -2,7 +2,9 @@
 
 Every error a user can trigger is a subclass of :class:`HtauvError`, and each
 also subclasses the built-in exception that best describes it, so callers may
-catch either ``HtauvError`` or, for example, ``ValueError``.
+catch either ``HtauvError`` or, for example, ``ValueError``. The errors of the FMU layer
+(:mod:`fmu.errors`) and of the campaign executors (:mod:`controller.campaign.executors`) live with
+their code and subclass :class:`HtauvError` too.
 """
 
 from __future__ import annotations
@@ -28,18 +30,14 @@ class SolverError(HtauvError, RuntimeError):
     """A numerical solver (integrator, root finder, QP) failed."""
 
 
+class PlantStepError(SolverError):
+    """A sampled plant (:class:`plant.simulate.Plant`) failed to advance one sample: its integrator
+    gave up, or an FMU's step failed. A closed loop records it as the run's end, not as a bug."""
+
+
 class DataError(HtauvError, ValueError):
     """A data table (CSV) is malformed."""
 
 
-class FMUError(HtauvError, RuntimeError):
-    """Building, loading or stepping an FMU failed."""
-
-
 class OutputError(HtauvError, OSError):
     """A result cannot be written where it was asked to go (a file in the way, no permission)."""
-
-
-class ExecutorError(HtauvError, RuntimeError):
-    """The executor of a campaign cannot be started or lost its work (a Dask scheduler out of reach,
-    a worker process that died)."""

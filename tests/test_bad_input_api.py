@@ -14,10 +14,11 @@ from controller.missions.closed_loop import run_mission
 from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from plant import GliderModel, HtauvError, load_params
-from plant.files import OutputFolder, atomic_file
+from plant.files import atomic_file
 from plant.hydro.fit import fit_hydro, read_hydro_table
 from plant.input_table import read_input_table
 from plant.linearize import linearize
+from plant.output_folder import OutputFolder
 from plant.simulate import CasadiPlant, simulate, step_function
 from plant.trim import steady_glide
 

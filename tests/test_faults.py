@@ -12,7 +12,7 @@ from controller.missions.faults import SlowedActuator, StuckActuator, parameter_
 from controller.modes.sawtooth import SawtoothMission
 from controller.mpc.controller import MpcController
 from controller.settings import load_settings
-from plant.errors import ParameterError, SolverError
+from plant.errors import ParameterError, PlantStepError
 from plant.simulate import CasadiPlant
 
 DROPOUT = 0.05
@@ -64,7 +64,7 @@ class FailingPlant:
 
     def advance(self, u):
         if self.left == 0:
-            raise SolverError("integration failed between t = 5 s and 5.5 s: CV_TOO_MUCH_WORK")
+            raise PlantStepError("integration failed between t = 5 s and 5.5 s: CV_TOO_MUCH_WORK")
         self.left -= 1
         return self._inner.advance(u)
 

@@ -27,16 +27,17 @@ import numpy as np
 import pytest
 from fmu_support import fmu_variant as built_fmu
 
-from controller.missions.closed_loop import compare, run_mission
+from controller.missions.closed_loop import STATUS_PLANT_FAILURE, compare, run_mission
 from controller.missions.plan import load_plan
 from controller.missions.plan_flight import PlanMission
 from controller.modes.phases import Phase
 from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from fmu.cosim import FmuPlant
+from fmu.errors import FMUError, FMUStepError
 from htauv_cli.cmd_cosim import leg_end_times
 from htauv_cli.main import main
-from plant.errors import FMUError, ParameterError
+from plant.errors import ParameterError, PlantStepError
 
 INPUT_TOLERANCE = 1e-4
 """Largest input difference, as a fraction of each input's range (acceptance check 4)."""
@@ -239,6 +240,28 @@ def test_plant_errors_name_the_problem(tmp_path_factory, tmp_path, htauv_model):
         plant.start()
         with pytest.raises(FMUError, match="fixed parameter body.static_mass .* cannot be set in step mode"):
             plant.set(["body.static_mass"], [70.0])
+
+
+class _LateFmuPlant(FmuPlant):
+    """An FMU plant whose clock falls behind the master's after 2 s: the FMU refuses that doStep."""
+
+    def advance(self, u):
+        if self.time >= 2.0:
+            self.time += 1.0
+        return super().advance(u)
+
+
+def test_a_refused_fmu_step_ends_the_mission_as_a_plant_failure(tmp_path_factory, htauv_model, settings):
+    with _LateFmuPlant(built_fmu(tmp_path_factory, htauv_model, 2, "cs")) as plant:
+        plant.reset(None, settings.mpc.sample_time)
+        plant.time += 1.0
+        with pytest.raises(FMUStepError, match="doStep at t = 1.0 s failed") as info:
+            plant.advance([0.0] * htauv_model.nu)
+        assert isinstance(info.value, PlantStepError) and isinstance(info.value, FMUError)
+        result = run_mission(MpcController(htauv_model, settings), plant=plant, t_end=5.0)
+    assert result.failed and not result.completed
+    assert result.status.startswith(f"{STATUS_PLANT_FAILURE} at t = 2 s: doStep at t = 3.0 s failed")
+    assert result.t.size == 5
 
 
 def test_master_refuses_bad_arguments(tmp_path_factory, htauv_model):

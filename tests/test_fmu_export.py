@@ -12,6 +12,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
+from fmu.errors import FMUError
 from fmu.export import (
     DEFAULT_STEP_SIZE,
     build_fmu,
@@ -24,7 +25,7 @@ from fmu.export import (
     model_config,
     parse_unit,
 )
-from plant.errors import FMUError, ParameterError
+from plant.errors import ParameterError
 
 VARIANTS = [(v, i) for v in (2, 3) for i in ("cs", "me", "both")]
 

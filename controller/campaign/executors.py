@@ -23,13 +23,18 @@ import os
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from plant.errors import ExecutorError, ParameterError
+from plant.errors import HtauvError, ParameterError
 
 EXECUTORS = ("serial", "processes", "dask")
 """Executor names (``--executor``)."""
 
 DASK_CONNECT_TIMEOUT = 20.0
 """s: how long to wait for an existing Dask scheduler."""
+
+
+class ExecutorError(HtauvError, RuntimeError):
+    """The executor of a campaign cannot be started or lost its work (a Dask scheduler out of reach,
+    a worker process that died)."""
 
 
 class SerialExecutor(cf.Executor):

@@ -23,15 +23,15 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from controller.campaign.executors import check_executor, open_executor
+from controller.campaign.executors import ExecutorError, check_executor, open_executor
 from controller.campaign.report import write_report
 from controller.campaign.sampling import check_runs
 from controller.campaign.spec import CampaignSpec, load_campaign
 from controller.campaign.store import RunStore, missing_runs, read_rows, row_schema
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
 from controller.reports.mission import mission_output_names, write_mission_outputs
-from plant.errors import ExecutorError, HtauvError, ParameterError
-from plant.files import OutputFolder
+from plant.errors import HtauvError, ParameterError
+from plant.output_folder import OutputFolder
 
 TASKS_PER_SLOT = 2
 """Tasks submitted per worker slot at a time: every worker has its next task waiting, and an

@@ -30,7 +30,7 @@ from controller.missions.result import (
     compare,
     rms,
 )
-from plant.errors import FMUError, ParameterError, SolverError
+from plant.errors import ParameterError, PlantStepError
 from plant.model import GliderModel
 from plant.simulate import CasadiPlant, Plant
 
@@ -209,7 +209,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         Y.append(v[output_pos])
         try:
             values = plant.advance(u)
-        except (SolverError, FMUError) as exc:
+        except PlantStepError as exc:
             status = f"{STATUS_PLANT_FAILURE} at t = {t:g} s: {exc}"
             break
         if progress is not None and k % 20 == 0:

@@ -20,7 +20,7 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 
-from plant.errors import ParameterError, SolverError
+from plant.errors import ParameterError, PlantStepError
 from plant.model import GliderModel, Signal
 from plant.simulate.buffered import BufferedFunction
 from plant.simulate.steps import (
@@ -110,7 +110,11 @@ class Plant(Protocol):
         ...
 
     def advance(self, u: np.ndarray) -> SignalValues:
-        """Advance one sample with the inputs ``u`` held; return the states and outputs after it."""
+        """Advance one sample with the inputs ``u`` held; return the states and outputs after it.
+
+        A plant that cannot advance (its integrator gives up, an FMU's step fails) raises
+        :class:`~plant.errors.PlantStepError`, which a closed loop records as the end of the run.
+        """
         ...
 
 
@@ -229,7 +233,7 @@ class CasadiPlant:
         try:
             x_next, y_next = self._step(self.x, self.u, p)
         except RuntimeError as exc:
-            raise SolverError(f"plant integration failed at t = {self.time:g} s: {exc}") from None
+            raise PlantStepError(f"plant integration failed at t = {self.time:g} s: {exc}") from None
         self.x = x_next.copy()
         self.time += self.sample_time
         return SignalValues(self._names, np.concatenate([x_next, y_next]), self._index)
