@@ -131,7 +131,7 @@ def test_valid_edge_inputs_are_accepted(argv, corpus_files, tmp_path, capsys):
 
 def test_an_interrupted_command_writes_nothing(tmp_path, capsys, monkeypatch):
     """Ctrl-C during a run: exit 130, one line, no output folder."""
-    from controller import closed_loop
+    from controller.missions import closed_loop
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
