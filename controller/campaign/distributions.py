@@ -34,6 +34,7 @@ import numpy as np
 from scipy import stats
 
 from plant.errors import ParameterError
+from plant.validate import check_keys
 
 _INF = math.inf
 
@@ -86,13 +87,6 @@ def number(value: Any, key: str, what: str = "a number") -> float:
     if not math.isfinite(out):
         raise ParameterError(f"The '{key}' key must be {what}. Got {value!r} instead.")
     return out
-
-
-def check_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
-    """Refuse a key of ``table`` that is not in ``allowed`` (``where``: the table's key)."""
-    unknown = [k for k in table if k not in allowed]
-    if unknown:
-        raise ParameterError(f"unknown key '{where}.{unknown[0]}'; expected one of: {', '.join(allowed)}")
 
 
 @dataclass(frozen=True)

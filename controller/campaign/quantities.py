@@ -17,9 +17,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from controller.campaign.distributions import Distribution, Range, check_keys, parse_distribution
+from controller.campaign.distributions import Distribution, Range, parse_distribution
 from plant.errors import ParameterError
 from plant.params import HtauvParams, Params, parameter_specs
+from plant.validate import Field, check_keys, check_value
 
 _INF = math.inf
 
@@ -97,13 +98,14 @@ class Quantity:
         return self.distribution.kind != "fixed"
 
 
+_KNOWN = Field("known_to_controller", bool, required=False, default=False)
+
+
 def _known(table: Any, where: str) -> tuple[Any, bool]:
     """Split ``known_to_controller`` off a quantity table."""
     if not isinstance(table, Mapping) or "known_to_controller" not in table:
         return table, False
-    known = table["known_to_controller"]
-    if not isinstance(known, bool):
-        raise ParameterError(f"The '{where}.known_to_controller' key must be true or false. Got {known!r} instead.")
+    known = check_value(_KNOWN, table["known_to_controller"], f"{where}.known_to_controller")
     return {k: v for k, v in table.items() if k != "known_to_controller"}, known
 
 

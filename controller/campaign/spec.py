@@ -47,13 +47,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controller.campaign.distributions import check_keys, number
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
 from controller.missions.plan import MissionPlan, load_plan
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, TrimError
 from plant.params import PRESETS, Params, load_params, params_to_dict
 from plant.toml_files import read_toml
+from plant.validate import Field, Wording, check_keys, check_mapping, check_table, check_value
 
 ROOT = "campaign"
 """How the file's top level is named in messages."""
@@ -79,9 +79,21 @@ allowed): a solve that stops on a wall-clock limit would make a run depend on th
 DEPTH_TOLERANCE = 0.5
 """m: default depth-envelope violation a successful run may have."""
 
+WORDS = Wording(whole=True)
+"""How a campaign file's messages name its keys: ``The 'campaign.runs' key must be a whole number in ...``."""
+
 _TOP_KEYS = ("name", "params", "settings", "runs", "seed", "sampling", "plant", "mission", "controllers",
              "uncertain", "faults", "report")
 _CONTROLLER_KEYS = ("kind", "settings", "mpc", "estimator")
+_STRING = Field("name", str)
+_SAMPLING = Field("sampling", str, required=False, default="random", choices=PLANS)
+_MISSION_KIND = Field("kind", str, required=False, default="sawtooth", choices=MISSION_KINDS)
+_SEED = Field("seed", int, 0, 2 ** 63 - 1, required=False, default=0)
+_PLANT = (Field("integrator", str, required=False, default="cvodes", choices=INTEGRATORS),
+          Field("rk4_step", float, 0.0, low_open=True, unit="s", required=False),
+          Field("compiled", bool, required=False, default=False))
+_DEPTH_TOLERANCE = Field("depth_tolerance", float, 0.0, unit="m", required=False, default=DEPTH_TOLERANCE)
+_REPORT_KEYS = ("depth_tolerance", "timeseries")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _+.-]{0,63}$")
 
 ROW_FORMAT = 1
@@ -187,22 +199,11 @@ class CampaignSpec:
 
 
 def _string(value: Any, key: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise ParameterError(f"The '{key}' key must be a non-empty string. Got {value!r} instead.")
-    return value
+    return str(check_value(_STRING, value, key, WORDS))
 
 
 def _whole(value: Any, key: str, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        shown = repr(value) if not isinstance(value, int) or abs(value) < 10 ** 30 else "a huge integer"
-        raise ParameterError(f"The '{key}' key must be a whole number in [{low}, {high}]. Got {shown} instead.")
-    return value
-
-
-def _table(value: Any, key: str) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise ParameterError(f"The '{key}' key must be a table. Got {value!r} instead.")
-    return value
+    return int(check_value(Field(key.rpartition(".")[2], int, low, high), value, key, WORDS))
 
 
 def _resolve(name: str, base_dir: Path, presets: tuple[str, ...] = ()) -> str | Path:
@@ -234,7 +235,7 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
     from controller.kinds import CONTROLLER_KINDS, controller_kind
 
     where = f"{ROOT}.controllers"
-    body = _table(table, where)
+    body = check_mapping(table, where)
     if not body:
         raise ParameterError(f"The '{where}' table must name at least one controller (kinds: "
                              f"{', '.join(CONTROLLER_KINDS)}).")
@@ -244,15 +245,15 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
         if not _NAME.match(str(name)):
             raise ParameterError(f"The controller name '{key}' must be letters, digits, spaces and _ - + . "
                                  f"(it names files). Got {name!r} instead.")
-        entry = _table(entry, key)
-        check_keys(entry, _CONTROLLER_KEYS, key)
+        entry = check_mapping(entry, key)
+        check_keys(entry, _CONTROLLER_KEYS, key, WORDS)
         kind = controller_kind(entry.get("kind"), f"{key}.kind").name
         path = _resolve(_string(entry["settings"], f"{key}.settings"), base_dir) if "settings" in entry \
             else base_settings
-        mpc = dict(_table(entry.get("mpc", {}), f"{key}.mpc"))
-        osqp = dict(_table(mpc.get("osqp", {}), f"{key}.mpc.osqp"))
+        mpc = dict(check_mapping(entry.get("mpc", {}), f"{key}.mpc"))
+        osqp = dict(check_mapping(mpc.get("osqp", {}), f"{key}.mpc.osqp"))
         mpc["osqp"] = {"time_limit": CAMPAIGN_TIME_LIMIT, **osqp}
-        estimator = _table(entry.get("estimator", {}), f"{key}.estimator")
+        estimator = check_mapping(entry.get("estimator", {}), f"{key}.estimator")
         try:
             settings = load_settings(path, mission=mission, mpc=mpc, estimator=estimator)
         except ParameterError as exc:
@@ -277,9 +278,7 @@ def _check_plan(plan: MissionPlan, params: Params, controllers: tuple[Controller
 
 
 def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int]:
-    sampling = data.get("sampling", "random")
-    if sampling not in PLANS:
-        raise ParameterError(f"The '{ROOT}.sampling' key must be one of {list(PLANS)}. Got {sampling!r} instead.")
+    sampling = check_value(_SAMPLING, data.get("sampling", _SAMPLING.default), f"{ROOT}.sampling", WORDS)
     grids = [q for q in quantities if q.distribution.kind == "grid"]
     drawn = [q for q in quantities if q.distribution.sampled]
     if sampling == "grid":
@@ -301,15 +300,9 @@ def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int
 
 def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, float | None, bool]:
     where = f"{ROOT}.plant"
-    body = _table(table, where)
-    check_keys(body, ("integrator", "rk4_step", "compiled"), where)
-    compiled = body.get("compiled", False)
-    if not isinstance(compiled, bool):
-        raise ParameterError(f"The '{where}.compiled' key must be true or false. Got {compiled!r} instead.")
-    integrator = body.get("integrator", "cvodes")
-    if integrator not in INTEGRATORS:
-        raise ParameterError(f"The '{where}.integrator' key must be one of {list(INTEGRATORS)}. "
-                             f"Got {integrator!r} instead.")
+    body = check_mapping(table, where)
+    values = check_table(body, _PLANT, where, WORDS)
+    integrator, step, compiled = values["integrator"], values["rk4_step"], values["compiled"]
     if integrator == "cvodes":
         for key in ("rk4_step", "compiled"):
             if key in body:
@@ -317,11 +310,10 @@ def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, fl
         return integrator, None, False
     if "rk4_step" not in body:
         raise ParameterError(f"missing key '{where}.rk4_step': the RK4 step in seconds")
-    step = number(body["rk4_step"], f"{where}.rk4_step", "a positive number of seconds")
     for c in controllers:
         Ts = c.settings.mpc.sample_time
-        n = round(Ts / step) if step > 0 else 0
-        if step <= 0 or n < 1 or abs(n * step - Ts) > 1e-9 * Ts:
+        n = round(Ts / step)
+        if n < 1 or abs(n * step - Ts) > 1e-9 * Ts:
             raise ParameterError(f"The '{where}.rk4_step' key must divide the sample time {Ts:g} s of controller "
                                  f"'{c.name}'. Got {body['rk4_step']!r} instead.")
     return integrator, step, compiled
@@ -329,11 +321,10 @@ def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, fl
 
 def _report(table: Any) -> tuple[float, tuple[int, ...]]:
     where = f"{ROOT}.report"
-    body = _table(table, where)
-    check_keys(body, ("depth_tolerance", "timeseries"), where)
-    tol = number(body.get("depth_tolerance", DEPTH_TOLERANCE), f"{where}.depth_tolerance", "a number of metres >= 0")
-    if tol < 0:
-        raise ParameterError(f"The '{where}.depth_tolerance' key must be >= 0 m. Got {tol!r} instead.")
+    body = check_mapping(table, where)
+    check_keys(body, _REPORT_KEYS, where, WORDS)
+    tol = check_value(_DEPTH_TOLERANCE, body.get("depth_tolerance", DEPTH_TOLERANCE), f"{where}.depth_tolerance",
+                      WORDS)
     series = body.get("timeseries", [])
     if not isinstance(series, list):
         raise ParameterError(f"The '{where}.timeseries' key must be a list of run ids. Got {series!r} instead.")
@@ -351,16 +342,13 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
     """
     try:
         base = Path(base_dir)
-        body = _table(data, ROOT)
-        check_keys(body, _TOP_KEYS, ROOT)
+        body = check_mapping(data, ROOT)
+        check_keys(body, _TOP_KEYS, ROOT, WORDS)
         name = _string(body.get("name", Path(source).stem or "campaign"), f"{ROOT}.name")
         params = load_params(_resolve(_string(body.get("params", "htauv"), f"{ROOT}.params"), base, PRESETS))
         settings = _resolve(_string(body["settings"], f"{ROOT}.settings"), base) if "settings" in body else None
-        mission = dict(_table(body.get("mission", {}), f"{ROOT}.mission"))
-        kind = mission.pop("kind", "sawtooth")
-        if kind not in MISSION_KINDS:
-            raise ParameterError(f"The '{ROOT}.mission.kind' key must be one of {list(MISSION_KINDS)}. "
-                                 f"Got {kind!r} instead.")
+        mission = dict(check_mapping(body.get("mission", {}), f"{ROOT}.mission"))
+        kind = check_value(_MISSION_KIND, mission.pop("kind", _MISSION_KIND.default), f"{ROOT}.mission.kind", WORDS)
         plan = None
         if kind == "plan":
             if "plan" not in mission:
@@ -381,7 +369,7 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
-        seed = _whole(body.get("seed", 0), f"{ROOT}.seed", 0, 2 ** 63 - 1)
+        seed = check_value(_SEED, body.get("seed", _SEED.default), f"{ROOT}.seed", WORDS)
         integrator, rk4_step, compiled = _plant(body.get("plant", {}), controllers)
         tol, series = _report(body.get("report", {}))
         return CampaignSpec(name=name, source=source, params=params, mission_kind=kind, controllers=controllers,
