@@ -36,9 +36,6 @@ VARIABLE_KINDS = ("time", "state", "derivative", "input", "output", "parameter")
 DEFAULT_GLIDE_ANGLE_DEG = 30.0
 """Glide angle (deg) of the default start state of vehicles that need one besides the net buoyancy."""
 
-_BUOYANCY_ACTUATOR = {"htauv": "d_p", "slocum": "m_b"}
-"""The state that sets the net buoyancy, by vehicle kind."""
-
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -208,7 +205,7 @@ def steady_dive_start(model: GliderModel) -> tuple[np.ndarray, np.ndarray]:
     """A steady dive at half the heavy net buoyancy: ``(x0, u0)``, shapes (nx,), (nu,)."""
     from plant.trim import steady_glide
 
-    lo_hi = model.actuator_state_bounds[_BUOYANCY_ACTUATOR[model.kind]]
+    lo_hi = model.actuator_state_bounds[model.buoyancy_state]
     m0 = 0.5 * model.net_buoyancy(lo_hi[1])
     try:
         trim = steady_glide(model, net_buoyancy=m0)

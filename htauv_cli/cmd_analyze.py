@@ -46,11 +46,11 @@ if TYPE_CHECKING:
     from controller.analysis import GlideAnalysis
 
 DEFAULT_PISTON_FRACTION = 0.8
-"""htauv: piston set point (fraction of the stroke) when no speed is given; interior, so the
-Jacobian is smooth (the end stop makes it kinked at the stroke end)."""
+"""A vehicle with a piston (the htauv): piston set point (fraction of the stroke) when no speed is given;
+interior, so the Jacobian is smooth (the end stop makes it kinked at the stroke end)."""
 
 DEFAULT_SLOCUM_SPEED = 0.3
-"""Slocum: speed (m/s) when none is given."""
+"""A vehicle without a piston (the Slocum): speed (m/s) when none is given."""
 
 DEFAULT_MAP_ANGLES = (15.0, 45.0)
 """Glide-angle range of the stability map (deg)."""
@@ -109,7 +109,7 @@ def default_trim(model: GliderModel, glide_angle: float, speed: float | None, cl
     """The analysed glide: glide angle (rad) with the speed if given, else a default set point, at ``depth`` (m)."""
     if speed is not None:
         return steady_glide(model, glide_angle=glide_angle, speed=speed, climb=climb, depth=depth)
-    if model.kind == "htauv":
+    if model.has_piston:
         lo, hi = model.actuator_state_bounds["d_p"]
         piston = DEFAULT_PISTON_FRACTION * (lo if climb else hi)
         return steady_glide(model, glide_angle=glide_angle, piston=piston, climb=climb, depth=depth)

@@ -68,9 +68,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         u = u_hold.copy()
         if args.elevator_cmd is not None or args.piston_speed_cmd is not None:
-            if model.kind != "htauv":
-                raise ParameterError("--elevator-cmd and --piston-speed-cmd apply to the htauv kind; "
-                                     "use --inputs TABLE.csv for this vehicle")
+            if not {"delta_cmd", "piston_speed_cmd"} <= set(model.input_names):
+                raise ParameterError("--elevator-cmd and --piston-speed-cmd need a vehicle with an elevator and a "
+                                     "piston; use --inputs TABLE.csv for this vehicle")
             if args.elevator_cmd is not None:
                 u[model.input_index("delta_cmd")] = math.radians(args.elevator_cmd)
             if args.piston_speed_cmd is not None:

@@ -10,15 +10,16 @@ import math
 import casadi as ca
 import numpy as np
 
-from plant.params import HtauvParams, Params
-from plant.signals import POSITION, RATE, Actuator, ModelNames
+from plant.params import Params, Vehicle
+from plant.signals import POSITION, Actuator, ModelNames
 
 
 class Actuation(ModelNames):
-    """Actuator tables and buoyancy of a model with ``params``, ``p0``, its signal names and the compiled
-    ``net_buoyancy_function`` and ``mass_moment``."""
+    """Actuator tables, capabilities and buoyancy of a model with ``params``, its ``vehicle``, ``p0``, its
+    signal names and the compiled ``net_buoyancy_function`` and ``mass_moment``."""
 
     params: Params
+    vehicle: Vehicle
     p0: np.ndarray
     net_buoyancy_function: ca.Function
     mass_moment: ca.Function
@@ -28,22 +29,14 @@ class Actuation(ModelNames):
 
     @functools.cached_property
     def actuators(self) -> tuple[Actuator, ...]:
-        """The actuators in input order: each input, the state it drives and their limits."""
-        p = self.params
-        if isinstance(p, HtauvParams):
-            e, pis, t = p.elevator, p.piston, p.thruster
-            glider = (Actuator("delta_cmd", "delta", POSITION, -e.max_angle, e.max_angle,
-                               (-e.max_angle, e.max_angle), e.max_rate),
-                      Actuator("piston_speed_cmd", "d_p", RATE, -pis.max_speed, pis.max_speed,
-                               (pis.stroke_min, pis.stroke_max)))
-            if t is None:
-                return glider
-            return glider + (Actuator("thrust_cmd", "thrust", POSITION, t.min_thrust, t.max_thrust,
-                                      (t.min_thrust, t.max_thrust), t.max_rate),)
-        s, b = p.sliding_mass, p.ballast
-        return (Actuator("slider_speed_cmd", "r_p1", RATE, -s.max_speed, s.max_speed,
-                         (s.position_min, s.position_max)),
-                Actuator("ballast_rate_cmd", "m_b", RATE, -b.max_rate, b.max_rate, (b.mass_min, b.mass_max)))
+        """The actuators in input order: each input, the state it drives and their limits (the vehicle's own,
+        then the thrusters if the parameter set has them)."""
+        glider = self.vehicle.actuators(self.params)
+        t = self.params.thruster
+        if t is None:
+            return glider
+        return glider + (Actuator("thrust_cmd", "thrust", POSITION, t.min_thrust, t.max_thrust,
+                                  (t.min_thrust, t.max_thrust), t.max_rate),)
 
     def actuator(self, name: str) -> Actuator:
         """The actuator of an input or actuator state by name; ``KeyError`` listing them if unknown."""
@@ -70,13 +63,36 @@ class Actuation(ModelNames):
 
     @property
     def has_thruster(self) -> bool:
-        """Whether the vehicle has thrusters (an input ``thrust_cmd`` and a state ``thrust``)."""
-        return isinstance(self.params, HtauvParams) and self.params.thruster is not None
+        """Whether the vehicle has thrusters (an input ``thrust_cmd`` and a state ``thrust``): its parameter set
+        has a ``thruster`` section."""
+        return self.params.thruster is not None
+
+    @property
+    def has_elevator(self) -> bool:
+        """Whether the vehicle has an elevator (an input ``delta_cmd`` and a state ``delta``)."""
+        return self.params.elevator is not None
+
+    @property
+    def has_piston(self) -> bool:
+        """Whether the vehicle's buoyancy engine is a piston (a state ``d_p`` that sets the ballast and moves the
+        piston mass, an input ``piston_speed_cmd``)."""
+        return self.params.piston is not None
 
     @property
     def buoyancy_state(self) -> str:
         """The actuator state that sets the net buoyancy (``d_p`` of the htauv, ``m_b`` of the Slocum)."""
-        return "d_p" if isinstance(self.params, HtauvParams) else "m_b"
+        return self.vehicle.buoyancy_state
+
+    @property
+    def buoyancy_input(self) -> str:
+        """The input that drives the buoyancy actuator (``piston_speed_cmd`` of the htauv, ``ballast_rate_cmd``
+        of the Slocum)."""
+        return self.vehicle.buoyancy_input
+
+    @property
+    def pitch_state(self) -> str:
+        """The actuator state that trims the pitch of a glide (``delta`` of the htauv, ``r_p1`` of the Slocum)."""
+        return self.vehicle.pitch_state
 
     def net_buoyancy(self, actuator: float, depth: float = 0.0, p: np.ndarray | None = None) -> float:
         """Net buoyancy m_0 (kg) at a piston displacement (HTAUV) or ballast mass (Slocum) and a depth (m)."""

@@ -23,7 +23,6 @@ import numpy as np
 
 from plant.errors import ParameterError
 from plant.model import GliderModel
-from plant.params import HtauvParams
 from plant.simulate import SimulationResult, level_glide_state, simulate
 
 DEFAULT_DEFLECTIONS_DEG = (0.0, 5.0, 10.0, 15.0)
@@ -66,7 +65,7 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
     Parameters
     ----------
     model : GliderModel
-        An HTAUV model (the Slocum-like glider has no elevator).
+        A model with an elevator and a piston (the htauv; the Slocum-like glider has neither).
     piston : float
         Piston displacement magnitude (m): ``+piston`` dives, ``-piston`` climbs.
     deflections_deg : sequence of float
@@ -82,13 +81,16 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
     list of StudyRun
         Dives first, then climbs, each in the order of ``deflections_deg``.
     """
-    if not isinstance(model.params, HtauvParams):
-        raise ParameterError("the elevator study needs an htauv parameter set; "
-                             f"'{model.params.name}' is of kind '{model.kind}' (no elevator)")
+    elevator = model.params.elevator
+    if elevator is None or model.params.piston is None:
+        lacks = ", ".join(f"no {name}" for name, section in (("elevator", elevator), ("piston", model.params.piston))
+                          if section is None)
+        raise ParameterError("the elevator study needs an elevator and a piston; "
+                             f"'{model.params.name}' is of kind '{model.kind}' ({lacks})")
     lo, hi = model.actuator_state_bounds["d_p"]
     if not 0 < piston <= min(hi, -lo):
         raise ParameterError(f"The 'piston' argument must be in (0, {min(hi, -lo)}] m. Got {piston!r} instead.")
-    max_deg = math.degrees(model.params.elevator.max_angle)
+    max_deg = math.degrees(elevator.max_angle)
     for d in deflections_deg:
         if not (math.isfinite(d) and 0 <= d <= max_deg):
             raise ParameterError(f"Elevator deflections must be in [0, {max_deg:.4g}] deg. Got {d!r} instead.")

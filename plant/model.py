@@ -109,7 +109,8 @@ the speed limit and faded out over the last ``END_STOP_TIME_CONSTANT`` seconds
 of travel before a stroke end (``min(v, (hi - s)/tau)``), so the position
 approaches but never passes its limits. The moving mass's acceleration needed
 in ``dP/dt`` is the derivative of that gated speed along the motion (exact for
-commands held constant between samples, as a zero-order hold gives).
+commands held constant between samples, as a zero-order hold gives). Each vehicle's mechanism -- which
+actuator state moves the mass and which sets the ballast -- is written in :mod:`plant.mechanisms`.
 """
 
 from __future__ import annotations
@@ -119,10 +120,11 @@ import numpy as np
 
 from plant import water
 from plant.actuation import Actuation
-from plant.errors import ParameterError
 from plant.hydro import SHAPE_KEYS, at_rest_zero, body_force, damping_moment, force_coefficients
-from plant.params import ROLE_COEFFICIENT, HtauvParams, ParameterSpec, Params, SlocumParams, parameter_specs
-from plant.propulsion import propulsion_power, pumping_power, servo_rate, thrust_rate
+from plant.mechanisms import END_STOP_TIME_CONSTANT
+from plant.params import ROLE_COEFFICIENT, ParameterSpec, Params, elevator_drag_form, parameter_specs, vehicle_of
+from plant.params.vehicles import known_signals
+from plant.propulsion import propulsion_power, pumping_power, thrust_rate
 from plant.signals import (
     ENERGY_STATES,
     HTAUV_INPUTS,
@@ -133,28 +135,17 @@ from plant.signals import (
     SLOCUM_INPUTS,
     SLOCUM_OUTPUTS,
     SLOCUM_STATES,
-    VEHICLE_SIGNALS,
     Actuator,
     Signal,
     SignalNames,
-    known_signals,
     vehicle_signals,
 )
 
 __all__ = [
     "END_STOP_TIME_CONSTANT", "HTAUV_INPUTS", "HTAUV_OUTPUTS", "HTAUV_STATES", "POSITION", "RATE",
-    "SLOCUM_INPUTS", "SLOCUM_OUTPUTS", "SLOCUM_STATES", "VEHICLE_SIGNALS", "Actuator", "GliderModel", "Signal",
+    "SLOCUM_INPUTS", "SLOCUM_OUTPUTS", "SLOCUM_STATES", "Actuator", "GliderModel", "Signal",
     "SignalNames", "known_signals",
 ]
-
-END_STOP_TIME_CONSTANT = 1.0
-"""Time (s) over which a speed command fades out before a stroke end."""
-
-
-def _gated_speed(cmd: ca.SX, pos: ca.SX, lo: ca.SX, hi: ca.SX, vmax: ca.SX) -> ca.SX:
-    """Speed command clipped to ``vmax`` and faded out before the stroke ends ``lo``/``hi``."""
-    v = ca.fmin(ca.fmax(cmd, -vmax), vmax)
-    return ca.fmax(ca.fmin(v, (hi - pos) / END_STOP_TIME_CONSTANT), (lo - pos) / END_STOP_TIME_CONSTANT)
 
 
 class GliderModel(Actuation):
@@ -163,7 +154,8 @@ class GliderModel(Actuation):
     Parameters
     ----------
     params : HtauvParams or SlocumParams
-        The parameter set. Its numeric values become the default of the
+        The parameter set; its vehicle (:attr:`vehicle`) gives the mechanism and the capabilities. Its
+        numeric values become the default of the
         symbolic parameter vector ``p`` (``self.p0``); its options (elevator drag and damping
         forms, hydrodynamic form) and the length of its density table set the equations.
     hydrodynamics : bool, default True
@@ -172,6 +164,8 @@ class GliderModel(Actuation):
 
     Attributes
     ----------
+    vehicle : plant.params.vehicles.Vehicle
+        The vehicle of ``params``: what it is made of and can do.
     f : casadi.Function
         ``xdot = f(x, u, p)``, shapes (nx,), (nu,), (n_params,) -> (nx,).
     f_side : casadi.Function
@@ -195,21 +189,20 @@ class GliderModel(Actuation):
     """
 
     def __init__(self, params: Params, *, hydrodynamics: bool = True) -> None:
-        if not isinstance(params, (HtauvParams, SlocumParams)):
-            raise ParameterError(f"params must be HtauvParams or SlocumParams, got {type(params).__name__}")
+        self.vehicle = vehicle_of(params)
         self.params = params
         self.hydrodynamics = bool(hydrodynamics)
         self.kind = params.kind
         self.parameter_specs: tuple[ParameterSpec, ...] = parameter_specs(params)
         self.parameters = tuple(Signal(s.name, s.unit, s.description) for s in self.parameter_specs)
         self.p0 = np.array([s.value for s in self.parameter_specs], dtype=float)
-        self.states, self.inputs, self.outputs = vehicle_signals(self.kind, self.has_thruster)
+        self.states, self.inputs, self.outputs = vehicle_signals(self.vehicle.signals, self.has_thruster)
         self._build()
 
     @property
     def drag_form(self) -> str:
         """The elevator drag's form, ``"abs"`` or ``"square"`` (``"abs"`` without an elevator)."""
-        return self.params.elevator.drag_form if isinstance(self.params, HtauvParams) else "abs"
+        return elevator_drag_form(self.params)
 
     def hydro_coefficients(self, p: np.ndarray | None = None, depth: float = 0.0) -> dict[str, float]:
         """The mapping :func:`plant.hydro.force_coefficients` takes, from ``p`` (default ``p0``).
@@ -255,34 +248,11 @@ class GliderModel(Actuation):
         z_dot = -v1 * sth + v3 * cth + w_c
 
         # Internal coordinates: moving-mass position r_p1 and ballast m_b (at r_w), their rates, and the
-        # moving mass's acceleration along the actuator motion.
-        if self.kind == "htauv":
-            d_p, delta = x[6], x[7]
-            area = 2.0 * ca.pi * P["piston.radius"] ** 2
-            speed = _gated_speed(u[1], d_p, P["piston.stroke_min"], P["piston.stroke_max"],
-                                 P["piston.max_speed"])
-            r_p1 = P["piston.rest_position_x"] + d_p
-            r_p1_dot = speed
-            m_b = P["environment.rho"] * area * d_p  # trapped water: the density it was taken in with
-            m_b_dot = P["environment.rho"] * area * speed
-            r_w1, r_w3 = P["piston.water_x"], P["piston.water_z"]
-            accel = ca.jacobian(speed, d_p) * speed
-            max_angle = P["elevator.max_angle"]
-            delta_dot = servo_rate(delta, u[0], -max_angle, max_angle, P["elevator.time_constant"],
-                                   P["elevator.max_rate"])
-            actuator_rates = [speed, delta_dot]
-            buoyancy_actuator = d_p
-        else:
-            r_p1, m_b = x[6], x[7]
-            r_p1_dot = _gated_speed(u[0], r_p1, P["sliding_mass.position_min"],
-                                    P["sliding_mass.position_max"], P["sliding_mass.max_speed"])
-            m_b_dot = _gated_speed(u[1], m_b, P["ballast.mass_min"], P["ballast.mass_max"],
-                                   P["ballast.max_rate"])
-            r_w1 = r_w3 = ca.SX(0)
-            accel = ca.jacobian(r_p1_dot, r_p1) * r_p1_dot
-            delta = ca.SX(0)
-            actuator_rates = [r_p1_dot, m_b_dot]
-            buoyancy_actuator = m_b
+        # moving mass's acceleration along the actuator motion, from the vehicle's mechanism.
+        mech = self.vehicle.mechanism(x, u, P)
+        r_p1, r_p1_dot, m_b, m_b_dot = mech.r_p1, mech.r_p1_dot, mech.m_b, mech.m_b_dot
+        r_w1, r_w3, accel, delta = mech.r_w1, mech.r_w3, mech.accel, mech.delta
+        actuator_rates, buoyancy_actuator = list(mech.actuator_rates), mech.buoyancy_actuator
         m_0 = m_s + m_p + m_b - m_disp
         thrust = x[self.state_index("thrust")] if self.has_thruster else ca.SX(0)
         thrust_line = P["thruster.z"] if self.has_thruster else ca.SX(0)

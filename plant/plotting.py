@@ -11,18 +11,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:
     from plant.simulate import SimulationResult
-
-# (output name, axis label, scale from SI to the plotted unit)
-_PANELS_HTAUV = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", np.degrees(1.0)),
-                 ("V", "glide speed [m/s]", 1.0), ("alpha", "angle of attack [deg]", np.degrees(1.0)),
-                 ("delta", "elevator [deg]", np.degrees(1.0)), ("d_p", "piston d_p [mm]", 1000.0))
-_PANELS_SLOCUM = _PANELS_HTAUV[:4] + (("r_p1", "sliding mass r_p1 [cm]", 100.0),
-                                      ("m_0", "net buoyancy m_0 [kg]", 1.0))
 
 
 def new_figure(nrows: int, ncols: int, *, figsize: tuple[float, float], **subplots: Any) -> tuple[Figure, Any]:
@@ -42,7 +34,8 @@ def finish_figure(fig: Figure, title: str = "", path: str | Path | None = None, 
 
 
 def plot_runs(runs: Sequence[tuple[str, SimulationResult]], fig: Figure | None = None, title: str = "") -> Figure:
-    """Plot one or more :class:`~plant.simulate.SimulationResult` on the standard six panels.
+    """Plot one or more :class:`~plant.simulate.SimulationResult` on the standard six panels (the vehicle's
+    :attr:`~plant.params.vehicles.Vehicle.plot_panels`).
 
     Parameters
     ----------
@@ -53,7 +46,7 @@ def plot_runs(runs: Sequence[tuple[str, SimulationResult]], fig: Figure | None =
         Figure title.
     """
     model = runs[0][1].model
-    panels = _PANELS_HTAUV if model.kind == "htauv" else _PANELS_SLOCUM
+    panels = model.vehicle.plot_panels
     if fig is None:
         fig, _ = new_figure(3, 2, figsize=(11, 8), sharex=True)
     axes = fig.axes

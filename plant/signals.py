@@ -114,34 +114,18 @@ PATH_STATES = ("x", "z") + tuple(s.name for s in ENERGY_STATES)
 accumulators (a linear model's values of them are deviations from the nominal path)."""
 
 
-VEHICLE_SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]] = {
-    "htauv": (HTAUV_STATES, HTAUV_INPUTS, HTAUV_OUTPUTS),
-    "slocum": (SLOCUM_STATES, SLOCUM_INPUTS, SLOCUM_OUTPUTS),
-}
-"""``(states, inputs, outputs)`` of each vehicle kind's glider core (without thrusters and energy)."""
-
-
-def vehicle_signals(kind: str, thruster: bool) -> tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]:
-    """``(states, inputs, outputs)`` of a vehicle: the glider core of its kind, then with a thruster its
-    state ``thrust`` and input ``thrust_cmd``, then the energy accumulators; the outputs add the thrust,
-    the powers and the energies."""
-    states, inputs, outputs = VEHICLE_SIGNALS[kind]
+def vehicle_signals(core: tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]],
+                    thruster: bool) -> tuple[tuple[Signal, ...], tuple[Signal, ...], tuple[Signal, ...]]:
+    """``(states, inputs, outputs)`` of a vehicle: its glider ``core`` (``(states, inputs, outputs)`` without
+    thrusters and energy, :attr:`plant.params.vehicles.Vehicle.signals`), then with a thruster its state
+    ``thrust`` and input ``thrust_cmd``, then the energy accumulators; the outputs add the thrust, the
+    powers and the energies."""
+    states, inputs, outputs = core
     propulsion = (THRUST_STATE,) if thruster else ()
     powers = POWER_OUTPUTS if thruster else POWER_OUTPUTS[1:]
     energies = ENERGY_STATES if thruster else ENERGY_STATES[1:]
     return (states + propulsion + energies, inputs + ((THRUST_INPUT,) if thruster else ()),
             outputs + propulsion + powers + energies + (ENERGY_TOTAL,))
-
-
-def known_signals(role: str) -> dict[str, Signal]:
-    """Every state, input or output (``role`` = ``"states"``, ``"inputs"`` or ``"outputs"``) of any
-    vehicle, by name: what a settings file may name before the model is known."""
-    position = {"states": 0, "inputs": 1, "outputs": 2}[role]
-    out: dict[str, Signal] = {}
-    for kind in VEHICLE_SIGNALS:
-        for sig in vehicle_signals(kind, thruster=True)[position]:
-            out.setdefault(sig.name, sig)
-    return out
 
 
 class SignalNames:

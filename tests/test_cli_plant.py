@@ -66,8 +66,9 @@ def test_demo_prints_table(tmp_path):
     (["trim", "--bogus"], "unrecognized arguments: --bogus"),
     (["simulate", "--duration", "0"], "argument --duration: expected a positive number"),
     (["simulate", "--inputs", "/nonexistent.csv", "--duration", "5"], "no such input table"),
-    (["simulate", "--params", "slocum", "--elevator-cmd", "5", "--duration", "5"], "apply to the htauv kind"),
-    (["demo", "--params", "slocum"], "needs an htauv parameter set"),
+    (["simulate", "--params", "slocum", "--elevator-cmd", "5", "--duration", "5"],
+     "need a vehicle with an elevator and a piston"),
+    (["demo", "--params", "slocum"], "needs an elevator and a piston"),
     (["nosuchcommand"], "invalid choice: 'nosuchcommand'"),
 ])
 def test_bad_flags_exit_2_with_one_line(args, message, tmp_path):

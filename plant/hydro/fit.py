@@ -60,7 +60,7 @@ from plant.hydro import COEFFICIENT_UNITS, COEFFICIENTS, FORCE_COEFFICIENTS, FOR
 from plant.hydro.fit_result import MUNK_CHOICES, TOML_KIND, HydroFit, coefficient_sections
 from plant.hydro.plot import plot_fit
 from plant.hydro.table import COLUMN_UNITS, COLUMNS, FORCE_UNITS, MAX_ANGLE, HydroTable, read_hydro_table
-from plant.params import DRAG_FORMS, HtauvParams, Params
+from plant.params import DRAG_FORMS, Params, elevator_drag_form
 
 __all__ = ["COEFFICIENT_UNITS", "COLUMNS", "COLUMN_UNITS", "DRAG_FORMS", "FITTED", "FORCE_COEFFICIENTS",
            "FORCE_UNITS", "MAX_ANGLE", "MUNK_CHOICES", "TOML_KIND", "WEIGHTINGS", "HydroFit", "HydroTable",
@@ -205,7 +205,7 @@ def fit_hydro(table: HydroTable, weighting: str = "force", *, params: Params | N
                              f"Got {weighting!r} instead.")
     kind = params.kind if params is not None else TOML_KIND
     if drag_form is None:
-        drag_form = params.elevator.drag_form if isinstance(params, HtauvParams) else "abs"
+        drag_form = elevator_drag_form(params) if params is not None else "abs"
     if drag_form not in DRAG_FORMS:
         raise ParameterError(f"The 'drag_form' parameter must be one of {', '.join(DRAG_FORMS)}. "
                              f"Got {drag_form!r} instead.")

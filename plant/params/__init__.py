@@ -10,6 +10,10 @@ Two kinds of vehicle are supported, each a frozen dataclass:
   Leonard-Graver papers: a sliding battery mass and a separate ballast pump,
   no elevator. It exists to validate the model against published equilibria.
 
+Each vehicle is one entry of :data:`~plant.params.vehicles.VEHICLES`, which declares its
+capabilities (buoyancy state and input, elevator, thrusters, ...): the rest of the toolkit asks those,
+never the kind.
+
 A TOML file has a top-level ``kind`` (``"htauv"`` or ``"slocum"``), a ``name``
 and one table per section (:mod:`plant.params.sections`). Every value is in SI units (angles in
 rad). Unknown keys, missing required keys, wrong types, non-finite values and values outside the
@@ -28,7 +32,6 @@ from plant.params.sections import (
     DAMPING_FORMS,
     DRAG_FORMS,
     FORMS,
-    KINDS,
     Ballast,
     Body,
     Elevator,
@@ -41,14 +44,22 @@ from plant.params.sections import (
     SlidingMass,
     SlocumParams,
     Thruster,
-    present_sections,
 )
 from plant.params.specs import ParameterSpec, coefficient_unit, field_of, options, parameter_specs, section_classes
+from plant.params.vehicles import (
+    KINDS,
+    VEHICLES,
+    Vehicle,
+    elevator_drag_form,
+    present_sections,
+    vehicle,
+    vehicle_of,
+)
 
 __all__ = [
-    "DAMPING_FORMS", "DRAG_FORMS", "FORMS", "KINDS", "PRESETS", "ROLE_COEFFICIENT", "Ballast", "Body", "Elevator",
-    "Energy", "Environment", "HtauvParams", "Hydrodynamics", "ParameterSpec", "Params", "Piston", "SlidingMass",
-    "SlocumParams", "Thruster", "coefficient_unit", "field_of", "load_params", "options", "parameter_specs",
-    "params_from_dict", "params_to_dict", "params_to_toml", "present_sections", "replace_params", "save_params",
-    "section_classes",
+    "DAMPING_FORMS", "DRAG_FORMS", "FORMS", "KINDS", "PRESETS", "ROLE_COEFFICIENT", "VEHICLES", "Ballast", "Body",
+    "Elevator", "Energy", "Environment", "HtauvParams", "Hydrodynamics", "ParameterSpec", "Params", "Piston",
+    "SlidingMass", "SlocumParams", "Thruster", "Vehicle", "coefficient_unit", "elevator_drag_form", "field_of",
+    "load_params", "options", "parameter_specs", "params_from_dict", "params_to_dict", "params_to_toml",
+    "present_sections", "replace_params", "save_params", "section_classes", "vehicle", "vehicle_of",
 ]

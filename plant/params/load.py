@@ -11,12 +11,13 @@ from typing import Any
 
 from plant.errors import ParameterError
 from plant.params.fields import NUMBER, OPTION, kind_of, range_text
-from plant.params.sections import CLASSES, OPTIONAL_SECTIONS, SECTIONS, HtauvParams, Params, present_sections
+from plant.params.sections import OPTIONAL_SECTIONS, Ballast, Params, Piston, SlidingMass
+from plant.params.vehicles import KINDS, present_sections, vehicle, vehicle_of
 from plant.toml_files import read_toml, tomllib
 from plant.validate import toml_number
 
-PRESETS: tuple[str, ...] = ("htauv", "slocum")
-"""Names of the parameter sets shipped with the package."""
+PRESETS: tuple[str, ...] = KINDS
+"""Names of the parameter sets shipped with the package: one per vehicle, named by its kind."""
 
 
 def _check_keys(table: Mapping[str, Any], expected: list[str], required: list[str], where: str) -> None:
@@ -132,15 +133,19 @@ def _check_consistency(p: Params) -> None:
             if not depths[i - 1] < depths[i]:
                 raise ParameterError(f"The depths of 'environment.density_table' must increase. Got "
                                      f"{depths[i - 1]!r} m in row {i} then {depths[i]!r} m in row {i + 1}.")
-    if isinstance(p, HtauvParams):
-        _ordered("piston.stroke_min", p.piston.stroke_min, "piston.stroke_max", p.piston.stroke_max)
-        if not p.piston.stroke_min <= 0.0 <= p.piston.stroke_max:
-            raise ParameterError("The piston stroke from 'piston.stroke_min' to 'piston.stroke_max' must "
-                                 f"contain d_p = 0. Got [{p.piston.stroke_min!r}, {p.piston.stroke_max!r}] instead.")
-    else:
-        _ordered("sliding_mass.position_min", p.sliding_mass.position_min,
-                 "sliding_mass.position_max", p.sliding_mass.position_max)
-        _ordered("ballast.mass_min", p.ballast.mass_min, "ballast.mass_max", p.ballast.mass_max)
+    for sec in present_sections(p):
+        section = getattr(p, sec)
+        if isinstance(section, Piston):
+            _ordered("piston.stroke_min", section.stroke_min, "piston.stroke_max", section.stroke_max)
+            if not section.stroke_min <= 0.0 <= section.stroke_max:
+                raise ParameterError("The piston stroke from 'piston.stroke_min' to 'piston.stroke_max' must "
+                                     f"contain d_p = 0. Got [{section.stroke_min!r}, {section.stroke_max!r}] "
+                                     "instead.")
+        elif isinstance(section, SlidingMass):
+            _ordered("sliding_mass.position_min", section.position_min,
+                     "sliding_mass.position_max", section.position_max)
+        elif isinstance(section, Ballast):
+            _ordered("ballast.mass_min", section.mass_min, "ballast.mass_max", section.mass_max)
 
 
 def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
@@ -166,17 +171,15 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
     try:
         if not isinstance(data, dict):
             raise ParameterError(f"a parameter set must be a table, got {type(data).__name__}")
-        kind = data.get("kind")
-        if not isinstance(kind, str) or kind not in SECTIONS:
-            raise ParameterError(f"The 'kind' key must be one of {sorted(SECTIONS)}. Got {kind!r} instead.")
-        sections = SECTIONS[kind]
+        entry = vehicle(data.get("kind"))
+        sections = entry.sections
         names = ["kind", "name", *sections]
         _check_keys(data, names, [n for n in names if n not in OPTIONAL_SECTIONS], "")
         name = data["name"]
         if not isinstance(name, str) or not name:
             raise ParameterError(f"The 'name' key must be a non-empty string. Got {name!r} instead.")
         built = {sec: _build_section(cls, data[sec], sec) for sec, cls in sections.items() if sec in data}
-        params = CLASSES[kind](name=name, **built)
+        params = entry.params_class(name=name, **built)
         _check_consistency(params)
         return params
     except ParameterError as exc:
@@ -221,7 +224,7 @@ def replace_params(params: Params, **changes: dict[str, Any] | None) -> Params:
     from ``params`` is added from the values given; ``thruster=None`` removes it.
     """
     data = params_to_dict(params)
-    sections = SECTIONS[params.kind]
+    sections = vehicle_of(params).sections
     for sec, values in changes.items():
         if sec not in sections:
             raise ParameterError(f"unknown section '{sec}'; expected one of: {', '.join(sections)}")

@@ -14,8 +14,9 @@ from pathlib import Path
 
 from plant.files import atomic_file
 from plant.params.fields import OPTION, TABLE, kind_of, unit_of
-from plant.params.sections import Params, present_sections
+from plant.params.sections import Params
 from plant.params.specs import coefficient_unit, options
+from plant.params.vehicles import present_sections
 
 
 def _string(text: str) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from plant.params.fields import INF, Column, coefficient, number, option, table
 
@@ -255,7 +255,8 @@ class HtauvParams(_BuoyancyOffset):
 
 @dataclass(frozen=True)
 class SlocumParams(_BuoyancyOffset):
-    """Slocum-like reference glider: sliding mass and ballast pump, no elevator."""
+    """Slocum-like reference glider: sliding mass and ballast pump; no piston, elevator or thrusters (those
+    sections are ``None``: class attributes, not fields)."""
 
     name: str
     environment: Environment
@@ -265,29 +266,13 @@ class SlocumParams(_BuoyancyOffset):
     ballast: Ballast
     energy: Energy = field(default_factory=Energy)
     kind: str = "slocum"
+    piston: ClassVar[None] = None
+    elevator: ClassVar[None] = None
+    thruster: ClassVar[None] = None
 
 
 Params = HtauvParams | SlocumParams
 
-SECTIONS: dict[str, dict[str, type]] = {
-    "htauv": {"environment": Environment, "body": Body, "hydrodynamics": Hydrodynamics,
-              "piston": Piston, "elevator": Elevator, "thruster": Thruster, "energy": Energy},
-    "slocum": {"environment": Environment, "body": Body, "hydrodynamics": Hydrodynamics,
-               "sliding_mass": SlidingMass, "ballast": Ballast, "energy": Energy},
-}
-"""The sections of each vehicle kind, in file order."""
-
 OPTIONAL_SECTIONS: dict[str, str] = {"thruster": "absent", "energy": "defaults"}
 """Sections a file may leave out: ``thruster`` (then the vehicle has none: no thrust input) and
 ``energy`` (then its defaults: no hotel load, a lossless buoyancy engine)."""
-
-
-def present_sections(params: Params) -> list[str]:
-    """The sections of a parameter set that it holds (a vehicle without thrusters has no ``thruster``)."""
-    return [sec for sec in SECTIONS[params.kind] if getattr(params, sec) is not None]
-
-
-CLASSES: dict[str, type] = {"htauv": HtauvParams, "slocum": SlocumParams}
-
-KINDS: tuple[str, ...] = tuple(SECTIONS)
-"""The vehicle kinds (the ``kind`` key of a parameter file)."""

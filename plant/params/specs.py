@@ -8,7 +8,8 @@ from typing import Any
 
 from plant.errors import ParameterError
 from plant.params.fields import NUMBER, OPTION, TABLE, kind_of, unit_of
-from plant.params.sections import SECTIONS, Params, present_sections
+from plant.params.sections import Params
+from plant.params.vehicles import VEHICLES, present_sections, vehicle
 
 COEFFICIENT_FORM_UNITS = {"L": "kg/m", "D": "kg/m", "M": "kg"}
 """The dimensional factor of each force's coefficients that ``hydrodynamics.form = "coefficients"``
@@ -108,9 +109,7 @@ def parameter_specs(params: Params) -> tuple[ParameterSpec, ...]:
 
 def section_classes(kind: str) -> dict[str, type]:
     """The section dataclasses of a vehicle kind, ``{section name: class}``, in file order."""
-    if kind not in SECTIONS:
-        raise ParameterError(f"The 'kind' key must be one of {sorted(SECTIONS)}. Got {kind!r} instead.")
-    return dict(SECTIONS[kind])
+    return dict(vehicle(kind).sections)
 
 
 def field_of(name: str) -> tuple[type, dataclasses.Field, Any]:
@@ -122,7 +121,7 @@ def field_of(name: str) -> tuple[type, dataclasses.Field, Any]:
         If no vehicle kind has a parameter of that name.
     """
     section, _, key = str(name).partition(".")
-    classes = {sec: cls for kind in SECTIONS for sec, cls in SECTIONS[kind].items()}
+    classes = {sec: cls for v in VEHICLES.values() for sec, cls in v.sections.items()}
     if section not in classes:
         raise ParameterError(f"unknown parameter {name!r}: expected 'section.key' with a section among "
                              f"{', '.join(classes)}")

@@ -6,7 +6,7 @@ import math
 
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
-from plant.params import HtauvParams
+from plant.params import VEHICLES, Vehicle
 from plant.trim.explain import LIMIT_NAMES, boundary, describe, fmt, reach
 from plant.trim.point import TrimPoint
 from plant.trim.solve import min_glide_angle, solve_unbounded, violated_limit
@@ -56,7 +56,8 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
         If no steady glide exists (the glide angle is shallower than the hydrodynamics allow,
         or the glide needs an actuator beyond its limit), or the root finder does not converge.
     """
-    htauv = isinstance(model.params, HtauvParams)
+    vehicle = model.vehicle
+    knobs = {"piston": piston, "slider": slider, "elevator": elevator}  # in the order checked and fixed
     fixed: dict[str, float] = {}
     if glide_angle is not None:
         _check_range("glide_angle", glide_angle, 0.0, math.pi / 2, "rad")
@@ -67,15 +68,13 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     if speed is not None:
         _check_range("speed", speed, 0.0, 20.0, "m/s")
         fixed["V"] = speed
-    if piston is not None and not htauv:
-        raise ParameterError("'piston' applies to the htauv kind; the slocum glider has 'slider' and "
-                             "'net_buoyancy'")
-    if slider is not None and htauv:
-        raise ParameterError("'slider' applies to the slocum kind; the htauv has 'piston'")
-    if elevator is not None and not htauv:
-        raise ParameterError("'elevator' applies to the htauv kind; the slocum glider has no elevator")
-    if net_buoyancy is not None and piston is not None:
-        raise ParameterError("give 'net_buoyancy' or 'piston', not both: the piston sets the net buoyancy")
+    for arg, value in knobs.items():
+        if value is not None and arg not in vehicle.glide_knobs:
+            raise ParameterError(_foreign_knob(model, arg))
+    buoyancy_knob = vehicle.glide_knob(model.buoyancy_state)
+    if net_buoyancy is not None and buoyancy_knob is not None and knobs[buoyancy_knob] is not None:
+        raise ParameterError(f"give 'net_buoyancy' or '{buoyancy_knob}', not both: the {buoyancy_knob} sets the "
+                             "net buoyancy")
     if net_buoyancy is not None:
         check_finite("net_buoyancy", net_buoyancy)
         if net_buoyancy == 0.0:
@@ -85,25 +84,18 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
                             f"it cannot {'climb' if climb else 'dive'} (pass climb="
                             f"{net_buoyancy < 0})")
         fixed[model.buoyancy_state] = model.buoyancy_actuator(net_buoyancy, check_finite("depth", depth))
-    if piston is not None:
-        check_finite("piston", piston)
-        fixed["d_p"] = piston
-    if slider is not None:
-        check_finite("slider", slider)
-        fixed["r_p1"] = slider
-    if elevator is not None:
-        check_finite("elevator", elevator)
-        fixed["delta"] = elevator
-    if not htauv and "theta" in fixed and "zeta" in fixed:
+    for arg, value in knobs.items():
+        if value is not None:
+            check_finite(arg, value)
+            fixed[vehicle.glide_knobs[arg]] = value
+    if not model.has_elevator and "theta" in fixed and "zeta" in fixed:
         raise ParameterError("'pitch' and 'glide_angle' together fix the angle of attack, and without an "
                              "elevator the glide angle alone sets it: give either with speed, net_buoyancy or "
-                             "slider")
-    if htauv and len(fixed) == 1 and "delta" not in fixed:
+                             f"{', '.join(vehicle.glide_knobs)}")
+    if model.has_elevator and len(fixed) == 1 and "delta" not in fixed:
         fixed["delta"] = 0.0
     if len(fixed) != 2:
-        choices = ("glide_angle, pitch, speed, net_buoyancy or piston, elevator" if htauv
-                   else "glide_angle, pitch, speed, net_buoyancy, slider")
-        raise ParameterError(f"a steady glide needs exactly 2 fixed quantities out of ({choices}); "
+        raise ParameterError(f"a steady glide needs exactly 2 fixed quantities out of ({_choices(vehicle)}); "
                              f"got {len(fixed)}: {', '.join(sorted(fixed)) or 'none'}")
     for name, (lo, hi) in model.actuator_state_bounds.items():
         if name in fixed and not lo <= fixed[name] <= hi:
@@ -113,6 +105,23 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     if "zeta" in fixed:
         _check_glide_angle_feasible(model, fixed, climb)
     return _solve(model, fixed, climb, check_finite("depth", depth))
+
+
+def _foreign_knob(model: GliderModel, arg: str) -> str:
+    """The message for an actuator argument of another vehicle: who takes it, and what this one takes."""
+    owners = " and ".join(v.kind for v in VEHICLES.values() if arg in v.glide_knobs)
+    own = [f"'{a}'" for a in model.vehicle.glide_knobs] + ["'net_buoyancy'"]
+    return (f"'{arg}' applies to the {owners} kind; the {model.kind} vehicle has no {arg}: it takes "
+            f"{', '.join(own[:-1])} and {own[-1]}")
+
+
+def _choices(vehicle: Vehicle) -> str:
+    """The quantities a glide of ``vehicle`` may fix, the argument that is its buoyancy actuator beside the
+    net buoyancy it sets."""
+    buoyancy_knob = vehicle.glide_knob(vehicle.buoyancy_state)
+    others = [a for a in vehicle.glide_knobs if a != buoyancy_knob]
+    return ", ".join(["glide_angle", "pitch", "speed",
+                      "net_buoyancy" + (f" or {buoyancy_knob}" if buoyancy_knob else ""), *others])
 
 
 def _check_range(name: str, value: float, low: float, high: float, unit: str) -> None:
@@ -128,7 +137,7 @@ def _check_glide_angle_feasible(model: GliderModel, fixed: dict[str, float], cli
         elevator = -elevator
     zmin = min_glide_angle(model, elevator)
     if abs(fixed["zeta"]) < zmin:
-        with_elev = "" if model.kind != "htauv" else (
+        with_elev = "" if not model.has_elevator else (
             " at any elevator angle" if elevator is None
             else f" with the elevator at {math.degrees(fixed['delta']):.2f} deg")
         within = reach(model, fixed, climb, 0.0)

@@ -111,7 +111,6 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool,
     which gives alpha (the smallest such angle of the hydrodynamics on :data:`_ALPHA_GRID`), and the
     net buoyancy balances the resultant of lift and drag, which gives the speed."""
     sgn = -1.0 if climb else 1.0
-    htauv = model.kind == "htauv"
     delta = sgn * fixed.get("delta", 0.0)  # the climb mirrors the dive: dive-sign elevator
     guesses = []
     alphas = list(_ALPHA_SEEDS)
@@ -122,17 +121,14 @@ def _initial_guesses(model: GliderModel, fixed: dict[str, float], climb: bool,
             alphas.insert(0, float(_ALPHA_GRID[reach[0]]))
     for a in alphas:
         g = {"alpha": sgn * a, "zeta": -sgn * 0.4, "V": 0.5}
-        if htauv:
-            g.update(d_p=sgn * 0.5 * model.actuator_state_bounds["d_p"][1], delta=0.0)
-        else:
-            g.update(r_p1=sgn * 0.01, m_b=-model.params.net_buoyancy_offset + sgn * 0.05)
+        g.update(model.vehicle.glide_guess(model.params, model.actuator_state_bounds, sgn))
         g.update(fixed)
         if "theta" in fixed:
             g.pop("zeta" if "zeta" not in fixed else "alpha")
         g = _complete(g)
         if ("zeta" in fixed or "theta" in fixed) and "V" not in fixed:
             # speed from |m_0| g = V^2 sqrt(CL^2 + CD^2), with |m_0| either fixed or a guess.
-            m0 = abs(model.net_buoyancy(g["d_p"] if htauv else g["m_b"], depth))
+            m0 = abs(model.net_buoyancy(g[model.buoyancy_state], depth))
             CL, CD, _ = (float(c) for c in model.force_coefficients(abs(g["alpha"]), delta, depth=depth))
             g["V"] = max(0.05, math.sqrt(max(m0, 1e-3) * model.params.environment.g / math.hypot(CL, CD)))
         guesses.append(g)
@@ -164,7 +160,7 @@ def solve_unbounded(model: GliderModel, fixed: dict[str, float], climb: bool,
         # Reject roots on the wrong branch: hovering, backwards flight, lift of the wrong sign.
         if values["V"] < _MIN_SPEED or sgn * values["alpha"] <= 0 or sgn * values["zeta"] >= 0:
             continue
-        if abs(values["alpha"]) > math.pi / 4 or (model.kind == "htauv" and abs(values["delta"]) > math.pi / 2):
+        if abs(values["alpha"]) > math.pi / 4 or (model.has_elevator and abs(values["delta"]) > math.pi / 2):
             continue
         w = np.array([values[n] for n in names])
         x, u = (np.asarray(v).ravel() for v in xu(w, depth))
