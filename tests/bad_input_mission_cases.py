@@ -94,7 +94,7 @@ for name, text in [
 ]:
     case(["mission", f"{{files}}/{name}", *OUT], text)
 for argv, text in [
-    (["--params", "slocum"], "a mission plan needs an htauv model"),
+    (["--params", "slocum"], "a mission plan needs a vehicle with an elevator and a piston"),
     (["--params", "{files}/no_thruster.toml"], "legs[2] (inspect): 'kind' needs thrusters"),
     (["--seed", "-1"], "--seed"),
     (["--settings", "{files}/no_such_settings.toml"], "no_such_settings.toml"),
@@ -137,7 +137,7 @@ for name, text in [
     case(["cosim", "--fmu", "{fmu}", "--plan", f"{{files}}/{name}", *OUT], text)
 for argv, text in [
     (["--cycles", "2"], "--cycles does not apply to --plan"),
-    (["--params", "slocum", "--fmu", "{fmu_slocum}"], "a mission plan needs an htauv model"),
+    (["--params", "slocum", "--fmu", "{fmu_slocum}"], "a mission plan needs a vehicle with an elevator and a piston"),
 ]:
     case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), *argv, *OUT], text)
 case(["cosim", "--fmu", "{fmu}", "--plan", str(SURVEY_PLAN_PATH), "--out", "{out}/taken"],

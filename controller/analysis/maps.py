@@ -107,12 +107,12 @@ def _damping(lam: complex) -> float:
 
 def pitch_state(model: GliderModel) -> str:
     """State of the pitch actuator: ``delta`` (htauv) or ``r_p1`` (Slocum)."""
-    return "delta" if model.kind == "htauv" else "r_p1"
+    return model.pitch_state
 
 
 def buoyancy_state(model: GliderModel) -> str:
     """State of the buoyancy actuator: ``d_p`` (htauv) or ``m_b`` (Slocum)."""
-    return "d_p" if model.kind == "htauv" else "m_b"
+    return model.buoyancy_state
 
 
 def stability_map(model: GliderModel, glide_angles: Sequence[float] | np.ndarray,
@@ -180,16 +180,20 @@ def zero_deflection_glides(model: GliderModel, *, climb: bool = False, n: int = 
     if not isinstance(n, int) or n < 1:
         raise ParameterError(f"The 'n' argument must be a positive integer. Got {n!r} instead.")
     lo, hi = model.actuator_state_bounds[buoyancy_state(model)]
+    vehicle = model.vehicle
+    pitch_knob = vehicle.glide_knob(pitch_state(model))
+    held = {pitch_knob: 0.0} if pitch_knob is not None else {}
+    stroke_knob = vehicle.glide_knob(buoyancy_state(model))  # the trim argument that sets the actuator itself
     rows = []
     for k, frac in enumerate(np.linspace(0.05, 0.95, n)):
         try:
-            if model.kind == "htauv":
-                dp = frac * (lo if climb else hi)
-                trim = steady_glide(model, piston=float(dp), elevator=0.0, climb=climb)
+            if stroke_knob is not None:
+                setting = {stroke_knob: float(frac * (lo if climb else hi))}
             else:
                 offset = model.params.net_buoyancy_offset
                 reach = (offset + lo) if climb else (offset + hi)  # most buoyant / heaviest m_0
-                trim = steady_glide(model, net_buoyancy=float(frac * reach), slider=0.0, climb=climb)
+                setting = {"net_buoyancy": float(frac * reach)}
+            trim = steady_glide(model, **setting, **held, climb=climb)
             lam = least_damped(linearize_trim(model, trim))
             rows.append((abs(trim["zeta"]), trim["V"], lam, _damping(lam), trim[buoyancy_state(model)]))
         except (TrimError, LinearizationError):
@@ -197,7 +201,7 @@ def zero_deflection_glides(model: GliderModel, *, climb: bool = False, n: int = 
         if progress is not None:
             progress((k + 1) / n)
     arr: list[Sequence[Any]] = list(zip(*rows)) if rows else [[], [], [], [], []]
-    label = "elevator at 0" if model.kind == "htauv" else "sliding mass at 0"
+    label = f"{vehicle.pitch_actuator} at 0"
     return GlideFamily(label, climb, np.array(arr[0], dtype=float), np.array(arr[1], dtype=float),
                        np.array(arr[2], dtype=complex), np.array(arr[3], dtype=float),
                        np.array(arr[4], dtype=float))

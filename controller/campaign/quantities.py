@@ -19,7 +19,7 @@ from typing import Any
 
 from controller.campaign.distributions import Distribution, Range, parse_distribution
 from plant.errors import ParameterError
-from plant.params import HtauvParams, Params, parameter_specs
+from plant.params import Params, parameter_specs
 from plant.validate import Field, check_keys, check_value
 
 _INF = math.inf
@@ -174,12 +174,12 @@ def fault_quantities(table: Any, params: Params, where: str = "campaign.faults")
             if member not in value:
                 raise ParameterError(f"missing key '{key}.{member}' ({spec.doc}, {spec.unit})")
             if name == "stuck_elevator" and member == "angle":
-                limit = params.elevator.max_angle if isinstance(params, HtauvParams) else 0.0
+                limit = params.elevator.max_angle if params.elevator is not None else 0.0
                 spec = FaultSpec(spec.unit, Range(-limit, limit, unit="rad"), spec.doc)
             out.append(_fault(f"{name}.{member}", spec, value[member], f"{key}.{member}"))
-    if "stuck_elevator" in table and params.kind != "htauv":
-        raise ParameterError(f"The '{where}.stuck_elevator' fault needs a vehicle with an elevator (htauv). "
-                             f"Got a {params.kind} parameter set instead.")
+    if "stuck_elevator" in table and params.elevator is None:
+        raise ParameterError(f"The '{where}.stuck_elevator' fault needs a vehicle with an elevator. "
+                             f"Got a {params.kind} parameter set (no elevator) instead.")
     return out
 
 

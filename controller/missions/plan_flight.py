@@ -78,8 +78,8 @@ class PlanMission:
     """
 
     def __init__(self, model: GliderModel, plan: MissionPlan, settings: Settings) -> None:
-        if model.kind != "htauv":
-            raise ParameterError(f"{plan.source}: a mission plan needs an htauv model (elevator and piston). "
+        if not (model.has_elevator and model.has_piston):
+            raise ParameterError(f"{plan.source}: a mission plan needs a vehicle with an elevator and a piston. "
                                  f"Got a {model.kind} model instead.")
         self.model = model
         self.plan = plan

@@ -45,8 +45,8 @@ class SawtoothMission:
     """
 
     def __init__(self, model: GliderModel, settings: MissionSettings) -> None:
-        if model.kind != "htauv":
-            raise TrimError(f"the sawtooth mission needs an htauv model (elevator and piston). "
+        if not (model.has_elevator and model.has_piston):
+            raise TrimError(f"the sawtooth mission needs a vehicle with an elevator and a piston. "
                             f"Got a {model.kind} model instead.")
         self.model = model
         self.settings = settings

@@ -28,7 +28,6 @@ from controller.missions.result import MissionResult, rms
 from controller.modes.phases import Phase
 from controller.reports.mission import csv_name
 from plant.files import atomic_file
-from plant.params import HtauvParams
 from plant.plotting import finish_figure, new_figure
 
 LEVEL_SETTLE_TIME = 60.0
@@ -73,8 +72,8 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
         raise ValueError("the run has no leg log: it is not a mission plan's")
     leg = result.log["leg"].astype(int)
     t, Ts = result.t, result.sample_time
-    params = result.model.params if result.model is not None else None
-    area = 2.0 * math.pi * params.piston.radius ** 2 if isinstance(params, HtauvParams) else math.nan
+    piston = result.model.params.piston if result.model is not None else None
+    area = 2.0 * math.pi * piston.radius ** 2 if piston is not None else math.nan
     out: list[dict[str, float | int | str]] = []
     edges = np.flatnonzero(np.diff(np.r_[-1, leg, -1]) != 0)
     for a, b in pairwise(edges):
