@@ -22,34 +22,42 @@ from plant.model import known_signals
 from plant.signals import PATH_STATES
 from plant.toml_files import read_toml, tomllib
 from plant.units import inverse_square_unit
-from plant.validate import range_text, toml_number
+from plant.validate import Field, Wording, check_keys, check_mapping, check_value
 
 _INF = math.inf
 
 DEFAULT_SETTINGS_FILE = Path(__file__).resolve().parent / "presets" / "mpc.toml"
 """The shipped defaults."""
 
+WORDS = Wording(noun="setting", missing="setting")
+"""How settings messages name a key: ``The 'mpc.horizon' setting must be in [1, 1000]. Got 0 instead.``"""
+
+
+def _checked(check: Field, **metadata: Any) -> Any:
+    """A dataclass field whose value :func:`plant.validate.check_value` checks against ``check``."""
+    return field(metadata={"check": check, **metadata})
+
 
 def _num(low: float = -_INF, high: float = _INF, *, low_open: bool = False, unit: str = "") -> Any:
-    return field(metadata={"low": low, "high": high, "low_open": low_open, "unit": unit, "kind": float})
+    return _checked(Field("", float, low, high, low_open, unit))
 
 
 def _int(low: int, high: int) -> Any:
-    return field(metadata={"low": low, "high": high, "low_open": False, "unit": "", "kind": int})
+    return _checked(Field("", int, low, high))
 
 
 def _choice(*choices: str) -> Any:
-    return field(metadata={"choices": choices, "kind": str})
+    return _checked(Field("", str, choices=choices))
 
 
 def _bool() -> Any:
-    return field(metadata={"kind": bool})
+    return _checked(Field("", bool))
 
 
 def _mapping(names: str, low: float, high: float = _INF, *, low_open: bool = False) -> Any:
     """A table whose keys are signal names (``names``: which signals, see :func:`signal_unit`) and
-    whose values are numbers in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
-    return field(metadata={"kind": dict, "names": names, "low": low, "high": high, "low_open": low_open})
+    whose values are numbers in ``[low, high]`` (``(low, high]`` with ``low_open``), in each signal's unit."""
+    return _checked(Field("", float, low, high, low_open), names=names)
 
 
 NOISE_RANGE = (1e-12, 1e6)
@@ -214,70 +222,31 @@ _RENAMED.update({"estimator.std_velocity": "estimator.process_noise.v1 and .v3",
 """Keys of earlier settings files and where their values live now (named in the error)."""
 
 
-def _range_text(meta: Mapping[str, Any]) -> str:
-    return range_text(meta["low"], meta["high"], meta["low_open"], meta["unit"])
-
-
-def _value(f: dataclasses.Field, value: Any, key: str) -> Any:
-    return _value_of(f.metadata, value, key)
-
-
-def _value_of(meta: Mapping[str, Any], value: Any, key: str) -> Any:
-    kind = meta["kind"]
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ParameterError(f"The '{key}' setting must be true or false. Got {value!r} instead.")
-        return value
-    if kind is str:
-        if value not in meta["choices"]:
-            raise ParameterError(f"The '{key}' setting must be one of {list(meta['choices'])}. "
-                                 f"Got {value!r} instead.")
-        return value
-    number = toml_number(value, key, "setting", _range_text(meta), integer=kind is int)
-    too_low = number <= meta["low"] if meta["low_open"] else number < meta["low"]
-    if (isinstance(number, float) and not math.isfinite(number)) or too_low or number > meta["high"]:
-        hint = " (angles are in rad, not degrees)" if meta["unit"].startswith("rad") else ""
-        shown = (repr(value) if not isinstance(value, int) or abs(value) < 10 ** 30
-                 else f"an integer of {len(str(abs(value)))} digits")
-        raise ParameterError(f"The '{key}' setting must be in {_range_text(meta)}{hint}. Got {shown} instead.")
-    return number
-
-
 def _build_mapping(f: dataclasses.Field, table: Any, where: str) -> dict[str, float]:
     """A table of numbers by signal name (see :func:`_mapping`), each checked against its unit's range."""
-    if not isinstance(table, Mapping):
-        raise ParameterError(f"The '{where}' settings must be a table. Got {type(table).__name__} instead.")
     names = f.metadata["names"]
-    out = {}
-    for key, value in table.items():
-        unit = signal_unit(names, key)
-        if unit is None:
-            raise ParameterError(f"unknown setting '{where}.{key}': expected {_EXPECTED_NAMES[names]}")
-        meta = dict(f.metadata, kind=float, unit=unit)
-        out[key] = _value_of(meta, value, f"{where}.{key}")
-    return out
+    table = check_mapping(table, where)
+    units = {key: signal_unit(names, key) for key in table}
+    check_keys(table, [key for key, unit in units.items() if unit is not None], where, WORDS,
+               expected=f": expected {_EXPECTED_NAMES[names]}")
+    check = f.metadata["check"]
+    return {key: check_value(dataclasses.replace(check, name=key, unit=units[key]), value, f"{where}.{key}", WORDS)
+            for key, value in table.items()}
 
 
 def _build(cls: type, table: Any, where: str) -> Any:
-    if not isinstance(table, dict):
-        raise ParameterError(f"The '{where}' settings must be a table. Got {type(table).__name__} instead.")
+    table = check_mapping(table, where)
     fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(table) - set(fields))
-    if unknown:
-        key = f"{where}.{unknown[0]}"
-        moved = f" (now '{_RENAMED[key]}')" if key in _RENAMED else ""
-        raise ParameterError(f"unknown setting '{key}'{moved}; expected one of: {', '.join(fields)}")
+    check_keys(table, list(fields), where, WORDS, required=list(fields), renamed=_RENAMED)
     values = {}
     for name, f in fields.items():
         key = f"{where}.{name}"
-        if name not in table:
-            raise ParameterError(f"missing setting '{key}'")
         if name in _NESTED:
             values[name] = _build(_NESTED[name], table[name], key)
-        elif f.metadata["kind"] is dict:
+        elif "names" in f.metadata:
             values[name] = _build_mapping(f, table[name], key)
         else:
-            values[name] = _value(f, table[name], key)
+            values[name] = check_value(dataclasses.replace(f.metadata["check"], name=name), table[name], key, WORDS)
     return cls(**values)
 
 
@@ -288,18 +257,15 @@ _OPEN_TABLES = ("mpc.weights", "mpc.level.weights", "mpc.hover.weights", "mpc.le
 
 def _merge(base: dict[str, Any], update: Mapping[str, Any], where: str = "") -> dict[str, Any]:
     out = copy.deepcopy(base)
+    if where.rstrip(".") not in _OPEN_TABLES:
+        check_keys(update, list(out), where.rstrip("."), WORDS, renamed=_RENAMED)
     for key, value in update.items():
         name = f"{where}{key}"
-        if key not in out:
-            if where.rstrip(".") in _OPEN_TABLES:
-                out[key] = value
-                continue
-            moved = f" (now '{_RENAMED[name]}')" if name in _RENAMED else ""
-            raise ParameterError(f"unknown setting '{name}'{moved}; expected one of: {', '.join(out)}")
+        if key not in out:  # a signal name added to an open table
+            out[key] = value
+            continue
         if isinstance(out[key], dict):
-            if not isinstance(value, Mapping):
-                raise ParameterError(f"The '{name}' settings must be a table. Got {value!r} instead.")
-            out[key] = _merge(out[key], value, f"{name}.")
+            out[key] = _merge(out[key], check_mapping(value, name), f"{name}.")
         else:
             out[key] = value
     return out
@@ -316,12 +282,11 @@ def settings_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Setti
     try:
         if not isinstance(data, Mapping):
             raise ParameterError(f"settings must be a table. Got {type(data).__name__} instead.")
-        unknown = sorted(set(data) - {"mpc", "estimator", "mission"})
-        if unknown:
-            raise ParameterError(f"unknown settings section '{unknown[0]}'; expected one of: mpc, estimator, mission")
-        settings = Settings(mpc=_build(MpcSettings, data.get("mpc"), "mpc"),
-                            estimator=_build(EstimatorSettings, data.get("estimator"), "estimator"),
-                            mission=_build(MissionSettings, data.get("mission"), "mission"))
+        sections = [f.name for f in dataclasses.fields(Settings)]
+        check_keys(data, sections, "", WORDS, required=sections)
+        settings = Settings(mpc=_build(MpcSettings, data["mpc"], "mpc"),
+                            estimator=_build(EstimatorSettings, data["estimator"], "estimator"),
+                            mission=_build(MissionSettings, data["mission"], "mission"))
         _check_consistency(settings)
         return settings
     except ParameterError as exc:
