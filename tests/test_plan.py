@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from controller.missions.plan import DEFAULT_GLIDE_ANGLE, LEG_KINDS, load_plan, plan_from_dict
+from controller.missions.plan import LEG_KINDS, load_plan, plan_from_dict
+from controller.modes.legs import DEFAULT_GLIDE_ANGLE
 from plant.errors import ParameterError
 
 SURVEY = {

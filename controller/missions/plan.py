@@ -51,41 +51,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controller.modes.legs import LEG_KINDS, MAX_DEPTH
+from controller.modes.mode import PlanKey
 from plant.errors import ParameterError
 from plant.toml_files import read_toml
 from plant.validate import range_text, toml_number
-
-LEG_KINDS = ("glide", "descend", "inspect", "hover", "surface")
-"""The kinds of legs a plan may hold."""
-
-DEFAULT_GLIDE_ANGLE = math.radians(25.0)
-"""Glide angle (rad) of descend and surface legs that give none."""
 
 TIMEOUT_MARGIN = 2.0
 """A leg's default timeout is this many times its expected duration, plus :data:`TIMEOUT_SLACK`."""
 TIMEOUT_SLACK = 300.0
 """s added to every default timeout (settling, turns)."""
 
-MAX_DEPTH = 11000.0
-"""m: the deepest depth a plan may name."""
-
-# (key, kind, low, high, low_open, unit, required, default); kind float, int or bool
-_COMMON = (("timeout", float, 0.0, 1e6, True, "s", False, None),)
-_KEYS: dict[str, tuple[tuple[str, type, float, float, bool, str, bool, Any], ...]] = {
-    "glide": (("cycles", int, 1, 1000, False, "", True, None),
-              ("shallow_depth", float, 0.0, MAX_DEPTH, False, "m", True, None),
-              ("deep_depth", float, 0.0, MAX_DEPTH, True, "m", True, None),
-              ("glide_angle", float, 0.0, math.pi / 2, True, "rad", False, DEFAULT_GLIDE_ANGLE)),
-    "descend": (("depth", float, 0.0, MAX_DEPTH, True, "m", True, None),
-                ("glide_angle", float, 0.0, math.pi / 2, True, "rad", False, DEFAULT_GLIDE_ANGLE)),
-    "inspect": (("depth", float, 0.0, MAX_DEPTH, True, "m", True, None),
-                ("speed", float, 0.0, 10.0, True, "m/s", True, None),
-                ("distance", float, 0.0, 1e6, True, "m", True, None),
-                ("pitch", float, -math.pi / 2, math.pi / 2, True, "rad", False, None)),
-    "hover": (("depth", float, 0.0, MAX_DEPTH, True, "m", True, None),
-              ("duration", float, 0.0, 1e6, True, "s", True, None)),
-    "surface": (("glide_angle", float, 0.0, math.pi / 2, True, "rad", False, DEFAULT_GLIDE_ANGLE),),
-}
+_COMMON = (PlanKey("timeout", float, 0.0, 1e6, True, "s", False, None),)
+"""The keys every leg takes besides its kind's (:attr:`controller.modes.mode.LegKind.keys`)."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +75,7 @@ class Leg:
     index : int
         Position in the plan (0-based), as messages and logs name it (``legs[index]``).
     kind : str
-        One of :data:`LEG_KINDS`.
+        One of :data:`controller.modes.legs.LEG_KINDS`.
     values : dict of str to float
         The leg's keys (SI units), defaults filled in; ``timeout`` is None until derived.
     """
@@ -158,10 +136,10 @@ def _table(value: Any, where: str, source: str) -> dict[str, Any]:
 def _leg(index: int, table: dict[str, Any], source: str) -> Leg:
     where = f"legs[{index}]"
     kind = table.get("kind")
-    if not isinstance(kind, str) or kind not in _KEYS:
+    if not isinstance(kind, str) or kind not in LEG_KINDS:
         raise ParameterError(f"{source}: {where}: 'kind' must be one of {', '.join(LEG_KINDS)}. Got {kind!r} instead.")
     label = f"{where} ({kind})"
-    spec = _KEYS[kind] + _COMMON
+    spec = LEG_KINDS[kind].keys + _COMMON
     names = [s[0] for s in spec]
     unknown = sorted(set(table) - set(names) - {"kind"})
     if unknown:
@@ -183,9 +161,10 @@ def _leg(index: int, table: dict[str, Any], source: str) -> Leg:
             raise ParameterError(f"{source}: {label}: '{name}' must be in {allowed}{hint}. "
                                  f"Got {table[name]!r} instead.")
         values[name] = number
-    if kind == "glide" and not values["shallow_depth"] < values["deep_depth"]:
-        raise ParameterError(f"{source}: {label}: 'shallow_depth' must be below 'deep_depth'. Got "
-                             f"{values['shallow_depth']!r} and {values['deep_depth']!r} m (reversed).")
+    for upper, lower in LEG_KINDS[kind].ordered:
+        if not values[upper] < values[lower]:
+            raise ParameterError(f"{source}: {label}: '{upper}' must be below '{lower}'. Got "
+                                 f"{values[upper]!r} and {values[lower]!r} m (reversed).")
     return Leg(index, kind, values)
 
 

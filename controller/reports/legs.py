@@ -4,8 +4,9 @@
 and reports per leg (SI units, angles in degrees, energies in Wh):
 
 * ``duration`` (s) and ``distance`` (m over ground, horizontal);
-* ``depth_error_rms`` / ``depth_error_max`` (m) against the leg's depth, for the legs that hold one
-  (inspect: after the first :data:`LEVEL_SETTLE_TIME` s; hover: from when it settled), else NaN;
+* ``depth_error_rms`` / ``depth_error_max`` (m) against the leg's depth, over the samples its kind counts
+  as its depth hold (:meth:`controller.modes.mode.LegKind.depth_hold`; inspect: after the first
+  :data:`controller.modes.legs.LEVEL_SETTLE_TIME` s; hover: from when it settled), else NaN;
 * ``pitch_error_rms_deg`` against the phase's pitch set point (glides and level flight);
 * ``energy_Wh`` (all loads) and ``energy_Wh_per_km`` (NaN over less than :data:`MIN_DISTANCE` m);
 * ``pumped_out_L`` (ballast water pumped out), ``piston_travel_mm`` and ``piston_reversals`` (changes
@@ -25,13 +26,12 @@ import numpy as np
 
 from controller.missions.plan import MissionPlan
 from controller.missions.result import MissionResult, rms
+from controller.modes.legs import leg_kind
 from controller.modes.phases import Phase
 from controller.reports.mission import csv_name
 from plant.files import atomic_file
 from plant.plotting import finish_figure, new_figure
 
-LEVEL_SETTLE_TIME = 60.0
-"""s: an inspect leg's depth errors count from this long after the leg began (the pull-out)."""
 MIN_DISTANCE = 10.0
 """m: below this distance a leg's energy per km is not given."""
 REVERSAL_STEP = 1e-4
@@ -81,16 +81,9 @@ def leg_summaries(result: MissionResult, plan: MissionPlan) -> list[dict[str, fl
         spec = plan.legs[index]
         sel = slice(a, b)
         z, x = result["z"][sel], result["x"][sel]
-        held = np.zeros(b - a, dtype=bool)
-        if spec.kind == "inspect":
-            held = t[sel] >= t[a] + LEVEL_SETTLE_TIME
-        elif spec.kind == "hover":
-            rate = np.abs(result["z_dot"][sel])
-            settled = np.flatnonzero((np.abs(z - spec["depth"]) <= 0.5) & (rate < 0.05))
-            if settled.size:
-                held[settled[0]:] = True
+        held = leg_kind(spec.kind).depth_hold(spec, t[sel], z, result["z_dot"][sel])
         error = z[held] - spec["depth"] if held.any() else np.zeros(0)
-        pitch_ref = result.log["theta_ref"][sel]
+        pitch_ref = result.log.get("theta_ref", np.full(t.size, math.nan))[sel]  # none: no phase holds a pitch
         has_ref = np.isfinite(pitch_ref)
         pitch_err = (result["theta"][sel] - pitch_ref)[has_ref]
         energy = result["E_total"]
@@ -144,8 +137,6 @@ def write_leg_csv(rows: Sequence[dict[str, float | int | str]], path: str | Path
 _PANELS = (("z", "depth [m]", 1.0), ("theta", "pitch [deg]", math.degrees(1.0)),
            ("delta", "elevator [deg]", math.degrees(1.0)), ("thrust", "thrust [N]", 1.0),
            ("d_p", "piston d_p [mm]", 1000.0), ("V", "speed [m/s]", 1.0), ("E_total", "energy [Wh]", 1 / J_PER_WH))
-_LEG_COLOURS = {"glide": "tab:blue", "descend": "tab:cyan", "inspect": "tab:orange", "hover": "tab:green",
-                "surface": "tab:purple"}
 
 
 def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path: str | Path | None = None,
@@ -160,7 +151,7 @@ def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path
         kind = plan.legs[int(leg[a])].kind
         t0, t1 = first.t[a], first.t[b - 1] + first.sample_time
         for ax in axes:
-            ax.axvspan(t0, t1, color=_LEG_COLOURS[kind], alpha=0.08, lw=0)
+            ax.axvspan(t0, t1, color=leg_kind(kind).colour, alpha=0.08, lw=0)
         axes[0].text(0.5 * (t0 + t1), 0.02, kind, transform=axes[0].get_xaxis_transform(), ha="center",
                      va="bottom", fontsize=8)
     for ax, (name, label, scale) in zip(axes, _PANELS):
@@ -170,7 +161,8 @@ def plot_plan_missions(results: Sequence[MissionResult], plan: MissionPlan, path
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     deg = math.degrees(1.0)
-    axes[1].plot(first.t, first.log["theta_ref"] * deg, "k--", lw=0.8, label="set point")
+    if "theta_ref" in first.log:
+        axes[1].plot(first.t, first.log["theta_ref"] * deg, "k--", lw=0.8, label="set point")
     if first.depth_envelope is not None:
         axes[0].axhline(first.depth_envelope[0], color="k", lw=0.5)
     axes[0].invert_yaxis()
