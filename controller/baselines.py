@@ -29,7 +29,8 @@ import control
 import numpy as np
 
 from controller.modes.interface import Measurement, MissionController
-from controller.modes.phases import GLIDE_PHASES, Mission, Navigation, Phase, PhaseSpec
+from controller.modes.mode import PidLaw, mode_of
+from controller.modes.phases import GLIDE_PHASES, Mission, Navigation, PhaseSpec
 from controller.modes.sawtooth import SawtoothMission
 from controller.mpc.phase_model import DiscreteModel, discrete_model
 from controller.settings import Settings, load_settings
@@ -249,9 +250,15 @@ class NoElevatorController(_Baseline):
                                  "phases (use the PID baseline)")
 
 
+def _pid_law(spec: PhaseSpec) -> PidLaw:
+    """The PID law of a phase's mode (:attr:`controller.modes.mode.Mode.pid`)."""
+    return mode_of(spec.phase).pid
+
+
 class PidController(_Baseline):
     """PID pitch loop on the elevator (gains per phase from :func:`tune_pid`), same sign schedule; in
-    level flight a depth loop sets the pitch reference, and in a hover a depth loop drives the piston.
+    level flight a depth loop sets the pitch reference, and in a hover a depth loop drives the piston
+    (the mode's law, :class:`controller.modes.mode.PidLaw`: ``PITCH``, ``DEPTH_BY_PITCH``, ``DEPTH_BY_PISTON``).
 
     Level flight: ``theta_ref = theta_trim + kz (z - z_ref) + kz Ts / tz sum (z - z_ref) + kd z_dot``
     (deeper than the reference: nose up), clipped to :data:`LEVEL_PITCH_SPAN` around the trim; the
@@ -269,8 +276,9 @@ class PidController(_Baseline):
         s = settings if settings is not None else load_settings()
         m = mission if mission is not None else SawtoothMission(model, s.mission)
         self.gains = {key: tune_pid(discrete_model(model, spec.trim, s.mpc.sample_time, spec.elevator_side))
-                      for key, spec in m.phases.items() if spec.phase is not Phase.HOVER}
-        self.hover = {key: hover_gains(model, spec) for key, spec in m.phases.items() if spec.phase is Phase.HOVER}
+                      for key, spec in m.phases.items() if _pid_law(spec) is not PidLaw.DEPTH_BY_PISTON}
+        self.hover = {key: hover_gains(model, spec) for key, spec in m.phases.items()
+                      if _pid_law(spec) is PidLaw.DEPTH_BY_PISTON}
         super().__init__(model, s, m)
 
     def _reset_law(self) -> None:
@@ -279,7 +287,7 @@ class PidController(_Baseline):
         self._slow_rate = getattr(self, "_z_rate", 0.0)
 
     def _law(self, m: dict[str, float], spec: PhaseSpec) -> dict[str, float]:
-        if spec.phase is Phase.HOVER:
+        if _pid_law(spec) is PidLaw.DEPTH_BY_PISTON:
             k1, k2, k3 = self.hover[self.mission.key]
             e = m["z"] - spec.setpoints["z"]
             self._slow_rate += HOVER_RATE_FILTER * (self._z_rate - self._slow_rate)
@@ -288,7 +296,7 @@ class PidController(_Baseline):
         return super()._law(m, spec)
 
     def _pitch_reference(self, m: dict[str, float], spec: PhaseSpec) -> float:
-        if spec.phase is not Phase.LEVEL:
+        if _pid_law(spec) is not PidLaw.DEPTH_BY_PITCH:
             return spec.pitch_reference
         e = m["z"] - spec.setpoints["z"]
         self._depth_error = e
@@ -302,7 +310,8 @@ class PidController(_Baseline):
         return spec.trim["delta_cmd"] + g.kp * (e + self._integral / g.ti) - g.kp * g.td * m["q"]
 
     def _after(self, m: dict[str, float], spec: PhaseSpec, u: np.ndarray) -> None:
-        if spec.phase is Phase.HOVER:
+        law = _pid_law(spec)
+        if law is PidLaw.DEPTH_BY_PISTON:
             return
         g = self.gains[self.mission.key]
         unclipped = spec.trim["delta_cmd"] + g.kp * (self._error + self._integral / g.ti) - g.kp * g.td * m["q"]
@@ -310,7 +319,7 @@ class PidController(_Baseline):
         saturated = abs(unclipped - applied) > 1e-12 and np.sign(g.kp * self._error) == np.sign(unclipped - applied)
         if not saturated:
             self._integral += self._error * self.sample_time
-            if spec.phase is Phase.LEVEL:
+            if law is PidLaw.DEPTH_BY_PITCH:
                 self._depth_integral += self._depth_error * self.sample_time
 
 

@@ -46,7 +46,8 @@ import numpy as np
 
 from controller.disturbances import DISTURBANCE_NAMES, DISTURBANCES
 from controller.modes.interface import Measurement, MissionController
-from controller.modes.phases import Mission, Navigation, Phase, PhaseSpec
+from controller.modes.mode import mode_of, tabled_modes
+from controller.modes.phases import Mission, Navigation, PhaseSpec
 from controller.mpc.estimator import DisturbanceKalmanFilter, FilterModel, filter_model
 from controller.mpc.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
 from controller.mpc.qp import PhaseQP, QpSolution
@@ -91,20 +92,17 @@ settings serve both)."""
 
 
 def phase_weights(settings: Settings, spec: PhaseSpec) -> dict[str, float]:
-    """The stage-cost weights of a phase: its own, or ``mpc.weights`` with the level or hover table
-    (``mpc.level.weights``, ``mpc.hover.weights``) over them."""
+    """The stage-cost weights of a phase: its own, or its mode's (``mpc.weights`` with the mode's table,
+    e.g. ``mpc.level.weights``, over them: :meth:`controller.modes.mode.Mode.weights`)."""
     if spec.weights is not None:
         return dict(spec.weights)
-    mode = {Phase.LEVEL: settings.mpc.level.weights, Phase.HOVER: settings.mpc.hover.weights}.get(spec.phase, {})
-    return {**settings.mpc.weights, **mode}
+    return mode_of(spec.phase).weights(settings)
 
 
 def phase_process_noise(settings: Settings, spec: PhaseSpec) -> dict[str, float]:
-    """The process-noise levels of a phase's filter: ``estimator.process_noise`` with the level or hover
-    table (``mpc.level.process_noise``, ``mpc.hover.process_noise``) over them."""
-    mode = {Phase.LEVEL: settings.mpc.level.process_noise,
-            Phase.HOVER: settings.mpc.hover.process_noise}.get(spec.phase, {})
-    return {**settings.estimator.process_noise, **mode}
+    """The process-noise levels of a phase's filter: its mode's (``estimator.process_noise`` with the mode's
+    table, e.g. ``mpc.level.process_noise``, over them: :meth:`controller.modes.mode.Mode.process_noise`)."""
+    return mode_of(spec.phase).process_noise(settings)
 
 
 def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec]) -> None:
@@ -112,9 +110,9 @@ def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec])
     need a positive weight."""
     weighted = set(model.state_names) - set(PATH_STATES)
     inputs = set(model.input_names)
-    tables = [("mpc.weights", settings.mpc.weights, weighted),
-              ("mpc.level.weights", settings.mpc.level.weights, weighted | {"z"}),
-              ("mpc.hover.weights", settings.mpc.hover.weights, weighted | {"z"})]
+    modes = [(m, m.overrides(settings)) for m in tabled_modes()]
+    tables = [("mpc.weights", settings.mpc.weights, weighted)]
+    tables += [(m.weights_key, table.weights, weighted | {"z"}) for m, table in modes if table is not None]
     for where, table, states in tables:
         for key in table:
             base = key.removesuffix(MOVE_SUFFIX)
@@ -124,17 +122,16 @@ def _check_names(model: GliderModel, settings: Settings, specs: list[PhaseSpec])
                                      f"{', '.join(sorted(states | inputs))} (or an input followed by '{MOVE_SUFFIX}')")
     for spec in specs:
         w = phase_weights(settings, spec)
-        where = {Phase.LEVEL: "mpc.level.weights", Phase.HOVER: "mpc.hover.weights"}.get(spec.phase, "mpc.weights")
+        where = mode_of(spec.phase).weights_key
         for name in spec.free_inputs:
             if w.get(name, 0.0) + w.get(name + MOVE_SUFFIX, 0.0) <= 0:
                 raise ParameterError(f"each input needs a positive weight: '{where}.{name}' or "
                                      f"'{where}.{name}{MOVE_SUFFIX}'. Got none for '{name}'.")
     expected = (*prediction_states(model), *DISTURBANCE_NAMES)
     noise = settings.estimator.process_noise
-    mode_noise = (("mpc.level.process_noise", settings.mpc.level.process_noise),
-                  ("mpc.hover.process_noise", settings.mpc.hover.process_noise))
-    for where, table in (("estimator.process_noise", noise), *mode_noise):
-        for key in table:
+    mode_noise = [(m.noise_key, table.process_noise) for m, table in modes if table is not None]
+    for where, entries in [("estimator.process_noise", noise), *mode_noise]:
+        for key in entries:
             if key not in expected and key not in OPTIONAL_SIGNALS:
                 raise ParameterError(f"The '{where}.{key}' setting names no predicted state or disturbance of the "
                                      f"'{model.params.name}' model; expected: {', '.join(expected)}")
