@@ -214,7 +214,7 @@ for argv, text in [
     (["mpc", "--glide-angle", "95", *OUT], "--glide-angle"),
     (["mpc", "--glide-angle", "60", *OUT], "'mission.glide_angle'"),
     (["mpc", "--glide-angle", "5", *OUT], "no steady glide at a glide angle of 5.00 deg"),
-    (["mpc", "--params", "slocum", *OUT], "htauv"),
+    (["mpc", "--params", "slocum", *OUT], "the sawtooth mission needs a vehicle with an elevator and a piston"),
     (["fmu", "build", "--step-size", "1e-7", "--out", "{out}/x.fmu"], "--step-size"),
     (["fmu", "build", "--step-size", "0", "--out", "{out}/x.fmu"], "--step-size"),
     (["fmu", "build", "--fmi", "4", "--out", "{out}/x.fmu"], "--fmi"),
