@@ -23,8 +23,6 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from plant import validate
-
 INF = math.inf
 
 NUMBER, OPTION, TABLE = "number", "option", "table"
@@ -114,11 +112,6 @@ def table(columns: tuple[Column, ...], *, doc: str, max_rows: int = 100) -> Any:
 def kind_of(f: dataclasses.Field) -> str:
     """The kind of a parameter field (:data:`NUMBER`, :data:`OPTION` or :data:`TABLE`)."""
     return str(f.metadata["kind"])
-
-
-def range_text(meta: Mapping[str, Any], unit: str | None = None) -> str:
-    """``"[low, high] unit"`` of a number's (or a column's) metadata (:func:`plant.validate.range_text`)."""
-    return validate.range_text(meta["low"], meta["high"], meta["low_open"], meta["unit"] if unit is None else unit)
 
 
 def unit_of(f: dataclasses.Field, options: Mapping[str, str]) -> str:

@@ -10,42 +10,27 @@ from pathlib import Path
 from typing import Any
 
 from plant.errors import ParameterError
-from plant.params.fields import NUMBER, OPTION, kind_of, range_text
+from plant.params.fields import NUMBER, OPTION, kind_of
 from plant.params.sections import OPTIONAL_SECTIONS, Ballast, Params, Piston, SlidingMass
 from plant.params.vehicles import KINDS, present_sections, vehicle, vehicle_of
 from plant.toml_files import read_toml, tomllib
-from plant.validate import toml_number
+from plant.validate import Field, Wording, check_keys, check_mapping, check_value
 
 PRESETS: tuple[str, ...] = KINDS
 """Names of the parameter sets shipped with the package: one per vehicle, named by its kind."""
 
 
-def _check_keys(table: Mapping[str, Any], expected: list[str], required: list[str], where: str) -> None:
-    unknown = sorted(set(table) - set(expected))
-    missing = [k for k in required if k not in table]
-    if unknown:
-        raise ParameterError(f"unknown key '{where}{unknown[0]}'; expected one of: {', '.join(expected)}")
-    if missing:
-        raise ParameterError(f"missing key '{where}{missing[0]}'")
+WORDS = Wording(noun="parameter", option="option", describe=True, choices="quoted")
+"""How a parameter file's messages name a key: ``The 'body.moving_mass' parameter (moving mass) must be in ...``."""
+
+_NAME = Field("name", str)
 
 
-def _number(key: str, value: Any, meta: Mapping[str, Any], unit: str | None = None) -> float:
-    """``value`` as a float within the metadata's range, or a ParameterError naming ``key``."""
-    value = float(toml_number(value, key, "parameter", range_text(meta, unit)))
-    too_low = value <= meta["low"] if meta["low_open"] else value < meta["low"]
-    if not math.isfinite(value) or too_low or value > meta["high"]:
-        hint = " (angles are in rad, not degrees)" if str(meta["unit"]).startswith("rad") else ""
-        raise ParameterError(f"The '{key}' parameter ({meta['doc']}) must be in "
-                             f"{range_text(meta, unit)}{hint}. Got {value!r} instead.")
-    return value
-
-
-def _option(key: str, value: Any, meta: Mapping[str, Any]) -> str:
-    choices = meta["choices"]
-    if not isinstance(value, str) or value not in choices:
-        raise ParameterError(f"The '{key}' option must be one of {', '.join(repr(c) for c in choices)}. "
-                             f"Got {value!r} instead.")
-    return value
+def _number(key: str, value: Any, meta: Mapping[str, Any]) -> float:
+    """``value`` as a float within the range of a number's (or a column's) metadata; ParameterError naming ``key``."""
+    check = Field(key.rpartition(".")[2], float, meta["low"], meta["high"], meta["low_open"], str(meta["unit"]),
+                  doc=meta["doc"])
+    return float(check_value(check, value, key, WORDS))
 
 
 def _table(key: str, value: Any, meta: Mapping[str, Any]) -> tuple[tuple[float, ...], ...]:
@@ -71,11 +56,10 @@ def _table(key: str, value: Any, meta: Mapping[str, Any]) -> tuple[tuple[float, 
 
 
 def _build_section(cls: type, table: Any, section: str) -> Any:
-    if not isinstance(table, dict):
-        raise ParameterError(f"'{section}' must be a table, got {type(table).__name__}")
+    table = check_mapping(table, section)
     fields = dataclasses.fields(cls)
-    _check_keys(table, [f.name for f in fields], [f.name for f in fields if not f.metadata["optional"]],
-                f"{section}.")
+    check_keys(table, [f.name for f in fields], section, WORDS,
+               required=[f.name for f in fields if not f.metadata["optional"]])
     values: dict[str, Any] = {}
     derived = []
     for f in fields:
@@ -91,7 +75,7 @@ def _build_section(cls: type, table: Any, section: str) -> Any:
         if kind == NUMBER:
             values[f.name] = _number(key, value, f.metadata)
         elif kind == OPTION:
-            values[f.name] = _option(key, value, f.metadata)
+            values[f.name] = check_value(Field(f.name, str, choices=f.metadata["choices"]), value, key, WORDS)
         else:
             values[f.name] = _table(key, value, f.metadata)
     for f in derived:  # in field order, so a derived value may use one derived before it
@@ -174,10 +158,8 @@ def params_from_dict(data: dict[str, Any], source: str = "<dict>") -> Params:
         entry = vehicle(data.get("kind"))
         sections = entry.sections
         names = ["kind", "name", *sections]
-        _check_keys(data, names, [n for n in names if n not in OPTIONAL_SECTIONS], "")
-        name = data["name"]
-        if not isinstance(name, str) or not name:
-            raise ParameterError(f"The 'name' key must be a non-empty string. Got {name!r} instead.")
+        check_keys(data, names, "", WORDS, required=[n for n in names if n not in OPTIONAL_SECTIONS])
+        name = check_value(_NAME, data["name"], "name")
         built = {sec: _build_section(cls, data[sec], sec) for sec, cls in sections.items() if sec in data}
         params = entry.params_class(name=name, **built)
         _check_consistency(params)
