@@ -251,21 +251,6 @@ def check_mapping(value: Any, key: str) -> Mapping[str, Any]:
     return value
 
 
-def toml_number(value: Any, key: str, what: str, allowed: str, *, integer: bool = False) -> float | int:
-    """A TOML value as a number (float, or int with ``integer``), refused by key if it is none."""
-    kind = "an integer" if integer else "a number"
-    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
-        raise ParameterError(f"The '{key}' {what} must be {kind} in {allowed}. "
-                             f"Got {value!r} ({type(value).__name__}) instead.")
-    if integer:
-        return int(value)
-    try:
-        return float(value)
-    except OverflowError:
-        raise ParameterError(f"The '{key}' {what} must be {kind} in {allowed}. Got an integer too large for a "
-                             f"float ({len(str(abs(value)))} digits) instead.") from None
-
-
 def check_finite(name: str, value: Any) -> float:
     """``value`` as a float if it is a finite real number (not a bool)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):

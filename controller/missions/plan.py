@@ -46,7 +46,6 @@ kinds or keys, wrong types and out-of-range values naming the leg and key; what 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,7 +54,7 @@ from controller.modes.legs import LEG_KINDS, MAX_DEPTH
 from controller.modes.mode import PlanKey
 from plant.errors import ParameterError
 from plant.toml_files import read_toml
-from plant.validate import range_text, toml_number
+from plant.validate import Field, Wording, check_keys, check_mapping, check_table, check_value
 
 TIMEOUT_MARGIN = 2.0
 """A leg's default timeout is this many times its expected duration, plus :data:`TIMEOUT_SLACK`."""
@@ -64,6 +63,18 @@ TIMEOUT_SLACK = 300.0
 
 _COMMON = (PlanKey("timeout", float, 0.0, 1e6, True, "s", False, None),)
 """The keys every leg takes besides its kind's (:attr:`controller.modes.mode.LegKind.keys`)."""
+
+WORDS = Wording(bare=True, choices="plain")
+"""How a plan's messages name a key: ``legs[2] (inspect): 'speed' must be in (0.0, 10.0] m/s. Got 5.0
+instead.``; a wrong type names the full key (``The 'legs[2].speed' key must be a number ...``)."""
+
+_PLAN_KEYS = ("name", "start", "envelope", "legs")
+_NAME = Field("name", str)
+_START = (Field("depth", float, 0.0, MAX_DEPTH, False, "m", False, 0.0),
+          Field("rest", bool, required=False, default=True))
+_TOP = Field("top", float, -10.0, MAX_DEPTH, unit="m", required=False, default=0.0)
+_BOTTOM = Field("bottom", float, -10.0, MAX_DEPTH, unit="m", required=False)
+"""The envelope's deepest depth (m); by default 10 m below the plan's deepest depth."""
 
 
 @dataclass(frozen=True)
@@ -127,43 +138,20 @@ class MissionPlan:
         return ParameterError(f"{self.source}: {where}'{key}' {message}")
 
 
-def _table(value: Any, where: str, source: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise ParameterError(f"{source}: '{where}' must be a table. Got {type(value).__name__} instead.")
-    return value
-
-
-def _leg(index: int, table: dict[str, Any], source: str) -> Leg:
+def _leg(index: int, table: Any) -> Leg:
     where = f"legs[{index}]"
-    kind = table.get("kind")
-    if not isinstance(kind, str) or kind not in LEG_KINDS:
-        raise ParameterError(f"{source}: {where}: 'kind' must be one of {', '.join(LEG_KINDS)}. Got {kind!r} instead.")
+    table = check_mapping(table, where)
+    kind = check_value(Field("kind", str, choices=tuple(LEG_KINDS)), table.get("kind"), f"{where}.kind", WORDS,
+                       place=where)
     label = f"{where} ({kind})"
-    spec = LEG_KINDS[kind].keys + _COMMON
-    names = [s[0] for s in spec]
-    unknown = sorted(set(table) - set(names) - {"kind"})
-    if unknown:
-        article = "an" if kind[0] in "aeiou" else "a"
-        raise ParameterError(f"{source}: {label}: unknown key '{unknown[0]}'; {article} {kind} leg takes: "
-                             f"{', '.join(names)}")
-    values: dict[str, Any] = {}
-    for name, kind_, low, high, low_open, unit, required, default in spec:
-        if name not in table:
-            if required:
-                raise ParameterError(f"{source}: {label}: missing key '{name}'")
-            values[name] = default
-            continue
-        allowed = range_text(low, high, low_open, unit)
-        number = toml_number(table[name], f"{where}.{name}", "key", allowed, integer=kind_ is int)
-        too_low = number <= low if low_open else number < low
-        if (isinstance(number, float) and not math.isfinite(number)) or too_low or number > high:
-            hint = " (angles are in rad, not degrees)" if unit == "rad" else ""
-            raise ParameterError(f"{source}: {label}: '{name}' must be in {allowed}{hint}. "
-                                 f"Got {table[name]!r} instead.")
-        values[name] = number
+    fields = tuple(Field(*key) for key in LEG_KINDS[kind].keys + _COMMON)
+    article = "an" if kind[0] in "aeiou" else "a"
+    takes = f"; {article} {kind} leg takes: {', '.join(f.name for f in fields)}"
+    values = check_table({k: v for k, v in table.items() if k != "kind"}, fields, where, WORDS, place=label,
+                         expected=takes)
     for upper, lower in LEG_KINDS[kind].ordered:
         if not values[upper] < values[lower]:
-            raise ParameterError(f"{source}: {label}: '{upper}' must be below '{lower}'. Got "
+            raise ParameterError(f"{label}: '{upper}' must be below '{lower}'. Got "
                                  f"{values[upper]!r} and {values[lower]!r} m (reversed).")
     return Leg(index, kind, values)
 
@@ -176,48 +164,41 @@ def plan_from_dict(data: Any, source: str = "<dict>") -> MissionPlan:
     ParameterError
         Naming the leg and key of anything unknown, missing, of the wrong type or out of range.
     """
-    if not isinstance(data, dict):
-        raise ParameterError(f"{source}: a mission plan must be a table. Got {type(data).__name__} instead.")
-    unknown = sorted(set(data) - {"name", "start", "envelope", "legs"})
-    if unknown:
-        raise ParameterError(f"{source}: unknown key '{unknown[0]}'; a plan takes: name, start, envelope, legs")
-    name = data.get("name", Path(source).stem)
-    if not isinstance(name, str) or not name:
-        raise ParameterError(f"{source}: 'name' must be a non-empty string. Got {name!r} instead.")
-    start = _table(data.get("start", {}), "start", source)
-    bad = sorted(set(start) - {"depth", "rest"})
-    if bad:
-        raise ParameterError(f"{source}: unknown key 'start.{bad[0]}'; [start] takes: depth, rest")
-    depth = toml_number(start.get("depth", 0.0), "start.depth", "key", range_text(0.0, MAX_DEPTH, False, "m"))
-    if not 0.0 <= depth <= MAX_DEPTH:
-        raise ParameterError(f"{source}: 'start.depth' must be in {range_text(0.0, MAX_DEPTH, False, 'm')}. "
-                             f"Got {depth!r} instead.")
-    rest = start.get("rest", True)
-    if not isinstance(rest, bool):
-        raise ParameterError(f"{source}: 'start.rest' must be true or false. Got {rest!r} instead.")
-    envelope = _table(data.get("envelope", {}), "envelope", source)
-    bad = sorted(set(envelope) - {"top", "bottom"})
-    if bad:
-        raise ParameterError(f"{source}: unknown key 'envelope.{bad[0]}'; [envelope] takes: top, bottom")
-    legs_data = data.get("legs")
-    if not isinstance(legs_data, list) or not legs_data:
-        raise ParameterError(f"{source}: 'legs' must be a non-empty array of tables ([[legs]]). "
-                             f"Got {legs_data!r} instead.")
-    legs = tuple(_leg(i, _table(t, f"legs[{i}]", source), source) for i, t in enumerate(legs_data))
-    deepest = max([leg.get("depth") or leg.get("deep_depth") or 0.0 for leg in legs] + [depth])
-    limits = range_text(-10.0, MAX_DEPTH, False, "m")
-    top = toml_number(envelope.get("top", 0.0), "envelope.top", "key", limits)
-    bottom = toml_number(envelope.get("bottom", deepest + 10.0), "envelope.bottom", "key", limits)
-    if not -10.0 <= top < bottom <= MAX_DEPTH:
-        raise ParameterError(f"{source}: the envelope must satisfy -10 <= 'envelope.top' < 'envelope.bottom' <= "
-                             f"{MAX_DEPTH:g} m. Got top {top!r}, bottom {bottom!r} instead.")
-    plan = MissionPlan(name, source, float(depth), rest, (float(top), float(bottom)), legs)
-    for leg in legs:
+    try:
+        plan = _plan(data, source)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+    top, bottom = plan.envelope
+    for leg in plan.legs:
         for key in ("depth", "shallow_depth", "deep_depth"):
             value = leg.get(key)
             if value is not None and not top <= value <= bottom:
                 raise plan.error(leg, key, f"{value:g} m lies outside the depth envelope [{top:g}, {bottom:g}] m")
     return plan
+
+
+def _plan(data: Any, source: str) -> MissionPlan:
+    """The plan's start, envelope and legs checked key by key (messages without the source)."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"a mission plan must be a table. Got {type(data).__name__} instead.")
+    check_keys(data, _PLAN_KEYS, "", WORDS, expected=f"; a plan takes: {', '.join(_PLAN_KEYS)}")
+    name = check_value(_NAME, data.get("name", Path(source).stem), "name", WORDS)
+    start = check_table(check_mapping(data.get("start", {}), "start"), _START, "start", WORDS,
+                        expected="; [start] takes: depth, rest")
+    envelope = check_mapping(data.get("envelope", {}), "envelope")
+    check_keys(envelope, ("top", "bottom"), "envelope", WORDS, expected="; [envelope] takes: top, bottom")
+    legs_data = data.get("legs")
+    if not isinstance(legs_data, list) or not legs_data:
+        raise ParameterError(f"'legs' must be a non-empty array of tables ([[legs]]). Got {legs_data!r} instead.")
+    legs = tuple(_leg(i, t) for i, t in enumerate(legs_data))
+    deepest = max([leg.get("depth") or leg.get("deep_depth") or 0.0 for leg in legs] + [start["depth"]])
+    top = check_value(_TOP, envelope["top"], "envelope.top", WORDS) if "top" in envelope else _TOP.default
+    bottom = (check_value(_BOTTOM, envelope["bottom"], "envelope.bottom", WORDS) if "bottom" in envelope
+              else deepest + 10.0)
+    if not -10.0 <= top < bottom <= MAX_DEPTH:
+        raise ParameterError(f"the envelope must satisfy -10 <= 'envelope.top' < 'envelope.bottom' <= "
+                             f"{MAX_DEPTH:g} m. Got top {top!r}, bottom {bottom!r} instead.")
+    return MissionPlan(name, source, start["depth"], start["rest"], (top, bottom), legs)
 
 
 def load_plan(path: str | Path) -> MissionPlan:
