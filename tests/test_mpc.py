@@ -286,7 +286,7 @@ def test_failure_after_a_solved_step_applies_the_shifted_plan(model, settings):
     ctrl.step(0.0, y)
     plan = ctrl.phase_qp(Phase.DIVE).last.plan.copy()
     for phase in GLIDE_PHASES:
-        ctrl.phase_qp(phase).solver.update_settings(max_iter=1)
+        ctrl.phase_qp(phase).backend.solver.update_settings(max_iter=1)
     u1 = ctrl.step(0.5, y)
     u2 = ctrl.step(1.0, y)
     log = ctrl.log()
@@ -301,13 +301,13 @@ def test_public_osqp_api_gives_the_same_solution(model, settings):
     """Where an OSQP release has no extension object, solve() goes through the public API."""
     fast = MpcController(model, settings).phase_qp(Phase.DIVE)
     public = MpcController(model, settings).phase_qp(Phase.DIVE)
-    public.solver = _PublicOnly(public.solver)
+    public.backend.solver = _PublicOnly(public.backend.solver)
     rng = np.random.default_rng(7)
     for _ in range(5):
         ps = _random_parameters(fast, rng)
         a, b = fast.solve(ps), public.solve(ps)
         assert a.status == b.status and a.iterations == b.iterations
-        np.testing.assert_array_equal(a.plan, b.plan)
+        np.testing.assert_array_equal(a.plan, b.plan)  # by construction: one OSQP solver, two entry points
 
 
 class _PublicOnly:

@@ -1,27 +1,60 @@
-"""The condensed form of the phase QP: predictions, Hessian, linear-term map and constraint rows.
+"""The condensed QP of one mission phase, solver-free: its matrices, built once, and its vectors each step.
 
-The states are eliminated: over ``N`` stages the stacked prediction is ``X = Sx dx0 + Su U + Se E``
-(:meth:`Condensing._prediction`), and the cost and every constraint row become functions of the
-blocked, scaled inputs alone. :class:`Condensing` holds this algebra; :class:`controller.mpc.qp.PhaseQP`
-owns the solver. The decision-vector and constraint-row orders are documented in :mod:`controller.mpc.qp`.
+The QP
+------
+Prediction states (deviations from the phase trim): the model's states without the horizontal
+position and the energies (:func:`controller.mpc.phase_model.prediction_states`; htauv ``(z, theta, v1,
+v3, q, d_p, delta, thrust)``). In a glide ``z`` is the depth along the nominal glide path, used only by
+the depth envelope (it does not feed back); level flight and hover hold it (``tracked``). Inputs
+``u``: the inputs the phase moves (a glide: ``(delta_cmd, piston_speed_cmd)``, the thrust held at
+zero; level flight: all three; hover: the piston alone). Over ``N`` steps the cost is::
+
+    sum_{k=0}^{N-1} (x_k - x_s)' Q (x_k - x_s) + (u_k - u_s)' R (u_k - u_s) + (u_k - u_{k-1})' S (u_k - u_{k-1})
+      + xi_N' P xi_N + sum_j rho_j s_j + w_s s_j^2,       xi_N = (x_N - x_s, u_{N-1} - u_s)
+
+with ``Q``, ``R``, ``S``, ``P`` and the target ``(x_s, u_s)`` from :mod:`controller.mpc.costs`, and the
+slacks ``s_j >= 0`` of the soft pitch and depth envelope rows (one per soft stage and quantity, an
+exact penalty ``rho``). The states are eliminated: over ``N`` stages the stacked prediction is
+``X = Sx dx0 + Su U + Se E``, and the cost and every row become functions of the blocked, scaled
+inputs alone. Hard constraints: every input within the phase's bounds, the moves of each
+rate-limited input (the elevator) within its rate, and the travel of each rate-driven actuator state
+(the piston stroke) at every block end. A backend (:mod:`controller.mpc.backends`) solves it.
+
+Decision-vector order (``v``); the inputs are deviations from the trim in units of their half
+range (elevator: half its phase's bound span, piston: its speed limit), so all are O(1) (the replay
+benchmark: 100 % of first inputs within 1e-3 instead of 98 %)::
+
+    [ u_b0 (the inputs in model order), u_b1, ..., u_b(nb-1),         # one input vector per move block
+      s_theta_0, ..., s_theta_(ns-1),                                 # pitch-envelope slacks, soft stages
+      s_z_0, ..., s_z_(ns-1) ]                                        # depth-envelope slacks
+
+The slacks are in units of :data:`SLACK_UNIT` (:mod:`controller.mpc.condensing`).
+
+Constraint-row order (``A``)::
+
+    [ input box (nb*nu) | moves of each rate-limited input (nb each) | travel of each rate-driven
+      actuator state at block ends (nb each) | pitch upper, pitch lower (2 ns) | depth upper, depth
+      lower (2 ns) | slacks >= 0 (2 ns) ]
+
+The input-box and slack rows bound one variable each (:attr:`QpProblem.bound_rows`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
-import scipy.linalg
-import scipy.sparse as sp
 
+from controller.mpc import condensing
+from controller.mpc.backends.base import QpProblem
+from controller.mpc.condensing import SLACK_UNIT
+from controller.mpc.costs import SteadyStateTarget, augmented_lqr_problem, stage_weights, terminal_cost
 from controller.mpc.phase_model import DiscreteModel
-from controller.settings import MpcSettings
+from controller.settings import PATH_STATES, MpcSettings
 from plant.errors import ParameterError
-from plant.model import RATE, Actuator
+from plant.model import POSITION, RATE, Actuator
 
-SLACK_UNIT = 0.3
-"""Unit of the envelope slacks in the decision vector (rad for the pitch, m for the depth): a slack
-``s`` is ``SLACK_UNIT * v`` for its decision variable ``v``. The exact penalty (1e3 per rad or m)
-makes the slacks' duals large next to the inputs'; in this unit OSQP needs fewer iterations where
-an envelope row is active (over a 3600 s mission 9 % fewer in all, the largest count 870 -> 360)."""
+__all__ = ["SLACK_UNIT", "CondensedQP", "block_lengths", "pattern"]
 
 
 def block_lengths(horizon: int, blocks: int) -> list[int]:
@@ -44,44 +77,83 @@ def pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows, cols
 
 
-def csc(M: np.ndarray, entries: tuple[np.ndarray, np.ndarray]) -> sp.csc_matrix:
-    """A CSC matrix holding exactly the ``entries`` of ``M`` (explicit zeros kept)."""
-    rows, cols = entries
-    n_cols = M.shape[1]
-    indptr = np.zeros(n_cols + 1, dtype=np.int64)
-    np.add.at(indptr, cols + 1, 1)
-    indptr = np.cumsum(indptr)
-    return sp.csc_matrix((M[rows, cols], rows, indptr), shape=M.shape)
+class CondensedQP:
+    """The condensed QP of one phase: matrices built once, vectors from the parameters each step.
 
+    Parameters
+    ----------
+    dm : DiscreteModel
+        The phase model.
+    settings : MpcSettings
+    actuators : tuple of Actuator
+        The model's actuators, in input order (:attr:`plant.model.GliderModel.actuators`).
+    input_bounds : mapping of str to (float, float)
+        The phase's bounds of each input (e.g. the elevator's sign bound); inputs left out keep
+        their actuator limits.
+    depth_envelope : tuple of float
+        ``(top, bottom)`` depths (m).
+    setpoints : mapping of str to float
+        Absolute values of the states the phase holds in steady state (one per input, e.g. pitch
+        and piston position).
+    tracked : tuple of str
+        Path states the cost weighs all the same (the depth of level flight and hover).
+    weights : mapping of str to float, optional
+        The stage-cost weights by signal name; default ``settings.weights``.
+    cost_states : tuple of str, optional
+        The states of the stage and terminal costs, if not every state but the path states (and the
+        ``tracked`` ones): a subset the others do not feed (a hover's heave and piston, decoupled at
+        rest from the undamped pitch the piston cannot steer).
+    """
 
-class Condensing:
-    """The condensed-QP algebra of a phase (see :class:`controller.mpc.qp.PhaseQP` for the attributes)."""
+    def __init__(self, dm: DiscreteModel, settings: MpcSettings, *, actuators: tuple[Actuator, ...],
+                 input_bounds: Mapping[str, tuple[float, float]], depth_envelope: tuple[float, float],
+                 setpoints: Mapping[str, float], tracked: tuple[str, ...] = (),
+                 weights: Mapping[str, float] | None = None, cost_states: tuple[str, ...] | None = None) -> None:
+        self.dm = dm
+        self.settings = settings
+        self.weights = dict(settings.weights if weights is None else weights)
+        self.actuators = actuators
+        bounds = {a.input: input_bounds.get(a.input, (a.low, a.high)) for a in actuators}
+        self.input_bounds = {name: (low, high) for name, (low, high) in bounds.items()}
+        self.rate_steps = {a.input: float(a.rate_limit) * dm.dt for a in actuators
+                           if a.kind == POSITION and a.rate_limit is not None}
+        self.depth_envelope = depth_envelope
+        self.N = settings.horizon
+        self.nx, self.nu, self.nd = dm.A.shape[0], dm.B.shape[1], dm.Bd.shape[1]
+        self.lengths = block_lengths(self.N, settings.blocks)
+        self.nb = len(self.lengths)
+        self.block_ends = np.cumsum(self.lengths)  # stage index (1..N) at each block's end
+        stride = settings.soft_stride
+        self.soft_stages = np.arange(stride, self.N + 1, stride)
+        self.ns = len(self.soft_stages)
+        self.input_scale = np.array([0.5 * (hi - lo) for lo, hi in self.input_bounds.values()])
+        self.cost_states = (tuple(n for n in dm.states if n not in PATH_STATES or n in tracked)
+                            if cost_states is None else tuple(n for n in dm.states if n in cost_states))
+        self.cost_idx = [dm.index(n) for n in self.cost_states]
+        self.Q, self.R, self.S = stage_weights(dm, self.weights, self.cost_states)
+        self._terminal_cost()
+        self._target = SteadyStateTarget(dm, self.cost_idx, setpoints)
+        blocking = np.zeros((self.N, self.nb))
+        for b, (start, n) in enumerate(zip(np.r_[0, self.block_ends[:-1]], self.lengths)):
+            blocking[start:start + n, b] = 1.0
+        self.Mb = np.kron(blocking, np.eye(self.nu))  # (N nu, nb nu)
+        A_seq = np.repeat(dm.A[None], self.N, axis=0)
+        B_seq = np.repeat(dm.B[None], self.N, axis=0)
+        self._scale_tiled = np.tile(self.input_scale, self.nb)
+        Sx, Su, Se = condensing.prediction(A_seq, B_seq)
+        # LTI state prediction X = Sx dx0 + Su dU + Sw (c + Bd d), for the logs and the LTV trajectory
+        self._lti_pred = (Sx, Su, Se @ np.tile(np.eye(self.nx), (self.N, 1)))
+        H, Fq, Arows, Lmap = condensing.assemble(self, A_seq, B_seq)
+        self._H_lti, self._Fq_lti = H, Fq
+        T = condensing.small_param_map(self)
+        self._Fq_s, self._L_s = Fq @ T, Lmap @ T
+        self._l0, self._u0 = condensing.const_bounds(self)
+        env = settings.envelope
+        self._q_slack = SLACK_UNIT * np.concatenate([np.full(self.ns, env.pitch_penalty),
+                                                     np.full(self.ns, env.depth_penalty)])
+        self._setup_matrices(H, Arows)
 
-    dm: DiscreteModel
-    settings: MpcSettings
-    actuators: tuple[Actuator, ...]
-    input_bounds: dict[str, tuple[float, float]]
-    rate_steps: dict[str, float]
-    depth_envelope: tuple[float, float]
-    N: int
-    nx: int
-    nu: int
-    nd: int
-    nb: int
-    ns: int
-    lengths: list[int]
-    block_ends: np.ndarray
-    soft_stages: np.ndarray
-    input_scale: np.ndarray
-    Mb: np.ndarray
-    Q: np.ndarray
-    R: np.ndarray
-    S: np.ndarray
-    Pxx: np.ndarray
-    Pxu: np.ndarray
-    Puu: np.ndarray
-    cost_idx: list[int]
-
+    # ------------------------------------------------------------ layout
     @property
     def rate_inputs(self) -> list[int]:
         """Positions of the inputs whose moves are rate limited (a position command with a rate limit)."""
@@ -92,174 +164,132 @@ class Condensing:
         """Actuators whose input is a rate: their state's travel is a constraint at every block end."""
         return [a for a in self.actuators if a.kind == RATE]
 
-    def _prediction(self, A_seq: np.ndarray, B_seq: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Stacked prediction ``X = Sx x0 + Su U + Se E`` over stages 1..N."""
-        N, nx, nu = self.N, self.nx, self.nu
-        Sx = np.zeros((N, nx, nx))
-        Su = np.zeros((N, nx, N * nu))
-        Se = np.zeros((N, nx, N * nx))
-        prev_x, prev_u, prev_e = np.eye(nx), np.zeros((nx, N * nu)), np.zeros((nx, N * nx))
-        for k in range(N):
-            Sx[k] = A_seq[k] @ prev_x
-            Su[k] = A_seq[k] @ prev_u
-            Su[k][:, k * nu:(k + 1) * nu] += B_seq[k]
-            Se[k] = A_seq[k] @ prev_e
-            Se[k][:, k * nx:(k + 1) * nx] += np.eye(nx)
-            prev_x, prev_u, prev_e = Sx[k], Su[k], Se[k]
-        return Sx.reshape(N * nx, nx), Su.reshape(N * nx, N * nu), Se.reshape(N * nx, N * nx)
-
     @property
     def n_params(self) -> int:
         """Length of the full parameter vector ``p = (dx0 (nx), E (N*nx), xs (nc), us (nu), u_prev (nu))``."""
         return self.nx + self.N * self.nx + len(self.cost_idx) + 2 * self.nu
 
-    def _assemble(self, A_seq: np.ndarray, B_seq: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Hessian (blocked inputs), linear-term map, constraint rows and bound map for one model
-        sequence. The linear term is ``Fq @ p`` and the bounds are ``l0 + Lmap @ p``, ``u0 + Lmap @ p``."""
-        N, nx, nu, nb = self.N, self.nx, self.nu, self.nb
-        Sx, Su, Se = self._prediction(A_seq, B_seq)
-        nc = len(self.cost_idx)
-        npar = self.n_params
-        o_x, o_e = 0, nx
-        o_xs, o_us, o_up = nx + N * nx, nx + N * nx + nc, nx + N * nx + nc + nu
-        # Signals Z = [X (N nx); U (N nu)] = Gz U + Gp p (the reference subtracted), weight Wz.
-        Gz = np.vstack([Su, np.eye(N * nu)])
-        Gp = np.zeros((N * nx + N * nu, npar))
-        Gp[:N * nx, o_x:o_x + nx] = Sx
-        Gp[:N * nx, o_e:o_e + N * nx] = Se
-        pad = np.zeros((nx, nc))
-        pad[self.cost_idx, np.arange(nc)] = 1.0
-        Gp[:N * nx, o_xs:o_xs + nc] = -np.tile(pad, (N, 1))
-        Gp[N * nx:, o_us:o_us + nu] = -np.tile(np.eye(nu), (N, 1))
-        iN, iu = (N - 1) * nx, N * nx + (N - 1) * nu  # offsets of x_N and u_{N-1}
-        Wz = scipy.linalg.block_diag(np.kron(np.eye(N), self.Q), np.kron(np.eye(N), self.R))
-        Wz[iN:iN + nx, iN:iN + nx] = self.Pxx
-        Wz[iu:iu + nu, iu:iu + nu] += self.Puu
-        Wz[iN:iN + nx, iu:iu + nu] += self.Pxu
-        Wz[iu:iu + nu, iN:iN + nx] += self.Pxu.T
-        # Moves dU = D U - E0 u_prev, weight S.
-        D = np.eye(N * nu) - np.eye(N * nu, k=-nu)
-        Sbar = np.kron(np.eye(N), self.S)
-        E0p = np.zeros((N * nu, npar))
-        E0p[:nu, o_up:o_up + nu] = np.eye(nu)
-        H = 2.0 * (Gz.T @ Wz @ Gz + D.T @ Sbar @ D)
-        Fq = 2.0 * (Gz.T @ Wz @ Gp - D.T @ Sbar @ E0p)
-        # Decision inputs in units of their half range (elevator 25 deg, piston 2 mm/s): both O(1).
-        Mb = self.Mb * np.tile(self.input_scale, nb)[None, :]
-        Hb = Mb.T @ H @ Mb
-        Hb = 0.5 * (Hb + Hb.T)
-        Fqb = Mb.T @ Fq
+    @property
+    def n_variables(self) -> int:
+        """Length of the decision vector (blocked inputs and slacks)."""
+        return self.nb * self.nu + 2 * self.ns
 
-        # Constraint rows over the decision vector [Ub (nb nu); s_theta (ns); s_z (ns)].
-        nv = nb * nu + 2 * self.ns
-        ns = self.ns
-        rows, lmap = [], []
-        # input box
-        rows.append(np.hstack([np.diag(np.tile(self.input_scale, nb)), np.zeros((nb * nu, 2 * ns))]))
-        lmap.append(np.zeros((nb * nu, npar)))
-        # moves of each rate-limited input between blocks (the first relative to the previous command)
-        for j in self.rate_inputs:
-            mv = np.zeros((nb, nv))
-            for b in range(nb):
-                mv[b, b * nu + j] = self.input_scale[j]
-                if b > 0:
-                    mv[b, (b - 1) * nu + j] = -self.input_scale[j]
-            rows.append(mv)
-            lm = np.zeros((nb, npar))
-            lm[0, o_up + j] = 1.0
-            lmap.append(lm)
+    # ------------------------------------------------------------ costs
+    def _terminal_cost(self) -> None:
+        P = terminal_cost(*self.augmented_lqr_problem())
+        nc, nx, nu = len(self.cost_idx), self.nx, self.nu
+        ci = self.cost_idx
+        self.P_aug = P
+        # P over (x (nx, the path state padded with zeros), u_prev)
+        self.Pxx = np.zeros((nx, nx))
+        self.Pxx[np.ix_(ci, ci)] = P[:nc, :nc]
+        self.Pxu = np.zeros((nx, nu))
+        self.Pxu[ci, :] = P[:nc, nc:]
+        self.Puu = P[nc:, nc:]
 
-        def predicted(name: str, stages: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            # rows of one predicted state at some stages: value = Su U + (Sx dx0 + Se E), so the
-            # bounds move by minus the free response (the x_s columns of Gp are not part of it)
-            sel = (stages - 1) * nx + self.dm.index(name)
-            free = -Gp[sel]
-            free[:, o_xs:] = 0.0
-            return Su[sel] @ Mb, free
+    def augmented_lqr_problem(self) -> tuple[np.ndarray, ...]:
+        """``(A, B, Q, R, N)`` of the infinite-horizon problem the terminal cost solves
+        (:func:`controller.mpc.costs.augmented_lqr_problem`)."""
+        return augmented_lqr_problem(self.dm, self.cost_idx, self.Q, self.R, self.S)
 
-        # travel of each rate-driven actuator state at block ends
-        for a in self.travel_actuators:
-            r, lm = predicted(a.state, self.block_ends)
-            rows.append(np.hstack([r, np.zeros((nb, 2 * ns))]))
-            lmap.append(lm)
-        eye_s, zer_s = np.eye(ns), np.zeros((ns, ns))
-        for j, name in enumerate(("theta", "z")):
-            r, lm = predicted(name, self.soft_stages)
-            slack = [zer_s, zer_s]
-            slack[j] = SLACK_UNIT * eye_s
-            rows.append(np.hstack([r, -slack[0], -slack[1]]))  # upper: x - s <= hi
-            rows.append(np.hstack([r, slack[0], slack[1]]))    # lower: x + s >= lo
-            lmap += [lm, lm]
-        rows.append(np.hstack([np.zeros((2 * ns, nb * nu)), SLACK_UNIT * np.eye(2 * ns)]))
-        lmap.append(np.zeros((2 * ns, npar)))
-        return Hb, Fqb, np.vstack(rows), np.vstack(lmap)
+    def target(self, d_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Steady-state target deviations ``(x_s over the cost states, u_s (nu))`` against ``d_hat``."""
+        return self._target(d_hat)
 
-    def _const_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Parameter-independent parts ``l0, u0`` of the bounds (deviations from the trim)."""
-        dm, nb, ns = self.dm, self.nb, self.ns
-        ut = dm.u_trim
-        lo_u = np.array([self.input_bounds[a.input][0] for a in self.actuators]) - ut
-        hi_u = np.array([self.input_bounds[a.input][1] for a in self.actuators]) - ut
-        ith, iz = dm.index("theta"), dm.index("z")
-        env = self.settings.envelope
-        inf = np.inf
-        l0 = [np.tile(lo_u, nb)]
-        u0 = [np.tile(hi_u, nb)]
-        for j in self.rate_inputs:
-            r = self.rate_steps[self.actuators[j].input]
-            l0.append(np.full(nb, -r))
-            u0.append(np.full(nb, r))
-        for a in self.travel_actuators:
-            i = dm.index(a.state)
-            l0.append(np.full(nb, a.travel[0] - dm.x_trim[i]))
-            u0.append(np.full(nb, a.travel[1] - dm.x_trim[i]))
-        l0 += [np.full(ns, -inf), np.full(ns, env.pitch_min - dm.x_trim[ith]),
-               np.full(ns, -inf), np.full(ns, self.depth_envelope[0] - dm.x_trim[iz]), np.zeros(2 * ns)]
-        u0 += [np.full(ns, env.pitch_max - dm.x_trim[ith]), np.full(ns, inf),
-               np.full(ns, self.depth_envelope[1] - dm.x_trim[iz]), np.full(ns, inf), np.full(2 * ns, inf)]
-        return np.concatenate(l0), np.concatenate(u0)
+    # ------------------------------------------------------------ matrices
+    def _setup_matrices(self, H: np.ndarray, Arows: np.ndarray) -> None:
+        nbu, nv = self.nb * self.nu, self.n_variables
+        Pfull = np.zeros((nv, nv))
+        Pfull[:nbu, :nbu] = H
+        Pfull[nbu:, nbu:] = np.eye(2 * self.ns) * (self.settings.envelope.slack_weight * SLACK_UNIT ** 2)
+        # Structural patterns (kept for LTV updates of the values): dense upper triangle of the
+        # input block, slack diagonal; every input column of the prediction rows.
+        p_mask = np.zeros((nv, nv), dtype=bool)
+        p_mask[:nbu, :nbu] = np.triu(np.ones((nbu, nbu), dtype=bool))
+        p_mask[np.arange(nbu, nv), np.arange(nbu, nv)] = True
+        a_mask = Arows != 0
+        n_fixed = condensing.fixed_rows(self)
+        a_mask[n_fixed:n_fixed + condensing.prediction_rows(self), :nbu] = True
+        self._P_pattern = pattern(p_mask)
+        self._A_pattern = pattern(a_mask)
+        self._Pfull = Pfull
+        self._Arows = Arows
+        m = Arows.shape[0]
+        self._bound_rows = np.r_[np.arange(nbu), np.arange(m - 2 * self.ns, m)]
+        self._bound_scale = np.r_[self._scale_tiled, np.full(2 * self.ns, SLACK_UNIT)]
 
-    def _small_param_map(self) -> np.ndarray:
-        """``T`` with ``p = T @ ps`` for the LTI parameter ``ps = (dx0 (nx), d (nd), xs (nc), us (nu),
-        u_prev (nu), 1)``: the affine term is ``c + Bd d`` at every stage."""
-        N, nx, nu = self.N, self.nx, self.nu
-        nc = len(self.cost_idx)
-        nd = self.nd
-        nps = nx + nd + nc + 2 * nu + 1
-        T = np.zeros((self.n_params, nps))
-        T[:nx, :nx] = np.eye(nx)
-        T[nx:nx + N * nx, nx:nx + nd] = np.tile(self.dm.Bd, (N, 1))
-        T[nx:nx + N * nx, -1] = np.tile(self.dm.c, N)
-        T[nx + N * nx:, nx + nd:nx + nd + nc + 2 * nu] = np.eye(nc + 2 * nu)
-        return T
+    def problem(self) -> QpProblem:
+        """The LTI QP a backend is set up on, its vectors at the trim (no deviation, no disturbance)."""
+        ps0 = np.zeros(self._Fq_s.shape[1])
+        ps0[-1] = 1.0
+        bias = self._L_s @ ps0
+        return QpProblem(P=self._Pfull.copy(), q=np.concatenate([self._Fq_s @ ps0, self._q_slack]),
+                         A=self._Arows.copy(), l=self._l0 + bias, u=self._u0 + bias,
+                         P_entries=self._P_pattern, A_entries=self._A_pattern,
+                         bound_rows=self._bound_rows, bound_scale=self._bound_scale)
 
-    def _fixed_rows(self) -> int:
-        """Number of constraint rows that do not depend on the model (input box and input moves)."""
-        return self.nb * self.nu + self.nb * len(self.rate_inputs)
+    # ------------------------------------------------------------ per step
+    def parameters(self, dx0: np.ndarray, d_hat: np.ndarray, xs: np.ndarray, us: np.ndarray,
+                   du_prev: np.ndarray) -> np.ndarray:
+        """The LTI parameter vector ``ps`` (deviations from the trim)."""
+        return np.concatenate([dx0, d_hat, xs, us, du_prev, [1.0]])
 
-    def _prediction_rows(self) -> int:
-        """Number of constraint rows on predicted states (travel at block ends, envelopes)."""
-        return self.nb * len(self.travel_actuators) + 4 * self.ns
+    def vectors(self, ps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, l, u)`` of the LTI QP at parameter ``ps`` (``l``, ``u`` with infinities)."""
+        q = np.concatenate([self._Fq_s @ ps, self._q_slack])
+        bias = self._L_s @ ps
+        return q, self._l0 + bias, self._u0 + bias
 
-    def _full_params(self, ps: np.ndarray, e_seq: np.ndarray) -> np.ndarray:
-        nx, nd = self.nx, self.nd
-        d = ps[nx:nx + nd]
-        E = (e_seq + (self.dm.Bd @ d)[None, :]).ravel()
-        return np.concatenate([ps[:nx], E, ps[nx + nd:-1]])
+    def ltv_data(self, ps: np.ndarray, A_seq: np.ndarray, B_seq: np.ndarray,
+                 e_seq: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(P, A, q, l, u, p)`` of the QP on a model per stage (deviations from the trim; ``e_seq``
+        without the disturbance, which ``ps`` carries); ``p`` is the full parameter vector."""
+        H, Fq, Arows, Lmap = condensing.assemble(self, A_seq, B_seq)
+        p = condensing.full_params(self, ps, e_seq)
+        nbu = self.nb * self.nu
+        P = self._Pfull.copy()
+        P[:nbu, :nbu] = H
+        bias = Lmap @ p
+        return P, Arows, np.concatenate([Fq @ p, self._q_slack]), self._l0 + bias, self._u0 + bias, p
 
-    def _predict_states(self, ps: np.ndarray, dU: np.ndarray, lti_pred: tuple[np.ndarray, ...],
-                        ltv: tuple | None) -> np.ndarray:
-        """Predicted absolute prediction states, stages 1..N, shape (N, nx)."""
-        nx, nu = self.nx, self.nu
-        x = ps[:nx].copy()
-        d = ps[nx:nx + self.nd]
-        if ltv is None:
-            Sx, Su, Sw = lti_pred
-            return (Sx @ x + Su @ dU + Sw @ (self.dm.c + self.dm.Bd @ d)).reshape(self.N, nx) + self.dm.x_trim
-        A_seq, B_seq, p = ltv
-        E = p[nx:nx + self.N * nx].reshape(self.N, nx)
-        out = np.empty((self.N, nx))
-        for k in range(self.N):
-            x = A_seq[k] @ x + B_seq[k] @ dU[k * nu:(k + 1) * nu] + E[k]
-            out[k] = x
-        return out + self.dm.x_trim
+    def qp_data(self, ps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(P, q, A, l, u)`` of the LTI QP at parameter ``ps`` (dense), for independent solvers."""
+        q, l, u = self.vectors(ps)
+        return self._Pfull.copy(), q, self._Arows.copy(), l, u
+
+    # ------------------------------------------------------------ decision vector
+    def plan_from_decision(self, v: np.ndarray) -> np.ndarray:
+        """Absolute inputs over the horizon, shape (N, nu), from a decision vector (any solver's)."""
+        nbu = self.nb * self.nu
+        dU = self.Mb @ (np.asarray(v)[:nbu] * self._scale_tiled)
+        return dU.reshape(self.N, self.nu) + self.dm.u_trim
+
+    def decision_from_plan(self, plan: np.ndarray) -> np.ndarray:
+        """A decision vector from a plan of absolute inputs (at least ``N`` rows): each block takes the
+        plan's value at its first stage, the slacks zero."""
+        plan = np.asarray(plan, dtype=float)
+        starts = np.r_[0, self.block_ends[:-1]]
+        blocks = (plan[starts] - self.dm.u_trim) / self.input_scale
+        return np.concatenate([blocks.ravel(), np.zeros(2 * self.ns)])
+
+    def predicted_states(self, ps: np.ndarray, plan: np.ndarray, ltv: tuple | None = None) -> np.ndarray:
+        """Predicted absolute prediction states, stages 1..N, shape (N, nx), under a plan (N, nu);
+        ``ltv``: ``(A_seq, B_seq, p)`` of :meth:`ltv_data`."""
+        dU = (plan - self.dm.u_trim).ravel()
+        return condensing.predict_states(self, ps, dU, self._lti_pred, ltv)
+
+    def unconstrained_gain(self) -> np.ndarray:
+        """The linear law the MPC equals while no constraint is active (LTI phase model).
+
+        Returns
+        -------
+        numpy.ndarray, shape (nu, nc + nu)
+            ``K`` with ``u - u_trim - u_s = -K xi``, ``xi = (x - x_trim - x_s over the cost states,
+            u_prev - u_trim - u_s)``. Without move blocking and with the Riccati terminal cost it is
+            the infinite-horizon LQR gain of :meth:`augmented_lqr_problem` for any horizon.
+        """
+        # unconstrained (scaled) U* = -sol @ p
+        sol = np.linalg.solve(self._H_lti, self._Fq_lti) * np.tile(self.input_scale, self.nb)[:, None]
+        nx, N, nc, nu = self.nx, self.N, len(self.cost_idx), self.nu
+        cols = list(self.cost_idx) + list(range(nx + N * nx + nc + nu, nx + N * nx + nc + 2 * nu))
+        return sol[:nu, cols]
