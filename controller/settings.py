@@ -134,6 +134,14 @@ class OsqpSettings:
 
 
 @dataclass(frozen=True)
+class DaqpSettings:
+    """DAQP settings (names as DAQP spells them)."""
+
+    iter_limit: int = _int(1, 10_000_000)
+    """Active-set changes of one solve at most: what bounds its time (DAQP has no time limit here)."""
+
+
+@dataclass(frozen=True)
 class LevelSettings:
     """Level flight on the thrusters: the elevator's sign and the weights that differ from ``mpc.weights``."""
 
@@ -161,10 +169,13 @@ class MpcSettings:
     blocks: int = _int(1, 1000)
     soft_stride: int = _int(1, 1000)
     mode: str = _choice("lti", "ltv")
+    solver: str = _choice("osqp", "daqp")
+    """The QP backend (:mod:`controller.mpc.backends`)."""
     weights: dict[str, float] = _mapping("weights", 0.0, low_open=False)
     """Stage-cost weights by signal name (SI units): Q on states, R on inputs, S on ``<input>_move``."""
     envelope: Envelope = None  # type: ignore[assignment]
     osqp: OsqpSettings = None  # type: ignore[assignment]
+    daqp: DaqpSettings = None  # type: ignore[assignment]
     level: LevelSettings = None  # type: ignore[assignment]
     hover: HoverSettings = None  # type: ignore[assignment]
 
@@ -212,7 +223,8 @@ class Settings:
     mission: MissionSettings
 
 
-_NESTED = {"envelope": Envelope, "osqp": OsqpSettings, "level": LevelSettings, "hover": HoverSettings}
+_NESTED = {"envelope": Envelope, "osqp": OsqpSettings, "daqp": DaqpSettings, "level": LevelSettings,
+           "hover": HoverSettings}
 
 _RENAMED = {f"estimator.std_{n}": f"estimator.measurements.{n}" for n in ("z", "theta", "q", "d_p", "delta")}
 _RENAMED.update({"estimator.std_velocity": "estimator.process_noise.v1 and .v3",

@@ -1,4 +1,4 @@
-"""Linear MPC of the HTAUV pitch on OSQP, scheduled by mission phase.
+"""Linear MPC of the HTAUV pitch on OSQP or DAQP, scheduled by mission phase.
 
 Overview
 --------
@@ -18,12 +18,14 @@ controller (:class:`MpcController`)
    the last plan shifted by one step;
 3. computes the steady-state target ``(x_s, u_s)`` that holds the phase's set points (pitch,
    piston) against the estimated disturbance;
-4. updates only the QP's vectors (linear term, bounds), warm-starts OSQP,
-   solves, and checks ``info.status``; in LTV mode it also updates the matrix
+4. updates only the QP's vectors (linear term, bounds), warm-starts the backend
+   ``[mpc] solver`` names (:mod:`controller.mpc.backends`), solves, and checks its
+   status (:class:`~controller.mpc.backends.QpStatus`); in LTV mode it also updates the matrix
    values of a relinearisation along the previous plan (CasADi Jacobians of the
    sample map; slower: ~5 ms per step against ~0.1-0.2 ms);
 5. projects the QP's first input onto the hard limits (phase sign bounds of the
-   elevator, rate limit, piston speed and stroke), or, when the solver failed,
+   elevator, rate limit, piston speed and stroke), or, when the QP was not solved
+   (any status but ``SOLVED``: an iteration or time limit, a numerical failure),
    applies the shifted previous plan or the clipped unconstrained law
    (:meth:`PhaseQP.unconstrained_gain`), and logs the step.
 
