@@ -22,7 +22,7 @@ import numpy as np
 from plant.errors import ParameterError
 
 HUGE_DIGITS = 30
-"""An integer of this many digits or more is named by its length in messages, not printed."""
+"""An integer of more than this many digits is named by its length in messages, not printed."""
 
 ANGLE_HINT = " (angles are in rad, not degrees)"
 """Added to the range error of a value in rad: 25.0 for a glide angle was meant in degrees."""
