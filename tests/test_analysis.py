@@ -10,6 +10,7 @@ import pytest
 from margin_support import stable_with_delays
 
 from controller import analysis as an
+from controller.analysis.tolerances import spectral_scale
 from plant import LinearizationError, ParameterError
 from plant.linearize import linearize_trim
 from plant.trim import steady_glide
@@ -19,6 +20,25 @@ LQR_PHASE_MARGIN_DEG = 60.0
 
 MARGIN_RTOL = 1e-9
 """Margins from analysis vs control.stability_margins on an independently built loop."""
+
+EIG_RTOL = 1e-9
+"""An eigenvalue against its reference computed another way, relative to the spectral scale of ``A``
+(both are exact to a few eps times that scale)."""
+
+
+TF_POLE_RTOL = 1e-6
+"""A transfer function's pole (a polynomial root: ~sqrt(eps) relative for a repeated one) against the
+eigenvalues of ``A``, relative to the spectral scale."""
+
+
+def _on_unit_circle(z: np.ndarray, A: np.ndarray, dt: float) -> np.ndarray:
+    """Which discrete eigenvalues do not decay, to the analysis's own tolerance."""
+    return np.abs(z) >= 1.0 - an.ZERO_EIG_RTOL * spectral_scale(A, dt) * dt
+
+
+def _is_zero(lam: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Which eigenvalues are zero to the analysis's own tolerance (relative to the spectral scale of ``A``)."""
+    return np.abs(lam) <= an.ZERO_EIG_RTOL * spectral_scale(A)
 
 
 @pytest.fixture(scope="module")
@@ -47,10 +67,10 @@ def test_energy_accumulators_are_no_part_of_the_dynamics(dive):
     dyn = an.vehicle_dynamics(dive)
     assert dyn.state_names == ("x", "z", "theta", "v1", "v3", "q", "d_p", "delta", "thrust")
     assert not any(n.startswith("E_") for n in dyn.output_names)
-    # they only add zero eigenvalues: the full A has three more, all exactly 0
+    # they only add zero eigenvalues: the full A has three more, all zero
     full, kept = np.linalg.eigvals(dive.A), np.linalg.eigvals(dyn.A)
     assert full.size == kept.size + 3
-    assert np.sum(np.abs(full) == 0.0) == np.sum(np.abs(kept) == 0.0) + 3
+    assert np.sum(_is_zero(full, dive.A)) == np.sum(_is_zero(kept, dyn.A)) + 3
     for m in an.modes(dive):
         assert not set(m.participation) & set(an.ACCUMULATOR_STATES)
     assert an.controllability(dive).n == 9 and an.vehicle_dynamics(dyn) is dyn
@@ -65,10 +85,11 @@ def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(glide_trims, c
     for m in ms:
         listed += [m.eigenvalue, m.eigenvalue.conjugate()] if m.oscillatory else [m.eigenvalue]
         assert sum(m.participation.values()) == pytest.approx(1.0, abs=1e-12)
-    eigs = np.linalg.eigvals(an.vehicle_dynamics(lin).A)  # every eigenvalue but the accumulators' zeros
+    A = an.vehicle_dynamics(lin).A
+    eigs = np.linalg.eigvals(A)  # every eigenvalue but the accumulators' zeros
     assert len(listed) == eigs.size == lin.A.shape[0] - sum(n in an.ACCUMULATOR_STATES for n in lin.state_names)
-    for lam in eigs:
-        assert min(abs(lam - np.array(listed))) < 1e-9
+    for lam in eigs:  # a mode's eigenvalue is without round-off: within the zero tolerance of the computed one
+        assert min(abs(lam - np.array(listed))) <= an.ZERO_EIG_RTOL * spectral_scale(A)
     with np.errstate(invalid="ignore"):  # zeta of the zero eigenvalues is 0/0
         wn, zeta, poles = control.damp(an.vehicle_dynamics(lin).to_statespace(), doprint=False)
     for m in ms:
@@ -82,15 +103,16 @@ def test_modes_cover_every_eigenvalue_and_agree_with_control_damp(glide_trims, c
 
 
 def test_modes_of_discrete_model_map_back_to_the_s_plane(dive):
-    cont = sorted((m.eigenvalue for m in an.modes(dive) if abs(m.eigenvalue) > 0), key=abs)
-    disc = sorted((m.eigenvalue for m in an.modes(dive.discretize(0.5)) if abs(m.eigenvalue) > 0), key=abs)
-    np.testing.assert_allclose(disc, cont, atol=1e-9)
+    # a mode's eigenvalue is exactly 0 when zero to the tolerance (clean_eigenvalue): `!= 0` is that decision
+    cont = sorted((m.eigenvalue for m in an.modes(dive) if m.eigenvalue != 0), key=abs)
+    disc = sorted((m.eigenvalue for m in an.modes(dive.discretize(0.5)) if m.eigenvalue != 0), key=abs)
+    np.testing.assert_allclose(disc, cont, rtol=0, atol=EIG_RTOL * spectral_scale(dive.A))
 
 
 def test_least_damped_ignores_structural_zeros(dive):
     lam = an.least_damped(dive)
     pitch = next(m for m in an.modes(dive) if m.name == "short-period-like pitch oscillation")
-    assert lam == pytest.approx(pitch.eigenvalue, abs=1e-12)
+    assert lam == pytest.approx(pitch.eigenvalue, abs=EIG_RTOL * spectral_scale(dive.A))
     assert set(an.dynamic_states(dive)) == {"theta", "v1", "v3", "q", "delta", "thrust"}  # the thrust drives v1
 
 
@@ -105,8 +127,11 @@ def test_controllability_per_actuator(dive):
     assert (elevator.rank, piston.rank, thrust.rank, glide.rank, every.rank) == (6, 6, 6, 8, 9)
     assert every.full and every.missing == [] and every.sigma_min > 0 and every.lost == ()
     # the elevator cannot move the piston nor the thrust; the piston cannot move the elevator servo
-    assert [(m["eigenvalue"], m["states"]) for m in elevator.missing] == [(0j, ("d_p",)), (-2.0 + 0j, ("thrust",))]
-    assert any(m["states"] == ("delta",) and m["eigenvalue"] == pytest.approx(-5.0) for m in piston.missing)
+    eig_tol = EIG_RTOL * spectral_scale(dive.A)
+    assert [m["states"] for m in elevator.missing] == [("thrust",), ("d_p",)]  # in the order of the modes
+    assert [m["eigenvalue"] for m in elevator.missing] == pytest.approx([-2.0, 0.0], abs=eig_tol)
+    assert any(m["states"] == ("delta",) and m["eigenvalue"] == pytest.approx(-5.0, abs=eig_tol)
+               for m in piston.missing)
     assert np.isfinite(elevator.condition) and elevator.condition >= 1.0
     # the named modes lost; the path position only as a combination of along-track and depth
     assert elevator.lost_names == ("thruster lag", "piston integrator")
@@ -150,7 +175,7 @@ def test_standard_transfer_functions_match_the_state_space_model(glide_trims, ca
         for w in (1e-3, 0.05, 0.7, 3.0, 20.0):
             assert tf(1j * w) == pytest.approx(_frequency_response(lin, u, y, w), rel=1e-8)
         for p in control.poles(tf):
-            assert min(abs(p - eigs)) < 1e-6
+            assert min(abs(p - eigs)) <= TF_POLE_RTOL * spectral_scale(lin.A)
         data = an.bode_data(tf, np.array([0.1, 1.0]))
         ref = control.frequency_response(tf, np.array([0.1, 1.0]))
         np.testing.assert_allclose(data["magnitude"], np.asarray(ref.magnitude).ravel(), rtol=1e-12)
@@ -168,7 +193,7 @@ def test_elevator_to_pitch_is_stable_with_negative_dc_gain(dive):
 def test_piston_transfer_functions_integrate(dive):
     for y in ("theta", "z_dot"):
         poles = control.poles(an.transfer_function(dive, "piston_speed_cmd", y))
-        assert np.sum(np.abs(poles) < 1e-9) == 1  # the piston position integrates its speed
+        assert np.sum(_is_zero(poles, dive.A)) == 1  # the piston position integrates its speed
 
 
 def test_slocum_has_no_elevator_so_the_slider_takes_its_role(glide_trims):
@@ -201,7 +226,7 @@ def test_lqr_margins_equal_control_stability_margins(glide_trims, case):
     model, trim = glide_trims[case]
     lin = linearize_trim(model, trim)
     design = an.design_lqr(lin)
-    assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R
+    assert np.count_nonzero(design.R - np.diag(np.diag(design.R))) == 0  # diagonal R, built so: exact zeros
     broken = an.pitch_input(lin)
     margins = an.loop_margins(lin, design.K, broken, states=design.states, inputs=design.inputs)
     gm, pm, sm, _, wgc, _ = control.stability_margins(
@@ -305,7 +330,7 @@ def test_discrete_gain_with_controller_memory_as_an_mpc_with_move_penalty(dive):
     m = an.loop_margins(disc, K, "delta_cmd", states=cols, inputs=ins)
     poles = an.closed_loop_poles(disc, K, states=cols, inputs=ins)
     assert poles.size == 9 + nu and m.closed_loop_stable  # the vehicle's 9 states and the memory
-    assert np.sum(np.abs(poles) >= 1 - 1e-12) == 2  # only the two path states stay at z = 1
+    assert np.sum(_on_unit_circle(poles, disc.A, 0.5)) == 2  # only the two path states stay at z = 1
 
     # independently: discrete plant with state outputs + dynamic controller y = -Kx x - Kp p, p' = y
     Kx, Kp = K[:, :n], K[:, n:]
@@ -334,7 +359,7 @@ def test_closed_loop_poles_of_the_lqr(dive):
     # the design states' poles, plus the two path states that the feedback leaves at 0
     expected = np.concatenate([design.closed_loop_poles, [0.0, 0.0]])
     assert sorted(poles, key=lambda p: (p.real, p.imag)) == pytest.approx(
-        sorted(expected, key=lambda p: (p.real, p.imag)), abs=1e-9)
+        sorted(expected, key=lambda p: (p.real, p.imag)), abs=EIG_RTOL * spectral_scale(dive.A))
 
 
 def test_gain_errors_name_the_expected_shape(dive):
@@ -363,8 +388,9 @@ def test_stability_map_marks_glides_that_do_not_exist(htauv_model):
     assert not smap.feasible[0, 0] and "no steady dive" in smap.reasons[(0, 0)]
     assert smap.feasible[1, 1]
     trim = steady_glide(htauv_model, glide_angle=angles[1], speed=speeds[1])
-    lam = an.least_damped(linearize_trim(htauv_model, trim))
-    assert smap.eigenvalue[1, 1] == pytest.approx(lam, abs=1e-12)
+    lin = linearize_trim(htauv_model, trim)
+    lam = an.least_damped(lin)
+    assert smap.eigenvalue[1, 1] == pytest.approx(lam, abs=EIG_RTOL * spectral_scale(lin.A))
     assert smap.pitch_trim[1, 1] == pytest.approx(trim["delta"], abs=1e-12)
     assert smap.damping[1, 1] == pytest.approx(-lam.real / abs(lam))
     data = smap.to_dict()
@@ -399,5 +425,6 @@ def test_analyze_glide_bundles_everything(glide_trims):
     assert result.inputs == GLIDE_INPUTS and all(result.authority.values())
     assert result.absent_loops == {} and result.absent_transfer_functions == {} and result.authority_notes() == []
     data = result.to_dict()
+    # exact by construction: to_dict copies the float
     assert data["margins"]["lqr"]["phase_margin_deg"] == result.margins["lqr"].phase_margin_deg
     assert data["trim"]["climb"] is False

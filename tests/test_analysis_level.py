@@ -22,6 +22,10 @@ DEPTH = 30.0
 SPEED = 1.0
 """Level speed (m/s)."""
 
+RESPONSE_RTOL = 1e-12
+"""A frequency response that is zero in exact arithmetic, relative to ``|C_o| |x|`` (``x`` the state response):
+round-off of the solve."""
+
 ELEVATOR_LOST_AT_REST = ("thruster lag", "pitch pendulum (undamped at rest)", "along-track position (path integrator)",
                          "depth offset (path integrator)", "piston integrator", "surge drift (no drag at rest)",
                          "heave drift (no drag at rest)")
@@ -30,12 +34,12 @@ ELEVATOR_LOST_AT_REST = ("thruster lag", "pitch pendulum (undamped at rest)", "a
 
 @pytest.fixture(scope="module")
 def at_hover(htauv_model):
-    return an.analyze_glide(htauv_model, hover(htauv_model, DEPTH))
+    return an.analyze_trim(htauv_model, hover(htauv_model, DEPTH))
 
 
 @pytest.fixture(scope="module")
 def level(htauv_model):
-    return an.analyze_glide(htauv_model, steady_level(htauv_model, DEPTH, SPEED))
+    return an.analyze_trim(htauv_model, steady_level(htauv_model, DEPTH, SPEED))
 
 
 # --------------------------------------------------------------------- hover
@@ -43,7 +47,8 @@ def test_hover_modes_are_the_pendulum_and_the_drifts(at_hover):
     names = [m.name for m in at_hover.modes]
     assert names == ["elevator servo", "thruster lag", *ELEVATOR_LOST_AT_REST[1:]]
     pendulum = next(m for m in at_hover.modes if m.name.startswith("pitch pendulum"))
-    assert pendulum.eigenvalue.real == pytest.approx(0.0, abs=1e-12) and pendulum.eigenvalue.imag > 0.1
+    # undamped to round-off: a mode's eigenvalue has its real part set to exactly 0 then (clean_eigenvalue)
+    assert pendulum.eigenvalue.real == 0.0 and pendulum.eigenvalue.imag > 0.1
     assert {"theta", "q"} == set(pendulum.dominant)
 
 
@@ -80,8 +85,8 @@ def test_hover_loops_and_transfer_functions_that_do_not_exist_are_said(at_hover)
     lin = at_hover.lin
     i, o = lin.input_names.index("delta_cmd"), lin.output_names.index("theta")
     for w in (0.01, 0.657, 10.0):
-        response = lin.C[o] @ np.linalg.solve(1j * w * np.eye(lin.A.shape[0]) - lin.A, lin.B[:, i])
-        assert abs(response) == 0.0
+        x = np.linalg.solve(1j * w * np.eye(lin.A.shape[0]) - lin.A, lin.B[:, i])
+        assert abs(lin.C[o] @ x) <= RESPONSE_RTOL * np.linalg.norm(lin.C[o]) * np.linalg.norm(x)
 
 
 def test_hover_margins_are_numbers_not_artefacts(at_hover):
@@ -118,7 +123,7 @@ def test_hover_report_says_which_modes_are_lost(at_hover):
 
 
 def test_hover_without_thrusters_has_no_lqr_and_says_why(slocum_model):
-    result = an.analyze_glide(slocum_model, hover(slocum_model, DEPTH))
+    result = an.analyze_trim(slocum_model, hover(slocum_model, DEPTH))
     assert result.lqr is None and "surge drift (no drag at rest)" in result.lqr_failure
     assert result.margins == {} and set(result.absent_loops) == {"lqr", "lqr at ballast_rate_cmd"}
     assert all(why.startswith("no loop: LQR design failed") for _, why in result.absent_loops.values())

@@ -8,6 +8,7 @@ import pytest
 
 from controller import analysis as an
 from controller import mpc
+from controller.analysis.tolerances import spectral_scale
 from plant.linearize import linearize_trim
 
 
@@ -33,4 +34,5 @@ def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
         assert margins.phase_margin_deg == pytest.approx(pm) and margins.gain_margin == pytest.approx(gm)
         assert 0.0 < margins.phase_margin_deg < 180.0 and margins.delay_margin_s > controller.sample_time
         poles = an.closed_loop_poles(disc, K, states=cols, inputs=inputs)
-        assert np.sum(np.abs(poles) > 1.0 - 1e-9) == 2  # only the path states x, z stay on the unit circle
+        on_circle = np.abs(poles) >= 1.0 - an.ZERO_EIG_RTOL * spectral_scale(disc.A, disc.dt) * disc.dt
+        assert np.sum(on_circle) == 2  # only the path states x, z stay on the unit circle

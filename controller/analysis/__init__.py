@@ -19,8 +19,13 @@ dataclasses of numbers:
   (:mod:`~controller.analysis.lqr`, :mod:`~controller.analysis.margins`);
 * :func:`stability_map`, :func:`zero_deflection_glides` -- the least-damped
   eigenvalue over a grid of steady glides (:mod:`~controller.analysis.maps`);
-* :func:`analyze_glide` -- all of the above at one trim point, as a
-  :class:`GlideAnalysis` (:mod:`~controller.analysis.glide`).
+* :func:`analyze_trim` -- all of the above at one trim point, as a
+  :class:`TrimAnalysis` (:mod:`~controller.analysis.trim_analysis`; also under the earlier names
+  :func:`analyze_glide` and :class:`GlideAnalysis`).
+
+Every decision on a computed number (an eigenvalue zero, real or oscillatory, a mode decaying, a rank,
+a PBH rank drop, a structural zero, a loop integrating) uses a tolerance relative to the problem's
+scale, each named once in :mod:`~controller.analysis.tolerances`.
 
 Shared constants and helpers (input roles, :func:`operating_inputs`, :func:`vehicle_dynamics`,
 :func:`dynamic_states`) live in ``controller.analysis._common``; every public name is re-exported
@@ -72,7 +77,6 @@ from ._common import (
 )
 from .eigenmodes import Mode, least_damped, modes, participation_factors
 from .frequency import (
-                      NUM_NOISE,
                       PoleZero,
                       bode_data,
                       default_frequencies,
@@ -82,22 +86,31 @@ from .frequency import (
                       standard_transfer_functions,
                       transfer_function,
 )
-from .glide import JSON_BODE_POINTS, GlideAnalysis, analyze_glide, no_authority_reason
 from .lqr import DEFAULT_MAX_INPUT, DEFAULT_MAX_STATE, LqrDesign, design_lqr
 from .maps import GlideFamily, StabilityMap, buoyancy_state, pitch_state, stability_map, zero_deflection_glides
 from .margins import PREVIOUS_SUFFIX, Margins, broken_loop, closed_loop_poles, loop_margins, margins_of_loop
-from .structure import EIG_CLUSTER_TOL, PBH_TOL, RankTest, controllability, moves_vehicle, observability
+from .structure import RankTest, controllability, moves_vehicle, observability, scaled_pair
+from .tolerances import EIG_CLUSTER_TOL, NUM_NOISE, PBH_TOL, RANK_RTOL, ZERO_EIG_RTOL
+from .trim_analysis import (
+                      JSON_BODE_POINTS,
+                      GlideAnalysis,
+                      TrimAnalysis,
+                      analyze_glide,
+                      analyze_trim,
+                      no_authority_reason,
+)
 
 __all__ = [
     "ACCUMULATOR_STATES", "BUOYANCY_INPUTS", "DEFAULT_MAX_INPUT", "DEFAULT_MAX_STATE", "DEFAULT_MEASURED",
     "DOMINANT_SHARE", "EIG_CLUSTER_TOL", "JSON_BODE_POINTS", "NUM_NOISE", "PBH_TOL", "PITCH_INPUTS",
-    "PREVIOUS_SUFFIX", "THRUST_INPUTS",
+    "PREVIOUS_SUFFIX", "RANK_RTOL", "THRUST_INPUTS", "ZERO_EIG_RTOL",
     "GlideAnalysis", "GlideFamily", "LqrDesign", "Margins", "Mode", "PoleZero", "RankTest", "StabilityMap",
-    "analyze_glide", "at_rest", "bode_data", "broken_loop", "buoyancy_input", "buoyancy_state",
+    "TrimAnalysis", "analyze_glide", "analyze_trim", "at_rest", "bode_data", "broken_loop", "buoyancy_input",
+    "buoyancy_state",
     "closed_loop_poles", "controllability", "default_frequencies", "design_lqr", "dynamic_states",
     "held_path_states", "input_label", "least_damped", "loop_margins", "margins_of_loop", "modes",
     "moves_vehicle", "no_authority_reason", "observability", "operating_inputs", "participation_factors",
-    "pitch_input", "pitch_state", "pole_zero", "responds", "stability_map", "standard_pairs",
+    "pitch_input", "pitch_state", "pole_zero", "responds", "scaled_pair", "stability_map", "standard_pairs",
     "standard_transfer_functions", "thrust_input", "transfer_function", "vehicle_dynamics",
     "zero_deflection_glides",
 ]

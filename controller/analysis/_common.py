@@ -3,7 +3,7 @@
 The input roles (:func:`pitch_input`, :func:`buoyancy_input`, :func:`thrust_input`) and the inputs in
 use at an operating point (:func:`operating_inputs`), the vehicle's dynamics without the energy
 accumulators (:func:`vehicle_dynamics`), the states that carry the non-structural eigenvalues
-(:func:`dynamic_states`), name lookup, stability tests and the state/input restriction of a
+(:func:`dynamic_states`), name lookup and the state/input restriction of a
 :class:`plant.linearize.LinearModel` used by several analyses. See the :mod:`controller.analysis`
 docstring for the input roles and the structural zero eigenvalues.
 """
@@ -18,6 +18,8 @@ import numpy as np
 from plant.errors import ParameterError
 from plant.linearize import LinearModel
 from plant.signals import ENERGY_STATES
+
+from .tolerances import structural_zeros
 
 DEFAULT_MEASURED = ("theta", "q", "z", "V")
 """Measured outputs used by :func:`observability` unless the caller chooses others."""
@@ -103,6 +105,7 @@ def operating_inputs(lin: LinearModel) -> tuple[str, ...]:
     thrust = thrust_input(lin)
     if thrust is not None:
         value = _operating_value(lin, "thrust")
+        # a glide's trim holds the thrust at exactly 0 (a set point, not a computed number)
         if at_rest(lin) or (value is not None and value != 0.0):
             names.add(thrust)
     return tuple(n for n in lin.input_names if n in names)
@@ -140,19 +143,14 @@ def _names_index(names: Sequence[str], wanted: Sequence[str], what: str) -> list
 def dynamic_states(lin: LinearModel) -> tuple[str, ...]:
     """States that are neither path states (zero column of ``A``) nor pure integrators (zero row).
 
-    The eigenvalues of ``A`` restricted to these states are exactly the eigenvalues of ``A``
-    other than the structural zeros (ones for a discrete model).
+    Zero to :data:`~controller.analysis.tolerances.STRUCTURAL_ZERO_RTOL` of the largest entry of ``A``.
+    The eigenvalues of ``A`` restricted to these states are the eigenvalues of ``A`` other than the
+    structural zeros (ones for a discrete model), to round-off.
     """
     M = lin.A if lin.dt is None else lin.A - np.eye(lin.A.shape[0])
-    keep = [n for i, n in enumerate(lin.state_names)
-            if np.any(M[:, i] != 0.0) and np.any(M[i, :] != 0.0)]
+    nonzero = ~structural_zeros(M)
+    keep = [n for i, n in enumerate(lin.state_names) if np.any(nonzero[:, i]) and np.any(nonzero[i, :])]
     return tuple(keep)
-
-
-def _is_stable(eigs: np.ndarray, dt: float | None) -> bool:
-    if dt is None:
-        return bool(np.all(eigs.real < 0.0))
-    return bool(np.all(np.abs(eigs) < 1.0))
 
 
 def _continuous_eigs(eigs: np.ndarray, dt: float | None) -> np.ndarray:

@@ -22,13 +22,12 @@ from plant.errors import LinearizationError
 from plant.linearize import LinearModel
 
 from ._common import DOMINANT_SHARE, _continuous_eigs, _names_index, at_rest, dynamic_states, vehicle_dynamics
+from .tolerances import DEFECTIVE_TOL, IMAG_RTOL, clean_eigenvalue, spectral_scale
 
 _ACTUATOR_MODE_NAMES = {"delta": "elevator servo", "d_p": "piston integrator", "thrust": "thruster lag",
                         "r_p1": "sliding-mass integrator", "m_b": "ballast integrator"}
 _DRIFT_MODE_NAMES = {"v1": "surge drift (no drag at rest)", "v3": "heave drift (no drag at rest)",
                      "theta": "pitch drift", "q": "pitch drift"}
-ZERO_EIG_TOL = 1e-9
-"""Eigenvalues smaller than this (1/s) are zero: a structural integrator or, at rest, a drift."""
 _PATH_MODE_NAMES = {"x": "along-track position (path integrator)", "z": "depth offset (path integrator)"}
 
 
@@ -40,7 +39,9 @@ class Mode:
     Attributes
     ----------
     eigenvalue : complex
-        Continuous-time eigenvalue (1/s); for a discrete model ``log(z)/dt``.
+        Continuous-time eigenvalue (1/s); for a discrete model ``log(z)/dt``. Without its round-off
+        (:func:`~controller.analysis.tolerances.clean_eigenvalue`): exactly 0 for an integrator or a
+        drift, a zero real part for an undamped mode, a zero imaginary part for a real one.
     natural_frequency : float
         ``|lambda|`` (rad/s).
     damping : float
@@ -68,7 +69,8 @@ class Mode:
 
     @property
     def oscillatory(self) -> bool:
-        return self.eigenvalue.imag > 0.0
+        """Whether the mode is a conjugate pair (:data:`~controller.analysis.tolerances.IMAG_RTOL`)."""
+        return self.eigenvalue.imag > IMAG_RTOL * abs(self.eigenvalue)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "eigenvalue_real": self.eigenvalue.real, "eigenvalue_imag": self.eigenvalue.imag,
@@ -95,23 +97,24 @@ def participation_factors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p = np.abs(left.conj() * right)
     total = p.sum(axis=0)
     for i in range(A.shape[0]):
-        if total[i] < 1e-12:  # defective eigenvalue: fall back to the right eigenvector
+        if total[i] < DEFECTIVE_TOL:  # defective eigenvalue: fall back to the right eigenvector
             p[:, i] = np.abs(right[:, i])
             total[i] = p[:, i].sum()
     return eigs, p / total
 
 
 def _mode_name(lin: LinearModel, lam: complex, share: dict[str, float], dominant: str) -> str:
-    if dominant in _PATH_MODE_NAMES and abs(lam) < ZERO_EIG_TOL:
+    """The physical name of a mode; ``lam`` without its round-off (zero and real exactly)."""
+    if dominant in _PATH_MODE_NAMES and lam == 0:
         return _PATH_MODE_NAMES[dominant]
     if dominant in _ACTUATOR_MODE_NAMES:
         return _ACTUATOR_MODE_NAMES[dominant]
-    if abs(lam) < ZERO_EIG_TOL and dominant in _DRIFT_MODE_NAMES:
+    if lam == 0 and dominant in _DRIFT_MODE_NAMES:
         return _DRIFT_MODE_NAMES[dominant]
     pitch = share.get("theta", 0.0) + share.get("q", 0.0)
     speed = share.get("v1", 0.0)
     heave = share.get("v3", 0.0)
-    oscillatory = abs(lam.imag) > 0.0
+    oscillatory = lam.imag != 0.0
     if oscillatory and pitch >= max(speed, heave) and at_rest(lin):
         return "pitch pendulum (undamped at rest)"
     if speed >= max(pitch, heave):
@@ -125,9 +128,11 @@ def modes(lin: LinearModel) -> list[Mode]:
     """The modes of a linear model, fastest first, conjugate pairs listed once.
 
     The eigenvalues and participation factors come from the :func:`dynamic_states` block of
-    ``A`` (exact, ``A`` being block triangular: a path state has zero share in every other mode,
-    and so has an integrating actuator); each other state contributes one zero eigenvalue of
-    its own, named after it. The energy accumulators are left out (:func:`vehicle_dynamics`).
+    ``A`` (``A`` being block triangular: a path state has zero share in every other mode, and so
+    has an integrating actuator); each other state contributes one zero eigenvalue of its own,
+    named after it. The energy accumulators are left out (:func:`vehicle_dynamics`). Whether an
+    eigenvalue is zero, undamped or real is decided relative to the spectral scale of ``A``
+    (:mod:`~controller.analysis.tolerances`).
 
     Parameters
     ----------
@@ -153,9 +158,10 @@ def modes(lin: LinearModel) -> list[Mode]:
         return out
     eigs, part = participation_factors(lin.A[np.ix_(idx, idx)])
     eigs_c = _continuous_eigs(eigs, lin.dt)
+    scale = spectral_scale(lin.A, lin.dt)
     for i, lam in enumerate(eigs_c):
-        lam = complex(lam)
-        if lam.imag < 0.0:
+        lam = clean_eigenvalue(lam, scale)
+        if lam.imag < 0.0:  # the lower member of a conjugate pair (a real pair of round-off is two modes)
             continue
         share = {n: 0.0 for n in lin.state_names}
         share.update({n: float(part[k, i]) for k, n in enumerate(dyn)})
@@ -175,12 +181,15 @@ def least_damped(lin: LinearModel) -> complex:
     """The least-damped eigenvalue of the :func:`dynamic_states` block (continuous-time, 1/s).
 
     Smallest damping ratio first; among equal damping (e.g. several real modes) the one with
-    the largest real part, so an unstable eigenvalue always wins.
+    the largest real part, so an unstable eigenvalue always wins. Returned without its round-off
+    (:func:`~controller.analysis.tolerances.clean_eigenvalue`), so ``real >= 0`` says it does not decay.
     """
     idx = _names_index(lin.state_names, dynamic_states(lin), "state")
     if not idx:
         raise LinearizationError("the model has no dynamic states (every state is a path state or an integrator)")
-    eigs = _continuous_eigs(np.linalg.eigvals(lin.A[np.ix_(idx, idx)]), lin.dt)
+    scale = spectral_scale(lin.A, lin.dt)
+    eigs = [clean_eigenvalue(lam, scale)
+            for lam in _continuous_eigs(np.linalg.eigvals(lin.A[np.ix_(idx, idx)]), lin.dt)]
 
     def key(lam: complex) -> tuple[float, float]:
         wn = abs(lam)

@@ -19,9 +19,8 @@ import numpy as np
 from plant.linearize import PATH_STATES, LinearModel
 
 from ._common import _names_index, _restrict, at_rest, buoyancy_input, operating_inputs, pitch_input, thrust_input
-
-NUM_NOISE = 1e-10
-"""Relative size below which a leading transfer-function numerator coefficient is round-off."""
+from .structure import reachable_basis, scaled_pair
+from .tolerances import CANCEL_RTOL, NUM_NOISE, RESPONSE_TOL, spectral_scale, structural_zeros
 
 
 class PoleZero(TypedDict):
@@ -36,11 +35,13 @@ class PoleZero(TypedDict):
 def transfer_function(lin: LinearModel, input: str, output: str) -> control.TransferFunction:
     """The SISO transfer function ``output(s)/input(s)`` with cancelled pole/zero pairs removed.
 
-    Path states that the output does not measure are dropped first (exactly: nothing depends
-    on them); the remaining cancellations (modes the input cannot reach) go through
-    ``TransferFunction.minreal``. Leading numerator coefficients below :data:`NUM_NOISE` of the
-    largest coefficient (round-off of the state-space to polynomial conversion, which would show
-    as spurious zeros near infinity) are dropped first.
+    Path states that the output does not measure are dropped first (their ``A`` column and output
+    entry zero to :data:`~controller.analysis.tolerances.STRUCTURAL_ZERO_RTOL`: nothing depends on
+    them); the remaining cancellations (modes the input cannot reach) go through
+    ``TransferFunction.minreal`` at :data:`~controller.analysis.tolerances.CANCEL_RTOL` of the spectral
+    scale. Leading numerator coefficients below :data:`NUM_NOISE` of the largest coefficient
+    (round-off of the state-space to polynomial conversion, which would show as spurious zeros near
+    infinity) are dropped first.
 
     Returns
     -------
@@ -49,16 +50,20 @@ def transfer_function(lin: LinearModel, input: str, output: str) -> control.Tran
     """
     (_,) = _names_index(lin.input_names, [input], "input")
     (o,) = _names_index(lin.output_names, [output], "output")
+    c_zero, a_zero = structural_zeros(lin.C[o]), structural_zeros(lin.A)
     keep = [n for k, n in enumerate(lin.state_names)
-            if not (n in PATH_STATES and lin.C[o, k] == 0.0 and not np.any(lin.A[:, k]))]
+            if not (n in PATH_STATES and c_zero[k] and np.all(a_zero[:, k]))]
     sub = _restrict(lin, keep, [input]).select(outputs=[output])
     sys = control.ss(sub.A, sub.B, sub.C, sub.D, 0 if sub.dt is None else sub.dt)
     tf = control.ss2tf(sys)
     num = np.asarray(tf.num[0][0], dtype=float)
     den = np.asarray(tf.den[0][0], dtype=float)
-    scale = max(np.max(np.abs(num)), np.max(np.abs(den)))
-    first = int(np.argmax(np.abs(num) > NUM_NOISE * scale)) if np.any(np.abs(num) > NUM_NOISE * scale) else num.size - 1
-    tf = control.tf(num[first:], den, tf.dt).minreal(tol=1e-7)
+    coefficients = max(np.max(np.abs(num)), np.max(np.abs(den)))
+    significant = np.abs(num) > NUM_NOISE * coefficients
+    first = int(np.argmax(significant)) if np.any(significant) else num.size - 1
+    rate = spectral_scale(sub.A, sub.dt)  # 1/s; the z-plane poles of a discrete model lie rate * dt apart
+    cancel = CANCEL_RTOL * (rate if sub.dt is None else rate * sub.dt)
+    tf = control.tf(num[first:], den, tf.dt).minreal(tol=cancel if cancel > 0.0 else None)
     return control.tf(tf.num, tf.den, tf.dt, inputs=[input], outputs=[output], name=f"{input}->{output}")
 
 
@@ -92,26 +97,23 @@ def standard_transfer_functions(lin: LinearModel,
     return {f"{u}->{y}": transfer_function(lin, u, y) for u, y in standard_pairs(lin, inputs)}
 
 
-RESPONSE_TOL = 1e-9
-"""Largest ``|C_o Q|`` (relative to ``|C_o|``, ``Q`` an orthonormal basis of what the input reaches) of an
-output that does not respond to an input."""
-
-
 def responds(lin: LinearModel, input: str, output: str) -> bool:
     """Whether ``output`` responds to ``input`` at all: False when their transfer function is identically
     zero (the input reaches no state the output measures, and there is no feedthrough), e.g. the pitch
-    from the elevator at rest."""
+    from the elevator at rest.
+
+    Decided on the scaled pair (:func:`~controller.analysis.structure.scaled_pair`), in which the output
+    row reads ``C_o D``: the response is zero when ``|C_o D Q|`` is at most
+    :data:`~controller.analysis.tolerances.RESPONSE_TOL` of ``|C_o D|``; a feedthrough counts unless it is
+    a structural zero of ``D``."""
     (i,) = _names_index(lin.input_names, [input], "input")
     (o,) = _names_index(lin.output_names, [output], "output")
-    if lin.D[o, i] != 0.0:
+    if not structural_zeros(lin.D)[o, i]:
         return True
-    K = control.ctrb(lin.A, lin.B[:, [i]])
-    rank = int(np.linalg.matrix_rank(K))
-    if rank == 0:
-        return False
-    Q = np.linalg.svd(K)[0][:, :rank]
-    c = lin.C[o]
-    return bool(np.max(np.abs(c @ Q)) > RESPONSE_TOL * max(float(np.max(np.abs(c))), 1e-300))
+    As, Bs, _, d = scaled_pair(lin.A, lin.B[:, [i]])
+    Q = reachable_basis(As, Bs)
+    c = lin.C[o] * d
+    return bool(Q.shape[1] > 0 and np.linalg.norm(c @ Q) > RESPONSE_TOL * np.linalg.norm(c))
 
 
 def default_frequencies(dt: float | None = None, n: int = 400) -> np.ndarray:

@@ -3,7 +3,9 @@
 :func:`design_lqr` -- ``control.lqr`` with Bryson's-rule default weights
 (:data:`DEFAULT_MAX_STATE`, :data:`DEFAULT_MAX_INPUT`), on the inputs in use at the operating point
 (:func:`~controller.analysis.operating_inputs`) and, where the depth is held (level flight, hover),
-with the depth among its states.
+with the depth among its states. The pair is checked to be stabilisable first (PBH test on the modes
+that do not decay, :func:`~controller.analysis.controllability`): a Riccati solver may return a
+"stabilising" gain that leaves an unreachable drift at +4.5e-17 1/s rather than fail.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from plant.linearize import PATH_STATES, LinearModel
 
 from ._common import _restrict, held_path_states, operating_inputs
 from .structure import controllability
+from .tolerances import decays, spectral_scale
 
 # Bryson's rule: largest acceptable deviation of each state and input, SI units (thrust in N).
 DEFAULT_MAX_STATE = {"theta": math.radians(5.0), "v1": 0.1, "v3": 0.05, "q": math.radians(5.0),
@@ -97,8 +100,8 @@ def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | No
     LinearizationError
         For a discrete model, or dropped states that the design states depend on.
     SolverError
-        If the Riccati equation has no stabilising solution (e.g. a mode that does not decay and that
-        the inputs cannot reach, which the message names).
+        If the pair is not stabilisable (a mode that does not decay and that the inputs cannot reach,
+        which the message names) or the Riccati solver fails.
     """
     if lin.dt is not None:
         raise LinearizationError("design_lqr needs a continuous-time model; got one with dt = "
@@ -112,12 +115,27 @@ def design_lqr(lin: LinearModel, Q: np.ndarray | None = None, R: np.ndarray | No
     sub = _restrict(lin, st, ins)
     Qm = _bryson(st, DEFAULT_MAX_STATE, "state") if Q is None else _square("Q", Q, len(st))
     Rm = _bryson(ins, DEFAULT_MAX_INPUT, "input") if R is None else _square("R", R, len(ins))
+    failed = f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}"
+    stuck = _not_stabilisable(sub)
+    if stuck:
+        raise SolverError(f"{failed}: modes that do not decay and that the inputs cannot reach: {stuck}")
     try:
         K, _, poles = control.lqr(sub.A, sub.B, Qm, Rm)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
-        stuck = [m for m in controllability(sub).lost if m.eigenvalue.real >= 0.0]
-        reason = (f"modes that do not decay and that the inputs cannot reach: {', '.join(m.name for m in stuck)}"
-                  if stuck else str(exc))
-        raise SolverError(f"LQR design failed for states {', '.join(st)} and inputs {', '.join(ins)}: "
-                          f"{reason}") from None
+        raise SolverError(f"{failed}: {exc}") from None
     return LqrDesign(np.asarray(K), st, ins, Qm, Rm, np.asarray(poles))
+
+
+def _not_stabilisable(sub: LinearModel) -> str:
+    """The modes of ``sub`` that do not decay and that its inputs cannot reach, in words (``""`` when the
+    pair is stabilisable): the PBH test of :func:`controllability` on the eigenvalues with a real part
+    not below :data:`~controller.analysis.tolerances.ZERO_EIG_RTOL` of the spectral scale."""
+    scale = spectral_scale(sub.A)
+    test = controllability(sub)
+    if not any(not decays(m["eigenvalue"], scale) for m in test.missing):
+        return ""
+    names = [m.name for m in test.lost if not decays(m.eigenvalue, scale)]
+    names += [f"{count} of ({', '.join(m.name for m in options)})" for count, options in test.lost_either
+              if any(not decays(m.eigenvalue, scale) for m in options)]
+    eigenvalues = [f"{m['eigenvalue']:.4g} 1/s" for m in test.missing if not decays(m["eigenvalue"], scale)]
+    return ", ".join(names) if names else "eigenvalues " + ", ".join(eigenvalues)

@@ -18,11 +18,9 @@ import numpy as np
 from plant.errors import ParameterError
 from plant.linearize import LinearModel
 
-from ._common import _is_stable, _names_index, operating_inputs, pitch_input, vehicle_dynamics
+from ._common import _names_index, operating_inputs, pitch_input, vehicle_dynamics
 from .frequency import bode_data
-
-INTEGRATOR_GAIN_TOL = 1e-12
-"""A gain margin below this at zero frequency is the infinite static gain of an open-loop pole at the origin."""
+from .tolerances import INTEGRATOR_GAIN_TOL, is_stable, spectral_scale, structural_zeros
 
 PREVIOUS_SUFFIX = "_prev"
 """Gain columns ``"{input}_prev"`` weigh the controller's output of the previous sample."""
@@ -58,7 +56,8 @@ class Margins:
     stability_margin : float
         ``sm = min |1 + L|`` of ``control.stability_margins`` (inf if no interior minimum).
     closed_loop_stable : bool
-        All closed-loop eigenvalues in the open left half plane (or the unit disc).
+        All closed-loop eigenvalues in the open left half plane (or the unit disc), by more than the
+        round-off of their spectral scale (:func:`~controller.analysis.tolerances.is_stable`).
     """
 
     input: str
@@ -149,8 +148,9 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
     With the feedback of every other input of ``inputs`` closed, ``L = K_e (sI - A + B_o K_o)^-1 B_e``
     (``e``: the broken input, ``o``: the others), so that the loop is ``u_e = -L u_e`` and its
     margins follow the usual negative-feedback convention. Inputs of the model that are not in
-    ``inputs`` stay open. States that affect neither the loop output nor other states are dropped
-    (exactly: they are unobservable and decoupled).
+    ``inputs`` stay open. States that affect neither the loop output nor other states (their gain and
+    ``A`` columns zero to :data:`~controller.analysis.tolerances.STRUCTURAL_ZERO_RTOL`) are dropped: they
+    are unobservable and decoupled.
 
     A discrete gain may also weigh the controller's previous output (as an MPC with a move
     penalty does): a column named ``"{input}_prev"`` (e.g. ``"delta_cmd_prev"``) multiplies the
@@ -195,12 +195,13 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
     c = np.hstack([fb.Kx[[ie]], fb.Kp[[ie]]])
     names = list(lin.state_names) + [m + PREVIOUS_SUFFIX for m in fb.memory]
     keep = list(range(A_cl.shape[0]))
+    c_zero, a_zero = structural_zeros(c)[0], structural_zeros(A_cl)
     changed = True
     while changed:  # drop states that feed nothing that is kept
         changed = False
         for j in list(keep):
             rest = [k for k in keep if k != j]
-            if c[0, j] == 0.0 and not np.any(A_cl[rest, j]):
+            if c_zero[j] and np.all(a_zero[rest, j]):
                 keep.remove(j)
                 changed = True
     dt = 0 if lin.dt is None else lin.dt
@@ -222,6 +223,7 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | 
     """
     gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
     gms, pms, _, wpcs, wgcs, _ = (np.asarray(v, dtype=float) for v in control.stability_margins(L, returnall=True))
+    # python-control's phase crossings include w = 0 as an exact root (Im L(jw) is odd in w): by construction
     integrating = (wpcs == 0.0) & (gms < INTEGRATOR_GAIN_TOL)
     if np.any(integrating):  # an open-loop pole at the origin: its infinite static gain is no phase crossing
         rest, w_rest = gms[~integrating], wpcs[~integrating]
@@ -229,7 +231,9 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | 
         gm, wpc = (float(rest[k]), float(w_rest[k])) if k >= 0 else (math.inf, math.nan)
     S = control.feedback(1.0, L)  # 1/(1 + L); a scalar adopts the loop's time base
     if closed_loop_stable is None:
-        closed_loop_stable = _is_stable(np.asarray(control.poles(S)), L.dt if L.dt else None)
+        dt = L.dt if L.dt else None
+        A_S = np.asarray(control.ss(S).A)
+        closed_loop_stable = is_stable(np.linalg.eigvals(A_S), dt, spectral_scale(A_S, dt))
     if not closed_loop_stable:
         delay = 0.0
     elif pms.size == 0:

@@ -31,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from controller.analysis import GlideAnalysis, GlideFamily, StabilityMap, at_rest, bode_data, pole_zero
+from controller.analysis import GlideFamily, StabilityMap, TrimAnalysis, at_rest, bode_data, pole_zero
+from controller.analysis.tolerances import clean_eigenvalue, spectral_scale
 from plant.plotting import new_figure
 
 REPORT_FILES = ("analysis.md", "analysis.json", "bode.png", "poles.png", "stability_map.png")
@@ -62,7 +63,7 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def report_data(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (),
+def report_data(analysis: TrimAnalysis, maps: Sequence[StabilityMap] = (),
                 families: Sequence[GlideFamily] = ()) -> dict:
     """Everything of the report as one JSON-ready mapping."""
     data = analysis.to_dict()
@@ -80,31 +81,33 @@ def _num(v: float, fmt: str = ".4g") -> str:
     return format(v + 0.0, fmt)  # + 0.0: no "-0"
 
 
-ROUND_OFF = 1e-12
-"""A real or imaginary part of an eigenvalue, pole or zero smaller than this relative to its modulus
-(1/s) is round-off of the polynomial conversion, shown as 0."""
-
-
-def _eig(lam: complex) -> str:
-    scale = ROUND_OFF * max(abs(lam), 1.0)
-    re = 0.0 if abs(lam.real) < scale else lam.real + 0.0  # + 0.0: no "-0"
-    if lam.imag > scale:
+def _eig(lam: complex, scale: float) -> str:
+    """An eigenvalue, pole or zero (1/s) without its round-off relative to the spectral ``scale`` of its
+    model (:func:`~controller.analysis.tolerances.clean_eigenvalue`): ``"-0.9358 ± 0.6133j"``."""
+    lam = clean_eigenvalue(lam, scale)
+    re = lam.real + 0.0  # + 0.0: no "-0"
+    if lam.imag > 0.0:
         return f"{re:.4g} ± {lam.imag:.4g}j"
     return f"{re:.4g}"
 
 
-def mode_table(analysis: GlideAnalysis) -> str:
+def _scale(analysis: TrimAnalysis) -> float:
+    return spectral_scale(analysis.lin.A, analysis.lin.dt)
+
+
+def mode_table(analysis: TrimAnalysis) -> str:
     """The mode table in Markdown."""
     lines = ["| mode | eigenvalue [1/s] | ω_n [rad/s] | damping ratio | τ [s] | period [s] | dominant states (share) |",
              "|---|---|---|---|---|---|---|"]
+    scale = _scale(analysis)
     for m in analysis.modes:
         shares = ", ".join(f"{n} {m.participation[n]:.2f}" for n in m.dominant)
-        lines.append(f"| {m.name} | {_eig(m.eigenvalue)} | {_num(m.natural_frequency)} | {_num(m.damping, '.3f')} "
-                     f"| {_num(m.time_constant)} | {_num(m.period)} | {shares} |")
+        lines.append(f"| {m.name} | {_eig(m.eigenvalue, scale)} | {_num(m.natural_frequency)} "
+                     f"| {_num(m.damping, '.3f')} | {_num(m.time_constant)} | {_num(m.period)} | {shares} |")
     return "\n".join(lines)
 
 
-def margins_table(analysis: GlideAnalysis) -> str:
+def margins_table(analysis: TrimAnalysis) -> str:
     """The loop-margin table in Markdown."""
     lines = [("| loop | broken at | gain margin [dB] | phase margin [deg] | delay margin [s] | \\|S\\|max "
               "| ω_gc [rad/s] | ω_pc [rad/s] | closed loop stable |"),
@@ -117,11 +120,11 @@ def margins_table(analysis: GlideAnalysis) -> str:
     return "\n".join(lines)
 
 
-def _rank_rows(tests) -> list[str]:
+def _rank_rows(tests, scale: float) -> list[str]:
     rows = ["| test | signals | rank | condition | σ_min | missing eigenvalues (PBH) | modes lost |",
             "|---|---|---|---|---|---|---|"]
     for t in tests:
-        missing = "; ".join(f"λ={_eig(m['eigenvalue'])} ×{m['count']} ({', '.join(m['states'])})"
+        missing = "; ".join(f"λ={_eig(m['eigenvalue'], scale)} ×{m['count']} ({', '.join(m['states'])})"
                             for m in t.missing) or "none"
         rows.append(f"| {t.kind} | {', '.join(t.signals)} | {t.rank}/{t.n} | {_num(t.condition, '.3g')} "
                     f"| {_num(t.sigma_min, '.3g')} | {missing} | {t.lost_text()} |")
@@ -137,7 +140,7 @@ def trim_title(trim) -> str:
     return _TITLES.get(trim.kind, "a trim point").format(what="climb" if trim.climb else "dive")
 
 
-def _trim_rows(analysis: GlideAnalysis) -> list[str]:
+def _trim_rows(analysis: TrimAnalysis) -> list[str]:
     trim, lin = analysis.trim, analysis.lin
     model = trim.model
     rows = ["| quantity | value |", "|---|---|"]
@@ -165,9 +168,9 @@ def _map_summary(m: StabilityMap) -> str:
     if not ok.any():
         return f"- {what}: no steady glide on the grid"
     i, j = np.unravel_index(np.nanargmin(m.damping), m.damping.shape)
-    unstable = int(np.sum(m.eigenvalue.real[ok] >= 0))
+    unstable = int(np.sum(m.eigenvalue.real[ok] >= 0))  # least_damped's eigenvalues carry no round-off
     return (f"- {what}: {int(ok.sum())} of {ok.size} grid points have a steady glide; least damping ratio "
-            f"{m.damping[i, j]:.3f} (λ = {_eig(m.eigenvalue[i, j])} 1/s) at "
+            f"{m.damping[i, j]:.3f} (λ = {_eig(m.eigenvalue[i, j], abs(m.eigenvalue[i, j]))} 1/s) at "
             f"{math.degrees(m.glide_angles[i]):.1f} deg, {m.speeds[j]:.3g} m/s; {unstable} unstable point(s)")
 
 
@@ -181,7 +184,7 @@ def _family_summary(f: GlideFamily) -> str:
             f"least damping ratio {f.damping[k]:.3f} at {math.degrees(f.glide_angles[k]):.1f} deg")
 
 
-def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), families: Sequence[GlideFamily] = (),
+def markdown(analysis: TrimAnalysis, maps: Sequence[StabilityMap] = (), families: Sequence[GlideFamily] = (),
              figures: Sequence[str] = ()) -> str:
     """The Markdown report."""
     trim, lin = analysis.trim, analysis.lin
@@ -198,16 +201,18 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
     if notes:
         lines += ["## Actuator authority", ""] + [f"- {n[0].upper()}{n[1:]}" for n in notes] + [""]
     lines += ["## Controllability and observability", "",
-              ("Kalman matrices in SI units (condition = σ_max/σ_rank); PBH test for the eigenvalues an input "
+              ("Kalman matrices of the scaled model (states balanced, inputs to unit columns, time by the norm of A; "
+               "condition = σ_max/σ_rank, σ_min relative to σ_max); PBH test for the eigenvalues an input "
                "set cannot move or a measurement set cannot see, and the modes so lost (\"k of (...)\": modes "
                "sharing an eigenvalue of which only combinations are reachable)."), ""]
-    lines += _rank_rows(analysis.controllability + [analysis.observability])
+    lines += _rank_rows(analysis.controllability + [analysis.observability], _scale(analysis))
     lines += ["", "## Transfer functions", "",
               "| transfer function | poles [1/s] | zeros [1/s] | DC gain |", "|---|---|---|---|"]
+    scale = _scale(analysis)
     for name, tf in analysis.transfer_functions.items():
         pz = pole_zero(tf)
-        poles = ", ".join(_eig(p) for p in pz["poles"] if p.imag >= 0)
-        zeros = ", ".join(_eig(z) for z in pz["zeros"] if z.imag >= 0) or "none"
+        poles = ", ".join(_eig(p, scale) for p in pz["poles"] if clean_eigenvalue(p, scale).imag >= 0)
+        zeros = ", ".join(_eig(z, scale) for z in pz["zeros"] if clean_eigenvalue(z, scale).imag >= 0) or "none"
         lines.append(f"| {name} | {poles} | {zeros} | {_num(pz['dc_gain'].real, '.4g')} |")
     if analysis.absent_transfer_functions:
         lines += [""] + [f"- {name}: {why} (no frequency response)"
@@ -238,7 +243,7 @@ def markdown(analysis: GlideAnalysis, maps: Sequence[StabilityMap] = (), familie
 
 
 # ------------------------------------------------------------------- figures
-def _note_figure(analysis: GlideAnalysis, path: str | Path, text: str) -> Path:
+def _note_figure(analysis: TrimAnalysis, path: str | Path, text: str) -> Path:
     """A figure that says, in words, why it has nothing to plot."""
     fig, axes = new_figure(1, 1, figsize=(6, 2.5), squeeze=False)
     axes[0, 0].axis("off")
@@ -247,7 +252,7 @@ def _note_figure(analysis: GlideAnalysis, path: str | Path, text: str) -> Path:
     return Path(path)
 
 
-def plot_bode(analysis: GlideAnalysis, path: str | Path) -> Path:
+def plot_bode(analysis: TrimAnalysis, path: str | Path) -> Path:
     """Bode diagrams (``control.frequency_response`` data) of the transfer functions."""
     tfs = analysis.transfer_functions
     if not tfs:
@@ -268,7 +273,7 @@ def plot_bode(analysis: GlideAnalysis, path: str | Path) -> Path:
     return Path(path)
 
 
-def plot_poles(analysis: GlideAnalysis, path: str | Path) -> Path:
+def plot_poles(analysis: TrimAnalysis, path: str | Path) -> Path:
     """Pole-zero maps of the transfer functions and the open/closed-loop eigenvalues."""
     tfs = analysis.transfer_functions
     fig, axes = new_figure(1, len(tfs) + 1, figsize=(4.2 * (len(tfs) + 1), 4), squeeze=False)
@@ -338,13 +343,13 @@ def plot_stability_map(maps: Sequence[StabilityMap], families: Sequence[GlideFam
 
 
 # -------------------------------------------------------------------- writer
-def write_report(analysis: GlideAnalysis, out_dir: str | Path, *, maps: Sequence[StabilityMap] = (),
+def write_report(analysis: TrimAnalysis, out_dir: str | Path, *, maps: Sequence[StabilityMap] = (),
                  families: Sequence[GlideFamily] = ()) -> dict[str, Path]:
     """Write the Markdown report, the JSON file and the PNG figures.
 
     Parameters
     ----------
-    analysis : GlideAnalysis
+    analysis : TrimAnalysis
     out_dir : str or Path
         Created if missing.
     maps, families : sequences

@@ -16,9 +16,17 @@ them are lost, a mode is lost if its leading state alone (a unit vector) lies ou
 modes than the lost count are so, the sets of that many of them that, driven directly at their
 leading states, make the eigenvalue reachable tell which are lost for certain (those in every set)
 and which only in combination (:attr:`RankTest.lost_either`: one input reaches either the
-along-track position or the depth, not both). Subspace membership does not depend on the units of
-the states. Observability is the same on the dual system (a state alone seen by the outputs). The
-energy accumulators are left out first (:func:`~controller.analysis.vehicle_dynamics`).
+along-track position or the depth, not both). Observability is the same on the dual system (a state
+alone seen by the outputs). The energy accumulators are left out first
+(:func:`~controller.analysis.vehicle_dynamics`).
+
+Scaling
+-------
+Ranks, subspaces and the PBH test are computed on the scaled pair of :func:`scaled_pair` (states
+balanced, inputs to unit columns, time by the norm of ``A``), where every Kalman block has norm 1 at
+most, and decided by the tolerances of :mod:`~controller.analysis.tolerances`. Subspace membership
+does not depend on the units of the states; rank decisions on a Kalman matrix in SI units would (its
+blocks ``A^k B`` span many orders of magnitude).
 """
 
 from __future__ import annotations
@@ -30,27 +38,23 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
+import scipy.linalg
 
 from plant.linearize import LinearModel
 
 from ._common import DEFAULT_MEASURED, DOMINANT_SHARE, _names_index, vehicle_dynamics
 from .eigenmodes import Mode, modes
-
-PBH_TOL = 1e-9
-"""Relative singular-value threshold of the PBH rank test."""
-
-EIG_CLUSTER_TOL = 1e-7
-"""Eigenvalues closer than this (relative to 1 + |lambda|) are treated as one in the PBH test."""
-
-REACH_TOL = 1e-8
-"""Distance of a unit state vector from the reachable subspace below which that state alone is reachable."""
+from .tolerances import (
+    EIG_CLUSTER_TOL,
+    PBH_TOL,
+    RANK_RTOL,
+    REACH_TOL,
+    clean_eigenvalue,
+    structural_zeros,
+)
 
 MAX_MODE_SETS = 256
 """Most sets of modes sharing an eigenvalue tried when telling which of them are lost."""
-
-MODE_MATCH_TOL = 1e-6
-"""Unreachable eigenvalues within this (relative to 1 + |lambda|) of a mode's eigenvalue are that mode's
-(looser than :data:`EIG_CLUSTER_TOL`: a repeated eigenvalue of a Jordan chain spreads by ~sqrt(eps))."""
 
 
 # --------------------------------------------------------------- controllability
@@ -63,11 +67,13 @@ class RankTest:
     signals : tuple of str
         Inputs (controllability) or outputs (observability) tested.
     rank, n : int
-        Rank of the controllability/observability matrix and number of states.
+        Rank of the controllability/observability matrix of the scaled pair (:func:`scaled_pair`: its
+        singular values above :data:`~controller.analysis.tolerances.RANK_RTOL` of the largest) and number
+        of states.
     condition : float
-        ``sigma_max / sigma_rank`` of that matrix (SI units): conditioning of the part it reaches.
+        ``sigma_max / sigma_rank`` of that scaled matrix (dimensionless): conditioning of the part it reaches.
     sigma_min : float
-        Its smallest singular value (zero when rank-deficient).
+        Its smallest singular value relative to the largest (zero to round-off when rank-deficient).
     missing : list of dict
         One entry per eigenvalue that fails the PBH test: ``eigenvalue`` (complex), ``count``
         (missing directions) and ``states`` (dominant states of the missing direction).
@@ -122,60 +128,129 @@ def _mode_ref(m: Mode) -> dict:
     return {"name": m.name, "eigenvalue_real": m.eigenvalue.real, "eigenvalue_imag": m.eigenvalue.imag}
 
 
-def _distinct(eigs: np.ndarray) -> list[complex]:
+BALANCE_PASSES = 3
+"""Rounds of balancing and of scaling the states that balancing leaves alone (:func:`scaled_pair`)."""
+
+
+def _power_of_two(x: float) -> float:
+    return float(2.0 ** np.round(np.log2(x)))
+
+
+def scaled_pair(A: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """The pair ``(A, M)`` in dimensionless coordinates, for ranks and subspaces.
+
+    Entries zero to :data:`~controller.analysis.tolerances.STRUCTURAL_ZERO_RTOL` are set to 0. The states
+    are balanced (``scipy.linalg.matrix_balance``: each off-diagonal row and column of comparable norm);
+    balancing leaves alone a state whose off-diagonal row or column is zero (a path state, an integrator,
+    a servo that only drives), so such a state is scaled to bring its other side to the median norm of
+    the balanced ones, and a state without either by its row of ``M``. Time is scaled by the 2-norm
+    ``alpha`` of the result, and each column of ``M`` to unit norm: ``A_s = D^-1 A D / alpha``,
+    ``M_s = D^-1 M N``. Every scale is a power of 2 (exact), and none depends on the units of a state
+    or an input but through those powers of 2. Ranks, PBH rank drops and reachable subspaces
+    (``x = D x_s``) are those of ``(A, M)``; eigenvalues are ``alpha`` times those of ``A_s``.
+
+    Returns
+    -------
+    A_s : numpy.ndarray, shape (n, n)
+    M_s : numpy.ndarray, shape (n, m)
+    alpha : float
+        The time scale (1/s); 1 for a zero ``A``.
+    d : numpy.ndarray, shape (n,)
+        The state scales: ``D = diag(d)``.
+    """
+    A = np.where(structural_zeros(A), 0.0, A)
+    M = np.where(structural_zeros(M), 0.0, M)
+    n = A.shape[0]
+    off = A != 0.0
+    np.fill_diagonal(off, False)
+    no_row, no_col = ~off.any(axis=1), ~off.any(axis=0)
+    both = ~no_row & ~no_col
+    d = np.ones(n)
+    for _ in range(BALANCE_PASSES):
+        S = A * d[None, :] / d[:, None]
+        if np.any(off):
+            d = d * scipy.linalg.matrix_balance(S, permute=False, separate=True)[1][0]
+            S = A * d[None, :] / d[:, None]
+        S_off = np.abs(np.where(off, S, 0.0))
+        rows, cols = S_off.sum(axis=1), S_off.sum(axis=0)
+        ref = float(np.median(np.concatenate([rows[both], cols[both]]))) if both.any() else 1.0
+        for k in np.flatnonzero(no_col & ~no_row):
+            d[k] *= _power_of_two(rows[k] / ref)
+        for k in np.flatnonzero(no_row & ~no_col):
+            d[k] *= _power_of_two(ref / cols[k])
+    for k in np.flatnonzero(no_row & no_col):
+        m = float(np.abs(M[k]).sum())
+        d[k] = _power_of_two(m) if m > 0.0 else 1.0
+    S = A * d[None, :] / d[:, None]
+    alpha = float(np.linalg.norm(S, 2)) if np.any(S) else 1.0
+    Ms = M / d[:, None]
+    norms = np.linalg.norm(Ms, axis=0)
+    return S / alpha, Ms / np.where(norms > 0.0, norms, 1.0), alpha, d
+
+
+def _kalman_rank(kalman: np.ndarray) -> tuple[int, np.ndarray]:
+    """Rank (singular values above :data:`RANK_RTOL` of the largest) and singular values of a scaled
+    Kalman matrix."""
+    sv = np.linalg.svd(kalman, compute_uv=False)
+    rank = int(np.sum(sv > RANK_RTOL * sv[0])) if sv.size and sv[0] > 0.0 else 0
+    return rank, sv
+
+
+def reachable_basis(As: np.ndarray, Ms: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns, scaled coordinates) of the subspace the scaled pair ``(As, Ms)`` of
+    :func:`scaled_pair` reaches: the range of its Kalman matrix."""
+    kalman = control.ctrb(As, Ms)
+    rank, _ = _kalman_rank(kalman)
+    return np.linalg.svd(kalman)[0][:, :rank]
+
+
+def _distinct(eigs: Sequence[complex] | np.ndarray) -> list[complex]:
+    """Scaled eigenvalues (the scaled matrix has norm 1) once each, conjugate pairs by their upper member:
+    those within :data:`EIG_CLUSTER_TOL` of one another are one."""
     out: list[complex] = []
     for lam in eigs:
-        if lam.imag < -1e-12:
-            continue
-        if all(abs(lam - o) > EIG_CLUSTER_TOL * (1 + abs(o)) for o in out):
-            out.append(complex(lam))
+        upper = complex(complex(lam).real, abs(complex(lam).imag))
+        if all(abs(upper - o) > EIG_CLUSTER_TOL for o in out):
+            out.append(upper)
     return out
 
 
-def _near(a: complex, b: complex, tol: float) -> bool:
-    return abs(a - b) <= tol * (1.0 + abs(b))
-
-
-def _reachable_basis(A: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (columns) of the subspace ``(A, M)`` reaches: the range of the Kalman matrix."""
-    K = control.ctrb(A, M)
-    rank = int(np.linalg.matrix_rank(K))
-    return np.linalg.svd(K)[0][:, :rank]
-
-
-def _unreachable_eigenvalues(A: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Eigenvalues of ``A`` that ``(A, M)`` cannot reach, with multiplicity: those of ``A.T`` on the orthogonal
-    complement of the reachable subspace."""
-    Q = _reachable_basis(A, M)
-    if Q.shape[1] >= A.shape[0]:
+def _unreachable_eigenvalues(As: np.ndarray, Ms: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``As`` that ``(As, Ms)`` cannot reach, with multiplicity: those of ``As.T`` on the
+    orthogonal complement of the reachable subspace."""
+    Q = reachable_basis(As, Ms)
+    if Q.shape[1] >= As.shape[0]:
         return np.zeros(0, dtype=complex)
     U = np.linalg.svd(Q, full_matrices=True)[0][:, Q.shape[1]:]
-    return np.linalg.eigvals(U.T @ A.T @ U).astype(complex)
+    return np.linalg.eigvals(U.T @ As.T @ U).astype(complex)
 
 
-def _upper(lam: complex) -> complex:
-    """``lam`` with a non-negative imaginary part, real when the imaginary part is round-off."""
-    imag = abs(lam.imag)
-    return complex(lam.real, 0.0 if imag <= MODE_MATCH_TOL * (1.0 + abs(lam)) else imag)
+def _counts(unreachable: np.ndarray, values: Sequence[complex]) -> list[int]:
+    """How many of the ``unreachable`` eigenvalues are each of ``values`` (distinct, upper members; a
+    conjugate pair counted once): each goes to the value (or conjugate) nearest to it. A repeated eigenvalue
+    of a Jordan chain (the along-track position and the surge drift at rest) comes out of the unreachable
+    block split by ~sqrt(eps) or more, so no fixed distance would tell its members."""
+    counts = [0] * len(values)
+    if not values:
+        return counts
+    targets = np.array([*values, *np.conj(values)])
+    for mu in unreachable:
+        counts[int(np.argmin(np.abs(targets - mu))) % len(values)] += 1
+    return [c // 2 if v.imag > 0.0 else c for c, v in zip(counts, values)]
 
 
-def _count_at(eigs: np.ndarray, lam: complex) -> int:
-    """How many of ``eigs`` are ``lam`` (a conjugate pair counted once)."""
-    count = int(sum(_near(_upper(complex(mu)), lam, MODE_MATCH_TOL) for mu in eigs))
-    return count // 2 if lam.imag > 0.0 else count
-
-
-def _lost_modes(A: np.ndarray, M: np.ndarray, all_modes: Sequence[Mode], state_names: Sequence[str]
+def _lost_modes(As: np.ndarray, Ms: np.ndarray, values: Sequence[complex], groups: Sequence[Sequence[Mode]],
+                all_modes: Sequence[Mode], state_names: Sequence[str]
                 ) -> tuple[tuple[Mode, ...], tuple[tuple[int, tuple[Mode, ...]], ...]]:
-    """The modes of ``all_modes`` that ``(A, M)`` cannot reach (see the module docstring): ``(lost, either)``,
-    ``either`` holding ``(count, options)`` where only a combination of the options is reachable.
+    """The modes of ``all_modes`` that the scaled pair ``(As, Ms)`` cannot reach (see the module docstring):
+    ``(lost, either)``, ``either`` holding ``(count, options)`` where only a combination of the options is
+    reachable. ``values`` are the distinct scaled eigenvalues of the modes, ``groups`` the modes of each.
 
-    For observability pass the dual ``(A.T, C.T)``.
+    For observability pass the scaled dual ``(A.T, C.T)``.
     """
-    n = A.shape[0]
+    n = As.shape[0]
     names = list(state_names)
-    Q = _reachable_basis(A, M)
-    unreachable = _unreachable_eigenvalues(A, M)
+    Q = reachable_basis(As, Ms)
 
     def unit(m: Mode) -> np.ndarray:
         e = np.zeros(n)
@@ -188,14 +263,10 @@ def _lost_modes(A: np.ndarray, M: np.ndarray, all_modes: Sequence[Mode], state_n
 
     lost: list[Mode] = []
     either: list[tuple[int, tuple[Mode, ...]]] = []
-    handled: list[complex] = []
-    for mu in unreachable:
-        lam = _upper(complex(mu))
-        if any(_near(lam, h, MODE_MATCH_TOL) for h in handled):
+    for k, count in enumerate(_counts(_unreachable_eigenvalues(As, Ms), values)):
+        candidates = list(groups[k])
+        if count == 0:
             continue
-        handled.append(lam)
-        count = _count_at(unreachable, lam)
-        candidates = [m for m in all_modes if _near(m.eigenvalue, lam, MODE_MATCH_TOL)]
         if len(candidates) <= count:
             lost += candidates
             continue
@@ -213,7 +284,7 @@ def _lost_modes(A: np.ndarray, M: np.ndarray, all_modes: Sequence[Mode], state_n
             either.append((count, tuple(out)))
             continue
         sets = [set(map(id, group)) for group in itertools.combinations(out, count)
-                if _count_at(_unreachable_eigenvalues(A, np.column_stack([M, *map(unit, group)])), lam) == 0]
+                if _counts(_unreachable_eigenvalues(As, np.column_stack([Ms, *map(unit, group)])), values)[k] == 0]
         if not sets:
             either.append((count, tuple(out)))
             continue
@@ -226,30 +297,37 @@ def _lost_modes(A: np.ndarray, M: np.ndarray, all_modes: Sequence[Mode], state_n
     return tuple(sorted(lost, key=lambda m: order[id(m)])), tuple(either)
 
 
-def _rank_test(kind: str, K: np.ndarray, A: np.ndarray, M: np.ndarray, state_names: Sequence[str],
+def _rank_test(kind: str, A: np.ndarray, M: np.ndarray, state_names: Sequence[str],
                signals: Sequence[str], all_modes: Sequence[Mode] = ()) -> RankTest:
-    """Rank and conditioning of the Kalman matrix ``K``, PBH test on ``[A - lambda I, M]``, and the
-    modes of ``all_modes`` lost.
+    """Rank and conditioning of the Kalman matrix of ``(A, M)``, PBH test on ``[A - lambda I, M]``, and the
+    modes of ``all_modes`` lost, all on the scaled pair (:func:`scaled_pair`).
 
-    For controllability ``A``, ``M = B``; for observability the dual ``A.T``, ``M = C.T``.
+    The PBH test runs at the modes' eigenvalues (exact zeros for the structural ones), or at those of ``A``
+    when no modes are given. For controllability ``A``, ``M = B``; for observability the dual ``A.T``,
+    ``M = C.T``.
     """
     n = A.shape[0]
-    sv = np.linalg.svd(K, compute_uv=False)
-    rank = int(np.linalg.matrix_rank(K))
+    As, Ms, alpha, _ = scaled_pair(A, M)
+    rank, sv = _kalman_rank(control.ctrb(As, Ms))
     cond = float(sv[0] / sv[rank - 1]) if rank > 0 else math.inf
+    values = _distinct([m.eigenvalue / alpha for m in all_modes] if all_modes else np.linalg.eigvals(As))
     missing = []
-    for lam in _distinct(np.linalg.eigvals(A)):
-        pbh = np.hstack([A - lam * np.eye(n), M])
-        u, s, _ = np.linalg.svd(pbh)
-        scale = max(s[0], 1.0)
-        count = int(np.sum(s < PBH_TOL * scale)) + max(n - s.size, 0)
+    for mu in values:
+        u, s, _ = np.linalg.svd(np.hstack([As - mu * np.eye(n), Ms]))
+        count = int(np.sum(s < PBH_TOL * s[0])) + max(n - s.size, 0)
         if count:
             w = np.abs(u[:, n - count:]).sum(axis=1)
             w = w / w.sum()
             states = tuple(state_names[k] for k in np.argsort(-w) if w[k] >= DOMINANT_SHARE)
-            missing.append({"eigenvalue": lam, "count": count, "states": states})
-    lost, either = _lost_modes(A, M, all_modes, state_names) if rank < n else ((), ())
-    return RankTest(kind, tuple(signals), rank, n, cond, float(sv[-1]), missing, lost, either)
+            missing.append({"eigenvalue": clean_eigenvalue(alpha * mu, alpha), "count": count, "states": states})
+    lost: tuple[Mode, ...] = ()
+    either: tuple[tuple[int, tuple[Mode, ...]], ...] = ()
+    if rank < n and all_modes:
+        groups = [[m for m in all_modes if abs(complex(m.eigenvalue.real, abs(m.eigenvalue.imag)) / alpha - v)
+                   <= EIG_CLUSTER_TOL] for v in values]
+        lost, either = _lost_modes(As, Ms, values, groups, all_modes, state_names)
+    sigma_min = float(sv[-1] / sv[0]) if sv.size and sv[0] > 0.0 else 0.0
+    return RankTest(kind, tuple(signals), rank, n, cond, sigma_min, missing, lost, either)
 
 
 def controllability(lin: LinearModel, inputs: Sequence[str] | None = None) -> RankTest:
@@ -271,7 +349,7 @@ def controllability(lin: LinearModel, inputs: Sequence[str] | None = None) -> Ra
     names = tuple(lin.input_names if inputs is None else inputs)
     idx = _names_index(lin.input_names, names, "input")
     B = lin.B[:, idx]
-    return _rank_test("controllability", control.ctrb(lin.A, B), lin.A, B, lin.state_names, names, modes(lin))
+    return _rank_test("controllability", lin.A, B, lin.state_names, names, modes(lin))
 
 
 def observability(lin: LinearModel, outputs: Sequence[str] = DEFAULT_MEASURED) -> RankTest:
@@ -293,7 +371,7 @@ def observability(lin: LinearModel, outputs: Sequence[str] = DEFAULT_MEASURED) -
     names = tuple(outputs)
     idx = _names_index(lin.output_names, names, "output")
     C = lin.C[idx]
-    return _rank_test("observability", control.obsv(lin.A, C), lin.A.T, C.T, lin.state_names, names, modes(lin))
+    return _rank_test("observability", lin.A.T, C.T, lin.state_names, names, modes(lin))
 
 
 def moves_vehicle(lin: LinearModel, input: str) -> bool:
@@ -305,11 +383,7 @@ def moves_vehicle(lin: LinearModel, input: str) -> bool:
     lin = vehicle_dynamics(lin)
     (i,) = _names_index(lin.input_names, [input], "input")
     b = lin.B[:, [i]]
-    driven = np.flatnonzero(b[:, 0])
-    K = control.ctrb(lin.A, b)
-    rank = int(np.linalg.matrix_rank(K))
-    if rank == 0:
-        return False
-    reach = np.linalg.svd(K)[0][:, :rank]
+    driven = np.flatnonzero(~structural_zeros(b[:, 0]))
+    reach = reachable_basis(*scaled_pair(lin.A, b)[:2])
     others = [k for k in range(lin.A.shape[0]) if k not in driven]
-    return bool(np.any(np.abs(reach[others]) > PBH_TOL))
+    return bool(np.any(np.linalg.norm(reach[others], axis=1) > REACH_TOL))

@@ -1,5 +1,5 @@
-"""Every analysis of one trim point (steady glide, level flight, hover): :func:`analyze_glide` and
-:class:`GlideAnalysis`.
+"""Every analysis of one trim point (steady glide, level flight, hover): :func:`analyze_trim` and
+:class:`TrimAnalysis` (also under their earlier names :func:`analyze_glide` and :class:`GlideAnalysis`).
 
 Inputs in use
 -------------
@@ -37,13 +37,13 @@ from .margins import Margins, loop_margins
 from .structure import RankTest, controllability, moves_vehicle, observability
 
 JSON_BODE_POINTS = 121
-"""Frequencies of the Bode data stored by :meth:`GlideAnalysis.to_dict` (1e-4..1e2 rad/s)."""
+"""Frequencies of the Bode data stored by :meth:`TrimAnalysis.to_dict` (1e-4..1e2 rad/s)."""
 
 
 # -------------------------------------------------------------- whole analysis
 @dataclass
-class GlideAnalysis:
-    """Every analysis of one trim point; see :func:`analyze_glide`.
+class TrimAnalysis:
+    """Every analysis of one trim point; see :func:`analyze_trim`.
 
     Attributes
     ----------
@@ -168,8 +168,8 @@ def _controllability_tests(lin: LinearModel, used: tuple[str, ...]) -> list[Rank
     return [controllability(lin, list(group)) for group in sets]
 
 
-def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str] = DEFAULT_MEASURED,
-                  gains: dict[str, tuple[np.ndarray, Sequence[str], Sequence[str]]] | None = None) -> GlideAnalysis:
+def analyze_trim(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str] = DEFAULT_MEASURED,
+                 gains: dict[str, tuple[np.ndarray, Sequence[str], Sequence[str]]] | None = None) -> TrimAnalysis:
     """Modes, controllability, observability, transfer functions, LQR and loop margins at one trim point.
 
     Parameters
@@ -185,7 +185,7 @@ def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str
 
     Returns
     -------
-    GlideAnalysis
+    TrimAnalysis
     """
     lin = vehicle_dynamics(linearize_trim(model, trim))
     used = operating_inputs(lin)
@@ -223,5 +223,12 @@ def analyze_glide(model: GliderModel, trim: TrimPoint, *, measured: Sequence[str
             absent_tfs[name] = f"identically zero: {no_authority_reason(lin, u)}"
         else:
             absent_tfs[name] = f"identically zero: {y} does not respond to {u} at this trim"
-    return GlideAnalysis(trim, lin, modes(lin), ctrb, observability(lin, measured), tfs, lqr, margins,
-                         used, authority, absent_tfs, absent_loops, failure)
+    return TrimAnalysis(trim, lin, modes(lin), ctrb, observability(lin, measured), tfs, lqr, margins,
+                        used, authority, absent_tfs, absent_loops, failure)
+
+
+GlideAnalysis = TrimAnalysis
+"""The earlier name of :class:`TrimAnalysis`, from when only glides were analysed; kept for scripts."""
+
+analyze_glide = analyze_trim
+"""The earlier name of :func:`analyze_trim`, from when only glides were analysed; kept for scripts."""
