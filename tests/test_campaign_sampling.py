@@ -51,7 +51,7 @@ def _spec(sampling: str, **changes):
 def test_plans_have_the_requested_marginals(sampling):
     table = plan_table(_spec(sampling))
     assert set(table) == {*MARGINALS, "faults.dropout"}
-    assert np.all(table["faults.dropout"] == 0.02)
+    assert np.all(table["faults.dropout"] == 0.02)  # by construction: a fixed value, copied into every run
     for name, dist in MARGINALS.items():
         values = table[name]
         assert values.shape == (N,)
@@ -108,6 +108,7 @@ def test_fewer_runs_are_the_first_runs_of_the_same_plan(sampling):
     first = plan_table(spec, 10)
     full = plan_table(spec)
     for name in first:
+        # bit-identical by construction: a run's sample is a pure function of (spec, run id)
         assert np.array_equal(first[name], full[name][:10])
     if sampling == "lhs":
         with pytest.raises(ParameterError, match=r"--runs 300 exceeds the campaign's lhs plan of 256 runs"):

@@ -132,6 +132,7 @@ def test_a_parameter_burst_raises_the_parameter_over_its_interval(htauv_model):
     p = parameter_burst(htauv_model, htauv_model.p0, "hydrodynamics.KM0", start=10.0, duration=5.0, increase=2.0)
     i = htauv_model.parameter_index("hydrodynamics.KM0")
     assert [p(t)[i] for t in (9.5, 10.0, 14.5, 15.0)] == [0.0, 2.0, 2.0, 0.0]
+    # bit-identical by construction: the burst copies every other parameter unchanged
     assert np.array_equal(np.delete(p(12.0), i), np.delete(htauv_model.p0, i))
 
 

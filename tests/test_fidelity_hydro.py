@@ -179,6 +179,7 @@ def test_linearisation_at_zero_elevator_is_one_sided_on_the_phase_side(htauv_mod
         iv1, htauv_model.state_index("delta")]
     assert np.sign(mean) != np.sign(column[iv1])
     # the side follows the net buoyancy's sign when not given, and can be given
+    # bit-identical by construction: the same CasADi Jacobian evaluated at the same point
     assert np.array_equal(linearize(htauv_model, trim.x, trim.u).A, linearize_trim(htauv_model, trim).A)
     other = linearize(htauv_model, trim.x, trim.u, elevator_side=-side).A[:, htauv_model.state_index("delta")]
     np.testing.assert_allclose(other, _one_sided(htauv_model, trim, -side), rtol=ONE_SIDED_TOL,

@@ -126,7 +126,7 @@ def test_fmu_exposes_the_new_parameters_and_starts_at_rest(built_fmu, htauv_mode
     assert "elevator.drag_form" not in by_name and "hydrodynamics.form" not in by_name  # structural
     assert is_tunable("environment.density_table[1].density") and not is_tunable("environment.density_table[1].depth")
     x0, u0 = default_start(htauv_model)
-    np.testing.assert_array_equal(x0, htauv_model.rest_state())
+    np.testing.assert_array_equal(x0, htauv_model.rest_state())  # by construction: the start values are copies
     assert float(by_name["v1"].start) == 0.0 and float(by_name["d_p"].start) == 0.0 and not u0.any()
 
 
@@ -138,6 +138,8 @@ def test_fmu_from_rest_with_a_current_change_is_casadis_rk4_bit_for_bit(built_fm
         ref = CasadiPlant(m, method="rk4", rk4_step=0.05)
         a, b = fmu.reset(None, 0.5), ref.reset(m.rest_state(), 0.5)
         names = list(m.state_names + m.output_names)
+        # bit for bit by construction: the FMU's C is CasADi's code generation of the very expression graph
+        # CasADi's virtual machine evaluates here, in the same order (-std=c99: no FMA contraction), same libm
         np.testing.assert_array_equal(a.take(names), b.take(names))
         p = m.p0.copy()
         for k in range(120):
@@ -146,7 +148,7 @@ def test_fmu_from_rest_with_a_current_change_is_casadis_rk4_bit_for_bit(built_fm
                 fmu.set(["environment.current_x"], [0.3])
                 ref.params = p
             a, b = fmu.advance(u_dive), ref.advance(u_dive)
-            np.testing.assert_array_equal(a.take(names), b.take(names), err_msg=f"step {k}")
+            np.testing.assert_array_equal(a.take(names), b.take(names), err_msg=f"step {k}")  # as above
     assert a["V"] > 0.1 and b["x"] > 0.3 * 30.0  # it glides, and the current carried it
 
 

@@ -237,12 +237,12 @@ def test_state_round_trip_reproduces_the_run_exactly(cs, fmu_path):
     first = run(fmu, vr, N_STEPS, N_STEPS, t_mid)
     fmu.setFMUState(state)
     again = run(fmu, vr, N_STEPS, N_STEPS, t_mid)
-    assert np.array_equal(first, again)
+    assert np.array_equal(first, again)  # by construction: the same compiled FMU from the same state
     blob = fmu.serializeFMUState(state)
     fmu.freeFMUState(state)
     restored = fmu.deserializeFMUState(blob)
     fmu.setFMUState(restored)
-    assert np.array_equal(first, run(fmu, vr, N_STEPS, N_STEPS, t_mid))
+    assert np.array_equal(first, run(fmu, vr, N_STEPS, N_STEPS, t_mid))  # the same FMU, state restored
     fmu.freeFMUState(restored)
     # the serialised state carries into a fresh instance of the same FMU
     other = open_instance(fmu_path, "cs", LogCapture(), name="other")
@@ -251,7 +251,7 @@ def test_state_round_trip_reproduces_the_run_exactly(cs, fmu_path):
         s = other.deserializeFMUState(blob)
         other.setFMUState(s)
         other.freeFMUState(s)
-        assert np.array_equal(first, run(other, vr, N_STEPS, N_STEPS, t_mid))
+        assert np.array_equal(first, run(other, vr, N_STEPS, N_STEPS, t_mid))  # the same C, the same state
     finally:
         free(other)
     assert log.errors() == []
@@ -301,6 +301,7 @@ def test_instances_in_one_process_are_independent(fmu_path):
         for k in range(N_STEPS):  # interleaved
             rows_a.append(run(a, vr, k, 1, k * DT)[0])
             rows_b.append(run(b, vr, 1000 + k, 1, k * DT)[0])
+        # bit-identical by construction: each instance runs the same C on its own data
         assert np.array_equal(np.array(rows_a), alone[0])
         assert np.array_equal(np.array(rows_b), alone[1])
         assert not np.array_equal(alone[0], alone[1])

@@ -171,6 +171,8 @@ def test_one_master_loop_gives_identical_logs_on_the_fmu_and_its_rk4_step(tmp_pa
     ref = run_mission(MpcController(m, settings), seed=SEED, rk4_step=0.05)
     res = fmu_run(path, MpcController(m, settings), seed=SEED)
     assert res.completed and ref.completed and res.t.size == ref.t.size
+    # bit for bit by construction: the FMU step is CasADi's C of the RK4 step the reference plant evaluates,
+    # and the one deterministic controller sees the same numbers from both
     np.testing.assert_array_equal(res.u, ref.u)
     for name in ("z", "theta", "q", "V", "d_p", "delta"):
         np.testing.assert_array_equal(res[name], ref[name], err_msg=name)

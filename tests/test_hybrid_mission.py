@@ -121,6 +121,7 @@ def test_hover_holds_depth_without_chatter(model, hover_runs, name):
     assert lo <= np.min(r["d_p"][held]) and np.max(r["d_p"][held]) <= hi
     assert row["pumped_out_L"] >= 0.0 and math.isfinite(row["pumped_out_L"])
     assert row["piston_reversals"] <= HOVER_REVERSALS_PER_S * row["duration"], row
+    # exactly 0 by construction: the hover holds these commands at the set point 0, not a computed value
     assert np.all(r["thrust_cmd"][held] == 0.0) and np.all(r["delta_cmd"][held] == 0.0)
 
 
@@ -167,6 +168,7 @@ def test_the_survey_completes_within_every_limit(model, survey, index):
     phase = r.log["phase"].astype(int)
     cmd = r["delta_cmd"]
     assert np.all(cmd[phase == int(Phase.DIVE)] >= 0.0) and np.all(cmd[phase == int(Phase.CLIMB)] <= 0.0)
+    # exactly 0 by construction: a glide holds the thrust command at the set point 0
     assert np.all(r["thrust_cmd"][(phase == int(Phase.DIVE)) | (phase == int(Phase.CLIMB))] == 0.0)
     top, bottom = plan.envelope
     assert np.max(r["z"]) <= bottom and np.min(r["z"]) >= top - 0.5

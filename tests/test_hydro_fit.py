@@ -167,7 +167,7 @@ def test_csv_round_trip(tmp_path):
     path = table.to_csv(tmp_path / "t.csv", comment="synthetic\nsecond line")
     back = read_hydro_table(path)
     for name in ("V", "alpha", "delta", "L", "D", "M"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(table, name))
+        np.testing.assert_array_equal(getattr(back, name), getattr(table, name))  # repr round-trips a float
     assert back.lines[0] == 4  # two comment lines and the header come first
     assert fit_hydro(back, munk="keep").coefficients == pytest.approx(fit_hydro(table, munk="keep").coefficients,
                                                                    rel=1e-12)

@@ -130,7 +130,7 @@ def test_affine_form_keeps_the_drift(htauv_model, glide_trims):
 
 def test_trim_linearisation_has_no_drift(glide_trims):
     model, trim = glide_trims["htauv-dive"]
-    assert np.all(linearize_trim(model, trim).c == 0.0)
+    assert np.all(linearize_trim(model, trim).c == 0.0)  # by construction: an equilibrium's drift is set to 0
 
 
 def test_wrong_sizes_are_refused(htauv_model, glide_trims):

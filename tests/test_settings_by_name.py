@@ -48,6 +48,7 @@ def test_a_q_weight_changed_by_signal_name(tmp_path, htauv_model):
     qb, qh = base.phase_qp(Phase.DIVE), heavy.phase_qp(Phase.DIVE)
     ith, iv1 = qh.dm.index("theta"), qh.dm.index("v1")
     assert qb.Q[ith, ith] == 3000.0 and qh.Q[ith, ith] == 6000.0 and qh.Q[iv1, iv1] == 5.0
+    # bit-identical by construction: the other weights are the same settings values, copied
     assert np.array_equal(np.delete(np.diag(qb.Q), [ith, iv1]), np.delete(np.diag(qh.Q), [ith, iv1]))
     assert not np.allclose(qb.unconstrained_gain(), qh.unconstrained_gain())
     moves = MpcController(htauv_model, load_settings(mission=SHORT, mpc={"weights": {"delta_cmd_move": 60.0}}))

@@ -107,7 +107,7 @@ def test_input_table_round_trip(htauv_model, tmp_path):
     path = tmp_path / "u.csv"
     path.write_text("t [s],delta_cmd [rad],piston_speed_cmd [m/s]\n0,0.1,0\n10,0.2,0.001\n")
     t, u = read_input_table(path, htauv_model)
-    np.testing.assert_array_equal(t, [0, 10])
+    np.testing.assert_array_equal(t, [0, 10])  # by construction: parsed decimals, held values copied
     held = sample_input_table(t, u, np.array([0.0, 5.0, 10.0, 20.0]))
     np.testing.assert_array_equal(held[:, 0], [0.1, 0.1, 0.2, 0.2])
 

@@ -30,7 +30,7 @@ def test_bom_crlf_comments_and_blank_lines(tmp_path):
     data = (b"\xef\xbb\xbf# a comment before the header\r\n\r\n" + HEADER + b"\r\n0,0.1,1\r\n"
             b"# a comment between rows\r\n,,\r\n   \r\n1,0.2,2\r\n")
     table = read_table(write(tmp_path, data), COLUMNS)
-    np.testing.assert_array_equal(table["angle"], [0.1, 0.2])
+    np.testing.assert_array_equal(table["angle"], [0.1, 0.2])  # by construction: parsed decimals, as Python's
     np.testing.assert_array_equal(table.lines, [4, 8])
     assert len(table) == 2 and "force" in table and "t" in table
 
@@ -40,7 +40,7 @@ def test_lf_and_crlf_read_the_same(tmp_path):
     lf = read_table(write(tmp_path, text, "lf.csv"), COLUMNS)
     crlf = read_table(write(tmp_path, text.replace(b"\n", b"\r\n"), "crlf.csv"), COLUMNS)
     for c in COLUMNS:
-        np.testing.assert_array_equal(lf[c.name], crlf[c.name])
+        np.testing.assert_array_equal(lf[c.name], crlf[c.name])  # the same decimals parsed
 
 
 @pytest.mark.parametrize("data, message", [
@@ -72,7 +72,7 @@ def test_very_long_cell_is_refused_with_its_line(tmp_path):
 
 def test_header_is_matched_without_regard_to_case_in_both_tables(htauv_model, tmp_path):
     _, u = read_input_table(write(tmp_path, b"T,DELTA_CMD,Piston_Speed_Cmd\n0,0.1,0\n"), htauv_model)
-    np.testing.assert_array_equal(u, [[0.1, 0.0, 0.0]])  # no thrust_cmd column: the thrusters are off
+    np.testing.assert_array_equal(u, [[0.1, 0.0, 0.0]])  # parsed decimals; no thrust_cmd column: thrusters off
     table = read_hydro_table(write(tmp_path, b"v,ALPHA,Delta,l,d,m\n1,0.1,0,30,7,-12\n", "h.csv"))
     assert table.M[0] == -12.0
 
@@ -80,7 +80,7 @@ def test_header_is_matched_without_regard_to_case_in_both_tables(htauv_model, tm
 def test_the_thrust_column_is_optional_and_read_when_given(htauv_model, tmp_path):
     _, u = read_input_table(write(tmp_path, b"t,delta_cmd,piston_speed_cmd,thrust_cmd [N]\n0,0.1,0,4.5\n"),
                             htauv_model)
-    np.testing.assert_array_equal(u, [[0.1, 0.0, 4.5]])
+    np.testing.assert_array_equal(u, [[0.1, 0.0, 4.5]])  # by construction: parsed decimals
     with pytest.raises(DataError, match="header lacks column"):
         read_input_table(write(tmp_path, b"t,delta_cmd,thrust_cmd\n0,0.1,4.5\n"), htauv_model)
 
@@ -170,7 +170,7 @@ def test_written_table_reads_back_exactly(tmp_path):
     assert text.startswith(b"# first\n#\n# third\nt [s],angle [rad],ratio [-]\n") and b"\r" not in text
     back = read_table(path, [Column(name, unit) for name, unit in columns])
     for name, _ in columns:
-        np.testing.assert_array_equal(back[name], values[name])
+        np.testing.assert_array_equal(back[name], values[name])  # by construction: repr round-trips a float
     assert back.lines[0] == 5
 
 
@@ -182,4 +182,4 @@ def test_simulation_csv_reads_back_through_the_reader(htauv_model, tmp_path):
     columns = signal_columns(htauv_model)
     back = read_table(res.to_csv(tmp_path / "run.csv"), [Column(n, u) for n, u in columns])
     for name, _ in columns:
-        np.testing.assert_array_equal(back[name], res[name])
+        np.testing.assert_array_equal(back[name], res[name])  # by construction: repr round-trips a float
