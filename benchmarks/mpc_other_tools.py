@@ -10,10 +10,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controller.mpc.qp import PhaseQP
+from controller.mpc.condensed import CondensedQP
 
 
-def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
+def python_control_first_inputs(qp: CondensedQP, seq) -> tuple[np.ndarray, np.ndarray]:
     """The QP of ``qp`` (no blocking, soft rows every stage) through ``control.optimal.solve_ocp``.
 
     The move penalty is expressed by augmenting the state with the previous input; the slacks are
@@ -52,7 +52,7 @@ def python_control_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarra
     return first, times
 
 
-def _ocp_costs(qp: PhaseQP, xs: np.ndarray, us: np.ndarray) -> tuple[Callable, Callable]:
+def _ocp_costs(qp: CondensedQP, xs: np.ndarray, us: np.ndarray) -> tuple[Callable, Callable]:
     """Stage and terminal cost of the python-control problem for the targets ``xs`` (cost states), ``us``.
 
     Over the augmented state ``(dx (n), du_prev (2), 1)`` and input ``(du (2), s_theta, s_z)``.
@@ -77,7 +77,7 @@ def _ocp_costs(qp: PhaseQP, xs: np.ndarray, us: np.ndarray) -> tuple[Callable, C
     return stage, terminal
 
 
-def _ocp_rows(qp: PhaseQP, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _ocp_rows(qp: CondensedQP, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear trajectory constraints of the python-control problem: rows over ``(state, input)`` of
     the augmented system ``A`` (nx + 3 states), ``B`` (4 inputs), and their lower and upper bounds."""
     dm, env = qp.dm, qp.settings.envelope
@@ -118,26 +118,26 @@ def _ocp_rows(qp: PhaseQP, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np
     return np.array(rows), np.array(lb), np.array(ub)
 
 
-def _split(qp: PhaseQP, ps: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``(dx0, d, xs, us, du_prev)`` of an LTI parameter vector (:meth:`PhaseQP.parameters`)."""
+def _split(qp: CondensedQP, ps: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(dx0, d, xs, us, du_prev)`` of an LTI parameter vector (:meth:`CondensedQP.parameters`)."""
     n, nd, nc, nu = qp.nx, qp.nd, len(qp.cost_idx), qp.nu
     cuts = np.cumsum([n, nd, nc, nu, nu])
     return tuple(np.split(np.asarray(ps)[:cuts[-1]], cuts[:-1]))
 
 
-def _input_box(qp: PhaseQP) -> tuple[np.ndarray, np.ndarray]:
+def _input_box(qp: CondensedQP) -> tuple[np.ndarray, np.ndarray]:
     """The phase's input bounds in deviations from the trim, in input order."""
     lo = np.array([qp.input_bounds[n][0] for n in qp.dm.inputs]) - qp.dm.u_trim
     hi = np.array([qp.input_bounds[n][1] for n in qp.dm.inputs]) - qp.dm.u_trim
     return lo, hi
 
 
-def _travel(qp: PhaseQP, state: str) -> tuple[float, float]:
+def _travel(qp: CondensedQP, state: str) -> tuple[float, float]:
     """Travel limits of an actuator state."""
     return next(a.travel for a in qp.actuators if a.state == state)
 
 
-def do_mpc_first_inputs(qp: PhaseQP, seq) -> tuple[np.ndarray, np.ndarray]:
+def do_mpc_first_inputs(qp: CondensedQP, seq) -> tuple[np.ndarray, np.ndarray]:
     """The QP of ``qp`` (no blocking, soft rows every stage) as a do-mpc problem solved by IPOPT.
 
     Model: discrete, state ``(dx (n), du_prev (2))``, input ``(du (2), s_theta, s_z)``; the affine
