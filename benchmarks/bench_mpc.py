@@ -211,11 +211,12 @@ def main() -> int:
     sub = [seq[k] for k in steps]
     s20 = replace_settings(base, mpc={"horizon": 20, "blocks": 20, "soft_stride": 1})
     ref20, t_ref20 = clarabel_first_inputs(build_qps(model, s20), sub)
-    first20, times20, status20, _ = replay(glide_copies(model, s20, ("osqp",)), seq)["osqp"]
-    first20, times20 = first20[steps], times20[steps]
-    extra = [(f"this MPC (OSQP) N=20, no blocking, soft every stage ({len(steps)} dive steps)",
-              *stats(times20), within(first20, ref20, model).mean(), int(np.sum(status20[steps] != 1))),
-             ("Clarabel tol 1e-10, same problem (reference)", *stats(t_ref20), 1.0, 0)]
+    extra = []
+    for solver, (first20, times20, status20, _) in replay(glide_copies(model, s20), seq).items():
+        extra.append((f"this MPC ({LABELS[solver]}) N=20, no blocking, soft every stage ({len(steps)} dive steps)",
+                      *stats(times20[steps]), within(first20[steps], ref20, model).mean(),
+                      int(np.sum(status20[steps] != 1))))
+    extra.append(("Clarabel tol 1e-10, same problem (reference)", *stats(t_ref20), 1.0, 0))
     first_pc, times_pc = python_control_first_inputs(build_qps(model, s20)[Phase.DIVE], sub)
     extra.append(("python-control solve_ocp (SLSQP), same problem", *stats(times_pc),
                   within(first_pc, ref20, model).mean(), 0))
