@@ -31,7 +31,8 @@ ZERO_EIG_RTOL = 1e-7
 """An eigenvalue with ``|lambda| <= ZERO_EIG_RTOL * spectral_scale`` is zero (an integrator or, at
 rest, a drift), and a real part within that of zero is marginal: the mode neither decays nor grows.
 Above the ``sqrt(eps) ~ 1.5e-8`` relative spread of a double eigenvalue of a Jordan chain; the
-slowest physical mode met here, the Slocum's phugoid, sits at 3.6e-3 of the scale."""
+slowest physical mode of the preset vehicles' glides, level flights and hovers sits at 8.6e-3 of the
+scale (the htauv's phugoid at 0.3 m/s level flight)."""
 
 IMAG_RTOL = 1e-6
 """An eigenvalue is oscillatory when ``|Im lambda| > IMAG_RTOL * |lambda|`` (relative to its own
