@@ -66,7 +66,8 @@ by a few times the integrator's tolerance over the run."""
 CLOSED_LOOP = Tolerance(rel=2e-2, abs=1e-9)
 """Closed-loop figures over a mission (RMS errors, glide angles, speeds, energies, durations, event times,
 counts): the QP solutions move within the solver's tolerance (eps 1e-4) with the numeric path, and the
-loop carries that over the mission (a PID pitch RMS of 10.722 deg here, 10.731 on another CPU: 0.1 %).
+loop carries that over the mission (the sawtooth's PID pitch RMS: 10.722 deg quoted, 10.731 deg printed on
+an AMD EPYC with OpenBLAS 0.3.31: 0.1 %).
 ``abs``: a violation or an error of 0 may come out as the round-off of its bound."""
 
 QUOTE_KINDS: tuple[tuple[str, Tolerance], ...] = (
