@@ -16,6 +16,10 @@ Written once on CasADi symbols and NumPy values alike. ``P`` maps parameter name
 The buoyancy's potential energy, ``-g * integral_0^z m_0``, is :func:`depth_integral` of the net
 buoyancy: 4-point Gauss-Legendre quadrature, exact for the linear profile (``m_0`` is then a cubic in
 ``z``), and accurate to the quadrature's error within a table's rows.
+
+Values legal one by one can make the column unphysical at depth (a density gradient of -10 kg/m^4
+leaves no water below 102 m, a compressible hull no volume deep down): :func:`check_water_column`
+refuses such a column over the depths a trim or a mission reaches, naming the parameters.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from plant.errors import ParameterError
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(4)
 
@@ -95,3 +101,70 @@ def depth_integral(fn: Callable[[Any], Any], z: Any) -> Any:
     for xg, wg in zip(_GAUSS_X, _GAUSS_W):
         total = total + float(wg) * fn(0.5 * z * (float(xg) + 1.0))
     return 0.5 * z * total
+
+
+WATER_CHECK_POINTS = 257
+"""Depths (evenly spaced, the ends and every table row among them) at which :func:`check_water_column`
+evaluates the column; with the linear profile it also takes the extremum of the hull's volume, so it
+is exact there."""
+
+
+def _volume_factor(z: np.ndarray, P: Mapping[str, Any], rows: int) -> np.ndarray:
+    """The hull's volume over its surface volume at depths ``z`` (m): compression and thermal expansion."""
+    return (1.0 - P["body.compressibility"] * pressure(z, P, rows)
+            + P["body.thermal_expansion"] * P["environment.temperature_gradient"] * z)
+
+
+def _check_depths(P: Mapping[str, Any], rows: int, bottom: float) -> np.ndarray:
+    depths = [np.linspace(0.0, bottom, WATER_CHECK_POINTS)]
+    depths += [np.array([P[f"environment.density_table[{i}].depth"] for i in range(1, rows + 1)])]
+    if rows == 0:  # the volume is a quadratic in z: its extremum where its derivative vanishes
+        curvature = P["body.compressibility"] * P["environment.g"] * P["environment.density_gradient"]
+        slope = (P["body.thermal_expansion"] * P["environment.temperature_gradient"]
+                 - P["body.compressibility"] * P["environment.g"] * P["environment.rho"])
+        if curvature != 0.0:
+            depths.append(np.array([slope / curvature]))
+    z = np.concatenate(depths)
+    return np.unique(z[(z >= 0.0) & (z <= bottom)])
+
+
+def check_water_column(P: Mapping[str, Any], rows: int, bottom: float, reach: str) -> None:
+    """Refuse a water column that is not physical somewhere from the surface down to ``bottom``.
+
+    Parameters
+    ----------
+    P : mapping of str to float
+        Parameter values by name (``"environment.rho"``, ...).
+    rows : int
+        Rows of ``environment.density_table``.
+    bottom : float
+        The deepest depth reached (m).
+    reach : str
+        What reaches it, for the message (``"the trim depth --depth 200"``).
+
+    Raises
+    ------
+    ParameterError
+        If the density or the hull's compressed volume is not positive at a depth in ``[0, bottom]``
+        (checked at the depths of :func:`_check_depths`), naming the parameters that set it.
+    """
+    z = _check_depths(P, rows, max(float(bottom), 0.0))
+    rho = np.asarray(density(z, P, rows), dtype=float)
+    factor = _volume_factor(z, P, rows)
+    span = f"over the depths 0 to {max(bottom, 0.0):g} m of {reach}"
+    bad = np.flatnonzero(~(rho > 0.0))
+    if bad.size:
+        at = float(z[bad[0]])
+        source = ("'environment.density_table'" if rows else
+                  f"'environment.density_gradient' = {P['environment.density_gradient']:g} kg/m^4")
+        raise ParameterError(f"The water column is not physical at {at:g} m: 'environment.rho' = "
+                             f"{P['environment.rho']:g} kg/m^3 and {source} give a density of "
+                             f"{float(rho[bad[0]]):.4g} kg/m^3 there; it must stay positive {span}")
+    bad = np.flatnonzero(~(factor > 0.0))
+    if bad.size:
+        at = float(z[bad[0]])
+        raise ParameterError(f"The hull has no volume left at {at:g} m: 'body.compressibility' = "
+                             f"{P['body.compressibility']:g} 1/Pa, 'body.thermal_expansion' = "
+                             f"{P['body.thermal_expansion']:g} 1/K and 'environment.temperature_gradient' = "
+                             f"{P['environment.temperature_gradient']:g} K/m leave {float(factor[bad[0]]):.4g} of "
+                             f"its surface volume there; it must stay positive {span}")

@@ -9,10 +9,12 @@ from plant.model import GliderModel
 from plant.params import VEHICLES, Vehicle
 from plant.trim.explain import LIMIT_NAMES, boundary, describe, fmt, reach
 from plant.trim.point import TrimPoint
+from plant.trim.scale import check_trim_depth, naming_extremes
 from plant.trim.solve import min_glide_angle, solve_unbounded, violated_limit
 from plant.validate import check_finite
 
 
+@naming_extremes
 def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb: bool = False,
                  pitch: float | None = None, speed: float | None = None, net_buoyancy: float | None = None,
                  piston: float | None = None, elevator: float | None = None,
@@ -51,11 +53,14 @@ def steady_glide(model: GliderModel, *, glide_angle: float | None = None, climb:
     ------
     ParameterError
         If the combination of fixed quantities is not two (any two of glide angle, pitch, speed, net
-        buoyancy or piston, elevator or slider), or a value is out of its domain.
+        buoyancy or piston, elevator or slider), or a value is out of its domain; if the water column
+        is not physical down to ``depth``; if the glide fails with parameters of a magnitude no vehicle
+        has (:mod:`plant.trim.scale`), naming them.
     TrimError
         If no steady glide exists (the glide angle is shallower than the hydrodynamics allow,
         or the glide needs an actuator beyond its limit), or the root finder does not converge.
     """
+    check_trim_depth(model, check_finite("depth", depth))
     vehicle = model.vehicle
     knobs = {"piston": piston, "slider": slider, "elevator": elevator}  # in the order checked and fixed
     fixed: dict[str, float] = {}

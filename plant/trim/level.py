@@ -23,6 +23,7 @@ import scipy.optimize
 from plant.errors import ParameterError, TrimError
 from plant.model import GliderModel
 from plant.trim.point import TRIM_RESIDUAL_TOL, TrimPoint
+from plant.trim.scale import check_trim_depth, naming_extremes
 from plant.trim.solve import violated_limit
 from plant.validate import check_finite
 
@@ -147,6 +148,7 @@ def level_solution(model: GliderModel, speed: float, depth: float, pitch: float 
     return trim if np.max(np.abs(model.rhs(trim.x, trim.u)[balances])) <= TRIM_RESIDUAL_TOL else None
 
 
+@naming_extremes
 def max_level_speed(model: GliderModel, depth: float = 0.0, pitch: float | None = None) -> float:
     """The fastest level flight (m/s) within every actuator limit, at ``depth`` (m) and ``pitch`` (rad;
     default free, least thrust): a bisection on the speed over :func:`level_solution`."""
@@ -167,6 +169,7 @@ def max_level_speed(model: GliderModel, depth: float = 0.0, pitch: float | None 
     return lo
 
 
+@naming_extremes
 def steady_level(model: GliderModel, depth: float, speed: float, pitch: float | None = None) -> TrimPoint:
     """Propelled level flight at a depth and speed.
 
@@ -198,6 +201,7 @@ def steady_level(model: GliderModel, depth: float, speed: float, pitch: float | 
     _require_thruster(model, "level flight")
     check_finite("depth", depth)
     check_finite("speed", speed)
+    check_trim_depth(model, depth)
     if not 0.0 < speed <= 20.0:
         raise ParameterError(f"The 'speed' argument must be in (0, 20] m/s. Got {speed!r} instead.")
     if pitch is not None:
@@ -216,6 +220,7 @@ def steady_level(model: GliderModel, depth: float, speed: float, pitch: float | 
     return trim
 
 
+@naming_extremes
 def hover(model: GliderModel, depth: float) -> TrimPoint:
     """At rest, neutral and level at a depth: zero velocity, the piston (ballast) where the net buoyancy
     vanishes, the pitch where gravity's moment does, thrust and elevator at zero.
@@ -228,6 +233,7 @@ def hover(model: GliderModel, depth: float) -> TrimPoint:
     check_finite("depth", depth)
     if depth < 0:
         raise ParameterError(f"The 'depth' argument must be at least 0 m. Got {depth!r} instead.")
+    check_trim_depth(model, depth)
     name = model.buoyancy_state
     needed = model.buoyancy_actuator(0.0, depth)
     lo, hi = model.actuator(name).travel
