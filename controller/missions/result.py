@@ -124,8 +124,12 @@ class MissionResult(SignalNames):
         return fitted_range_excursion(self.model.params, self.t, self["alpha"], self["V"], self.sample_time)
 
     def pitch_error(self) -> np.ndarray:
-        """True pitch minus the phase's reference (rad), shape (n,)."""
-        return self["theta"] - self.log["theta_ref"]
+        """True pitch minus the phase's reference (rad), shape (n,); NaN where no phase holds a pitch (a
+        hover), everywhere for a mission of such phases alone (its log has no ``theta_ref``)."""
+        reference = self.log.get("theta_ref")
+        if reference is None:
+            return np.full(self.t.shape, math.nan)
+        return self["theta"] - reference
 
     def summary(self) -> dict[str, float]:
         """Pitch RMS error per phase and overall, limit and envelope violations, solver numbers.

@@ -81,7 +81,8 @@ def plot_missions(results: Sequence[MissionResult], path: str | Path | None = No
     ax.set_ylabel("depth [m]")
     ax.legend(loc="best", fontsize=8)
     ax = axes[1]
-    ax.plot(first.t, first.log["theta_ref"] * deg, "k--", lw=1, label="reference")
+    if "theta_ref" in first.log:  # none in a mission whose phases hold no pitch (hovers alone)
+        ax.plot(first.t, first.log["theta_ref"] * deg, "k--", lw=1, label="reference")
     for r in results:
         ax.plot(r.t, r["theta"] * deg, label=r.name)
     ax.set_ylabel("pitch [deg]")
