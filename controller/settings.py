@@ -3,7 +3,9 @@
 The defaults ship as ``controller/presets/mpc.toml``. A user file may give any
 subset of its keys; unknown keys, wrong types and out-of-range values raise
 :class:`~plant.errors.ParameterError` naming the key, e.g. ``The 'mpc.horizon'
-setting must be an integer in [1, 1000]. Got 0 instead.`` SI units, angles in rad.
+setting must be an integer in [1, 250]. Got 0 instead.`` SI units, angles in rad. What a setting
+costs is bounded before anything is built: the horizon by :data:`MAX_HORIZON`, the steps of a mission
+by :data:`MAX_MISSION_STEPS`.
 """
 
 from __future__ import annotations
@@ -30,7 +32,15 @@ DEFAULT_SETTINGS_FILE = Path(__file__).resolve().parent / "presets" / "mpc.toml"
 """The shipped defaults."""
 
 WORDS = Wording(noun="setting", missing="setting")
-"""How settings messages name a key: ``The 'mpc.horizon' setting must be in [1, 1000]. Got 0 instead.``"""
+"""How settings messages name a key: ``The 'mpc.horizon' setting must be in [1, 250]. Got 0 instead.``"""
+
+MAX_HORIZON = 250
+"""Longest MPC horizon (steps): the condensed QP's prediction matrices grow with its square (about
+0.8 GB and a minute to build for the phases of a sawtooth at 400 steps; 125 s of prediction at the
+default 0.5 s sample time)."""
+
+MAX_MISSION_STEPS = 1_000_000
+"""Most steps of one mission (its longest duration over the sample time)."""
 
 
 def _checked(check: Field, **metadata: Any) -> Any:
@@ -165,9 +175,9 @@ class MpcSettings:
     """Horizon, sample time, move blocking, mode, weights, envelope and solver settings."""
 
     sample_time: float = _num(0.0, 60.0, low_open=True, unit="s")
-    horizon: int = _int(1, 1000)
-    blocks: int = _int(1, 1000)
-    soft_stride: int = _int(1, 1000)
+    horizon: int = _int(1, MAX_HORIZON)
+    blocks: int = _int(1, MAX_HORIZON)
+    soft_stride: int = _int(1, MAX_HORIZON)
     mode: str = _choice("lti", "ltv")
     solver: str = _choice("osqp", "daqp")
     """The QP backend (:mod:`controller.mpc.backends`)."""
@@ -207,7 +217,7 @@ class MissionSettings:
     glide_angle: float = _num(0.0, math.pi / 2, low_open=True, unit="rad")
     shallow_depth: float = _num(0.0, 11000.0, unit="m")
     deep_depth: float = _num(0.0, 11000.0, low_open=True, unit="m")
-    surface_depth: float = _num(-10.0, 11000.0, unit="m")
+    surface_depth: float = _num(0.0, 11000.0, unit="m")
     piston_dive: float = _num(0.0, 1.0, low_open=True, unit="m")
     piston_climb: float = _num(-1.0, 0.0, unit="m")
     turn_lead_time: float = _num(0.0, 600.0, unit="s")
@@ -316,6 +326,10 @@ def _check_consistency(s: Settings) -> None:
     if e.max_duration < m.sample_time:
         raise ParameterError(f"The 'mission.max_duration' setting must be at least one sample time "
                              f"('mpc.sample_time' = {m.sample_time:g} s). Got {e.max_duration!r} instead.")
+    if e.max_duration / m.sample_time > MAX_MISSION_STEPS:
+        raise ParameterError(f"The 'mission.max_duration' setting must be at most {MAX_MISSION_STEPS} steps of "
+                             f"'mpc.sample_time' = {m.sample_time:g} s ({MAX_MISSION_STEPS * m.sample_time:g} s). "
+                             f"Got {e.max_duration!r} instead.")
     if not m.envelope.pitch_min < m.envelope.pitch_max:
         raise ParameterError("The 'mpc.envelope.pitch_min' setting must be below 'mpc.envelope.pitch_max'. "
                              f"Got {m.envelope.pitch_min!r} and {m.envelope.pitch_max!r} (reversed).")

@@ -38,7 +38,7 @@ for name, text in [
     ("c_sampling.toml", "'campaign.sampling'"),
     ("c_controller_kind.toml", "'campaign.controllers.MPC.kind'"),
     ("c_no_controllers.toml", "missing key 'campaign.controllers'"),
-    ("c_controller_settings.toml", "The 'campaign.controllers.MPC.mpc.horizon' setting must be in [1, 1000]"),
+    ("c_controller_settings.toml", "The 'campaign.controllers.MPC.mpc.horizon' setting must be in [1, 250]"),
     ("c_controller_key.toml", "unknown key 'campaign.controllers.MPC.gains'"),
     ("c_mission_key.toml", "unknown setting 'campaign.mission.cyclez'"),
     ("c_mission_kind.toml", "'campaign.mission.kind'"),

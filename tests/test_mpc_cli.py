@@ -28,7 +28,7 @@ def test_cli_short_mission_writes_outputs(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("flags, message", [
-    (["--horizon", "0"], "The 'mpc.horizon' setting must be in [1, 1000]. Got 0 instead."),
+    (["--horizon", "0"], "The 'mpc.horizon' setting must be in [1, 250]. Got 0 instead."),
     (["--depth", "50:5"], "The '--depth' range must be SHALLOW:DEEP with SHALLOW < DEEP. Got 50:5 m"),
     (["--glide-angle", "60"], "no steady dive with glide angle 60 deg"),
     (["--glide-angle", "5"], "no steady glide at a glide angle of 5.00 deg"),

@@ -9,7 +9,7 @@
     rest = true          # suspended at rest, neutral buoyancy (false: in the first leg's steady glide)
 
     [envelope]
-    top = 0.0            # m: the shallowest depth the vehicle may reach (soft)
+    top = 0.0            # m: the shallowest depth the vehicle may reach (soft; the surface or below)
     bottom = 60.0        # m: the deepest
 
     [[legs]]
@@ -39,9 +39,10 @@
 
 Every leg may set ``timeout`` (s); by default it is derived from the leg (see :data:`TIMEOUT_MARGIN`).
 A leg that cannot complete ends the mission with a clear status. :func:`load_plan` refuses unknown
-kinds or keys, wrong types and out-of-range values naming the leg and key; what needs the vehicle
-(depths within the envelope, reachable speeds and glides) is checked when the plan is flown
-(:class:`controller.missions.plan_flight.PlanMission`).
+kinds or keys, wrong types and out-of-range values naming the leg and key, more than :data:`MAX_LEGS`
+legs, and a start or a leg depth outside the envelope; what needs the vehicle (reachable speeds and
+glides, the water column over the envelope, the steps the legs' timeouts add up to) is checked when
+the plan is flown (:class:`controller.missions.plan_flight.PlanMission`).
 """
 
 from __future__ import annotations
@@ -60,6 +61,9 @@ TIMEOUT_MARGIN = 2.0
 """A leg's default timeout is this many times its expected duration, plus :data:`TIMEOUT_SLACK`."""
 TIMEOUT_SLACK = 300.0
 """s added to every default timeout (settling, turns)."""
+MAX_LEGS = 200
+"""Most legs of one plan: each leg's phases get their own trims and QPs, built before the run (about
+0.3 s a phase), so a plan of thousands of legs would build for minutes before its first step."""
 
 _COMMON = (PlanKey("timeout", float, 0.0, 1e6, True, "s", False, None),)
 """The keys every leg takes besides its kind's (:attr:`controller.modes.mode.LegKind.keys`)."""
@@ -72,8 +76,9 @@ _PLAN_KEYS = ("name", "start", "envelope", "legs")
 _NAME = Field("name", str)
 _START = (Field("depth", float, 0.0, MAX_DEPTH, False, "m", False, 0.0),
           Field("rest", bool, required=False, default=True))
-_TOP = Field("top", float, -10.0, MAX_DEPTH, unit="m", required=False, default=0.0)
-_BOTTOM = Field("bottom", float, -10.0, MAX_DEPTH, unit="m", required=False)
+_TOP = Field("top", float, 0.0, MAX_DEPTH, unit="m", required=False, default=0.0)
+"""The envelope's shallowest depth (m): the surface or below (the vehicle cannot fly above the water)."""
+_BOTTOM = Field("bottom", float, 0.0, MAX_DEPTH, low_open=True, unit="m", required=False)
 """The envelope's deepest depth (m); by default 10 m below the plan's deepest depth."""
 
 
@@ -169,6 +174,9 @@ def plan_from_dict(data: Any, source: str = "<dict>") -> MissionPlan:
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
     top, bottom = plan.envelope
+    if not top <= plan.start_depth <= bottom:
+        raise ParameterError(f"{source}: 'start.depth' {plan.start_depth:g} m lies outside the depth envelope "
+                             f"[{top:g}, {bottom:g}] m")
     for leg in plan.legs:
         for key in ("depth", "shallow_depth", "deep_depth"):
             value = leg.get(key)
@@ -190,13 +198,16 @@ def _plan(data: Any, source: str) -> MissionPlan:
     legs_data = data.get("legs")
     if not isinstance(legs_data, list) or not legs_data:
         raise ParameterError(f"'legs' must be a non-empty array of tables ([[legs]]). Got {legs_data!r} instead.")
+    if len(legs_data) > MAX_LEGS:
+        raise ParameterError(f"'legs' may hold at most {MAX_LEGS} legs (each leg's phases are trimmed and get "
+                             f"their own QP before the run). Got {len(legs_data)} instead.")
     legs = tuple(_leg(i, t) for i, t in enumerate(legs_data))
     deepest = max([leg.get("depth") or leg.get("deep_depth") or 0.0 for leg in legs] + [start["depth"]])
     top = check_value(_TOP, envelope["top"], "envelope.top", WORDS) if "top" in envelope else _TOP.default
     bottom = (check_value(_BOTTOM, envelope["bottom"], "envelope.bottom", WORDS) if "bottom" in envelope
               else deepest + 10.0)
-    if not -10.0 <= top < bottom <= MAX_DEPTH:
-        raise ParameterError(f"the envelope must satisfy -10 <= 'envelope.top' < 'envelope.bottom' <= "
+    if not 0.0 <= top < bottom <= MAX_DEPTH:
+        raise ParameterError(f"the envelope must satisfy 0 <= 'envelope.top' < 'envelope.bottom' <= "
                              f"{MAX_DEPTH:g} m. Got top {top!r}, bottom {bottom!r} instead.")
     return MissionPlan(name, source, start["depth"], start["rest"], (top, bottom), legs)
 

@@ -5,13 +5,16 @@ kind, each with its trim, built once before the run; the leg kinds (their phases
 rules) are the registry :data:`controller.modes.legs.LEG_KINDS`, which this mission asks.
 
 A leg that has not completed within its timeout ends the mission with a status naming the leg and
-what it was waiting for. What the vehicle decides (a glide angle, a speed the thrusters reach, a
-depth where the piston can make the vehicle neutral, a leg that can complete at all) is checked
-when the mission is built, before any run, each refusal naming the leg and key.
+what it was waiting for. What the vehicle decides (a water column that is physical down to the
+envelope's bottom, a glide angle, a speed the thrusters reach, a depth where the piston can make the
+vehicle neutral, a leg that can complete at all, timeouts that add up to at most
+:data:`controller.settings.MAX_MISSION_STEPS` steps) is checked when the mission is built, before any
+QP and any run, each refusal naming the leg and key.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Hashable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -22,9 +25,11 @@ from controller.missions.plan import TIMEOUT_MARGIN, TIMEOUT_SLACK, Leg, Mission
 from controller.modes.legs import leg_kind
 from controller.modes.mode import LegContext, LegKind, LegProgress, LegRefusal
 from controller.modes.phases import STATUS_COMPLETED, Navigation, Phase, PhaseSpec
-from controller.settings import Settings
+from controller.settings import MAX_MISSION_STEPS, Settings
 from plant.errors import ParameterError
 from plant.model import GliderModel
+from plant.trim.scale import parameter_values
+from plant.water import check_water_column
 
 if TYPE_CHECKING:
     from controller.missions.result import MissionResult
@@ -63,6 +68,11 @@ class PlanMission:
         self.kinds: list[LegKind] = [leg_kind(leg.kind) for leg in plan.legs]
         """The kind of each leg (:data:`controller.modes.legs.LEG_KINDS`)."""
         self._context = LegContext(model, settings, plan.envelope)
+        try:
+            check_water_column(parameter_values(model), len(model.params.environment.density_table),
+                               plan.envelope[1], f"the plan's envelope ('envelope.bottom' {plan.envelope[1]:g} m)")
+        except ParameterError as exc:
+            raise ParameterError(f"{plan.source}: {exc}") from None
         self.phases: dict[Hashable, PhaseSpec] = {}
         self._ends: list[float] = []
         self.timeouts: list[float] = []
@@ -76,6 +86,7 @@ class PlanMission:
             for phase, spec in specs.items():
                 self.phases[(leg.index, phase)] = spec
             self.timeouts.append(self._timeout(leg, kind.expected_duration(leg, specs, depth, end)))
+            self._check_steps(leg)
             self._ends.append(end)
             depth = end
         self.reset()
@@ -91,6 +102,19 @@ class PlanMission:
             raise self.plan.error(leg, "timeout", f"{given:g} s is shorter than the {expected:.4g} s the leg takes "
                                                   "at its trim: it can never complete")
         return float(given)
+
+    def _check_steps(self, leg: Leg) -> None:
+        """Refuse the plan once its legs' timeouts, up to ``leg``, exceed :data:`MAX_MISSION_STEPS` steps."""
+        Ts = self.settings.mpc.sample_time
+        total = sum(self.timeouts)
+        if total / Ts <= MAX_MISSION_STEPS:
+            return
+        given = leg.get("timeout")
+        own = f"{given:g} s" if given is not None else f"{self.timeouts[-1]:g} s by default"
+        raise self.plan.error(leg, "timeout", f"({own}) brings the plan's longest duration to {total:g} s, "
+                                              f"{math.ceil(total / Ts)} steps of 'mpc.sample_time' = {Ts:g} s; at "
+                                              f"most {MAX_MISSION_STEPS} are allowed (shorter legs, or smaller "
+                                              "timeouts)")
 
     # ------------------------------------------------------------------ the Mission interface
     @property

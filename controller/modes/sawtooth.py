@@ -27,6 +27,8 @@ from controller.modes.phases import STATUS_COMPLETED, Navigation, Phase, PhaseSp
 from controller.settings import MissionSettings
 from plant.errors import TrimError
 from plant.model import GliderModel
+from plant.trim.scale import parameter_values
+from plant.water import check_water_column
 
 
 class SawtoothMission:
@@ -42,6 +44,8 @@ class SawtoothMission:
     ------
     TrimError
         If either phase has no steady glide at the requested glide angle and piston set point.
+    ParameterError
+        If the water column is not physical down to ``mission.deep_depth``.
     """
 
     def __init__(self, model: GliderModel, settings: MissionSettings) -> None:
@@ -50,6 +54,8 @@ class SawtoothMission:
                             f"Got a {model.kind} model instead.")
         self.model = model
         self.settings = settings
+        check_water_column(parameter_values(model), len(model.params.environment.density_table),
+                           settings.deep_depth, f"the mission ('mission.deep_depth' {settings.deep_depth:g} m)")
         lo, hi = model.actuator_state_bounds["d_p"]
         for key, value in (("mission.piston_dive", settings.piston_dive),
                            ("mission.piston_climb", settings.piston_climb)):
