@@ -18,8 +18,11 @@ distribution    keys (absolute | relative to the nominal value)              sup
 
 A distribution whose support leaves the quantity's valid range is refused unless the table says
 ``truncate = true``: it is then truncated to the range (inverse CDF on the range's share of the
-probability). Every value is drawn by the inverse CDF of a uniform number in [0, 1) that the
-sampling plan gives (:mod:`controller.campaign.sampling`); scipy.stats provides the distributions.
+probability); one whose parameters overflow the float range (a relative spread of 1e308) is refused.
+Every value is drawn by the inverse CDF of a uniform number in [0, 1) that the sampling plan gives
+(:mod:`controller.campaign.sampling`), taken within ``[U_EDGE, 1 - U_EDGE]`` so that an unbounded
+distribution never draws an infinity: :meth:`Distribution.extremes` are then the most extreme values
+any run can get. scipy.stats provides the distributions.
 """
 
 from __future__ import annotations
@@ -43,6 +46,10 @@ KINDS = ("normal", "uniform", "lognormal", "grid")
 
 FIXED = "fixed"
 """Kind of a quantity given as a plain number."""
+
+U_EDGE = 2.0 ** -53
+"""The uniform numbers a draw takes lie in ``[U_EDGE, 1 - U_EDGE]``: the spacing of a double in [0.5, 1),
+the largest number below 1 that ``Generator.random`` gives; a 0 (a 2^-53 chance) counts as ``U_EDGE``."""
 
 _KEYS = {
     "normal": ("mean", "std", "relative", "truncate"),
@@ -150,6 +157,7 @@ class Distribution:
             return np.full(u.shape, self.a)
         if self.kind == "grid":
             return np.asarray(self.values)[np.minimum((u * len(self.values)).astype(int), len(self.values) - 1)]
+        u = np.clip(u, U_EDGE, 1.0 - U_EDGE)
         if self.truncation is not None:
             lo, hi = self.cdf(self.truncation[0]), self.cdf(self.truncation[1])
             u = lo + u * (hi - lo)
@@ -161,6 +169,16 @@ class Distribution:
             low, high = self.truncation
             out = np.clip(out, np.nextafter(low, _INF), np.nextafter(high, -_INF))
         return out
+
+    def extremes(self) -> tuple[float, float]:
+        """The lowest and highest value a run can get: the inverse CDF at ``U_EDGE`` and ``1 - U_EDGE``
+        (a grid's smallest and largest value, a fixed value twice)."""
+        if self.kind == FIXED:
+            return self.a, self.a
+        if self.kind == "grid":
+            return min(self.values), max(self.values)
+        low, high = (float(v) for v in self.ppf(np.array([U_EDGE, 1.0 - U_EDGE])))
+        return low, high
 
     def describe(self) -> str:
         """One line, e.g. ``uniform [-144, -96]`` (SI units)."""
@@ -221,6 +239,9 @@ def _grid(table: Mapping[str, Any], where: str, nominal: float | None) -> tuple[
     if name == "relative":
         base = _relative_base(nominal, key)
         values = [base * (1.0 + r) for r in values]
+        if not all(math.isfinite(v) for v in values):
+            raise ParameterError(f"The '{key}' values overflow the float range: the nominal value {base!r} "
+                                 f"times (1 + r) for r in {raw!r}")
     if len(set(values)) != len(values):
         raise ParameterError(f"The '{key}' values must be distinct. Got {raw!r} instead.")
     return tuple(values)
@@ -229,6 +250,14 @@ def _grid(table: Mapping[str, Any], where: str, nominal: float | None) -> tuple[
 def _build(table: Mapping[str, Any], kind: str, where: str, nominal: float | None) -> Distribution:
     if kind == "grid":
         return Distribution("grid", values=_grid(table, where, nominal))
+    dist = _build_drawn(table, kind, where, nominal)
+    if not (math.isfinite(dist.a) and math.isfinite(dist.b) and math.isfinite(dist.b - dist.a)):
+        raise ParameterError(f"The '{where}' {kind} distribution overflows the float range: its parameters "
+                             f"come to {dist.a!r} and {dist.b!r} (from the nominal value {nominal!r}); narrow it")
+    return dist
+
+
+def _build_drawn(table: Mapping[str, Any], kind: str, where: str, nominal: float | None) -> Distribution:
     if kind == "normal":
         mean = number(table["mean"], f"{where}.mean") if "mean" in table else nominal
         if mean is None:

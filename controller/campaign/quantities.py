@@ -115,23 +115,34 @@ def parameter_quantities(table: Any, params: Params, where: str = "campaign.unce
     Raises
     ------
     ParameterError
-        For a name the base parameter set does not have, or a bad distribution.
+        For a name the base parameter set does not have, a parameter named twice (quoted and in its
+        section's table), or a bad distribution.
     """
     if not isinstance(table, Mapping):
         raise ParameterError(f"The '{where}' key must be a table of parameter sections. Got {table!r} instead.")
     specs = {s.name: s for s in parameter_specs(params)}
     sections = sorted({s.section for s in specs.values()})
     entries: list[tuple[str, Any]] = []
+    places: dict[str, str] = {}  # each parameter's place in the file, to name both of one given twice
+
+    def add(name: str, value: Any, place: str) -> None:
+        if name in places:
+            raise ParameterError(f"The parameter '{name}' is given twice: as {places[name]} and as {place}; "
+                                 "give it once")
+        places[name] = place
+        entries.append((name, value))
+
     for section, body in table.items():
         if section in specs:  # a quoted "section.key"
-            entries.append((section, body))
+            add(section, body, f"'{where}.\"{section}\"'")
             continue
         if section not in sections:
             raise ParameterError(f"unknown parameter section '{where}.{section}' of the '{params.name}' set; "
                                  f"expected one of: {', '.join(sections)}")
         if not isinstance(body, Mapping):
             raise ParameterError(f"The '{where}.{section}' key must be a table of parameters. Got {body!r} instead.")
-        entries += [(f"{section}.{key}", value) for key, value in body.items()]
+        for key, value in body.items():
+            add(f"{section}.{key}", value, f"'{key}' in [{where}.{section}]")
     out = []
     for name, value in entries:
         key = f"{where}.{name}"

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from scipy.stats import qmc
 
-from controller.campaign.spec import CampaignSpec
+from controller.campaign.spec import MAX_RUNS, CampaignSpec
 from plant.errors import ParameterError
 
 _NOISE, _RANDOM, _LHS, _SOBOL = 0, 1, 2, 3
@@ -38,12 +38,16 @@ def check_runs(spec: CampaignSpec, runs: int | None) -> int:
     Raises
     ------
     ParameterError
-        If ``runs`` is not a whole number >= 1, or exceeds the plan of a Latin hypercube or grid.
+        If ``runs`` is not a whole number >= 1, exceeds :data:`~controller.campaign.spec.MAX_RUNS` (before
+        anything is allocated for them), or exceeds the plan of a Latin hypercube or grid.
     """
     if runs is None:
         return spec.runs
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
         raise ParameterError(f"The number of runs must be a whole number >= 1. Got {runs!r} instead.")
+    if runs > MAX_RUNS:
+        raise ParameterError(f"--runs {runs} exceeds the most runs of a campaign, {MAX_RUNS} (the limit of "
+                             "'campaign.runs' too)")
     if spec.sampling in ("lhs", "grid") and runs > spec.runs:
         raise ParameterError(f"--runs {runs} exceeds the campaign's {spec.sampling} plan of {spec.runs} runs "
                              f"(a {'Latin hypercube' if spec.sampling == 'lhs' else 'grid'} has a fixed size: "
@@ -105,17 +109,25 @@ def _strides(sizes: list[int]) -> list[int]:
     return out
 
 
+def check_run_id(run_id: int, what: str = "A run id") -> int:
+    """``run_id`` as an int if it is a whole number in ``[0, MAX_RUNS)``; ParameterError naming ``what``."""
+    if isinstance(run_id, bool) or not isinstance(run_id, (int, np.integer)) or run_id < 0:
+        raise ParameterError(f"{what} must be a whole number >= 0. Got {run_id!r} instead.")
+    if run_id >= MAX_RUNS:
+        raise ParameterError(f"{what} must be below {MAX_RUNS}, the most runs of a campaign. Got {run_id} instead.")
+    return int(run_id)
+
+
 def case_values(spec: CampaignSpec, run_id: int) -> dict[str, float]:
     """Every quantity's value in run ``run_id`` (SI units), by name, in the campaign's order.
 
     Raises
     ------
     ParameterError
-        If ``run_id`` is negative, or outside a fixed-size plan (Latin hypercube, grid).
+        If ``run_id`` is negative, not below :data:`~controller.campaign.spec.MAX_RUNS`, or outside a
+        fixed-size plan (Latin hypercube, grid).
     """
-    if isinstance(run_id, bool) or not isinstance(run_id, (int, np.integer)) or run_id < 0:
-        raise ParameterError(f"A run id must be a whole number >= 0. Got {run_id!r} instead.")
-    run_id = int(run_id)
+    run_id = check_run_id(run_id)
     grid = _grid_point(spec, run_id) if spec.sampling == "grid" else {}
     u = iter(unit_row(spec, run_id)) if spec.sampling != "grid" else iter(())
     out = {}

@@ -33,7 +33,10 @@ A campaign file is TOML in SI units (angles in rad)::
     timeseries = [0, 1]       # run ids whose full time series are kept (DIR/timeseries/)
 
 Every error names its key (``campaign.<key>``), what was expected and what was found, and comes
-before any run.
+before any run: besides each key's own range, every value a run can draw is checked against the
+parameter set's rules and the water column over the mission's depths
+(:mod:`controller.campaign.support`), and what a run costs against the limits :data:`MAX_RUNS` and
+:data:`MAX_RK4_STEPS_PER_SAMPLE`.
 """
 
 from __future__ import annotations
@@ -48,7 +51,9 @@ from pathlib import Path
 from typing import Any
 
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
+from controller.campaign.support import check_support
 from controller.missions.plan import MissionPlan, load_plan
+from controller.reports.mission import csv_name
 from controller.settings import Settings, load_settings
 from plant.errors import ParameterError, TrimError
 from plant.params import PRESETS, Params, load_params, params_to_dict
@@ -70,7 +75,11 @@ INTEGRATORS = ("cvodes", "rk4")
 """Plant integrators: variable-step CVODES (the default) or fixed-step RK4 of ``rk4_step``."""
 
 MAX_RUNS = 10_000_000
-"""Most sampled cases of one campaign."""
+"""Most sampled cases of one campaign (``runs``, ``--runs``); run ids are below it."""
+
+MAX_RK4_STEPS_PER_SAMPLE = 10_000
+"""Most RK4 steps of the plant per controller sample (``[plant] rk4_step`` at least the sample time
+over this: 5e-5 s at 0.5 s, the least step ``htauv fmu build`` takes too)."""
 
 CAMPAIGN_TIME_LIMIT = 1000.0
 """s: the OSQP time limit a campaign's MPC runs with unless its settings say otherwise (the largest
@@ -240,6 +249,7 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
         raise ParameterError(f"The '{where}' table must name at least one controller (kinds: "
                              f"{', '.join(CONTROLLER_KINDS)}).")
     out = []
+    files: dict[str, str] = {}  # each replay time-series file, by the controller that writes it
     for name, entry in body.items():
         key = f"{where}.{name}"
         if not _NAME.match(str(name)):
@@ -248,6 +258,12 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
         entry = check_mapping(entry, key)
         check_keys(entry, _CONTROLLER_KEYS, key, WORDS)
         kind = controller_kind(entry.get("kind"), f"{key}.kind").name
+        file = csv_name(str(name))
+        if file in files:
+            raise ParameterError(f"The controller names '{where}.{files[file]}' and '{key}' both write the "
+                                 f"time series '{file}'; give names that differ in more than case, spaces, "
+                                 "'-' and '_'")
+        files[file] = str(name)
         path = _resolve(_string(entry["settings"], f"{key}.settings"), base_dir) if "settings" in entry \
             else base_settings
         mpc = dict(check_mapping(entry.get("mpc", {}), f"{key}.mpc"))
@@ -275,6 +291,14 @@ def _check_plan(plan: MissionPlan, params: Params, controllers: tuple[Controller
             PlanMission(model, plan, c.settings)
         except (ParameterError, TrimError) as exc:
             raise ParameterError(f"'{ROOT}.mission.plan' with controller '{c.name}': {exc}") from None
+
+
+def _depth_reach(controllers: tuple[ControllerSpec, ...], plan: MissionPlan | None) -> tuple[float, str]:
+    """The deepest depth of the mission (m) and what reaches it, for the water column's check."""
+    if plan is not None:
+        return plan.envelope[1], f"the plan's envelope ('envelope.bottom' {plan.envelope[1]:g} m)"
+    deep = max(c.settings.mission.deep_depth for c in controllers)
+    return deep, f"the mission ('{ROOT}.mission.deep_depth' {deep:g} m)"
 
 
 def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int]:
@@ -312,6 +336,10 @@ def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, fl
         raise ParameterError(f"missing key '{where}.rk4_step': the RK4 step in seconds")
     for c in controllers:
         Ts = c.settings.mpc.sample_time
+        if Ts / step > MAX_RK4_STEPS_PER_SAMPLE:
+            raise ParameterError(f"The '{where}.rk4_step' key must be at least {Ts / MAX_RK4_STEPS_PER_SAMPLE:g} s: "
+                                 f"a smaller step takes more than {MAX_RK4_STEPS_PER_SAMPLE} RK4 steps per sample "
+                                 f"time {Ts:g} s of controller '{c.name}'. Got {body['rk4_step']!r} instead.")
         n = round(Ts / step)
         if n < 1 or abs(n * step - Ts) > 1e-9 * Ts:
             raise ParameterError(f"The '{where}.rk4_step' key must divide the sample time {Ts:g} s of controller "
@@ -367,6 +395,7 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         if plan is not None:
             _check_plan(plan, params, controllers)
         quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
+        check_support(params, quantities, *_depth_reach(controllers, plan))
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
         seed = check_value(_SEED, body.get("seed", _SEED.default), f"{ROOT}.seed", WORDS)

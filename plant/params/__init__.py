@@ -26,7 +26,7 @@ or ``load_params("slocum")``; any other string is taken as a file path.
 """
 
 from plant.params.fields import ROLE_COEFFICIENT
-from plant.params.load import PRESETS, load_params, params_from_dict, params_to_dict, replace_params
+from plant.params.load import PRESETS, load_params, params_from_dict, params_to_dict, replace_params, with_values
 from plant.params.save import params_to_toml, save_params
 from plant.params.sections import (
     DAMPING_FORMS,
@@ -61,5 +61,5 @@ __all__ = [
     "Elevator", "Energy", "Environment", "HtauvParams", "Hydrodynamics", "ParameterSpec", "Params", "Piston",
     "SlidingMass", "SlocumParams", "Thruster", "Vehicle", "coefficient_unit", "elevator_drag_form", "field_of",
     "load_params", "options", "parameter_specs", "params_from_dict", "params_to_dict", "params_to_toml",
-    "present_sections", "replace_params", "save_params", "section_classes", "vehicle", "vehicle_of",
+    "present_sections", "replace_params", "save_params", "section_classes", "vehicle", "vehicle_of", "with_values",
 ]

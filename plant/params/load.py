@@ -199,6 +199,56 @@ def params_to_dict(params: Params) -> dict[str, Any]:
     return out
 
 
+def with_values(params: Params, values: Mapping[str, float]) -> Params:
+    """A copy with numeric parameters changed by name, checked as a file's values are.
+
+    Parameters
+    ----------
+    params : Params
+    values : mapping of str to float
+        New values by name: ``"hydrodynamics.KM"``, or a table cell ``"environment.density_table[2].density"``.
+
+    Raises
+    ------
+    ParameterError
+        For a name the set does not have, a value outside its field's range, or values that break a
+        cross-field rule (a reversed stroke, a stall angle inside the fitted range, ...). The checks of
+        :func:`replace_params` without rebuilding the set (a few tens of microseconds, not a millisecond).
+    """
+    sections: dict[str, dict[str, Any]] = {}
+    try:
+        for name, value in values.items():
+            section, _, key = name.partition(".")
+            base, bracket, cell = key.partition("[")
+            if section not in present_sections(params):
+                raise ParameterError(f"unknown parameter '{name}': the '{params.name}' set has no section '{section}'")
+            fields = {f.name: f for f in dataclasses.fields(getattr(params, section))}
+            f = fields.get(base)
+            if f is None or kind_of(f) == OPTION or (kind_of(f) == NUMBER) == bool(bracket):
+                raise ParameterError(f"unknown parameter '{name}' of the '{params.name}' set")
+            changes = sections.setdefault(section, {})
+            if kind_of(f) == NUMBER:
+                changes[base] = _number(name, value, f.metadata)
+                continue
+            row_text, _, column = cell.partition("].")
+            rows = [list(r) for r in changes.get(base, getattr(getattr(params, section), base))]
+            columns = [c.name for c in f.metadata["columns"]]
+            row = int(row_text) - 1 if row_text.isdigit() else -1
+            if not 0 <= row < len(rows) or column not in columns:
+                raise ParameterError(f"unknown parameter '{name}' of the '{params.name}' set")
+            c = f.metadata["columns"][columns.index(column)]
+            rows[row][columns.index(column)] = _number(name, value, {"low": c.low, "high": c.high,
+                                                                     "low_open": c.low_open, "unit": c.unit,
+                                                                     "doc": c.doc})
+            changes[base] = tuple(tuple(r) for r in rows)
+        out = dataclasses.replace(params, **{sec: dataclasses.replace(getattr(params, sec), **changes)
+                                             for sec, changes in sections.items()})
+        _check_consistency(out)
+        return out
+    except ParameterError as exc:
+        raise ParameterError(f"modified '{params.name}': {exc}") from None
+
+
 def replace_params(params: Params, **changes: dict[str, Any] | None) -> Params:
     """A copy with some values changed, validated again.
 
