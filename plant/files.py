@@ -32,10 +32,14 @@ def existing_ancestor(path: Path) -> Path:
     Raises
     ------
     OutputError
-        If a component on the way up is a file, not a folder.
+        If a component on the way up is a file, not a folder, or a symbolic link to nothing (a folder
+        could never be made there).
     """
     current = path.absolute()
     for candidate in (current, *current.parents):
+        if candidate.is_symlink() and not candidate.exists():
+            raise OutputError(f"'{path}': '{candidate}' is a symbolic link to '{os.readlink(candidate)}', "
+                              "which does not exist")
         if candidate.exists():
             if not candidate.is_dir():
                 raise OutputError(f"'{path}': '{candidate}' is a file, not a folder")
@@ -50,7 +54,10 @@ def check_writable_folder(folder: Path, what: str) -> Path:
     """
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"{what} '{folder}': exists and is not a folder")
-    ancestor = existing_ancestor(folder)
+    try:
+        ancestor = existing_ancestor(folder)
+    except OutputError as exc:
+        raise OutputError(f"{what} {exc}") from None
     try:
         with tempfile.TemporaryFile(dir=ancestor):
             pass
