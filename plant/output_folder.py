@@ -2,7 +2,8 @@
 
 :class:`OutputFolder` checks the destination before any work, has the files written into a temporary
 folder next to it, and moves them into place together at the end. On any failure (or Ctrl-C) the
-temporary folder is removed: nothing new is left and files that were there are untouched. The
+temporary folder is removed: nothing new is left and files that were there are untouched (also after a
+signal that a library took as its own failure: :func:`plant.interrupts.check` before the move). The
 commands' ``--out`` folders and a campaign's replay folder use it; errors are
 :class:`~plant.errors.OutputError` (an ``OSError``) naming the path and the reason.
 """
@@ -17,6 +18,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING
 
+from plant import interrupts
 from plant.errors import OutputError
 from plant.files import check_writable_folder, os_reason
 
@@ -103,6 +105,7 @@ class OutputFolder:
             return
         try:
             if exc_type is None:
+                interrupts.check()  # a signal a library took as its own failure: the results are not whole
                 self._commit(tmp)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -30,6 +30,7 @@ from controller.missions.result import (
     compare,
     rms,
 )
+from plant import interrupts
 from plant.errors import ParameterError, PlantStepError
 from plant.model import GliderModel
 from plant.simulate import CasadiPlant, Plant
@@ -152,7 +153,8 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         wrong size.
 
     A plant that fails to advance (an integrator failure, an FMU error) ends the run: the result holds
-    the run so far and says so in its ``status``.
+    the run so far and says so in its ``status``. A signal recorded by :func:`plant.interrupts.stop_signals`
+    (Ctrl-C, SIGTERM) stops the run with :class:`plant.interrupts.Interrupted`, wherever it landed.
     """
     Ts = _sample_time(controller)
     model: GliderModel | None = getattr(controller, "model", None)
@@ -210,8 +212,11 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         try:
             values = plant.advance(u)
         except PlantStepError as exc:
+            interrupts.check()  # a plant stopped by Ctrl-C or SIGTERM is no plant failure
             status = f"{STATUS_PLANT_FAILURE} at t = {t:g} s: {exc}"
             break
+        # an interruption a library took as its own failure (a trim, a solve) within the step stops the run
+        interrupts.check()
         if progress is not None and k % 20 == 0:
             progress(t / t_stop)
         if stop_when_done and getattr(controller, "done", False):

@@ -14,6 +14,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
+from plant import interrupts
 from plant.errors import ParameterError, SolverError
 from plant.model import GliderModel
 from plant.simulate.result import SimulationResult
@@ -142,8 +143,10 @@ def _simulate_table(model, x0, t, U, pv, method, rtol, atol) -> np.ndarray:
         if rel not in cache:
             cache[rel] = integrator(model, rel, method, rtol, atol)
         try:
-            xs = cache[rel](x0=X[k0], u=U[k0], p=pv)["xf"]
+            with interrupts.deferred():  # Ctrl-C is raised after the segment, not inside CasADi's callback
+                xs = cache[rel](x0=X[k0], u=U[k0], p=pv)["xf"]
         except RuntimeError as exc:
+            interrupts.check()  # an interruption CasADi reported as a failure
             raise SolverError(f"integration failed between t = {t[k0]:g} s and {t[k1]:g} s: {exc}") from None
         X[k0 + 1:k1 + 1] = np.asarray(xs).T
     return X
@@ -163,8 +166,10 @@ def _simulate_feedback(model, x0, t, law, pv, method, rtol, atol, stop_at_surfac
         if key not in steps:
             steps[key] = integrator(model, [dt], method, rtol, atol)
         try:
-            X[k + 1] = np.asarray(steps[key](x0=X[k], u=U[k], p=pv)["xf"]).ravel()
+            with interrupts.deferred():  # Ctrl-C is raised after the step, not inside CasADi's callback
+                X[k + 1] = np.asarray(steps[key](x0=X[k], u=U[k], p=pv)["xf"]).ravel()
         except RuntimeError as exc:
+            interrupts.check()  # an interruption CasADi reported as a failure
             raise SolverError(f"integration failed at t = {t[k]:g} s: {exc}") from None
         if progress is not None and (k % 50 == 0 or k == n - 2):
             progress((k + 1) / (n - 1))

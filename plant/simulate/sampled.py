@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 
+from plant import interrupts
 from plant.errors import ParameterError, PlantStepError
 from plant.model import GliderModel, Signal
 from plant.simulate.buffered import BufferedFunction
@@ -231,8 +232,10 @@ class CasadiPlant:
         p = self.disturbance(self.time) if self.disturbance is not None else self.params
         self.u = np.asarray(u, dtype=float)
         try:
-            x_next, y_next = self._step(self.x, self.u, p)
+            with interrupts.deferred():  # Ctrl-C is raised after the step, not inside CasADi's callback
+                x_next, y_next = self._step(self.x, self.u, p)
         except RuntimeError as exc:
+            interrupts.check()  # CasADi fails the step when Ctrl-C lands in its callback: stop, not a failure
             raise PlantStepError(f"plant integration failed at t = {self.time:g} s: {exc}") from None
         self.x = x_next.copy()
         self.time += self.sample_time

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import time
 from typing import Any
 
@@ -11,8 +12,10 @@ import scipy.sparse as sp
 
 from controller.mpc.backends.base import BackendResult, QpProblem, QpStatus
 from controller.settings import MpcSettings
+from plant import interrupts
 
 _OSQP_INF = float(osqp.constant("OSQP_INFTY"))
+_OSQP_SIGINT = int(osqp.SolverStatus["OSQP_SIGINT"])
 
 _STATUSES = {"OSQP_SOLVED": QpStatus.SOLVED, "OSQP_SOLVED_INACCURATE": QpStatus.INACCURATE,
              "OSQP_PRIMAL_INFEASIBLE": QpStatus.INFEASIBLE, "OSQP_PRIMAL_INFEASIBLE_INACCURATE": QpStatus.INFEASIBLE,
@@ -100,4 +103,7 @@ class OsqpBackend:
             info = result.info
             x = np.array(result.x, dtype=float)
         elapsed = time.perf_counter() - start
+        if int(info.status_val) == _OSQP_SIGINT:
+            # OSQP takes Ctrl-C itself while it solves (Python's handler never runs): stop, as Python would have
+            interrupts.interrupt(signal.SIGINT)
         return BackendResult(STATUS_OF_OSQP.get(int(info.status_val), QpStatus.FAILED), int(info.iter), x, elapsed)
