@@ -6,8 +6,10 @@ so that stdout holds only the command's results and stderr only its progress and
 error. ``--verbose`` shows what was captured; ``--debug`` shows the traceback of an unexpected error.
 
 Exit statuses: 0 success, 1 a run that failed on its own terms (e.g. a mission that ended early)
-or an unexpected internal error, 2 a bad flag, file or request, 130 interrupted (Ctrl-C),
-141 the reader of stdout went away.
+or an unexpected internal error, 2 a bad flag, file or request, 130 interrupted (Ctrl-C, SIGINT),
+141 the reader of stdout went away, 143 terminated (SIGTERM: ``kill``, ``timeout``, a batch scheduler).
+The command runs inside :func:`plant.interrupts.stop_signals`: SIGINT and SIGTERM stop it wherever they
+land, even where a library took the interruption as its own failure.
 """
 
 from __future__ import annotations
@@ -15,15 +17,17 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import signal
 import sys
 import tempfile
 import traceback
 import warnings
 from collections.abc import Callable, Iterator
 
+from plant import interrupts
 from plant.errors import HtauvError
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE, EXIT_TERMINATED = 0, 1, 2, 130, 141, 143
 
 MAX_MESSAGE = 600
 """Longest error message printed (characters); a longer one (a compiler's output) is cut."""
@@ -117,6 +121,42 @@ def captured_library_output(enabled: bool) -> Iterator[_Captured]:
             captured.warnings = [one_line(f"{w.category.__name__}: {w.message}") for w in caught]
 
 
+def stopped_by(exc: BaseException | None = None) -> int | None:
+    """The signal that stopped the command: the one recorded (:func:`plant.interrupts.pending`), that of an
+    :class:`~plant.interrupts.Interrupted`, SIGINT for any other ``KeyboardInterrupt``; None if none did."""
+    signum = interrupts.pending()
+    if signum is None and isinstance(exc, interrupts.Interrupted):
+        signum = exc.signum
+    if signum is None and isinstance(exc, KeyboardInterrupt):
+        signum = signal.SIGINT
+    return signum
+
+
+def interrupted_line(prefix: str, signum: int, what: str) -> str:
+    """``PREFIX: interrupted; WHAT`` for SIGINT, ``PREFIX: terminated (SIGTERM); WHAT`` for SIGTERM."""
+    how = "interrupted" if signum == signal.SIGINT else f"terminated ({interrupts.signal_name(signum)})"
+    return f"{prefix}: {how}; {what}"
+
+
+def _failure(prefix: str, exc: BaseException, debug: bool) -> tuple[int, str]:
+    """The exit status and the one line of a command that raised ``exc``."""
+    signum = stopped_by(exc)
+    if signum is not None:
+        return 128 + signum, interrupted_line(prefix, signum, "nothing was written")
+    if isinstance(exc, HtauvError):
+        return EXIT_BAD_INPUT, f"{prefix}: error: {one_line(str(exc))}"
+    if isinstance(exc, BrokenPipeError):
+        return EXIT_BROKEN_PIPE, ""
+    if isinstance(exc, OSError):
+        return EXIT_BAD_INPUT, f"{prefix}: error: {describe_os_error(exc)}"
+    if isinstance(exc, MemoryError):
+        return EXIT_BAD_INPUT, f"{prefix}: error: out of memory: the request is too large"
+    if debug:
+        return EXIT_FAILED, "".join(traceback.format_exception(exc)).rstrip()
+    return EXIT_FAILED, (f"{prefix}: internal error: {type(exc).__name__}: {one_line(str(exc))} "
+                         "(please report it; --debug shows the traceback)")
+
+
 def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, verbose: bool = False) -> int:
     """Run ``func`` (one sub-command) behind the boundary; return its exit status.
 
@@ -134,36 +174,29 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
     prefix = f"htauv {command}"
     status: int
     message = ""
-    with captured_library_output(not verbose) as captured:
-        try:
-            status = int(func() or 0)
-        except HtauvError as exc:
-            status, message = EXIT_BAD_INPUT, f"{prefix}: error: {one_line(str(exc))}"
-        except OSError as exc:
-            if isinstance(exc, BrokenPipeError):
-                status = EXIT_BROKEN_PIPE
-            else:
-                status, message = EXIT_BAD_INPUT, f"{prefix}: error: {describe_os_error(exc)}"
-        except KeyboardInterrupt:
-            status, message = EXIT_INTERRUPTED, f"{prefix}: interrupted; nothing was written"
-        except MemoryError:
-            status, message = EXIT_BAD_INPUT, f"{prefix}: error: out of memory: the request is too large"
-        except Exception as exc:  # noqa: BLE001 (the boundary: anything unexpected still becomes one line)
-            status = EXIT_FAILED
-            if debug:
-                message = traceback.format_exc().rstrip()
-            else:
-                message = (f"{prefix}: internal error: {type(exc).__name__}: {one_line(str(exc))} "
-                           "(please report it; --debug shows the traceback)")
-    if status == EXIT_BROKEN_PIPE:
-        # The reader (e.g. `| head`) went away: stop quietly, as Unix tools do.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+    # the one line is printed with the handlers still set: a second Ctrl-C cannot break into it
+    with interrupts.stop_signals():
+        with captured_library_output(not verbose) as captured:
+            try:
+                status = int(func() or 0)
+                # a library took a signal as its own failure and went on (unless the command said it stopped)
+                signum = interrupts.pending()
+                if signum is not None and status != 128 + signum:
+                    status = 128 + signum
+                    message = interrupted_line(prefix, signum, "its results may be incomplete")
+            except Exception as exc:  # noqa: BLE001 (the boundary: anything unexpected still becomes one line)
+                status, message = _failure(prefix, exc, debug)
+            except KeyboardInterrupt as exc:
+                status, message = _failure(prefix, exc, debug)
+        if status == EXIT_BROKEN_PIPE:
+            # The reader (e.g. `| head`) went away: stop quietly, as Unix tools do.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return status
+        if verbose:
+            report = captured.report()
+            if report:
+                print(report, file=sys.stderr)
+        if message:
+            print(message, file=sys.stderr)
         return status
-    if verbose:
-        report = captured.report()
-        if report:
-            print(report, file=sys.stderr)
-    if message:
-        print(message, file=sys.stderr)
-    return status
