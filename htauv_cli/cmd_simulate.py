@@ -24,9 +24,11 @@ from htauv_cli.common import (
     positive_float,
     print_json,
 )
-from plant.errors import ParameterError
+from plant.errors import ParameterError, SolverError
 from plant.input_table import read_input_table, sample_input_table
+from plant.library_output import library_output
 from plant.simulate import MAX_SAMPLES, level_glide_state, simulate
+from plant.trim.scale import MAGNITUDE_LIMIT, extreme_parameters
 
 _TRIM_FLAGS = ("glide_angle", "pitch", "speed", "net_buoyancy", "piston", "elevator", "slider")
 
@@ -79,7 +81,15 @@ def run(args: argparse.Namespace) -> int:
             u[model.input_index("thrust_cmd")] = args.thrust_cmd
         inputs = u
     with out:
-        result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
+        try:
+            with library_output():  # CVODES' warnings (through CasADi's prints) for --verbose, not the terminal
+                result = simulate(model, x0, t, inputs, method=args.method, rtol=args.rtol, atol=args.atol)
+        except SolverError as exc:
+            extremes = extreme_parameters(model)
+            if not extremes:
+                raise
+            raise ParameterError(f"{', '.join(extremes)}: of a magnitude no vehicle has (beyond {MAGNITUDE_LIMIT:g} "
+                                 f"or below {1 / MAGNITUDE_LIMIT:g} in SI units): {exc}") from None
         result.to_csv(out.path("simulation.csv"))
         result.plot(out.path("simulation.png"), label=model.params.name)
     final = result.final()

@@ -2,7 +2,9 @@
 
 Calling a ``casadi.Function`` from Python converts every argument and result (tens of
 microseconds a call); :class:`BufferedFunction` binds fixed arrays to the function once, through
-CasADi's ``Function.buffer()``, so that one evaluation costs little more than the computation.
+CasADi's ``Function.buffer()``, so that one evaluation costs little more than the computation. What
+CasADi prints during an evaluation (an integrator's warnings) becomes one warning
+(:func:`plant.library_output.library_output`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from plant.errors import ParameterError
+from plant.library_output import library_output
 
 
 class BufferedFunction:
@@ -57,5 +60,6 @@ class BufferedFunction:
         """
         for target, value in zip(self.args, args):
             target[:] = value
-        self._eval()
+        with library_output():
+            self._eval()
         return self.results
