@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 
-from htauv_cli.boundary import EXIT_FAILED, EXIT_INTERRUPTED, one_line
+from htauv_cli.boundary import EXIT_FAILED, interrupted_line, one_line, stopped_by
 from htauv_cli.common import positive_int, seed_int
 from plant.errors import ParameterError
 
@@ -54,8 +55,13 @@ def _check_flags(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     _check_flags(args)
     from controller.campaign import load_campaign, replay_run, run_campaign
-    from controller.campaign.executors import ExecutorError
+    from controller.campaign.executors import ExecutorError, check_executor, check_scheduler
 
+    executor = args.executor or ("dask" if args.scheduler else "processes")
+    if args.replay is None:
+        check_executor(executor, args.workers, args.scheduler)
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler)  # at once, before the campaign is read and anything is written
     spec = load_campaign(args.campaign)
     if args.replay is not None:
         replay = replay_run(spec, args.replay, args.out, controllers=args.controller)
@@ -66,14 +72,19 @@ def run(args: argparse.Namespace) -> int:
             errors += row["status"] == "error"
         print(f"wrote {', '.join(str(p) for p in replay.paths.values())}")
         return EXIT_FAILED if errors else 0
-    executor = args.executor or ("dask" if args.scheduler else "processes")
+
+    def note(text: str) -> None:
+        print(f"htauv campaign: note: {text}", file=sys.stderr)
+
     try:
         result = run_campaign(spec, args.out, executor=executor, workers=args.workers, scheduler=args.scheduler,
-                              runs=args.runs, resume=args.resume, progress=sys.stderr.isatty())
-    except KeyboardInterrupt:
-        print(f"htauv campaign: interrupted; the finished runs are kept in '{args.out}/runs': run again with "
-              "--resume to fly the rest", file=sys.stderr)
-        return EXIT_INTERRUPTED
+                              runs=args.runs, resume=args.resume, progress=sys.stderr.isatty(), on_note=note)
+    except KeyboardInterrupt as exc:
+        # the workers are stopped; an interrupted run is never stored, so --resume flies it again
+        signum = stopped_by(exc) or signal.SIGINT
+        print(interrupted_line("htauv campaign", signum, f"the finished runs are kept in '{args.out}/runs': "
+                                                         "run again with --resume to fly the rest"), file=sys.stderr)
+        return 128 + signum
     except ExecutorError as exc:
         print(f"htauv campaign: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_FAILED

@@ -1,11 +1,13 @@
 """Running a campaign, and replaying one of its runs.
 
-:func:`run_campaign` checks everything first (the campaign, the run count, the executor's flags, the
-output folder, every controller built once on the base model), then submits the missing runs to the
-executor (:mod:`controller.campaign.executors`) a few per worker at a time and writes each row the
+:func:`run_campaign` checks everything first (the campaign, the run count, the executor's flags and
+scheduler, the output folder and, on a resume, every row file in it, every controller built once on the
+base model) and starts the executor, all before it writes anything; then it submits the missing runs to
+the executor (:mod:`controller.campaign.executors`) a few per worker at a time and writes each row the
 moment its future completes (:mod:`controller.campaign.store`), so an interrupted campaign keeps every
-finished run and ``resume=True`` flies only the missing ones. At the end the rows are gathered and the
-report is written (:mod:`controller.campaign.report`).
+finished run and ``resume=True`` flies only the missing ones. A run an interruption (Ctrl-C, SIGTERM:
+:mod:`plant.interrupts`) reached is never stored, whatever the run made of it. At the end the rows are
+gathered and the report is written (:mod:`controller.campaign.report`).
 
 :func:`replay_run` flies one run id alone, in this process, through the same task, and writes its full
 mission outputs.
@@ -14,7 +16,9 @@ mission outputs.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,13 +27,14 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from controller.campaign.executors import ExecutorError, check_executor, open_executor
+from controller.campaign.executors import ExecutorError, check_executor, check_scheduler, open_executor
 from controller.campaign.report import write_report
 from controller.campaign.sampling import check_runs
 from controller.campaign.spec import CampaignSpec, load_campaign
-from controller.campaign.store import RunStore, missing_runs, read_rows, row_schema
+from controller.campaign.store import DAMAGED_DIR, RunStore, missing_runs, read_rows, row_schema
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
 from controller.reports.mission import mission_output_names, write_mission_outputs
+from plant import interrupts
 from plant.errors import HtauvError, ParameterError
 from plant.output_folder import OutputFolder
 
@@ -109,10 +114,13 @@ def _fly_all(spec: CampaignSpec, store: RunStore, todo: list[tuple[int, str]], e
                 try:
                     result: TaskResult = future.result()
                 except Exception as exc:  # noqa: BLE001 (a worker lost, a task that could not be shipped)
+                    interrupts.check()  # a worker ended by the signal that stops this process: no lost run
                     raise ExecutorError(f"the executor ({description}) lost run {run_id} ({controller}): "
                                         f"{type(exc).__name__}: {' '.join(str(exc).split())}; the {flown} runs "
                                         f"finished now are kept in '{store.runs_dir}': run again with --resume "
                                         "to fly the rest") from None
+                # a run whose interruption a library took as its own failure (an error row) is no result
+                interrupts.check()
                 store.write(result)
                 if on_row is not None:
                     on_row(result.row)
@@ -131,7 +139,8 @@ def _fly_all(spec: CampaignSpec, store: RunStore, todo: list[tuple[int, str]], e
 def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, executor: str = "processes",
                  workers: int | None = None, scheduler: str | None = None, runs: int | None = None,
                  resume: bool = False, progress: bool = False,
-                 on_row: Callable[[dict[str, Any]], None] | None = None) -> CampaignResult:
+                 on_row: Callable[[dict[str, Any]], None] | None = None,
+                 on_note: Callable[[str], None] | None = None) -> CampaignResult:
     """Fly a campaign's runs and write its dataset and report into ``out``.
 
     Parameters
@@ -154,6 +163,8 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
         Draw a progress bar (runs done, failures, runs/s, ETA) on stderr.
     on_row : callable, optional
         Called with each row (a dict) once it is written.
+    on_note : callable, optional
+        Called with a one-line note (damaged row files set aside on a resume); default: a warning.
 
     Returns
     -------
@@ -162,26 +173,44 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
     Raises
     ------
     ParameterError, OutputError
-        For a bad campaign, run count, flag or output folder -- before any run.
+        For a bad campaign, run count, flag, scheduler or output folder, or a resume onto another
+        campaign's rows -- before anything is written.
     ExecutorError
-        If the executor cannot start or loses a run (the finished rows are kept).
+        If the executor cannot start (before anything is written) or loses a run (the finished rows are kept).
+    plant.interrupts.Interrupted
+        On SIGINT or SIGTERM inside :func:`plant.interrupts.stop_signals` (the finished rows are kept).
     """
     spec = _spec(campaign)
     n = check_runs(spec, runs)
     check_executor(executor, workers, scheduler)
+    if executor == "dask" and scheduler is not None:
+        check_scheduler(scheduler)
     store = RunStore(out, spec, resume=resume)
     preflight(spec)
-    store.open()
     todo = missing_runs(store.done(), n, spec.controller_names)
     flown = failed = 0
     description = "nothing to fly"
-    if todo:
-        with open_executor(executor, workers, scheduler) as (pool, slots, description):
+    with contextlib.ExitStack() as stack:
+        if todo:
+            pool, slots, description = stack.enter_context(open_executor(executor, workers, scheduler))
+        store.open()  # the first write
+        if store.set_aside:
+            _note(on_note, f"set aside {len(store.set_aside)} damaged row file"
+                           f"{'s' if len(store.set_aside) > 1 else ''} into '{store.out / DAMAGED_DIR}' "
+                           f"({', '.join(p.name for p in store.damaged)}); their runs fly again")
+        if todo:
             flown, failed = _fly_all(spec, store, todo, pool, slots, description, progress, on_row)
     store.compact()
     rows = read_rows(store.out, spec=spec)
     report = write_report(store.out, spec, rows)
     return CampaignResult(store.out, rows, flown, failed, description, report)
+
+
+def _note(on_note: Callable[[str], None] | None, text: str) -> None:
+    if on_note is not None:
+        on_note(text)
+    else:
+        warnings.warn(text, stacklevel=3)
 
 
 @dataclass

@@ -12,6 +12,12 @@ skip) and renamed into place, so a kill at any moment leaves only whole rows. At
 gathered into one ``part-`` file, written the same way before the single files are removed; a row
 present twice (a kill between the two) is read once. :func:`read_rows` reads the dataset as a
 ``pyarrow.Table`` (``pyarrow.dataset`` over ``DIR/runs``), whatever state a kill left.
+
+Every file carries the campaign's fingerprint in its schema's metadata. Before a resume writes anything,
+every row file is read: a file of another campaign (another fingerprint) is refused, whatever
+``campaign.json`` says; a file that cannot be read as this campaign's rows (cut short, empty, not
+Parquet, rows that are not the ones its name says) is damaged, set aside into ``DIR/damaged/`` (moved,
+never deleted) and its runs are flown again.
 """
 
 from __future__ import annotations
@@ -30,12 +36,13 @@ import pyarrow.parquet as pq
 
 from controller.campaign.metrics import METRICS
 from controller.campaign.spec import CampaignSpec
-from controller.campaign.task import KEY_COLUMNS, TaskResult
+from controller.campaign.task import TaskResult
 from plant.errors import OutputError, ParameterError
 from plant.files import atomic_file, check_writable_folder
 
 RUNS_DIR = "runs"
 TIMESERIES_DIR = "timeseries"
+DAMAGED_DIR = "damaged"
 MANIFEST = "campaign.json"
 
 _RUN_FILE = re.compile(r"^run-(\d+)-(\d+)\.parquet$")
@@ -85,12 +92,21 @@ class RunStore:
         Continue the rows already in ``out`` (they must be of the same campaign); without it ``out``
         must not hold a campaign's rows yet.
 
+    Attributes
+    ----------
+    damaged : list of Path
+        With ``resume``: the row files that cannot be read as this campaign's rows, which :meth:`open`
+        sets aside into ``out/damaged/``.
+    set_aside : list of Path
+        Where :meth:`open` moved them.
+
     Raises
     ------
     OutputError
         If ``out`` cannot be written, or holds rows and ``resume`` is false.
     ParameterError
-        If ``resume`` and ``out`` holds the rows of another campaign.
+        If ``resume`` and ``out`` holds the rows of another campaign (its manifest's or any row file's
+        fingerprint is another).
     """
 
     def __init__(self, out: str | Path, spec: CampaignSpec, *, resume: bool = False) -> None:
@@ -113,6 +129,48 @@ class RunStore:
                 raise ParameterError(f"--resume: '{self.out}' holds the rows of another campaign (fingerprint "
                                      f"{found}, this file's {spec.fingerprint()}): the campaign file or its "
                                      "parameter and settings files changed; choose another --out")
+        self.damaged: list[Path] = []
+        self.set_aside: list[Path] = []
+        self._done: set[tuple[int, str]] = set()
+        for path in held:
+            keys = self._rows_of(path)
+            if keys is None:
+                self.damaged.append(path)
+            else:
+                self._done |= keys
+
+    def _rows_of(self, path: Path) -> set[tuple[int, str]] | None:
+        """The ``(run_id, controller)`` of a row file of this campaign; None for a damaged file.
+
+        Raises
+        ------
+        ParameterError
+            If the file holds the rows of another campaign.
+        """
+        try:
+            table = pq.read_table(path) if path.is_file() else None
+        except (OSError, ValueError, pa.ArrowException):
+            table = None
+        metadata = (table.schema.metadata or {}) if table is not None else {}
+        found = metadata.get(b"fingerprint", b"").decode("utf-8", errors="replace")
+        if table is None or not found:
+            return None
+        if found != self.spec.fingerprint():
+            raise ParameterError(f"--resume: '{self.out}' holds the rows of another campaign ('{path.name}' has "
+                                 f"the fingerprint {found}, this file's is {self.spec.fingerprint()}): the "
+                                 "campaign file or its parameter and settings files changed; choose another --out")
+        if [(f.name, f.type) for f in table.schema] != [(f.name, f.type) for f in self.schema]:
+            return None
+        keys = set(zip(table["run_id"].to_pylist(), table["controller"].to_pylist()))
+        names = self.spec.controller_names
+        if not keys or any(c not in names or not isinstance(k, int) or k < 0 for k, c in keys):
+            return None
+        if (m := _RUN_FILE.match(path.name)) is not None:
+            index = int(m.group(2))
+            expected = {(int(m.group(1)), names[index])} if index < len(names) else set()
+            if table.num_rows != 1 or keys != expected:
+                return None
+        return keys
 
     def _held_files(self) -> list[Path]:
         if not self.runs_dir.is_dir():
@@ -120,23 +178,21 @@ class RunStore:
         return sorted(p for p in self.runs_dir.iterdir() if _RUN_FILE.match(p.name) or _PART_FILE.match(p.name))
 
     def open(self) -> None:
-        """Create the folders and write the manifest (before the first run)."""
+        """Create the folders, set the damaged row files aside and write the manifest (before the first run)."""
         try:
             self.runs_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise OutputError(f"--out '{self.out}': cannot create '{self.runs_dir}' ({exc.strerror})") from None
         for folder in (self.out, self.runs_dir, self.out / TIMESERIES_DIR):
             _remove_partial(folder)
+        self.set_aside = [_set_aside(path, self.out / DAMAGED_DIR) for path in self.damaged]
         with atomic_file(self.out / MANIFEST) as fh:
             json.dump(manifest(self.spec), fh, indent=2)
             fh.write("\n")
 
     def done(self) -> set[tuple[int, str]]:
-        """``(run_id, controller)`` of the rows already written."""
-        if not self._held_files():
-            return set()
-        table = read_rows(self.out, columns=list(KEY_COLUMNS))
-        return set(zip(table["run_id"].to_pylist(), table["controller"].to_pylist()))
+        """``(run_id, controller)`` of the rows already written (of the files that are not damaged)."""
+        return set(self._done)
 
     def write(self, result: TaskResult) -> None:
         """Write one finished run (and its time series), atomically."""
@@ -201,6 +257,21 @@ def missing_runs(done: Iterable[tuple[int, str]], runs: int, controllers: Sequen
     """``(run_id, controller)`` of the runs ``0 .. runs - 1`` not in ``done``, in run order."""
     have = set(done)
     return [(k, c) for k in range(runs) for c in controllers if (k, c) not in have]
+
+
+def _set_aside(path: Path, folder: Path) -> Path:
+    """Move a damaged file into ``folder`` (created if missing) under a name not taken there; its new path."""
+    try:
+        folder.mkdir(exist_ok=True)
+        target = folder / path.name
+        n = 1
+        while target.exists():
+            target = folder / f"{path.name}.{n}"
+            n += 1
+        os.rename(path, target)
+    except OSError as exc:
+        raise OutputError(f"--out: cannot move the damaged '{path}' into '{folder}' ({exc.strerror})") from None
+    return target
 
 
 def _remove_partial(folder: Path) -> None:
