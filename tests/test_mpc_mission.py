@@ -9,7 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from controller.baselines import PHASE_MARGIN, NoElevatorController, PidController, tune_pid
+from controller.baselines import (
+    MARGIN_SLACK,
+    MIN_GAIN_MARGIN,
+    PHASE_MARGIN,
+    NoElevatorController,
+    PidController,
+    tune_pid,
+)
 from controller.missions.closed_loop import LIMIT_TOL, run_mission
 from controller.modes.phases import Phase
 from controller.mpc.controller import MpcController
@@ -90,8 +97,8 @@ def test_pid_tuned_by_the_documented_rule(model, runs):
     pid = PidController(model, load_settings())
     for phase, spec in pid.mission.phases.items():
         g = tune_pid(discrete_model(model, spec.trim, pid.sample_time))
-        assert g.phase_margin >= PHASE_MARGIN - math.radians(0.5)
-        assert g.gain_margin >= 2.0
+        assert g.phase_margin >= PHASE_MARGIN - MARGIN_SLACK
+        assert g.gain_margin >= MIN_GAIN_MARGIN
         assert g.kp < 0  # a nose-down (positive) elevator lowers the pitch
         assert g.ti == pytest.approx(4 * g.td)
         assert g == pid.gains[phase]
