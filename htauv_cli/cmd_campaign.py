@@ -65,12 +65,17 @@ def run(args: argparse.Namespace) -> int:
     spec = load_campaign(args.campaign)
     if args.replay is not None:
         replay = replay_run(spec, args.replay, args.out, controllers=args.controller)
-        errors = 0
+        errors = []
         for row in replay.rows.to_pylist():
-            text = row["error"] or f"pitch RMS {math.degrees(row['pitch_rms']):.3f} deg"
-            print(f"run {row['run_id']}, {row['controller']}: {row['status']}; {text}")
-            errors += row["status"] == "error"
+            pitch = (f"pitch RMS {math.degrees(row['pitch_rms']):.3f} deg" if math.isfinite(row["pitch_rms"])
+                     else "no pitch set point")
+            print(f"run {row['run_id']}, {row['controller']}: {row['status']}; {row['error'] or pitch}")
+            if row["status"] == "error":
+                errors.append(row)
         print(f"wrote {', '.join(str(p) for p in replay.paths.values())}")
+        if errors:
+            print(f"htauv campaign: error: run {args.replay} of {', '.join(r['controller'] for r in errors)} raised "
+                  f"{one_line(errors[0]['error'])}", file=sys.stderr)
         return EXIT_FAILED if errors else 0
 
     def note(text: str) -> None:
@@ -91,4 +96,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"campaign '{spec.name}': {result.flown} runs flown ({result.executor}), {result.failed} failed; "
           f"{result.rows.num_rows} rows in {result.out / 'runs'}")
     print(f"wrote {result.report}")
+    if result.flown and result.failed == result.flown:
+        print(f"htauv campaign: error: every run failed ({result.failed} of {result.flown}); see {result.report}",
+              file=sys.stderr)
+        return EXIT_FAILED
     return 0

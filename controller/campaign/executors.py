@@ -48,6 +48,10 @@ WORKER_STOP_TIMEOUT = 5.0
 """s: how long a terminated worker process may take to end before it is killed."""
 CLUSTER_CLOSE_TIMEOUT = 10.0
 """s: how long the Dask client and LocalCluster may take to close."""
+WORKERS_PER_CORE = 4
+"""Most local worker processes (``--workers``) per core of the machine: each is a Python process with the
+toolkit loaded (about 150 MB), and more than a few per core only wait for the cores and the memory (a
+LocalCluster of 100000 would never finish starting)."""
 
 
 class ExecutorError(HtauvError, RuntimeError):
@@ -74,6 +78,10 @@ def check_executor(kind: str, workers: int | None, scheduler: str | None) -> Non
         raise ParameterError(f"The executor must be one of {list(EXECUTORS)}. Got {kind!r} instead.")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ParameterError(f"--workers must be a whole number >= 1. Got {workers!r} instead.")
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > WORKERS_PER_CORE * cores:
+        raise ParameterError(f"--workers must be at most {WORKERS_PER_CORE * cores} ({WORKERS_PER_CORE} per core of "
+                             f"this machine's {cores}). Got {workers} instead.")
     if scheduler is not None and kind != "dask":
         raise ParameterError(f"--scheduler applies to --executor dask. Got --executor {kind}.")
     if scheduler is not None and workers is not None:

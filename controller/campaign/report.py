@@ -30,6 +30,7 @@ from scipy import stats
 
 from controller.campaign.spec import CampaignSpec
 from controller.campaign.task import STATUS_COMPLETED, STATUS_ERROR, STATUS_PLANT_FAILURE, STATUS_TIME_LIMIT
+from plant.errors import OutputError
 from plant.files import atomic_file
 from plant.plotting import new_figure
 
@@ -60,6 +61,24 @@ WORST = 10
 
 FIGURES = ("success_rate.png", "histograms.png", "sensitivity.png", "tornado.png")
 """The figures :func:`write_report` writes (the last two only if a quantity varies)."""
+
+REPORT_FILES = (*FIGURES, "sensitivity.csv", "summary.md")
+"""Every file :func:`write_report` may write into the campaign folder."""
+
+
+def check_report_destinations(out: str | Path, what: str = "--out") -> None:
+    """Refuse a campaign folder in which a report file's name is taken by a folder, before any run.
+
+    Raises
+    ------
+    OutputError
+        Naming ``what``, the folder and the file.
+    """
+    for name in REPORT_FILES:
+        target = Path(out) / name
+        if target.is_dir():
+            raise OutputError(f"{what} '{out}': '{target}' is a folder; the report file '{name}' cannot be "
+                              "written there")
 
 
 def _column(rows: pa.Table, name: str) -> np.ndarray:

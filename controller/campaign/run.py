@@ -28,14 +28,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from controller.campaign.executors import ExecutorError, check_executor, check_scheduler, open_executor
-from controller.campaign.report import write_report
-from controller.campaign.sampling import check_runs
+from controller.campaign.report import check_report_destinations, write_report
+from controller.campaign.sampling import check_run_id, check_runs
 from controller.campaign.spec import CampaignSpec, load_campaign
-from controller.campaign.store import DAMAGED_DIR, RunStore, missing_runs, read_rows, row_schema
+from controller.campaign.store import DAMAGED_DIR, MANIFEST, RUNS_DIR, RunStore, missing_runs, read_rows, row_schema
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
 from controller.reports.mission import mission_output_names, write_mission_outputs
 from plant import interrupts
-from plant.errors import HtauvError, ParameterError
+from plant.errors import HtauvError, OutputError, ParameterError
 from plant.output_folder import OutputFolder
 
 TASKS_PER_SLOT = 2
@@ -185,6 +185,7 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
     check_executor(executor, workers, scheduler)
     if executor == "dask" and scheduler is not None:
         check_scheduler(scheduler)
+    check_report_destinations(out)
     store = RunStore(out, spec, resume=resume)
     preflight(spec)
     todo = missing_runs(store.done(), n, spec.controller_names)
@@ -234,8 +235,10 @@ def replay_run(campaign: CampaignSpec | str | Path, run_id: int, out: str | Path
         For a run id outside the plan or an unknown controller name; OutputError for ``out``.
     """
     spec = _spec(campaign)
-    if isinstance(run_id, bool) or not isinstance(run_id, int) or run_id < 0:
-        raise ParameterError(f"--replay must be a run id, a whole number >= 0. Got {run_id!r} instead.")
+    run_id = check_run_id(run_id, "--replay")
+    if (Path(out) / MANIFEST).exists() or (Path(out) / RUNS_DIR).is_dir():
+        raise OutputError(f"--out '{out}' holds a campaign ({MANIFEST}, {RUNS_DIR}/): a replay there would "
+                          "overwrite its summary.md; give the replay a folder of its own")
     if spec.sampling in ("lhs", "grid") and run_id >= spec.runs:
         raise ParameterError(f"--replay {run_id}: the campaign's {spec.sampling} plan has runs 0 to {spec.runs - 1}")
     names = list(controllers) if controllers else list(spec.controller_names)

@@ -30,6 +30,7 @@ from controller.missions.result import (
     compare,
     rms,
 )
+from controller.settings import MAX_MISSION_STEPS
 from plant import interrupts
 from plant.errors import ParameterError, PlantStepError
 from plant.model import GliderModel
@@ -38,8 +39,8 @@ from plant.simulate import CasadiPlant, Plant
 __all__ = ["LIMIT_TOL", "MAX_STEPS", "STATUS_COMPLETED", "STATUS_PLANT_FAILURE", "STATUS_TIME_LIMIT",
            "MissionResult", "compare", "rms", "run_mission"]
 
-MAX_STEPS = 1_000_000
-"""Most steps of one run (a 5.8-day mission at 0.5 s)."""
+MAX_STEPS = MAX_MISSION_STEPS
+"""Most steps of one run (a 5.8-day mission at 0.5 s): the limit the settings and plans are checked against."""
 
 
 def _sample_time(controller: Any) -> float:
