@@ -1,7 +1,8 @@
 """Bad input never crashes or corrupts: every command answers a bad flag, file or request with exit
 status 2 and one line on stderr naming what is wrong, writes nothing new and leaves existing files
-alone (the corpus is in ``tests/bad_input_cases.py`` and ``tests/bad_input_mission_cases.py``); valid
-edge inputs are accepted."""
+alone (the corpus is in ``tests/bad_input_cases.py``, ``tests/bad_input_mission_cases.py``,
+``tests/bad_input_campaign_cases.py`` and ``tests/bad_input_plan_cases.py``); valid edge inputs are
+accepted."""
 
 from __future__ import annotations
 
@@ -10,13 +11,18 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from bad_input_campaign_cases import CAMPAIGN_CASES, CAMPAIGN_FILES
 from bad_input_cases import CASES, FILES
 from bad_input_mission_cases import MISSION_CASES
+from bad_input_plan_cases import PLAN_CASES, PLAN_FILES
 
 from htauv_cli.main import main
 
-ALL_CASES = CASES + MISSION_CASES
+ALL_CASES = CASES + MISSION_CASES + CAMPAIGN_CASES + PLAN_CASES
 """Every bad command line of the corpus."""
+
+ALL_FILES = {**FILES, **CAMPAIGN_FILES, **PLAN_FILES}
+"""Every file of the corpus, by its name in the ``{files}`` folder."""
 
 KEEP = b"results of an earlier run\n"
 """Content of the file that waits in every output folder."""
@@ -25,8 +31,9 @@ KEEP = b"results of an earlier run\n"
 @pytest.fixture(scope="session")
 def corpus_files(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("bad_input_files")
-    for name, content in FILES.items():
+    for name, content in ALL_FILES.items():
         path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
         if isinstance(content, bytes):
             path.write_bytes(content)
         else:
@@ -92,6 +99,8 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, expected, corpus_
                  "difference.json"):
         (out / "taken" / name).mkdir()
     (out / "taken.fmu").mkdir()
+    (out / "report_taken" / "summary.md").mkdir(parents=True)
+    (out / "dangling").symlink_to(tmp_path / "nowhere")
     monkeypatch.chdir(tmp_path)
     fill = {"files": str(corpus_files), "out": str(out), **fmus}
     args = [a.format(**fill) for a in argv]
