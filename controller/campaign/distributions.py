@@ -252,8 +252,9 @@ def _build(table: Mapping[str, Any], kind: str, where: str, nominal: float | Non
         return Distribution("grid", values=_grid(table, where, nominal))
     dist = _build_drawn(table, kind, where, nominal)
     if not (math.isfinite(dist.a) and math.isfinite(dist.b) and math.isfinite(dist.b - dist.a)):
-        raise ParameterError(f"The '{where}' {kind} distribution overflows the float range: its parameters "
-                             f"come to {dist.a!r} and {dist.b!r} (from the nominal value {nominal!r}); narrow it")
+        given = ", ".join(f"'{k}' = {table[k]!r}" for k in _KEYS[kind] if k in table and k != "truncate")
+        raise ParameterError(f"The '{where}' {kind} distribution overflows the float range: {given} with the "
+                             f"nominal value {nominal!r} give the parameters {dist.a!r} and {dist.b!r}; narrow it")
     return dist
 
 

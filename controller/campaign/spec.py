@@ -223,6 +223,15 @@ def _resolve(name: str, base_dir: Path, presets: tuple[str, ...] = ()) -> str | 
     return path if path.is_absolute() else base_dir / path
 
 
+def _file(value: Any, key: str, base_dir: Path, presets: tuple[str, ...] = ()) -> str | Path:
+    """The preset or file a key names, which must exist; ParameterError naming the key otherwise."""
+    found = _resolve(_string(value, key), base_dir, presets)
+    if isinstance(found, Path) and not found.is_file():
+        what = f"a preset ({', '.join(presets)}) or a file" if presets else "a file"
+        raise ParameterError(f"The '{key}' key must name {what}. Got '{found}', which does not exist.")
+    return found
+
+
 def _in_table(key: str, exc: ParameterError) -> ParameterError:
     """A settings error of the campaign table ``key``, its settings keys named as campaign keys.
 
@@ -264,8 +273,7 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
                                  f"time series '{file}'; give names that differ in more than case, spaces, "
                                  "'-' and '_'")
         files[file] = str(name)
-        path = _resolve(_string(entry["settings"], f"{key}.settings"), base_dir) if "settings" in entry \
-            else base_settings
+        path = _file(entry["settings"], f"{key}.settings", base_dir) if "settings" in entry else base_settings
         mpc = dict(check_mapping(entry.get("mpc", {}), f"{key}.mpc"))
         osqp = dict(check_mapping(mpc.get("osqp", {}), f"{key}.mpc.osqp"))
         mpc["osqp"] = {"time_limit": CAMPAIGN_TIME_LIMIT, **osqp}
@@ -373,8 +381,8 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         body = check_mapping(data, ROOT)
         check_keys(body, _TOP_KEYS, ROOT, WORDS)
         name = _string(body.get("name", Path(source).stem or "campaign"), f"{ROOT}.name")
-        params = load_params(_resolve(_string(body.get("params", "htauv"), f"{ROOT}.params"), base, PRESETS))
-        settings = _resolve(_string(body["settings"], f"{ROOT}.settings"), base) if "settings" in body else None
+        params = load_params(_file(body.get("params", "htauv"), f"{ROOT}.params", base, PRESETS))
+        settings = _file(body["settings"], f"{ROOT}.settings", base) if "settings" in body else None
         mission = dict(check_mapping(body.get("mission", {}), f"{ROOT}.mission"))
         kind = check_value(_MISSION_KIND, mission.pop("kind", _MISSION_KIND.default), f"{ROOT}.mission.kind", WORDS)
         plan = None
