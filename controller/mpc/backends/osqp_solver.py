@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import ctypes
 import signal
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 import osqp
@@ -16,6 +18,27 @@ from plant import interrupts
 
 _OSQP_INF = float(osqp.constant("OSQP_INFTY"))
 _OSQP_SIGINT = int(osqp.SolverStatus["OSQP_SIGINT"])
+
+
+def _interrupt_record() -> Callable[[], int] | None:
+    """OSQP's record of a SIGINT during the last solve (``osqp_is_interrupted`` of its extension), or None
+    where the extension does not export it.
+
+    OSQP sets its own SIGINT handler for the whole of a solve but gives up only between iterations: a
+    Ctrl-C during the polish or after the last iteration ends the solve "solved", with the signal taken
+    from Python all the same; the record says it came.
+    """
+    try:
+        from osqp import ext_builtin
+
+        record = ctypes.CDLL(ext_builtin.__file__).osqp_is_interrupted
+    except (ImportError, OSError, AttributeError):
+        return None
+    record.restype, record.argtypes = ctypes.c_int, []
+    return cast(Callable[[], int], record)
+
+
+_INTERRUPTED = _interrupt_record()
 
 _STATUSES = {"OSQP_SOLVED": QpStatus.SOLVED, "OSQP_SOLVED_INACCURATE": QpStatus.INACCURATE,
              "OSQP_PRIMAL_INFEASIBLE": QpStatus.INFEASIBLE, "OSQP_PRIMAL_INFEASIBLE_INACCURATE": QpStatus.INFEASIBLE,
@@ -103,7 +126,7 @@ class OsqpBackend:
             info = result.info
             x = np.array(result.x, dtype=float)
         elapsed = time.perf_counter() - start
-        if int(info.status_val) == _OSQP_SIGINT:
+        if int(info.status_val) == _OSQP_SIGINT or (_INTERRUPTED is not None and _INTERRUPTED()):
             # OSQP takes Ctrl-C itself while it solves (Python's handler never runs): stop, as Python would have
             interrupts.interrupt(signal.SIGINT)
         return BackendResult(STATUS_OF_OSQP.get(int(info.status_val), QpStatus.FAILED), int(info.iter), x, elapsed)
