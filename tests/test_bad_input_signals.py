@@ -21,13 +21,16 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
+import pyarrow as pa
 import pytest
 from campaign_support import canonical, write_campaign
 
-from controller.campaign import read_rows, run_campaign
-from controller.campaign.store import RUNS_DIR
+from controller.campaign import load_campaign, read_rows, run_campaign
+from controller.campaign.store import RUNS_DIR, row_schema
+from controller.campaign.task import run_task
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,17 +66,18 @@ PLAN = """name = "signals"
 depth = 2.0
 [envelope]
 top = 0.0
-bottom = 30.0
+bottom = 50.0
 [[legs]]
 kind = "glide"
-cycles = 2
+cycles = 10
 shallow_depth = 2.0
-deep_depth = 12.0
+deep_depth = 40.0
 glide_angle = 0.4363
 [[legs]]
 kind = "surface"
 """
-"""A plan of two glide cycles and a surfacing: longer than the moments of the signals."""
+"""A plan of ten glide cycles and a surfacing (about 2.5 h of mission): far longer than the moments of the
+signals, on any machine."""
 
 LINE = re.compile(r"htauv( [a-z]+)?: (interrupted|terminated \(SIGTERM\)); [^\n]+\n")
 """The one line of an interrupted command (``htauv:`` alone while the toolkit is still being imported)."""
@@ -192,7 +196,7 @@ def reference(inputs, tmp_path_factory) -> list[dict]:
 
 
 COMMANDS = {
-    "mpc": ["mpc", "--cycles", "2"],
+    "mpc": ["mpc", "--cycles", "10"],
     "mission": ["mission", "{plan}"],
     "cosim": ["cosim", "--fmu", "{fmu}", "--plan", "{plan}"],
 }
@@ -201,6 +205,9 @@ COMMANDS = {
 MOMENTS_PER_COMMAND = 3
 LATEST_MOMENT = 4.0
 """s after the command handles the signals: the moments are uniform in (0, this)."""
+AFTER_ROW_MOMENT = 0.4
+"""s: a campaign's signal after one of its rows is written comes uniform in (0, this) later (the other
+runs in flight, finishing)."""
 
 
 OSQP_SIGNAL_AFTER = 0.3
@@ -283,38 +290,54 @@ def test_a_signal_stops_a_flight_wherever_it_lands_and_leaves_nothing(command, i
         assert not alive
 
 
-def _check_rows(out: Path, reference: list[dict]) -> int:
-    """The rows an interrupted campaign kept are whole and the uninterrupted campaign's; how many."""
+def _check_rows(out: Path, expected: Callable[[int, str], dict]) -> int:
+    """The rows an interrupted campaign kept are whole and those its runs give uninterrupted
+    (``expected(run_id, controller)``); how many."""
     runs = out / RUNS_DIR
     if not runs.is_dir() or not any(p.suffix == ".parquet" and not p.name.startswith(".") for p in runs.iterdir()):
         return 0
     assert not [p for p in runs.iterdir() if p.name.endswith(".partial")]
-    expected = {(r["run_id"], r["controller"]): r for r in reference}
     kept = canonical(read_rows(out))
-    assert all(expected[(r["run_id"], r["controller"])] == r for r in kept)
+    assert all(expected(r["run_id"], r["controller"]) == r for r in kept)
     return len(kept)
 
 
-def test_a_signal_to_a_serial_campaign_keeps_only_finished_rows(inputs, reference, tmp_path):
+def _rows_of(reference: list[dict]) -> Callable[[int, str], dict]:
+    rows = {(r["run_id"], r["controller"]): r for r in reference}
+    return lambda run_id, controller: rows[(run_id, controller)]
+
+
+SERIAL_RUNS = 100
+"""Runs of the serial campaign (``--runs``): far more than it flies before its signal."""
+
+
+def test_a_signal_to_a_serial_campaign_keeps_only_finished_rows(inputs, tmp_path):
+    spec = load_campaign(inputs["campaign"])
+
+    def alone(run_id: int, controller: str) -> dict:
+        return canonical(pa.Table.from_pylist([run_task(spec, run_id, controller).row], schema=row_schema(spec)))[0]
+
     rng = random.Random(f"{SEED}-serial")
     out = tmp_path / "c"
-    for k, signum in enumerate((signal.SIGINT, signal.SIGTERM)):
-        args = ["campaign", str(inputs["campaign"]), "--out", str(out), "--executor", "serial", "--resume"]
-        status, err, alive = interrupt(args, signum, rng.uniform(0.0, LATEST_MOMENT), tmp_path)
+    args = ["campaign", str(inputs["campaign"]), "--out", str(out), "--executor", "serial", "--runs",
+            str(SERIAL_RUNS), "--resume"]
+    # anywhere in the first seconds, then while the runs after the first row fly
+    for signum, after_row in ((signal.SIGINT, False), (signal.SIGTERM, True)):
+        delay = rng.uniform(0.0, AFTER_ROW_MOMENT if after_row else LATEST_MOMENT)
+        status, err, alive = interrupt(args, signum, delay, tmp_path, after_row=out if after_row else None)
         assert_one_line(status, err, signum, args)
         assert not alive
-        _check_rows(out, reference)
+        kept = _check_rows(out, alone)
         assert not (out / "summary.md").exists()
+    assert kept >= 1
 
 
 ATTEMPTS = {"processes": 10, "dask": 10}
 """Interrupted attempts per executor: 20 moments in all."""
 EARLY_MOMENT = 2.5
-"""s: most moments are uniform in (0, this) after the command handles the signals (the imports, the
-trims, the pool or the cluster starting, the first runs) ..."""
-AFTER_ROW_MOMENT = 0.4
-"""... and those of the attempts :data:`AFTER_ROW` in (0, this) after the attempt's first row is written
-(the other runs in flight, finishing)."""
+"""s: the moments are uniform in (0, this) after the command handles the signals (the imports, the trims,
+the pool or the cluster starting, the first runs), but those of the attempts :data:`AFTER_ROW`, which
+come after the attempt's first row (:data:`AFTER_ROW_MOMENT`)."""
 AFTER_ROW = (2, 6)
 TWICE = 2
 """The attempt of the processes campaign that gets Ctrl-C twice."""
@@ -336,10 +359,10 @@ def test_signals_at_random_moments_then_resume_give_the_uninterrupted_dataset(ex
                                        twice=k == TWICE and executor == "processes")
         assert not alive, f"attempt {k} ({signal.Signals(signum).name} at {delay:.2f} s) left {alive}"
         if status is None:  # the campaign ended before the signal: it is complete
-            assert _check_rows(out, reference) == len(reference)
+            assert _check_rows(out, _rows_of(reference)) == len(reference)
             continue
         assert_one_line(status, err, signum, args)
-        _check_rows(out, reference)
+        _check_rows(out, _rows_of(reference))
     status, err, alive = interrupt(base + ["--resume"], signal.SIGINT, FINAL_TIMEOUT, tmp_path)
     assert status is None and not alive, err  # the last attempt ran to its end, uninterrupted
     assert canonical(read_rows(out)) == reference
