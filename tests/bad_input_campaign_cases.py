@@ -221,3 +221,20 @@ CAMPAIGN_CASES.append((["campaign", "{files}/c_good.toml", "--out", "{out}/dangl
                        "--out '{out}/dangling': '{out}/dangling' is a symbolic link to"))
 CAMPAIGN_CASES.append((["campaign", "{files}/c_good.toml", "--out", "{out}/dangling/below"],
                        "is a symbolic link to"))
+
+# -- what a campaign costs before its first run: controllers, missions, a Latin hypercube, kept time series
+file_case("cq_controllers.toml", {**BASE, "controllers": {f"PID{i}": {"kind": "pid"} for i in range(17)}},
+          "The 'campaign.controllers' table may name at most 16 controllers")
+file_case("cq_lhs_values.toml", {**BASE, "runs": 10_000_000, "uncertain": {"hydrodynamics": {
+    "KM": {"distribution": "uniform", "relative": 0.2}, "KL": {"distribution": "uniform", "relative": 0.2}}}},
+          "The 'campaign.runs' key of a Latin hypercube of 2 drawn quantities must be at most 5000000")
+THREE = {"MPC": {"kind": "mpc"}, "PID": {"kind": "pid"}, "NE": {"kind": "no_elevator"}}
+file_case("cq_missions.toml", {**RANDOM, "runs": 10_000_000, "controllers": THREE},
+          "The 'campaign.runs' key 10000000 with 3 controllers makes 30000000 missions; at most 20000000")
+file_case("cq_three.toml", {**RANDOM, "controllers": THREE}, "--runs 8000000 with 3 controllers makes 24000000",
+          ("--runs", "8000000"))
+file_case("cq_timeseries_many.toml", {**RANDOM, "report": {"timeseries": list(range(101))}},
+          "The 'campaign.report.timeseries' key may list at most 100 run ids")
+CAMPAIGN_FILES["cq_timeseries.toml"] = toml_text({**BASE, "report": {"timeseries": [0]}})
+CAMPAIGN_CASES.append((["campaign", "{files}/cq_timeseries.toml", "--out", "{out}/ts_taken"],
+                       "'{out}/ts_taken/timeseries' is a file; the campaign's folder 'timeseries/' cannot be made"))

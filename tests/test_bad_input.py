@@ -100,6 +100,8 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, expected, corpus_
         (out / "taken" / name).mkdir()
     (out / "taken.fmu").mkdir()
     (out / "report_taken" / "summary.md").mkdir(parents=True)
+    (out / "ts_taken").mkdir()
+    (out / "ts_taken" / "timeseries").write_bytes(KEEP)
     (out / "dangling").symlink_to(tmp_path / "nowhere")
     monkeypatch.chdir(tmp_path)
     fill = {"files": str(corpus_files), "out": str(out), **fmus}

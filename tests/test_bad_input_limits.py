@@ -14,7 +14,7 @@ import pytest
 
 from controller.campaign import campaign_from_dict, case_values, replay_run, run_campaign
 from controller.campaign.distributions import U_EDGE, Range, parse_distribution
-from controller.campaign.spec import MAX_RUNS
+from controller.campaign.limits import MAX_RUNS
 from controller.campaign.store import read_rows
 from htauv_cli.main import main
 from plant import GliderModel, load_params

@@ -66,8 +66,9 @@ REPORT_FILES = (*FIGURES, "sensitivity.csv", "summary.md")
 """Every file :func:`write_report` may write into the campaign folder."""
 
 
-def check_report_destinations(out: str | Path, what: str = "--out") -> None:
-    """Refuse a campaign folder in which a report file's name is taken by a folder, before any run.
+def check_report_destinations(out: str | Path, folders: Sequence[str] = (), what: str = "--out") -> None:
+    """Refuse, before any run, a campaign folder in which a report file's name is taken by a folder, or the
+    name of one of ``folders`` (the campaign's own, such as ``timeseries``) by a file.
 
     Raises
     ------
@@ -79,6 +80,11 @@ def check_report_destinations(out: str | Path, what: str = "--out") -> None:
         if target.is_dir():
             raise OutputError(f"{what} '{out}': '{target}' is a folder; the report file '{name}' cannot be "
                               "written there")
+    for name in folders:
+        target = Path(out) / name
+        if target.exists() and not target.is_dir():
+            raise OutputError(f"{what} '{out}': '{target}' is a file; the campaign's folder '{name}/' cannot be "
+                              "made there")
 
 
 def _column(rows: pa.Table, name: str) -> np.ndarray:

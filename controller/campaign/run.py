@@ -31,7 +31,16 @@ from controller.campaign.executors import ExecutorError, check_executor, check_s
 from controller.campaign.report import check_report_destinations, write_report
 from controller.campaign.sampling import check_run_id, check_runs
 from controller.campaign.spec import CampaignSpec, load_campaign
-from controller.campaign.store import DAMAGED_DIR, MANIFEST, RUNS_DIR, RunStore, missing_runs, read_rows, row_schema
+from controller.campaign.store import (
+    DAMAGED_DIR,
+    MANIFEST,
+    RUNS_DIR,
+    TIMESERIES_DIR,
+    RunStore,
+    missing_runs,
+    read_rows,
+    row_schema,
+)
 from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
 from controller.reports.mission import mission_output_names, write_mission_outputs
 from plant import interrupts
@@ -185,7 +194,7 @@ def run_campaign(campaign: CampaignSpec | str | Path, out: str | Path, *, execut
     check_executor(executor, workers, scheduler)
     if executor == "dask" and scheduler is not None:
         check_scheduler(scheduler)
-    check_report_destinations(out)
+    check_report_destinations(out, (TIMESERIES_DIR,) if spec.timeseries else ())
     store = RunStore(out, spec, resume=resume)
     preflight(spec)
     todo = missing_runs(store.done(), n, spec.controller_names)

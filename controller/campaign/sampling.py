@@ -25,7 +25,8 @@ import math
 import numpy as np
 from scipy.stats import qmc
 
-from controller.campaign.spec import MAX_RUNS, CampaignSpec
+from controller.campaign.limits import MAX_RUNS, check_missions
+from controller.campaign.spec import CampaignSpec
 from plant.errors import ParameterError
 
 _NOISE, _RANDOM, _LHS, _SOBOL = 0, 1, 2, 3
@@ -48,6 +49,7 @@ def check_runs(spec: CampaignSpec, runs: int | None) -> int:
     if runs > MAX_RUNS:
         raise ParameterError(f"--runs {runs} exceeds the most runs of a campaign, {MAX_RUNS} (the limit of "
                              "'campaign.runs' too)")
+    check_missions(int(runs), len(spec.controllers), "--runs")
     if spec.sampling in ("lhs", "grid") and runs > spec.runs:
         raise ParameterError(f"--runs {runs} exceeds the campaign's {spec.sampling} plan of {spec.runs} runs "
                              f"(a {'Latin hypercube' if spec.sampling == 'lhs' else 'grid'} has a fixed size: "

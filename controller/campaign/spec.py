@@ -35,8 +35,8 @@ A campaign file is TOML in SI units (angles in rad)::
 Every error names its key (``campaign.<key>``), what was expected and what was found, and comes
 before any run: besides each key's own range, every value a run can draw is checked against the
 parameter set's rules and the water column over the mission's depths
-(:mod:`controller.campaign.support`), and what a run costs against the limits :data:`MAX_RUNS` and
-:data:`MAX_RK4_STEPS_PER_SAMPLE`.
+(:mod:`controller.campaign.support`), and what the campaign costs against the limits of
+:mod:`controller.campaign.limits`.
 """
 
 from __future__ import annotations
@@ -50,6 +50,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controller.campaign.limits import (
+    MAX_CONTROLLERS,
+    MAX_LHS_VALUES,
+    MAX_RK4_STEPS_PER_SAMPLE,
+    MAX_RUNS,
+    MAX_TIMESERIES,
+    check_missions,
+)
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
 from controller.campaign.support import check_support
 from controller.missions.plan import MissionPlan, load_plan
@@ -73,13 +81,6 @@ MISSION_KINDS = ("sawtooth", "plan")
 
 INTEGRATORS = ("cvodes", "rk4")
 """Plant integrators: variable-step CVODES (the default) or fixed-step RK4 of ``rk4_step``."""
-
-MAX_RUNS = 10_000_000
-"""Most sampled cases of one campaign (``runs``, ``--runs``); run ids are below it."""
-
-MAX_RK4_STEPS_PER_SAMPLE = 10_000
-"""Most RK4 steps of the plant per controller sample (``[plant] rk4_step`` at least the sample time
-over this: 5e-5 s at 0.5 s, the least step ``htauv fmu build`` takes too)."""
 
 CAMPAIGN_TIME_LIMIT = 1000.0
 """s: the OSQP time limit a campaign's MPC runs with unless its settings say otherwise (the largest
@@ -257,6 +258,9 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
     if not body:
         raise ParameterError(f"The '{where}' table must name at least one controller (kinds: "
                              f"{', '.join(CONTROLLER_KINDS)}).")
+    if len(body) > MAX_CONTROLLERS:
+        raise ParameterError(f"The '{where}' table may name at most {MAX_CONTROLLERS} controllers (each is built "
+                             f"before the first run). Got {len(body)} instead.")
     out = []
     files: dict[str, str] = {}  # each replay time-series file, by the controller that writes it
     for name, entry in body.items():
@@ -327,7 +331,13 @@ def _plan(data: Mapping[str, Any], quantities: list[Quantity]) -> tuple[str, int
                              f"Got '{sampling}' instead.")
     if "runs" not in data:
         raise ParameterError(f"missing key '{ROOT}.runs': the number of sampled cases")
-    return sampling, _whole(data["runs"], f"{ROOT}.runs", 1, MAX_RUNS)
+    runs = _whole(data["runs"], f"{ROOT}.runs", 1, MAX_RUNS)
+    if sampling == "lhs" and runs * len(drawn) > MAX_LHS_VALUES:
+        raise ParameterError(f"The '{ROOT}.runs' key of a Latin hypercube of {len(drawn)} drawn quantities must be "
+                             f"at most {MAX_LHS_VALUES // len(drawn)} (the plan's {MAX_LHS_VALUES} values at most, "
+                             f"drawn at once). Got {runs} instead.")
+    return sampling, runs
+
 
 
 def _plant(table: Any, controllers: tuple[ControllerSpec, ...]) -> tuple[str, float | None, bool]:
@@ -364,6 +374,9 @@ def _report(table: Any) -> tuple[float, tuple[int, ...]]:
     series = body.get("timeseries", [])
     if not isinstance(series, list):
         raise ParameterError(f"The '{where}.timeseries' key must be a list of run ids. Got {series!r} instead.")
+    if len(series) > MAX_TIMESERIES:
+        raise ParameterError(f"The '{where}.timeseries' key may list at most {MAX_TIMESERIES} run ids (a run's time "
+                             f"series is megabytes). Got {len(series)} instead.")
     ids = tuple(_whole(v, f"{where}.timeseries", 0, MAX_RUNS - 1) for v in series)
     return tol, ids
 
@@ -406,6 +419,7 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         check_support(params, quantities, *_depth_reach(controllers, plan))
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
+        check_missions(runs, len(controllers), f"The '{ROOT}.runs' key")
         seed = check_value(_SEED, body.get("seed", _SEED.default), f"{ROOT}.seed", WORDS)
         integrator, rk4_step, compiled = _plant(body.get("plant", {}), controllers)
         tol, series = _report(body.get("report", {}))
