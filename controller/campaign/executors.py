@@ -185,6 +185,8 @@ class _WorkerPool(cf.ProcessPoolExecutor):
     def stop(self) -> None:
         """Terminate the workers (their tasks are lost) and wait until they and the pool's threads ended."""
         with interrupts.deferred():
+            # the pool's own table of its processes: Python 3.11 has no public way to stop them
+            # (3.14's terminate_workers does this)
             workers = list((self._processes or {}).values())
             for process in workers:
                 if process.is_alive():
@@ -296,11 +298,12 @@ def _close(client: Any, cluster: Any, *, abort: bool = False) -> None:
     their nannies told not to start new ones: a nanny's own close would wait 4 s for a busy worker.
     """
     with interrupts.deferred():
-        if abort and cluster is not None:
+        loop = getattr(cluster, "loop", None)
+        if abort and loop is not None:
             for nanny in list(getattr(cluster, "workers", {}).values()):
                 pid = getattr(nanny, "pid", None)
                 if pid and hasattr(nanny, "close_gracefully"):
-                    cluster.loop.add_callback(nanny.close_gracefully)
+                    loop.add_callback(nanny.close_gracefully)
                     with contextlib.suppress(OSError):
                         os.kill(pid, signal.SIGTERM)
         if client is not None:
