@@ -59,11 +59,11 @@ from controller.campaign.limits import (
     check_missions,
 )
 from controller.campaign.quantities import Quantity, fault_quantities, parameter_quantities
-from controller.campaign.support import check_support
+from controller.campaign.support import build_missions, check_known, check_plan, check_support
 from controller.missions.plan import MissionPlan, load_plan
 from controller.reports.mission import csv_name
 from controller.settings import Settings, load_settings
-from plant.errors import ParameterError, TrimError
+from plant.errors import ParameterError
 from plant.params import PRESETS, Params, load_params, params_to_dict
 from plant.toml_files import read_toml
 from plant.validate import Field, Wording, check_keys, check_mapping, check_table, check_value
@@ -290,21 +290,6 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
     return tuple(out)
 
 
-def _check_plan(plan: MissionPlan, params: Params, controllers: tuple[ControllerSpec, ...]) -> None:
-    """The plan must fly on the base model with every controller's settings (trims, legs that complete)."""
-    from controller.kinds import controller_kind
-    from controller.missions.plan_flight import PlanMission
-    from plant.model import GliderModel
-
-    model = GliderModel(params)
-    for c in controllers:
-        controller_kind(c.kind, f"{ROOT}.controllers.{c.name}.kind", plan=True)
-        try:
-            PlanMission(model, plan, c.settings)
-        except (ParameterError, TrimError) as exc:
-            raise ParameterError(f"'{ROOT}.mission.plan' with controller '{c.name}': {exc}") from None
-
-
 def _depth_reach(controllers: tuple[ControllerSpec, ...], plan: MissionPlan | None) -> tuple[float, str]:
     """The deepest depth of the mission (m) and what reaches it, for the water column's check."""
     if plan is not None:
@@ -402,7 +387,7 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
         if kind == "plan":
             if "plan" not in mission:
                 raise ParameterError(f"missing key '{ROOT}.mission.plan': the mission plan file of kind 'plan'")
-            plan = load_plan(_resolve(_string(mission.pop("plan"), f"{ROOT}.mission.plan"), base))
+            plan = load_plan(_file(mission.pop("plan"), f"{ROOT}.mission.plan", base))
         elif "plan" in mission:
             raise ParameterError(f"The '{ROOT}.mission.plan' key applies to kind 'plan'; this mission is a "
                                  f"{kind}")
@@ -414,9 +399,10 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
             raise ParameterError(f"missing key '{ROOT}.controllers': the controllers to compare")
         controllers = _controllers(body["controllers"], settings, mission, base)
         if plan is not None:
-            _check_plan(plan, params, controllers)
+            check_plan(plan, params, controllers, ROOT)
         quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
         check_support(params, quantities, *_depth_reach(controllers, plan))
+        check_known(params, quantities, lambda changed: build_missions(changed, controllers, plan))
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")
         sampling, runs = _plan(body, quantities)
         check_missions(runs, len(controllers), f"The '{ROOT}.runs' key")

@@ -10,18 +10,30 @@ then every pair of them at the corners of their extremes, and every corner of al
 are at most :data:`MAX_JOINT_QUANTITIES`. The rules are linear in each parameter (orderings, sums; the
 water column's density and volume in each of its parameters), so a rule that holds at the corners
 holds between them: single and pairwise corners are exact for the rules of one or two parameters.
+:func:`check_known` builds the mission's trims on the controllers' model with the values of the
+quantities known to it, at their medians and at each one's extremes.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 from controller.campaign.quantities import Quantity
-from plant.errors import ParameterError
+from controller.kinds import controller_kind
+from controller.missions.plan import MissionPlan
+from controller.missions.plan_flight import PlanMission
+from controller.modes.sawtooth import SawtoothMission
+from plant.errors import ParameterError, TrimError
+from plant.model import GliderModel
 from plant.params import Params, parameter_specs, with_values
 from plant.trim.scale import MAGNITUDE_LIMIT
 from plant.water import check_water_column
+
+if TYPE_CHECKING:
+    from controller.campaign.spec import ControllerSpec
 
 MAX_JOINT_QUANTITIES = 6
 """Up to this many varying parameters, every corner of their extremes is checked (2^6 = 64 sets)."""
@@ -133,3 +145,67 @@ def check_support(params: Params, quantities: Sequence[Quantity], bottom: float,
     if 2 < len(varying) <= MAX_JOINT_QUANTITIES:
         for corner in itertools.product(*(extremes[q.name] for q in varying)):
             check(varying, corner)
+
+
+def check_known(params: Params, quantities: Sequence[Quantity], build: Callable[[Params], None]) -> None:
+    """Refuse the campaign if the controllers' model, with the values of the quantities known to it, cannot
+    build the mission (its phases' trims) at their medians or at any one's extremes (the others at their
+    medians).
+
+    Parameters
+    ----------
+    params : Params
+        The base parameter set.
+    quantities : sequence of Quantity
+        The campaign's quantities; only the parameters ``known_to_controller`` are checked.
+    build : callable
+        Builds every controller's mission on a parameter set; raises ParameterError or TrimError naming the
+        controller.
+
+    Raises
+    ------
+    ParameterError
+        Naming the quantity's key, the value it reaches and why the mission cannot be built there.
+    """
+    known = [q for q in quantities if q.is_parameter and q.known_to_controller]
+    if not known:
+        return
+    reference = _reference(known)
+    points: list[tuple[Quantity | None, float]] = [(None, math.nan)]
+    points += [(q, value) for q in known if q.varies for value in sorted(set(q.distribution.extremes()))]
+    for q, value in points:
+        values = reference if q is None else {**reference, q.name: value}
+        try:
+            build(with_values(params, values))
+        except (ParameterError, TrimError) as exc:
+            if q is None:
+                named = ", ".join(f"'{k.key}' = {reference[k.name]:g}" for k in known)
+                raise ParameterError(f"With the values known to the controller ({named}) its model cannot fly "
+                                     f"the mission: {exc}") from None
+            raise ParameterError(f"{_what(q, value)} known to the controller, makes its model unable to fly the "
+                                 f"mission: {exc}") from None
+
+
+def check_plan(plan: MissionPlan, params: Params, controllers: Sequence[ControllerSpec], root: str) -> None:
+    """The plan must fly on the base model with every controller's settings (trims, legs that complete, the
+    step limit), every controller's kind one that flies plans; errors name ``<root>.mission.plan``."""
+    model = GliderModel(params)
+    for c in controllers:
+        controller_kind(c.kind, f"{root}.controllers.{c.name}.kind", plan=True)
+        try:
+            PlanMission(model, plan, c.settings)
+        except (ParameterError, TrimError) as exc:
+            raise ParameterError(f"'{root}.mission.plan' with controller '{c.name}': {exc}") from None
+
+
+def build_missions(params: Params, controllers: Sequence[ControllerSpec], plan: MissionPlan | None) -> None:
+    """Every controller's mission (its phases' trims) on ``params``; errors name the controller."""
+    model = GliderModel(params)
+    for c in controllers:
+        try:
+            if plan is not None:
+                PlanMission(model, plan, c.settings)
+            else:
+                SawtoothMission(model, c.settings.mission)
+        except (ParameterError, TrimError) as exc:
+            raise type(exc)(f"controller '{c.name}': {exc}") from None
