@@ -47,6 +47,7 @@ PLAN_FILES.update({
     "pp_displaced_huge.toml": _param("displaced_mass = 80.0", "displaced_mass = 1e300"),
     "pp_rho_tiny.toml": _param("rho = 1025.0", "rho = 1e-300"),
     "pp_rho_denormal.toml": _param("rho = 1025.0", "rho = 5e-324"),
+    "pp_displaced_1e6.toml": _param("displaced_mass = 80.0", "displaced_mass = 1e6"),
     # settings whose cost is past a limit
     "ss_horizon.toml": "[mpc]\nhorizon = 1000\n",
     "ss_long_mission.toml": "[mission]\nmax_duration = 1e6\n",
@@ -109,6 +110,11 @@ for name, expected in [("pp_kd_huge.toml", "The parameter 'hydrodynamics.KD0' = 
     case(["trim", "--glide-angle", "25", "--piston", "0.05", "--params", f"{{files}}/{name}"], expected)
 for name in ("pp_displaced_huge.toml", "pp_rho_tiny.toml"):
     case(["trim", "--hover", "--depth", "10", "--params", f"{{files}}/{name}"], "is of a magnitude no vehicle has")
+# of magnitudes a vehicle may have, but a hull that displaces 12 500 times the vehicle's mass is never heavy
+for argv, never in ((["--glide-angle", "25", "--piston", "0.05"], "heavy"), (["--hover", "--depth", "10"], "neutral")):
+    case(["trim", *argv, "--params", "{files}/pp_displaced_1e6.toml"],
+         f"so it is never {never}: the hull displaces 'body.displaced_mass' = 1e+06 kg at the surface against "
+         "'body.static_mass' + 'body.moving_mass' = 80 kg")
 # a failed integration: CVODES' dozen lines of warnings held back, the one line names the parameter
 case(["simulate", "--duration", "20", "--params", "{files}/pp_kd_huge.toml", *OUT],
      "'hydrodynamics.KD0' = 1e+300 kg/m: of a magnitude no vehicle has")
