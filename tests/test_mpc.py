@@ -224,7 +224,7 @@ def test_reset_restarts_mission_and_log(model, settings):
 
 
 @pytest.mark.parametrize("changes, match", [
-    ({"mpc": {"horizon": 0}}, r"'mpc.horizon' setting must be in \[1, 1000\]"),
+    ({"mpc": {"horizon": 0}}, r"'mpc.horizon' setting must be in \[1, 250\]"),
     ({"mpc": {"weights": {"theta": -1.0}}}, r"'mpc.weights.theta' setting must be in \[0.0, inf\]"),
     ({"mpc": {"blocks": 50}}, r"'mpc.blocks' setting must be at most 'mpc.horizon' = 40"),
     ({"mpc": {"mode": "nmpc"}}, r"'mpc.mode' setting must be one of \['lti', 'ltv'\]"),
