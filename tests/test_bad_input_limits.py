@@ -11,8 +11,9 @@ import warnings
 
 import numpy as np
 import pytest
+from bad_input_campaign_cases import CAMPAIGN_FILES
 
-from controller.campaign import campaign_from_dict, case_values, replay_run, run_campaign
+from controller.campaign import campaign_from_dict, case_values, load_campaign, replay_run, run_campaign
 from controller.campaign.distributions import U_EDGE, Range, parse_distribution
 from controller.campaign.limits import MAX_RUNS
 from controller.campaign.store import read_rows
@@ -23,6 +24,19 @@ from plant.library_output import LibraryOutput, library_output
 from plant.params import replace_params, with_values
 from plant.trim import hover, steady_glide, steady_level
 from plant.water import check_water_column
+
+KEY_FILES = sorted(name for name in CAMPAIGN_FILES if name.startswith("ck_"))
+"""The corpus's campaign files with one key of a wrong type or value (``tests/bad_input_campaign_cases.py``)."""
+
+
+@pytest.mark.parametrize("name", KEY_FILES)
+def test_every_campaign_key_with_a_bad_value_is_refused_by_the_api(name, tmp_path):
+    path = tmp_path / name
+    path.write_text(str(CAMPAIGN_FILES[name]), encoding="utf-8")
+    with pytest.raises(HtauvError) as info:
+        load_campaign(path)
+    assert isinstance(info.value, ValueError) and name in str(info.value)
+
 
 BASE = {"runs": 4, "sampling": "random", "mission": {"cycles": 1, "shallow_depth": 2.0, "deep_depth": 6.0},
         "controllers": {"MPC": {"kind": "mpc"}}}
