@@ -239,12 +239,10 @@ CAMPAIGN_FILES["cq_timeseries.toml"] = toml_text({**BASE, "report": {"timeseries
 CAMPAIGN_CASES.append((["campaign", "{files}/cq_timeseries.toml", "--out", "{out}/ts_taken"],
                        "'{out}/ts_taken/timeseries' is a file; the campaign's folder 'timeseries/' cannot be made"))
 
-# -- values known to the controller: its model must still trim the mission's phases
+# -- values known to the controller: its model must trim the mission's phases at their medians
 for name, table, expected in [
     ("cq_known_fixed.toml", {"distribution": "uniform", "low": 45.0, "high": 55.0, "known_to_controller": True},
      "With the values known to the controller ('campaign.uncertain.hydrodynamics.KD0' = 50) its model cannot fly"),
-    ("cq_known_drawn.toml", {"distribution": "uniform", "low": 6.0, "high": 40.0, "known_to_controller": True},
-     "distribution, which reaches 40 kg/m, known to the controller, makes its model unable to fly the mission"),
 ]:
     file_case(name, {**BASE, "uncertain": {"hydrodynamics": {"KD0": table}}}, expected)
 file_case("cq_plan_missing.toml", {**BASE, "mission": {"kind": "plan", "plan": "no_such_plan.toml"}},

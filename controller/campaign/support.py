@@ -11,13 +11,12 @@ are at most :data:`MAX_JOINT_QUANTITIES`. The rules are linear in each parameter
 water column's density and volume in each of its parameters), so a rule that holds at the corners
 holds between them: single and pairwise corners are exact for the rules of one or two parameters.
 :func:`check_known` builds the mission's trims on the controllers' model with the values of the
-quantities known to it, at their medians and at each one's extremes.
+quantities known to it at their medians.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -148,9 +147,11 @@ def check_support(params: Params, quantities: Sequence[Quantity], bottom: float,
 
 
 def check_known(params: Params, quantities: Sequence[Quantity], build: Callable[[Params], None]) -> None:
-    """Refuse the campaign if the controllers' model, with the values of the quantities known to it, cannot
-    build the mission (its phases' trims) at their medians or at any one's extremes (the others at their
-    medians).
+    """Refuse the campaign if the controllers' model, with the values of the quantities known to it at their
+    medians (fixed ones as they are), cannot build the mission (its phases' trims).
+
+    A design that cannot fly the mission towards an end of a distribution is a result of the campaign (its
+    runs there are rows with status ``error``); one whose median draw cannot is a campaign of errors.
 
     Parameters
     ----------
@@ -165,25 +166,18 @@ def check_known(params: Params, quantities: Sequence[Quantity], build: Callable[
     Raises
     ------
     ParameterError
-        Naming the quantity's key, the value it reaches and why the mission cannot be built there.
+        Naming the quantities' keys, their values and why the mission cannot be built there.
     """
     known = [q for q in quantities if q.is_parameter and q.known_to_controller]
     if not known:
         return
     reference = _reference(known)
-    points: list[tuple[Quantity | None, float]] = [(None, math.nan)]
-    points += [(q, value) for q in known if q.varies for value in sorted(set(q.distribution.extremes()))]
-    for q, value in points:
-        values = reference if q is None else {**reference, q.name: value}
-        try:
-            build(with_values(params, values))
-        except (ParameterError, TrimError) as exc:
-            if q is None:
-                named = ", ".join(f"'{k.key}' = {reference[k.name]:g}" for k in known)
-                raise ParameterError(f"With the values known to the controller ({named}) its model cannot fly "
-                                     f"the mission: {exc}") from None
-            raise ParameterError(f"{_what(q, value)} known to the controller, makes its model unable to fly the "
-                                 f"mission: {exc}") from None
+    try:
+        build(with_values(params, reference))
+    except (ParameterError, TrimError) as exc:
+        named = ", ".join(f"'{q.key}' = {reference[q.name]:g}" for q in known)
+        raise ParameterError(f"With the values known to the controller ({named}) its model cannot fly the "
+                             f"mission: {exc}") from None
 
 
 def check_plan(plan: MissionPlan, params: Params, controllers: Sequence[ControllerSpec], root: str) -> None:
