@@ -23,7 +23,7 @@ from typing import Any, cast
 
 from plant.errors import ParameterError
 from plant.geometry.coefficients import Estimate
-from plant.params import HtauvParams, load_params, params_from_dict, params_to_dict
+from plant.params import HtauvParams, load_params, params_from_dict, params_to_dict, vehicle_of
 from plant.params.sections import Params
 
 ESTIMATED = {
@@ -120,9 +120,10 @@ def to_params(est: Estimate, base: str = "htauv") -> tuple[HtauvParams, list[str
         If ``base`` is not an HTAUV set, or an estimate is out of a parameter's range (naming the key).
     """
     base_params: Params = load_params(base)
-    if not isinstance(base_params, HtauvParams):
-        raise ParameterError(f"--base '{base}' must be a parameter set of kind 'htauv' (pistons and "
-                             f"elevators). Got kind '{base_params.kind}' instead.")
+    base_vehicle = vehicle_of(base_params)
+    if not (base_vehicle.has_elevator and "piston" in base_vehicle.sections):
+        raise ParameterError(f"--base '{base}' must be a parameter set of a vehicle with pistons and "
+                             f"elevators. Got kind '{base_params.kind}' instead.")
     data = params_to_dict(base_params)
     values = estimated_values(est)
     if base_params.thruster is None:
@@ -131,7 +132,7 @@ def to_params(est: Estimate, base: str = "htauv") -> tuple[HtauvParams, list[str
         data[sec] = dict(data[sec]) | table
     data["name"] = est.geometry.name
     source = f"geometry {est.geometry.source}"
-    params = cast(HtauvParams, params_from_dict(data, source))  # the base's kind, checked above
+    params = cast(HtauvParams, params_from_dict(data, source))  # a piston-and-elevator vehicle, checked above
     estimated = [f"{sec}.{k}" for sec, table in values.items() for k in table]
     kept = [f"{sec}.{k}" for sec, table in data.items() if isinstance(table, dict)
             for k in table if f"{sec}.{k}" not in estimated]
