@@ -188,7 +188,8 @@ def test_cli_writes_a_loadable_file_and_json(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--base", "slocum"], "--base 'slocum' must be a parameter set of a vehicle with pistons and elevators. Got kind 'slocum'"),
+    (["--base", "slocum"],
+     "--base 'slocum' must be a parameter set of a vehicle with pistons and elevators. Got kind 'slocum'"),
     (["--base", "nosuch"], "unknown parameter set 'nosuch'"),
 ])
 def test_cli_bad_base_is_one_line_exit_2(tmp_path, capsys, argv, message):
