@@ -57,7 +57,7 @@ def run_build(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("fmu", help="export the plant as an FMU",
                             description="Functional Mock-up Unit export of the plant model.")
-    commands = parser.add_subparsers(dest="fmu_command", metavar="ACTION", parser_class=type(parser))
+    commands = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     commands.required = True
     build = commands.add_parser("build", help="generate, compile and package the FMU",
                                 description="Generate C code of the model with CasADi, compile it with the "

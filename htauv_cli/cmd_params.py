@@ -63,7 +63,7 @@ def run_from_geometry(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("params", help="parameter sets: estimate one from a vehicle's geometry",
                             description="Work with parameter sets.")
-    actions = parser.add_subparsers(dest="params_command", metavar="ACTION", parser_class=type(parser))
+    actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     actions.required = True
     geo = actions.add_parser("from-geometry", help="estimate the coefficients from a geometry file",
                              description="Estimate the hydrodynamic coefficients of a vehicle from its "

@@ -109,7 +109,7 @@ def _run(argv: Sequence[str] | None, early: _EarlySignals) -> int:
             signum = stopped_by(exc) or signal.SIGINT
             print(interrupted_line("htauv", signum, "nothing was written"), file=sys.stderr)
             return 128 + signum
-        command = " ".join(str(v) for v in (args.command, getattr(args, "fmu_command", None)) if v)
+        command = " ".join(str(v) for v in (args.command, getattr(args, "action", None)) if v)
         return run_guarded(command, lambda: args.func(args), debug=args.debug, verbose=args.verbose)
 
 
