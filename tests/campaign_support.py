@@ -64,6 +64,19 @@ timeseries = [0]
 """
 
 
+CAMPAIGN_SHORT = """runs = 4
+[mission]
+cycles = 1
+shallow_depth = 2.0
+deep_depth = 5.0
+[controllers."no elevator"]
+kind = "no_elevator"
+[faults]
+noise_scale = {distribution = "uniform", low = 0.5, high = 2.0}
+"""
+"""Four cheap runs of a 2-5 m cycle under the piston-only baseline: a campaign of a few seconds."""
+
+
 def write_campaign(folder: Path, text: str = CAMPAIGN, name: str = "test.toml") -> Path:
     path = folder / name
     path.write_text(text, encoding="utf-8")

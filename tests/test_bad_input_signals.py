@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pyarrow as pa
 import pytest
-from campaign_support import canonical, write_campaign
+from campaign_support import CAMPAIGN_SHORT, canonical, write_campaign
 
 from controller.campaign import load_campaign, read_rows, run_campaign
 from controller.campaign.store import RUNS_DIR, row_schema
@@ -48,17 +48,7 @@ TWICE_GAP = 0.3
 FINAL_TIMEOUT = 240.0
 """s: longest wait for the last, uninterrupted resume of a campaign."""
 
-SHORT_CAMPAIGN = """runs = 4
-seed = 3
-[mission]
-cycles = 1
-shallow_depth = 2.0
-deep_depth = 5.0
-[controllers."no elevator"]
-kind = "no_elevator"
-[faults]
-noise_scale = {distribution = "uniform", low = 0.5, high = 2.0}
-"""
+SHORT_CAMPAIGN = "seed = 3\n" + CAMPAIGN_SHORT
 """Four runs of a 2-5 m cycle under the piston-only baseline: a campaign of a few seconds."""
 
 PLAN = """name = "signals"

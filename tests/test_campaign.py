@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from campaign_support import CONTROLLERS, RUNS, canonical, write_campaign
+from campaign_support import CAMPAIGN_SHORT, CONTROLLERS, RUNS, canonical, write_campaign
 from scipy import stats
 
 from controller.campaign import load_campaign, read_rows, replay_run, run_campaign
@@ -40,19 +40,6 @@ RK4_MATCH = 1e-3
 COMPILED_MATCH = 1e-12
 """Relative agreement of a run's metrics on the compiled RK4 step and on the same step uncompiled
 (the same arithmetic; only the evaluation order of CasADi's virtual machine and the C compiler's may differ)."""
-
-CAMPAIGN_SHORT = """runs = 4
-[mission]
-cycles = 1
-shallow_depth = 2.0
-deep_depth = 5.0
-[controllers."no elevator"]
-kind = "no_elevator"
-[faults]
-noise_scale = {distribution = "uniform", low = 0.5, high = 2.0}
-"""
-"""Four cheap runs (the piston-only baseline) for the interruption check."""
-
 
 @pytest.fixture(scope="module")
 def campaign_file(tmp_path_factory) -> Path:
