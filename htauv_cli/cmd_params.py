@@ -24,7 +24,7 @@ def format_derivatives(result: FromGeometry) -> str:
         lines.append(f"{d.name:<10} {d.value:11.4g}  {d.unit:<12} {d.method}")
     lines.append("")
     lines += [f"{name:<32} {value:9.4g} {CHECK_UNITS[name]}" for name, value in result.checks.items()]
-    lines.append("M_qq (pitch damping at rest) and Z_qdot, Z_uq, Z_qq have no parameter in the model: "
+    lines.append("Z_qdot, Z_uq and Z_qq have no parameter in the model: "
                  "listed here only.")
     return "\n".join(lines)
 

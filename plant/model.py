@@ -75,7 +75,8 @@ one is right. The places where it is not, or needs a reading:
    (``elevator.drag_form = "abs"``), or the smooth ``K_Ddelta * delta^2 * V^2`` (``"square"``).
 6. A pitch-damping moment is added to eq 58 (the CFD tables are steady and cannot
    show it; without it the pitch mode is barely damped): ``Kq q V^2``
-   (``hydrodynamics.damping_form = "qV2"``) or, as strip theory gives, ``Kq q V V_d`` (``"qV"``).
+   (``hydrodynamics.damping_form = "qV2"``) or, as strip theory gives, ``Kq q V V_d`` (``"qV"``),
+   plus the cross-flow damping of the pitch rate itself, ``Kqq q |q|``, the one left at rest.
 7. Eqs 42-45 and 48-53 are right as printed (eq 43: ``z_dot = -v1 sin(theta) +
    v3 cos(theta)``, z down).
 
@@ -94,7 +95,10 @@ Beyond the seed
   is a Galilean change of frame: the glide through the water is exactly that in still water. Where
   the current changes with depth the water frame accelerates along the path by
   ``a_c = (du_c/dz) z_dot``: the rigid masses feel ``-m a_c`` at their centres, the displaced water
-  the fluid's own acceleration ``(du_c/dz) w_c`` (Froude-Krylov); the shear's vorticity is neglected.
+  the fluid's own acceleration ``a_f = (du_c/dz) w_c`` (Froude-Krylov), and the added mass the
+  difference of the two, ``M_f (a_f - a_c)`` (Auton, Hunt & Prud'homme, J. Fluid Mech. 197, 1988:
+  the added mass reacts to the body's acceleration relative to the fluid's, not relative to the
+  water frame's); the shear's vorticity (its lift) is neglected.
 * The ballast water sits at ``r_w = (piston.water_x, piston.water_z)`` (default the CB, the
   paper's assumption): it enters ``T`` and the gravity moment there.
 * ``hydrodynamics.form = "coefficients"``: the K values are dimensionless, scaled by
@@ -290,11 +294,13 @@ class GliderModel(Actuation):
             F1_h = F3_h = M_h = ca.SX(0)
 
         # The water frame's acceleration along the path where the current changes with depth: a force on
-        # the rigid masses at their centres, and the fluid's own acceleration on the displaced water.
+        # the rigid masses at their centres, the fluid's own acceleration on the displaced water, and on
+        # the added mass their difference (the earth-x vector is (cos, sin) theta in body axes).
         shear = P["environment.current_x_gradient"]
         a_c, a_f = shear * z_dot, shear * w_c
         rigid = m_s + m_p + m_b
         F_c = m_disp * a_f - rigid * a_c
+        F_a1, F_a3 = m_f1 * (a_f - a_c) * cth, m_f3 * (a_f - a_c) * sth
         M_c = -a_c * (m_s * (r_s3 * cth - r_s1 * sth) + m_p * (r_p3 * cth - r_p1 * sth)
                       + m_b * (r_w3 * cth - r_w1 * sth))
 
@@ -307,8 +313,8 @@ class GliderModel(Actuation):
         gravity_moment = -g * (m_s * (r_s1 * cth + r_s3 * sth) + m_p * (r_p1 * cth + r_p3 * sth)
                                + m_b * (r_w1 * cth + r_w3 * sth))
         rhs = ca.vertcat(
-            -P3 * q - m_0 * g * sth + F1_h + F_c * cth + thrust,
-            P1 * q + m_0 * g * cth + F3_h + F_c * sth,
+            -P3 * q - m_0 * g * sth + F1_h + F_c * cth + F_a1 + thrust,
+            P1 * q + m_0 * g * cth + F3_h + F_c * sth + F_a3,
             P3 * v1 - P1 * v3 + gravity_moment + M_h + M_c + thrust_line * thrust,
         )
         s_dot = ca.vertcat(r_p1_dot, accel, m_b_dot)

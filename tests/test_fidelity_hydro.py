@@ -209,3 +209,25 @@ def test_qv_damping_equals_qv2_at_its_speed_and_damps_slow_flight_more():
     assert pitch_damping(qv, base.hydrodynamics.damping_speed) == pytest.approx(
         pitch_damping(base, base.hydrodynamics.damping_speed), rel=1e-4)
     assert pitch_damping(base, 0.19) < 0.1 < pitch_damping(qv, 0.19)
+
+
+def test_pitch_damping_at_rest_is_kqq_q_abs_q_smooth_at_zero_rate():
+    from plant.hydro import damping_moment
+
+    assert load_params("slocum").hydrodynamics.Kqq == 0.0  # the default: the earlier model's damping
+    kqq = -30.0  # N m s^2/rad^2, the size the twin-hull geometry gives
+    model = GliderModel(replace_params(load_params("htauv"), hydrodynamics={"Kqq": kqq}))
+    k = model.hydro_coefficients()
+    for q in (-0.2, 0.05, 0.3):
+        assert damping_moment(q, 0.0, k, "qV2") == pytest.approx(kqq * q * abs(q), rel=1e-12)
+    # at rest the moment is -Kqq q|q| whatever the form, and its derivative in q vanishes at q = 0
+    x = model.rest_state()
+    x[model.state_index("q")] = 0.1
+    u = np.zeros(model.nu)
+    F1, F3, M, _ = (float(v) for v in model.hydro_loads(x, u, model.p0))
+    assert M == pytest.approx(kqq * 0.01, rel=1e-12) and F1 == F3 == 0.0
+    jac = jacobian_function(model)
+    still = GliderModel(model.params, hydrodynamics=False)
+    np.testing.assert_allclose(np.asarray(jac(model.rest_state(), u, model.p0)[0]),
+                               np.asarray(jacobian_function(still)(model.rest_state(), u, model.p0)[0]),
+                               atol=1e-15)

@@ -166,3 +166,20 @@ def test_moving_the_ballast_water_changes_the_pitch_more_than_ten_degrees_of_ele
     elevator = steady_glide(htauv_model, piston=0.05, elevator=math.radians(10))
     moved = steady_glide(GliderModel(replace_params(p, piston={"water_x": 0.3})), piston=0.05)
     assert abs(moved["theta"] - base["theta"]) > abs(elevator["theta"] - base["theta"])
+
+
+def test_added_mass_reacts_to_the_fluid_acceleration_in_a_sheared_current(htauv_model):
+    # Without viscous forces and at zero pitch, a body sinking through water whose current changes with
+    # depth keeps its inertial horizontal velocity: Froude-Krylov m_disp a_f = 0 (w_c = 0) and the added
+    # mass's M_f (a_f - dU/dt) leave no horizontal force (Auton, Hunt & Prud'homme 1988). The water frame
+    # accelerates by a_c = shear z_dot, so through the water dv1/dt = -a_c exactly.
+    shear = 0.01  # 1/s
+    params = replace_params(htauv_model.params, environment={"current_x_gradient": shear},
+                            body={"cg_z": 0.0, "moving_mass_z": 0.0})
+    model = GliderModel(params, hydrodynamics=False)
+    x = model.rest_state(20.0)
+    x[model.state_index("v3")] = 0.1  # sinking at 0.1 m/s through the water, level
+    xdot = model.rhs(x, np.zeros(model.nu))
+    z_dot = xdot[model.state_index("z")]
+    assert z_dot == pytest.approx(0.1, rel=1e-12)
+    assert xdot[model.state_index("v1")] == pytest.approx(-shear * z_dot, rel=1e-12)

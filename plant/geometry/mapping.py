@@ -8,11 +8,11 @@ added masses. At small angles, with ``u = V cos(alpha)``, ``w = V sin(alpha)``::
     KM = M_uw - (m_f3 - m_f1)            (the Munk moment left to the model, as fit-hydro --munk subtract)
     KL_delta = -Z_uudelta    KM_delta = M_uudelta    KD_delta = induced drag per delta^2 ("square" form)
     Kq = M_uq (lift part) / speed        (damping_form "qV": Kq q V speed = M_uq u q at speed V)
+    Kqq = M_qq                           (the pitch damping at rest, q|q|: strip integral of the cross-flow)
     KD90, KM90 = the cross-flow drag and its moment at 90 deg (hulls with the Allen-Perkins factor)
 
-Terms the model has no parameter for (``Z_qdot``, ``Z_uq``, ``Z_qq`` and ``M_qq``, the pitch damping at
-rest; ``Z_ww`` and ``M_ww`` enter only as the cross-flow ``KD90``, ``KM90``) stay in the derivatives
-table; the model is not changed.
+Terms the model has no parameter for (``Z_qdot``, ``Z_uq``, ``Z_qq``; ``Z_ww`` and ``M_ww`` enter only as
+the cross-flow ``KD90``, ``KM90``) stay in the derivatives table.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ ESTIMATED = {
     "hydrodynamics.Kq": "M_uq (lift part: body and plates at their stations) / flow.speed",
     "hydrodynamics.damping_form": "'qV', as strip theory gives",
     "hydrodynamics.damping_speed": "flow.speed",
+    "hydrodynamics.Kqq": "M_qq: cross-flow drag of a pitch rate at rest, 2r x^2|x| strip integral (hulls "
+                         "x Allen-Perkins eta, wing plate and elevators)",
     "hydrodynamics.KD90": "cross-flow drag: hulls 1.2 x Allen-Perkins eta, plates 1.17",
     "hydrodynamics.KM90": "the cross-flow drag's moment about the CB (strip integral)",
     "elevator.KL_delta": "-Z_uudelta: Helmbold lift slope, the hull as reflection plane",
@@ -87,7 +89,8 @@ def estimated_values(est: Estimate) -> dict[str, dict[str, Any]]:
         "hydrodynamics": {"KL0": 0.0, "KL": -d["Z_uw"].value + d["X_uu"].value, "KD0": -d["X_uu"].value,
                           "KD": est.extras["induced_drag"], "KM0": 0.0, "KM": d["M_uw"].value - (m_f3 - m_f1),
                           "Kq": min(0.0, est.extras["lift_only_M_uq"] / speed), "damping_form": "qV",
-                          "damping_speed": speed, "KD90": est.extras["KD90"], "KM90": est.extras["KM90"]},
+                          "damping_speed": speed, "Kqq": min(0.0, d["M_qq"].value), "KD90": est.extras["KD90"],
+                          "KM90": est.extras["KM90"]},
     }
     p = g.pistons
     if p is not None:

@@ -20,7 +20,14 @@ Between ``alpha_s`` and ``alpha_s + width`` the coefficients blend from the atta
 values with the quintic smooth step ``s(t) = 10 t^3 - 15 t^4 + 6 t^5`` (continuous to the second
 derivative), as post-stall models for wings do (Viterna & Janetzke, NASA TM-82944, 1982). So the
 forces are eqs 56-58 exactly for ``|alpha| <= alpha_s``, bounded for every angle in (-180, 180] deg,
-the lift and moment fall off past stall, and backwards flight meets the axial drag ``KD0``.
+and backwards flight meets the axial drag ``KD0``. Past stall the forms do not fall off: the
+cross-flow lift ``CL_s`` grows with the angle to its maximum between about 45 and 55 deg (at
+``tan^2(a) = 2`` for ``KD0 = 0``: 54.7 deg) and falls to zero at 90 deg, where the drag is ``KD90``;
+the moment ``CM_s`` grows steadily to ``KM90`` at 90 deg.
+
+The pitch damping (:func:`damping_moment`) is ``Kq q V^2`` (or the strip theory's ``Kq q V V_d``),
+which vanishes at rest, plus ``Kqq q |q|``: the cross-flow drag of the hull sections swept by a pitch
+rate, the damping that remains at rest (continuously differentiable, zero Jacobian at ``q = 0``).
 
 Without ``stall_angle`` in the coefficient mapping (a fit's own coefficients) the forces are eqs 56-58
 at every angle: the model the least-squares fit identifies.
@@ -126,12 +133,14 @@ def damping_moment(q: Any, V2: Any, k: Mapping[str, Any], damping_form: str = "q
     """Pitch-damping moment (N m) at pitch rate ``q`` (rad/s) and squared speed ``V2`` (m^2/s^2).
 
     ``"qV2"``: ``Kq q V^2``; ``"qV"`` (strip theory): ``Kq q V damping_speed`` with
-    ``V = sqrt(V2 + DAMPING_SPEED_FLOOR^2)``, equal to the 'qV2' form at ``V = damping_speed``.
+    ``V = sqrt(V2 + DAMPING_SPEED_FLOOR^2)``, equal to the 'qV2' form at ``V = damping_speed``. Both add
+    the damping at rest ``Kqq q |q|`` (``Kqq`` missing from ``k`` counts as zero).
     """
+    at_rest = k.get("Kqq", 0.0) * q * _abs(q)
     if damping_form == "qV":
         root = ca.sqrt if _symbolic(V2) else np.sqrt
-        return k["Kq"] * q * k["damping_speed"] * root(V2 + DAMPING_SPEED_FLOOR ** 2)
-    return k["Kq"] * q * V2
+        return k["Kq"] * q * k["damping_speed"] * root(V2 + DAMPING_SPEED_FLOOR ** 2) + at_rest
+    return k["Kq"] * q * V2 + at_rest
 
 
 def lift_drag_moment(V: Any, alpha: Any, delta: Any, k: Mapping[str, Any], q: Any = 0.0, *,

@@ -95,7 +95,8 @@ class Hydrodynamics:
 
     Inside the stall angle ``L = (KL0 + KL*alpha) V^2``, ``D = (KD0 + KD*alpha^2) V^2``,
     ``M = (KM0 + KM*alpha) V^2``; beyond it the forces blend into cross-flow drag (``KD90``, ``KM90``);
-    pitch damping ``Kq*q*V^2`` (``damping_form = "qV"``: ``Kq*q*V*damping_speed``). With
+    pitch damping ``Kq*q*V^2`` (``damping_form = "qV"``: ``Kq*q*V*damping_speed``) plus ``Kqq*q*|q|``, the
+    damping that remains at rest (default 0: none). With
     ``form = "coefficients"`` the K values are dimensionless coefficients, scaled by
     ``rho/2 * reference_area`` (``* reference_length`` for moments) at the vehicle's depth.
     """
@@ -116,6 +117,10 @@ class Hydrodynamics:
                                    "Kq*q*V*damping_speed ('qV')")
     damping_speed: float = number("m/s", 0.0, 100.0, low_open=True, default=0.5,
                                   doc="speed at which the 'qV' damping equals the 'qV2' one")
+    Kqq: float = coefficient("kg m^2/rad^2", -INF, 0.0, default=0.0, force="M", fitted=False,
+                             doc="pitch damping at rest (times q|q|, N m s^2/rad^2), <= 0: the cross-flow "
+                                 "drag of a pitch rate",
+                             not_fitted="a steady-flow table has no pitch rate")
     KD90: float = coefficient("kg/m", 0.0, doc="cross-flow drag at 90 deg angle of attack", force="D",
                               fitted=False, derived=_cross_flow_drag,
                               not_fitted="the table does not reach separated flow")
