@@ -9,8 +9,8 @@ its printed resolution (:data:`fmu.ssp_run.ECOS_CSV_DECIMALS` decimals).
 from __future__ import annotations
 
 import sys
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 import pytest
@@ -40,7 +40,7 @@ def plant_fmu(built_fmu, htauv_model):
 @pytest.fixture(scope="module")
 def inputs(htauv_model):
     """Constant inputs: a fifth of the elevator's deflection down, the piston at a third of its speed."""
-    lo, hi = htauv_model.input_bounds
+    hi = htauv_model.input_bounds[1]
     values = {"delta_cmd": 0.2 * hi[0], "piston_speed_cmd": hi[1] / 3.0, "thrust_cmd": 0.0}
     return {n: float(values[n]) for n in htauv_model.input_names}
 
