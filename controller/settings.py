@@ -42,6 +42,23 @@ default 0.5 s sample time)."""
 MAX_MISSION_STEPS = 1_000_000
 """Most steps of one mission (its longest duration over the sample time)."""
 
+COMPUTATIONAL_DELAYS = {"none": 0, "one_step": 1}
+"""``mpc.computational_delay``: the samples between the measurement a command is computed from and the
+sample at which it takes effect.
+
+- ``"none"`` (0): the command computed from ``y_k`` at ``t_k`` is applied over ``[t_k, t_{k+1})``, as if the
+  computation took no time.
+- ``"one_step"`` (1): the command computed from ``y_k`` is applied over ``[t_{k+1}, t_{k+2})``; over
+  ``[t_k, t_{k+1})`` the one committed at ``t_{k-1}`` stays applied (before the first step's takes effect,
+  the first phase's trim input). This is how a fixed-step Jacobi master with a communication step of one
+  sample time exchanges the command, and how a vehicle computer that sends each command at the next tick
+  runs. The MPC then filters ``y_k``, predicts ``x_{k+1|k}`` with the applied command and optimises
+  from that prediction (:mod:`controller.mpc.controller`).
+
+Every mission controller declares its delay as ``command_delay`` (samples); the closed loop follows it
+(:func:`controller.missions.closed_loop.run_mission`).
+"""
+
 
 def _checked(check: Field, **metadata: Any) -> Any:
     """A dataclass field whose value :func:`plant.validate.check_value` checks against ``check``."""
@@ -181,6 +198,10 @@ class MpcSettings:
     mode: str = _choice("lti", "ltv")
     solver: str = _choice("osqp", "daqp")
     """The QP backend (:mod:`controller.mpc.backends`)."""
+    computational_delay: str = _choice(*COMPUTATIONAL_DELAYS)
+    """When a step's command takes effect (:data:`COMPUTATIONAL_DELAYS`): ``"none"``, at once; ``"one_step"``,
+    one sample later (the MPC optimises from its one-step prediction; the loop applies every controller's
+    command one sample late)."""
     weights: dict[str, float] = _mapping("weights", 0.0, low_open=False)
     """Stage-cost weights by signal name (SI units): Q on states, R on inputs, S on ``<input>_move``."""
     envelope: Envelope = None  # type: ignore[assignment]

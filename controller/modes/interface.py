@@ -10,7 +10,15 @@ master)::
     ctrl.reset()                        # restart mission, estimator and log
     u = ctrl.step(t, y)                 # y over `measured` (array), the plant outputs, or a mapping
     ctrl.done                           # True once the mission is over
+    ctrl.command_delay                  # samples until u takes effect: 0, or 1 (`mpc.computational_delay`)
+    ctrl.initial_command                # after reset(): what acts until the first u does (delay 1)
     ctrl.log(), ctrl.log_columns        # per-step arrays and their (name, unit)
+
+With ``command_delay`` 0 the ``u`` of ``step(t_k, y_k)`` acts over ``[t_k, t_{k+1})``; with 1 over
+``[t_{k+1}, t_{k+2})``, the previous one (at first ``initial_command``) acting until then
+(:data:`controller.settings.COMPUTATIONAL_DELAYS`). Every controller built on settings declares their
+delay; the MPC compensates it by prediction, the baselines (no model) do not: their command is simply
+applied one sample late, as any controller's is by a master that delays it.
 
 ``u`` is over the model's inputs, in their order (htauv: ``delta_cmd [rad]``,
 ``piston_speed_cmd [m/s]``, ``thrust_cmd [N]``). A phase holds some inputs (``low == high`` in its
@@ -27,7 +35,7 @@ import numpy as np
 
 from controller.modes.phases import Mission, Phase, PhaseSpec
 from controller.modes.sawtooth import SawtoothMission
-from controller.settings import Settings, load_settings
+from controller.settings import COMPUTATIONAL_DELAYS, Settings, load_settings
 from plant.errors import ParameterError
 from plant.model import POSITION, RATE, GliderModel
 
@@ -62,6 +70,8 @@ class MissionController:
         self.settings = settings if settings is not None else load_settings()
         self.mission: Mission = mission if mission is not None else SawtoothMission(model, self.settings.mission)
         self.sample_time = self.settings.mpc.sample_time
+        self.command_delay = COMPUTATIONAL_DELAYS[self.settings.mpc.computational_delay]
+        """Samples between a step's measurement and the sample its command takes effect at (0 or 1)."""
         measurements = self.settings.estimator.measurements
         for name in measurements:
             if name not in model.output_names:
@@ -90,6 +100,12 @@ class MissionController:
     def status(self) -> str:
         """How the mission ended (``"completed"``, or why a leg could not complete); ``""`` while it runs."""
         return getattr(self.mission, "status", "")
+
+    @property
+    def initial_command(self) -> np.ndarray:
+        """The command that acts before the first step's does (after :meth:`reset`, with ``command_delay``
+        1): the first phase's trim input, shape (nu,)."""
+        return np.array(self.mission.spec.trim.u, dtype=float)
 
     @functools.cached_property
     def setpoint_names(self) -> tuple[str, ...]:

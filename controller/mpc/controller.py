@@ -35,6 +35,19 @@ Phase change and the elevator rate: the command-rate limit counts from the previ
 command projected onto the new phase's sign bound, so at a phase change the command
 steps to zero at once (never to the wrong sign); the servo's own rate limit then
 carries the actual elevator through zero.
+
+Computational delay (``[mpc] computational_delay``, :data:`controller.settings.COMPUTATIONAL_DELAYS`):
+with ``"one_step"`` the command computed at ``t_k`` takes effect at ``t_{k+1}``, and the one committed at
+``t_{k-1}`` acts over ``[t_k, t_{k+1})``. The step then filters ``y_k`` (the filter's time update having used
+the command that acted), predicts ``x_{k+1|k}`` with that command held (the disturbance estimate held
+constant) and works from the prediction throughout: the phase logic sees the vehicle at ``t_{k+1}`` (the
+predicted depth and depth rate, the distance dead-reckoned to then, so a turn or a leg end switches the
+model, QP and filter for the command that acts after it), the QP's initial state, the command-rate limit
+(from the held command, the one acting just before), the travel an actuator can reach, the shifted plan and
+the LQR law of the fallback chain all start from ``x_{k+1|k}``; the plan's first input is the command for
+``[t_{k+1}, t_{k+2})``. The log keeps the filtered estimate (``<state>_hat``) and adds the prediction
+(``<state>_pred``); its input columns are the commands computed, the closed loop's result the inputs that
+acted. With ``"none"`` (the default) every step is as without the option.
 """
 
 from __future__ import annotations
@@ -241,6 +254,8 @@ class MpcController(MissionController):
         cols += [(f"{n}_meas", m.signal(n).unit) for n in self.measured]
         cols += [(f"{n}_hat", m.signal(n).unit) for n in self.states]
         cols += [(DISTURBANCE_LOG_NAMES[d.name], d.unit) for d in DISTURBANCES]
+        if self.command_delay:
+            cols += [(f"{n}_pred", m.signal(n).unit) for n in self.states]
         return tuple(cols)
 
     def step(self, t: float, y: Measurement) -> np.ndarray:
@@ -257,7 +272,8 @@ class MpcController(MissionController):
         Returns
         -------
         numpy.ndarray, shape (nu,)
-            The inputs (htauv: ``delta_cmd [rad], piston_speed_cmd [m/s]``), to hold for one sample time.
+            The inputs (htauv: ``delta_cmd [rad], piston_speed_cmd [m/s]``), to hold for one sample time:
+            from ``t``, or from ``t`` + one sample time with ``computational_delay = "one_step"``.
         """
         ym = self.measurement(y)
         data = self._phases[self.mission.key]
@@ -269,13 +285,17 @@ class MpcController(MissionController):
             nonlinear = self.settings.estimator.prediction == "nonlinear"
             self._filter = DisturbanceKalmanFilter(data.kf, x0, self._predict_nonlinear if nonlinear else None)
         x_hat, d_hat = self._filter.correct(ym)
-        if self.mission.update(self._navigate(t, x_hat)):
+        x_plan = x_hat
+        if self.command_delay:  # optimise for the sample the command takes effect at
+            self._filter.predict(self._u_prev)  # the command acting over [t, t + Ts)
+            x_plan = self._filter.x_pred
+        if self.mission.update(self._navigate(t, x_hat, x_plan if self.command_delay else None)):
             previous = data
             data = self._phases[self.mission.key]
             self._filter.set_model(data.kf)
             self._switch_plan(previous, data)
         qp, dm, spec = data.qp, data.dm, data.spec
-        x_use = x_hat.copy()
+        x_use = x_plan.copy()
         for a, i in self._rate_driven:  # the travel reachable in one sample counts from inside the end stops
             x_use[i] = self.clipped_travel(a.state, x_use[i])
         u_prev = self.previous_in_bounds(self._u_prev, spec)
@@ -285,20 +305,28 @@ class MpcController(MissionController):
         sol = qp.solve(ps, self._ltv_models(data, x_use) if self.ltv else None)
         u_raw, fallback = self._fallback(sol, data, x_use, xs, us, u_prev)
         u = self.project(data.full(u_raw), u_prev, dict(zip(self.states, x_use)), spec)
-        self._filter.predict(u)
+        if not self.command_delay:
+            self._filter.predict(u)
         self._u_prev = u
         self._rows.append([*self._reference_row(t, spec, u), *data.full(sol.u0), *spec.elevator_bounds,
                            sol.slack_pitch, sol.slack_depth, sol.status, sol.iterations, sol.solve_time,
-                           fallback, *ym, *x_hat, *d_hat])
+                           fallback, *ym, *x_hat, *d_hat, *(x_plan if self.command_delay else ())])
         return u
 
-    def _navigate(self, t: float, x_hat: np.ndarray) -> Navigation:
+    def _navigate(self, t: float, x_hat: np.ndarray, x_next: np.ndarray | None = None) -> Navigation:
         """The mission's view from the estimate: depth, depth rate, and the distance dead-reckoned from the
-        estimated speed and glide angle."""
+        estimated speed and glide angle; with the one-step prediction ``x_next``, the view at ``t + Ts``
+        (its depth and depth rate, the distance dead-reckoned to then), where the command takes effect."""
         self._full[self._idx] = x_hat
         z_dot, V, zeta = self._navigation(self._full)[0].tolist()
-        nav = Navigation(t, float(x_hat[self._z]), z_dot, self._distance)
-        self._distance += V * math.cos(zeta) * self.sample_time
+        travelled = V * math.cos(zeta) * self.sample_time
+        if x_next is None:
+            nav = Navigation(t, float(x_hat[self._z]), z_dot, self._distance)
+        else:
+            self._full[self._idx] = x_next
+            z_dot = float(self._navigation(self._full)[0][0])
+            nav = Navigation(t + self.sample_time, float(x_next[self._z]), z_dot, self._distance + travelled)
+        self._distance += travelled
         return nav
 
     def _switch_plan(self, previous: _PhaseData, data: _PhaseData) -> None:
