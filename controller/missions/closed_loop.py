@@ -7,6 +7,13 @@ measured outputs, adds measurement noise, calls ``controller.step(t, y)``, and a
 one sample with the input held. The plant may use other parameters than the controller's model
 (an unmodelled disturbance), also varying in time.
 
+The command's timing follows the controller's declared ``command_delay``
+(:data:`controller.settings.COMPUTATIONAL_DELAYS`): with 0 the command of ``step(t_k, y_k)`` acts over
+``[t_k, t_{k+1})``; with 1 over ``[t_{k+1}, t_{k+2})``, the previous one acting until then (at first the
+controller's ``initial_command``), as a fixed-step Jacobi master at a communication step of one sample time
+exchanges it. ``command_delay=1`` also delays a controller that declares none (a master that delays a design
+made without the delay); a delaying controller in a loop without the delay is refused.
+
 It returns a :class:`controller.missions.result.MissionResult` (the true states, inputs, outputs and
 the controller's log); :func:`compare` gives the largest differences of two runs. Both are
 available from this module too.
@@ -73,6 +80,35 @@ def _noise(controller: Any, measured: tuple[str, ...], noise: bool,
     return std
 
 
+def _command_delay(controller: Any, command_delay: int | None) -> int:
+    """The loop's delay in samples: the controller's declaration, or the argument where it is compatible."""
+    declared = getattr(controller, "command_delay", 0)
+    if isinstance(declared, bool) or declared not in (0, 1):
+        raise ParameterError(f"The controller's 'command_delay' must be 0 or 1 samples. Got {declared!r} instead.")
+    if command_delay is None:
+        return int(declared)
+    if isinstance(command_delay, bool) or command_delay not in (0, 1):
+        raise ParameterError(f"The 'command_delay' argument must be 0, 1 or None (the controller's). "
+                             f"Got {command_delay!r} instead.")
+    if declared and not command_delay:
+        raise ParameterError("The 'command_delay' argument must be 1 or None for a controller that declares a "
+                             "one-sample delay ('mpc.computational_delay' = \"one_step\"): it computes each "
+                             "command for the next sample. Got 0 instead.")
+    return int(command_delay)
+
+
+def _initial_command(controller: Any, nu: int) -> np.ndarray:
+    """What acts over the first sample of a delaying loop: the controller's ``initial_command``."""
+    if not hasattr(controller, "initial_command"):
+        raise ParameterError("a loop that delays the command needs the controller's 'initial_command' (the "
+                             "inputs that act before its first command does)")
+    u0 = np.asarray(controller.initial_command, dtype=float).ravel()
+    if u0.size != nu or not np.isfinite(u0).all():
+        raise ParameterError(f"the controller's 'initial_command' must have {nu} finite inputs. "
+                             f"Got {u0.tolist()} instead.")
+    return u0
+
+
 def _default_plant(model: GliderModel | None, plant_params: np.ndarray | None,
                    disturbance: Callable[[float], np.ndarray] | None, rk4_step: float | None) -> CasadiPlant:
     if model is None:
@@ -102,7 +138,8 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
                 noise: bool = True, noise_std: Sequence[float] | None = None,
                 measured: Sequence[str] | None = None, dropout: float = 0.0, seed: int = 0,
                 x0: np.ndarray | None = None, t_end: float | None = None, stop_when_done: bool = True,
-                progress: Callable[[float], None] | None = None) -> MissionResult:
+                command_delay: int | None = None, progress: Callable[[float], None] | None = None,
+                ) -> MissionResult:
     """Run a controller over its mission against a sampled plant: the one closed-loop master.
 
     Parameters
@@ -140,12 +177,17 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         Stop at this time (s); defaults to the mission's ``max_duration``.
     stop_when_done : bool
         End when ``controller.done`` becomes true.
+    command_delay : {None, 0, 1}
+        Samples before a command acts (see the module's description): None follows the controller's
+        ``command_delay`` (0 when it declares none); 1 delays any controller's command; 0 is refused for a
+        controller that declares 1.
     progress : callable, optional
         Called with the fraction of ``t_end`` done.
 
     Returns
     -------
     MissionResult
+        Its ``u`` holds the inputs that acted over each sample; the controller's log, the commands it computed.
 
     Raises
     ------
@@ -177,6 +219,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
         raise ParameterError("plant_params, disturbance and rk4_step configure the default CasADi plant; "
                              "with plant=... give them to the plant instead")
     _check_plant(plant, model, names)
+    delay = _command_delay(controller, command_delay)
     if x0 is None and mission is not None:
         x0 = mission.initial_state()
     if hasattr(controller, "reset"):
@@ -186,6 +229,7 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
     state_pos = values.positions([s.name for s in plant.states])
     output_pos = values.positions([s.name for s in plant.outputs])
     nu = len(plant.inputs)
+    pending = _initial_command(controller, nu) if delay else None
     rng = np.random.default_rng(seed)
     lost = np.random.default_rng([seed, 1]) if dropout > 0 else None
     n_max = math.floor(t_stop / Ts + 1e-9)
@@ -206,6 +250,8 @@ def run_mission(controller: Any, plant: Plant | None = None, *, plant_params: np
             raise ParameterError(f"controller.step must return {nu} finite inputs "
                                  f"({', '.join(s.name for s in plant.inputs)}). "
                                  f"Got {u.tolist()} at t = {t:g} s instead.")
+        if pending is not None:  # the command of the previous step acts now; this one from the next sample
+            u, pending = pending, u
         T.append(t)
         X.append(v[state_pos])
         U.append(u)
