@@ -103,6 +103,9 @@ typedef struct htauv_mpc {
 /* Set up an instance: its solver workspaces as exported, then htauv_mpc_reset(c, NULL). */
 int htauv_mpc_init(htauv_mpc *c);
 
+/* Forget an instance before its memory is freed or reused (its solver state goes with it). */
+void htauv_mpc_release(htauv_mpc *c);
+
 /* Restart the phase logic, the filter and the plan, from the prediction states x0
    (HTAUV_MPC_NX, HTAUV_MPC_STATE_NAMES; NULL: the exported mission's start). The measured states
    replace x0's at the first step. The solvers keep their warm start and step size. */
