@@ -51,6 +51,7 @@ def _unit_table() -> dict[str, tuple[str, float]]:
         "ms": ("s", 1e-3), "min": ("s", 60.0), "h": ("s", 3600.0),
         "g/s": ("kg/s", 1e-3),
         "kN": ("N", 1e3),
+        "kPa": ("Pa", 1e3), "bar": ("Pa", 1e5), "dbar": ("Pa", 1e4),
     }
     for prefix, factor in (("", 1.0), ("k", 1e3)):
         for sep in (" ", "*", ".", "", "·"):

@@ -1,0 +1,62 @@
+"""Figure of a calibration: each quantity of every segment, modelled against measured, before and after."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from plant.calibration.result import QUANTITY_NAMES, Calibration
+
+_SHOWN = {"rate": ("cm/s", 100.0), "speed": ("cm/s", 100.0), "pitch": ("deg", math.degrees(1.0))}
+"""The plotted unit of each quantity and its factor from SI."""
+
+
+def plot_calibration(calibration: Calibration, path: str | Path | None = None) -> Any:
+    """One panel per quantity: the model's value of each segment against the measured one.
+
+    Parameters
+    ----------
+    calibration : Calibration
+    path : str or Path, optional
+        If given, the figure is saved there (PNG, 120 dpi).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Hollow markers at the starting values, filled ones at the fitted values, the line of equality;
+        dives and climbs in their own colours; vertical speed positive down.
+    """
+    from matplotlib.figure import Figure
+
+    c = calibration
+    fig = Figure(figsize=(4.2 * len(c.quantities), 4.2), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(c.quantities)))
+    climb = np.array([s.climb for s in c.segments])
+    before, after = c.rms_before, c.rms_after
+    for j, (ax, q) in enumerate(zip(axes, c.quantities)):
+        unit, factor = _SHOWN[q]
+        measured = factor * c.measured[:, j]
+        for sel, color, label in ((~climb, "C0", "dives"), (climb, "C3", "climbs")):
+            if not np.any(sel):
+                continue
+            ax.plot(measured[sel], factor * c.before[sel, j], "o", mfc="none", color=color, ms=5,
+                    label=f"{label}, starting values")
+            ax.plot(measured[sel], factor * c.after[sel, j], "o", color=color, ms=4, label=f"{label}, fitted")
+        finite = np.concatenate([measured, factor * c.before[:, j], factor * c.after[:, j]])
+        finite = finite[np.isfinite(finite)]
+        lo, hi = float(finite.min()), float(finite.max())
+        pad = 0.05 * (hi - lo or 1.0)
+        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k-", lw=0.8)
+        ax.set_xlabel(f"measured {QUANTITY_NAMES[q]} [{unit}]")
+        ax.set_ylabel(f"model {QUANTITY_NAMES[q]} [{unit}]")
+        ax.set_title(f"RMS {factor * before[q]:.3g} -> {factor * after[q]:.3g} {unit}", fontsize=10)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"Steady segments of {Path(c.source).name}: model against log, fitting {', '.join(c.names)}",
+                 fontsize=10)
+    if path is not None:
+        fig.savefig(Path(path), dpi=120)
+    return fig
