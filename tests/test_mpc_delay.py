@@ -53,9 +53,23 @@ class _ActsAtOnce:
         return getattr(self._ctrl, name)
 
 
-def _commands(result, model) -> np.ndarray:
-    """The commands the controller computed, one row a step (its log), shape (n, nu)."""
+def _logged_inputs(result, model) -> np.ndarray:
+    """The inputs of the controller's log, one row a step, shape (n, nu)."""
     return np.column_stack([result.log[n] for n in model.input_names])
+
+
+def _recording(ctrl) -> list[np.ndarray]:
+    """Record every command ``ctrl.step`` returns (the list grows as the loop runs)."""
+    returned: list[np.ndarray] = []
+    step = ctrl.step
+
+    def recorded(t, y):
+        u = step(t, y)
+        returned.append(np.array(u))
+        return u
+
+    ctrl.step = recorded
+    return returned
 
 
 def _prediction_errors(result, model) -> dict[str, tuple[float, float]]:
@@ -72,7 +86,8 @@ def _prediction_errors(result, model) -> dict[str, tuple[float, float]]:
 def delayed_run(model, delayed_settings):
     ctrl = MpcController(model, delayed_settings)
     first = ctrl.initial_command
-    return first, run_mission(ctrl, noise=False, x0=_offset_start(ctrl), t_end=SHORT)
+    returned = _recording(ctrl)
+    return first, returned, run_mission(ctrl, noise=False, x0=_offset_start(ctrl), t_end=SHORT)
 
 
 # ---------------------------------------------------------------------------- the setting
@@ -166,23 +181,28 @@ def test_a_bad_declaration_or_initial_command_is_refused(model, rk4_plant, dive)
 def test_the_baseline_is_delayed_without_compensation(model, delayed_settings, rk4_plant):
     ctrl = PidController(model, delayed_settings)
     first = ctrl.mission.spec.trim.u.copy()
+    returned = _recording(ctrl)
     result = run_mission(ctrl, plant=rk4_plant, noise=False, x0=_offset_start(ctrl), t_end=5.0)
-    commands = _commands(result, model)
     np.testing.assert_array_equal(result.u[0], first)
-    np.testing.assert_array_equal(result.u[1:], commands[:-1])
+    np.testing.assert_array_equal(result.u[1:], returned[:-1])
+    np.testing.assert_array_equal(_logged_inputs(result, model), result.u)
 
 
 # ---------------------------------------------------------------------------- the MPC's prediction
 def test_the_delaying_mpc_commands_act_one_sample_late(model, delayed_run):
-    first, result = delayed_run
-    commands = _commands(result, model)
+    first, returned, result = delayed_run
     np.testing.assert_array_equal(result.u[0], first)
-    np.testing.assert_array_equal(result.u[1:], commands[:-1])
-    assert np.abs(np.diff(commands[:, 0])).max() > 0.0  # the elevator moves: the timing is visible
+    np.testing.assert_array_equal(result.u[1:], returned[:-1])
+    assert np.abs(np.diff(result.u[:, 0])).max() > 0.0  # the elevator moves: the timing is visible
+
+
+def test_the_log_gives_each_row_the_command_acting(model, delayed_run):
+    _, _, result = delayed_run
+    np.testing.assert_array_equal(_logged_inputs(result, model), result.u)
 
 
 def test_the_one_step_prediction_matches_the_plant(model, delayed_run):
-    _, result = delayed_run
+    _, _, result = delayed_run
     for name, (error, move) in _prediction_errors(result, model).items():
         assert move > 0.0
         assert error < PREDICTION_TOL * move, (name, error, move)
@@ -196,16 +216,19 @@ def test_the_prediction_misses_when_the_command_acts_at_once(model, delayed_sett
 
 
 def test_the_phase_logic_sees_the_vehicle_at_the_next_sample(model):
-    """The mission is asked about t + Ts at the predicted depth; the turn switches for the next command."""
+    """The mission is asked about t + Ts at the predicted depth; the phase it then decides is the one the
+    log gives the next row, whose command it bounds (the summary finds no elevator of the wrong sign)."""
     settings = load_settings(mission={"cycles": 1, "shallow_depth": 2.0, "deep_depth": 6.0},
                              mpc={"computational_delay": "one_step"})
     ctrl = MpcController(model, settings)
-    seen = []
+    seen, decided = [], []
     update = ctrl.mission.update
 
     def recording(nav):
         seen.append(nav)
-        return update(nav)
+        switched = update(nav)
+        decided.append(int(ctrl.mission.spec.phase))
+        return switched
 
     ctrl.mission.update = recording  # type: ignore[method-assign]
     result = run_mission(ctrl, noise=False, t_end=40.0)
@@ -213,7 +236,11 @@ def test_the_phase_logic_sees_the_vehicle_at_the_next_sample(model):
     assert len(seen) == result.t.size
     np.testing.assert_array_equal([n.t for n in seen], result.t + ctrl.sample_time)
     np.testing.assert_array_equal([n.depth for n in seen], result.log["z_pred"])
+    np.testing.assert_array_equal(result.log["phase"][1:], decided[:-1])
     assert np.unique(result.log["phase"]).size == 2  # the turn is inside the run
+    summary = result.summary()
+    assert summary["elevator_sign_violation"] == 0.0
+    assert summary["elevator_cmd_rate_violation"] == 0.0
 
 
 # ---------------------------------------------------------------------------- the default path
@@ -221,7 +248,7 @@ def test_the_default_path_has_no_delay(model, settings, rk4_plant):
     """Without the delay the loop applies each command at once and the log is as it always was."""
     ctrl = MpcController(model, settings)
     result = run_mission(ctrl, plant=rk4_plant, seed=1, dropout=0.05, t_end=10.0)
-    np.testing.assert_array_equal(result.u, _commands(result, model))
+    np.testing.assert_array_equal(result.u, _logged_inputs(result, model))
     assert not [name for name, _ in ctrl.log_columns if name.endswith("_pred")]
     again = run_mission(MpcController(model, load_settings(mpc={"computational_delay": "none"})),
                         plant=rk4_plant, seed=1, dropout=0.05, t_end=10.0, command_delay=0)

@@ -118,10 +118,32 @@ class MissionController:
         return ()
 
     def log(self) -> dict[str, np.ndarray]:
-        """The per-step log as ``{column: array (n_steps,)}``, columns :attr:`log_columns`."""
+        """The per-step log as ``{column: array (n_steps,)}``, columns :attr:`log_columns`.
+
+        Row ``k`` is at ``t_k``. With ``command_delay`` 1 its inputs, phase, leg, references and elevator bounds
+        are those acting over ``[t_k, t_{k+1})``, which the previous step computed (the first row's: the
+        :attr:`initial_command` and the first phase), so that they match the inputs the plant received; the
+        other columns are step ``k``'s own (its measurement, estimate, prediction and QP).
+        """
         cols = self.log_columns
         data = np.array(self._rows, dtype=float).reshape(-1, len(cols))
+        if self.command_delay and len(data):
+            first = self._first_acting
+            acting = [i for i, (name, _) in enumerate(cols) if name in first]
+            data[1:, acting] = data[:-1, acting]
+            data[0, acting] = [first[cols[i][0]] for i in acting]
         return {name: data[:, i] for i, (name, _) in enumerate(cols)}
+
+    def _note_first_acting(self) -> None:
+        """Before the first step's phase logic: what acts until its command does (:meth:`log`)."""
+        spec = self.mission.spec
+        low, high = spec.elevator_bounds
+        first = {"phase": float(spec.phase), "elevator_low": low, "elevator_high": high}
+        if self._legs:
+            first["leg"] = spec.leg
+        first.update({f"{n}_ref": spec.setpoints.get(n, math.nan) for n in self.setpoint_names})
+        first.update(zip(self.model.input_names, self.initial_command.tolist()))
+        self._first_acting: dict[str, float] = first
 
     def _reference_columns(self) -> list[tuple[str, str]]:
         """Log columns shared by every controller: time, phase, references, the inputs applied."""
@@ -164,6 +186,8 @@ class MissionController:
                 raise ParameterError(f"the measurement must have {len(self.measured)} entries "
                                      f"({', '.join(self.measured)}) or {self.model.ny} (the plant outputs). "
                                      f"Got {arr.size} instead.")
+        if self.command_delay and not self._rows:
+            self._note_first_acting()
         missing = ~np.isfinite(v)
         self._step_dropouts = int(np.count_nonzero(missing))
         if self._step_dropouts:

@@ -45,9 +45,10 @@ predicted depth and depth rate, the distance dead-reckoned to then, so a turn or
 model, QP and filter for the command that acts after it), the QP's initial state, the command-rate limit
 (from the held command, the one acting just before), the travel an actuator can reach, the shifted plan and
 the LQR law of the fallback chain all start from ``x_{k+1|k}``; the plan's first input is the command for
-``[t_{k+1}, t_{k+2})``. The log keeps the filtered estimate (``<state>_hat``) and adds the prediction
-(``<state>_pred``); its input columns are the commands computed, the closed loop's result the inputs that
-acted. With ``"none"`` (the default) every step is as without the option.
+``[t_{k+1}, t_{k+2})``. The log keeps the filtered estimate (``<state>_hat``), adds the prediction
+(``<state>_pred``), and gives each row the command and phase acting at its time
+(:meth:`~controller.modes.interface.MissionController.log`). With ``"none"`` (the default) every step is as
+without the option.
 """
 
 from __future__ import annotations
