@@ -8,6 +8,10 @@ FMU exactly as against the CasADi plant::
 
     with FmuPlant("htauv.fmu") as plant:
         result = run_mission(MpcController(model), plant=plant)
+
+The command's timing is the loop's, which follows the controller (``[mpc] computational_delay``): with
+``"one_step"`` each command reaches the FMU one sample late, as a fixed-step Jacobi master whose
+communication step is the sample time delivers it, so ``htauv cosim`` flies the delay mode such a master flies.
 """
 
 from __future__ import annotations
