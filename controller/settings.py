@@ -198,6 +198,9 @@ class MpcSettings:
     mode: str = _choice("lti", "ltv")
     solver: str = _choice("osqp", "daqp")
     """The QP backend (:mod:`controller.mpc.backends`)."""
+    backend: str = _choice("python", "c")
+    """Who runs the steps: ``"python"`` (NumPy and the solver's Python interface) or ``"c"`` (the generated C
+    core, :mod:`controller.mpc.export`, compiled with the system compiler and called through ctypes)."""
     computational_delay: str = _choice(*COMPUTATIONAL_DELAYS)
     """When a step's command takes effect (:data:`COMPUTATIONAL_DELAYS`): ``"none"``, at once; ``"one_step"``,
     one sample later (the MPC optimises from its one-step prediction; the loop applies every controller's

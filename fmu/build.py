@@ -25,6 +25,7 @@ from fmu.codegen import casadi_functions, model_config
 from fmu.errors import FMUError
 from fmu.layout import FMULayout, layout
 from fmu.model_description import DEFAULT_COMMUNICATION_STEP, build_description, model_description
+from plant import c_compiler
 from plant.errors import OutputError, ParameterError
 from plant.files import atomic_file, check_writable_folder
 from plant.model import GliderModel
@@ -56,20 +57,17 @@ COMPILED_SOURCES = ("model_config.c", "model_casadi.c", "model.c", "instance.c")
 
 
 def find_compiler(compiler: str | None = None) -> str:
-    """Path of the C compiler: ``compiler``, else ``$CC``, else the first of cc, gcc, clang on PATH.
+    """Path of the C compiler (:func:`plant.c_compiler.find_compiler`).
 
     Raises
     ------
     FMUError
         If no C compiler is found.
     """
-    candidates = [compiler] if compiler else ([os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"])
-    for name in candidates:
-        path = shutil.which(name)
-        if path:
-            return path
-    raise FMUError(f"no C compiler found (looked for {', '.join(candidates)} on PATH); install one "
-                   "(e.g. 'apt-get install gcc'), name one (compiler=..., or --cc on the command line) or set CC")
+    try:
+        return c_compiler.find_compiler(compiler)
+    except c_compiler.CompilerNotFound as exc:
+        raise FMUError(str(exc)) from None
 
 
 def c_source_dir() -> Path:

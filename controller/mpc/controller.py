@@ -56,6 +56,7 @@ from __future__ import annotations
 import math
 from collections.abc import Hashable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -73,6 +74,9 @@ from plant.model import RATE, GliderModel
 from plant.signals import PATH_STATES, THRUST_INPUT, THRUST_STATE
 from plant.simulate import step_function
 from plant.simulate.buffered import BufferedFunction
+
+if TYPE_CHECKING:
+    from controller.mpc.export.runtime import CoreStepper
 
 FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_LQR = 0, 1, 2
 """Values of the ``fallback`` log column: QP solution, shifted previous plan, clipped LQR law."""
@@ -207,7 +211,12 @@ class MpcController(MissionController):
         self._z = self.states.index("z")
         self._rate_driven = [(a, self.states.index(a.state)) for a in self.actuators if a.kind == RATE]
         self._full = np.zeros(model.nx)
+        self._core: CoreStepper | None = None
         self.reset()
+        if s.backend == "c":  # the compiled C core runs the steps (controller.mpc.export)
+            from controller.mpc.export.runtime import CoreStepper
+
+            self._core = CoreStepper(self)
 
     # ------------------------------------------------------------------ API
     @property
@@ -226,6 +235,8 @@ class MpcController(MissionController):
     def reset(self) -> None:
         """Restart the mission logic, the estimator, the plan and the log."""
         self.mission.reset()
+        if self._core is not None:
+            self._core.reset()
         self._filter: DisturbanceKalmanFilter | None = None
         self._u_prev = self._phases[self.mission.key].spec.trim.u.copy()
         self._plan: np.ndarray | None = None
@@ -276,6 +287,8 @@ class MpcController(MissionController):
             The inputs (htauv: ``delta_cmd [rad], piston_speed_cmd [m/s]``), to hold for one sample time:
             from ``t``, or from ``t`` + one sample time with ``computational_delay = "one_step"``.
         """
+        if self._core is not None:
+            return self._core.step(t, y)
         ym = self.measurement(y)
         data = self._phases[self.mission.key]
         if self._filter is None:  # from the mission's start (a plan may start at rest), measured states as measured
