@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "htauv_cli.cmd_trim",
     "htauv_cli.cmd_simulate",
     "htauv_cli.cmd_fit_hydro",
+    "htauv_cli.cmd_calibrate",
     "htauv_cli.cmd_params",
     "htauv_cli.cmd_demo",
     "htauv_cli.cmd_analyze",

@@ -55,17 +55,26 @@ def check_names(params: Params, names: Sequence[str]) -> list[str]:
     Raises
     ------
     ParameterError
-        For an empty list, a repeated name or a name the set has not, listing the valid names.
+        For an empty list, a repeated name or a name the set has not, listing the valid names (the keys of
+        its section, or the sections).
     """
-    valid = [s.name for s in parameter_specs(params)]
+    specs = parameter_specs(params)
+    valid = [s.name for s in specs]
     names = [str(n).strip() for n in names]
     if not names or not all(names):
         raise ParameterError("The parameters to fit must be one or more names 'section.key'. Got an empty name "
                              "instead.")
-    unknown = [n for n in names if n not in valid]
-    if unknown:
-        raise ParameterError(f"unknown parameter(s) to fit {', '.join(repr(n) for n in unknown)} of the "
-                             f"'{params.kind}' set; expected names among: {', '.join(valid)}")
+    for name in names:
+        if name in valid:
+            continue
+        section = name.partition(".")[0]
+        keys = [s.key for s in specs if s.section == section]
+        if keys:
+            raise ParameterError(f"unknown parameter to fit {name!r}: section '{section}' of the '{params.kind}' "
+                                 f"set has the parameters {', '.join(keys)}")
+        sections = ", ".join(dict.fromkeys(s.section for s in specs))
+        raise ParameterError(f"unknown parameter to fit {name!r}: expected 'section.key' with a section of the "
+                             f"'{params.kind}' set among {sections}")
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise ParameterError(f"The parameters to fit must differ. Got {', '.join(repeated)} more than once instead.")
@@ -154,6 +163,25 @@ class _Problem:
                                             gtol=1e-10, max_nfev=100 * (len(self.names) + 1))
 
 
+def _check_rank(J: np.ndarray, names: Sequence[str], segments: int, source: str) -> None:
+    """Refuse a Jacobian (residuals by scaled parameters) with a zero column or a (nearly) dependent set."""
+    dead = [n for n, column in zip(names, J.T) if not np.any(column)]
+    singular = np.linalg.svd(J, compute_uv=False)
+    if dead or singular[-1] <= _RANK_RTOL * singular[0]:
+        raise DataError(f"{source}: cannot identify {', '.join(dead) if dead else ', '.join(names)} from the "
+                        f"log's {segments} steady segments: "
+                        + ("the model's glides there do not depend on it" if dead else
+                           "the fitted parameters change the glides in the same way (their effects are "
+                           "linearly dependent); fit fewer of them or fly more buoyancy and elevator settings"))
+
+
+def _check_identifiable(problem: _Problem, x0: np.ndarray, source: str) -> None:
+    """:func:`_check_rank` at the starting values (a finite-difference Jacobian), before any iteration."""
+    J = scipy.optimize.approx_fprime(x0, problem.residuals, DIFF_STEP)
+    _check_rank(np.atleast_2d(np.asarray(J, dtype=float).reshape(-1, x0.size)), problem.names,
+                len(problem.segments), source)
+
+
 def _rms(errors: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(errors ** 2, axis=0))
 
@@ -215,6 +243,7 @@ def calibrate(log: FlightLog, params: Params, names: Sequence[str], *, rule: Seg
                         f"needed to fit {k} parameter(s) and their standard errors")
     x0 = np.zeros(k)
     before = problem.predictions(x0)
+    _check_identifiable(problem, x0, log.source)
     first = problem.solve(x0)
     scatter = _rms(problem.predictions(first.x) - problem.measured) * math.sqrt(m / max(m - k, 1))
     floor = np.array([1e-6 * PRIOR_SCALES[q] for q in quantities])
@@ -222,14 +251,7 @@ def calibrate(log: FlightLog, params: Params, names: Sequence[str], *, rule: Seg
     result = problem.solve(first.x)
     after = problem.predictions(result.x)
     J = np.asarray(result.jac, dtype=float)
-    singular = np.linalg.svd(J, compute_uv=False)
-    dead = [n for n, column in zip(names, J.T) if not np.any(column)]
-    if dead or singular[-1] <= _RANK_RTOL * singular[0]:
-        raise DataError(f"{log.source}: cannot identify {', '.join(dead) if dead else ', '.join(names)} from "
-                        f"the log's {len(segments)} steady segments: "
-                        + ("the model's glides there do not depend on it" if dead else
-                           "the fitted parameters change the glides in the same way (their effects are "
-                           "linearly dependent); fit fewer of them or fly more buoyancy and elevator settings"))
+    _check_rank(J, names, len(segments), log.source)
     resid = np.asarray(result.fun, dtype=float)
     s2 = float(resid @ resid) / (m - k)
     cov_x = s2 * np.linalg.inv(J.T @ J)
@@ -243,5 +265,5 @@ def calibrate(log: FlightLog, params: Params, names: Sequence[str], *, rule: Seg
         correlation=correlation, quantities=quantities, segments=tuple(segments), excluded=tuple(excluded),
         measured=problem.measured, before=before, after=after,
         scales=dict(zip(quantities, (float(1.0 / w) for w in problem.weights))),
-        evaluations=problem.evaluations, seconds=time.perf_counter() - started, rule=rule,
-        message=str(result.message))
+        buoyancy=(model.buoyancy_state, model.signal(model.buoyancy_state).unit), evaluations=problem.evaluations,
+        seconds=time.perf_counter() - started, rule=rule, message=str(result.message))

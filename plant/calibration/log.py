@@ -74,7 +74,7 @@ class FlightLog:
 
 def log_columns(model: GliderModel) -> tuple[Column, ...]:
     """The columns a log of ``model``'s vehicle may have, in SI units."""
-    unit = next(s.unit for s in model.states if s.name == model.buoyancy_state)
+    unit = model.signal(model.buoyancy_state).unit
     optional = [name for name in OPTIONAL_COLUMNS if name not in ("delta", "thrust")]
     if model.has_elevator:
         optional.append("delta")

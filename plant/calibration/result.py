@@ -11,8 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from plant import water
 from plant.calibration.segments import Segment, SegmentRule
 from plant.files import atomic_file
+from plant.model import GliderModel
 from plant.params import Params, parameter_specs
 from plant.tables import write_columns_csv
 
@@ -47,6 +49,8 @@ class Calibration:
         Measured values and the model's before and after the fit (SI units; NaN where a trim fails).
     scales : dict of str to float
         The residual scale of each quantity in the final pass (its residual RMS after the first).
+    buoyancy : tuple of (str, str)
+        The buoyancy state's name and unit (a segment's ``buoyancy``).
     evaluations : int
         Model evaluations (each trims every segment).
     seconds : float
@@ -72,6 +76,7 @@ class Calibration:
     before: np.ndarray
     after: np.ndarray
     scales: dict[str, float]
+    buoyancy: tuple[str, str]
     evaluations: int
     seconds: float
     rule: SegmentRule
@@ -120,16 +125,25 @@ class Calibration:
         return path
 
     def write_segments_csv(self, path: str | Path) -> Path:
-        """One row per fitted segment: its span and means, and each quantity measured, before and after (SI)."""
+        """One row per fitted segment: its span and means, each quantity measured, before and after, and, where
+        the log has the density, the logged one beside the fitted model's water column at the segment (SI)."""
         columns: dict[str, tuple[str, np.ndarray]] = {
             "start": ("s", np.array([s.start for s in self.segments])),
             "end": ("s", np.array([s.end for s in self.segments])),
             "samples": ("", np.array([s.samples for s in self.segments], dtype=float)),
             "depth": ("m", np.array([s.depth for s in self.segments])),
-            "buoyancy": ("", np.array([s.buoyancy for s in self.segments])),
+            self.buoyancy[0]: (self.buoyancy[1], np.array([s.buoyancy for s in self.segments])),
             "elevator": ("rad", np.array([s.elevator for s in self.segments])),
             "rate_se": ("m/s", np.array([s.rate_se for s in self.segments])),
         }
+        logged = np.array([s.density for s in self.segments])
+        if np.all(np.isfinite(logged)):
+            model = GliderModel(self.fitted)
+            P = dict(zip(model.parameter_names, model.p0))
+            rows = len(self.fitted.environment.density_table)
+            columns["rho_logged"] = ("kg/m^3", logged)
+            columns["rho_model"] = ("kg/m^3", np.array([float(water.density(s.depth, P, rows))
+                                                       for s in self.segments]))
         for j, q in enumerate(self.quantities):
             unit = QUANTITY_UNITS[q]
             columns[f"{q}_measured"] = (unit, self.measured[:, j])

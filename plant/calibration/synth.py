@@ -190,7 +190,7 @@ def synthetic_log(params: Params, holds: Sequence[Mapping[str, float]], path: st
     if model.has_elevator:
         columns["delta"] = run["delta"]
     units = {"t": "s", "z": "m", "theta": "rad", "u_water": "m/s", "delta": "rad",
-             model.buoyancy_state: next(s.unit for s in model.states if s.name == model.buoyancy_state)}
+             model.buoyancy_state: model.signal(model.buoyancy_state).unit}
     comment = (f"synthetic log of '{params.name}': {len(holds)} holds of {hold_time:g} s from {depth:g} m, "
                f"seed {seed}\n"
                f"noise: depth {noise.depth:g} m, pitch {noise.pitch:g} rad, speed {noise.speed:g} m/s, "
