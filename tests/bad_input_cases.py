@@ -343,3 +343,21 @@ for name, text in [
     case(["fit-hydro", f"{{files}}/{name}", *OUT], text)
 case(["fit-hydro", "{files}/h_good.csv", "--weighting", "square", *OUT], "--weighting")
 case(["fit-hydro", *OUT], "TABLE.csv")
+
+# -- flight logs and flags of calibrate
+FIT = ["--fit", "hydrodynamics.KD0"]
+for name, text in [
+    ("l_short.csv", "too short: expected at least 10 data rows, got 2"),
+    ("l_nan.csv", "column 'theta': value 'nan' is not finite"),
+    ("l_units.csv", "column 'z [deg]' has unit 'deg'"),
+    ("l_missing.csv", "header lacks column(s) d_p"),
+    ("l_time.csv", "column 't' must be strictly increasing"),
+    ("l_flat.csv", "no steady segments"),
+    ("no_such_log.csv", "no_such_log.csv"),
+]:
+    case(["calibrate", f"{{files}}/{name}", *FIT, *OUT], text)
+case(["calibrate", "{files}/l_flat.csv", "--fit", "hydrodynamics.KX", *OUT], "'hydrodynamics.KX'")
+case(["calibrate", "{files}/l_flat.csv", "--fit", "hydrodynamics.KD0,", *OUT], "--fit")
+case(["calibrate", "{files}/l_flat.csv", *FIT, "--settle", "-1", *OUT], "--settle")
+case(["calibrate", "{files}/l_flat.csv", *OUT], "--fit")
+case(["calibrate", "{files}/l_flat.csv", *FIT, "--out", "{out}/keep.txt"], "keep.txt': exists and is not a folder")

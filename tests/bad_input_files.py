@@ -169,6 +169,13 @@ FILES: dict[str, str | bytes] = {
     "h_binary.csv": b"\x00" * 64,
     "h_latin1.csv": ("V,alpha,delta,L,D,M\n0.5,0.05,0.1,4.1,1.7,-1.3 \xb0\n").encode("latin-1"),
     "h_good.csv": GOOD_TABLE,
+    # flight logs (calibrate)
+    "l_short.csv": "t,z,theta,d_p\n0,10,0,0.03\n1,10.1,0,0.03\n",
+    "l_nan.csv": "t,z,theta,d_p\n" + "".join(f"{k},{10 + k},{'nan' if k == 5 else 0},0.03\n" for k in range(12)),
+    "l_units.csv": "t,z [deg],theta,d_p\n" + "".join(f"{k},{10 + k},0,0.03\n" for k in range(12)),
+    "l_missing.csv": "t,z,theta\n" + "".join(f"{k},{10 + k},0\n" for k in range(12)),
+    "l_time.csv": "t,z,theta,d_p\n" + "".join(f"{k if k != 6 else 4},{10 + k},0,0.03\n" for k in range(12)),
+    "l_flat.csv": "t,z,theta,d_p\n" + "".join(f"{k},20,0,0.03\n" for k in range(400)),
     # campaign files
     "c_good.toml": CAMPAIGN,
     "c_unknown_parameter.toml": _campaign("KM = {", "KX = {"),
