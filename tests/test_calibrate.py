@@ -1,11 +1,13 @@
 """Calibration from flight logs: synthetic yo logs of a known truth (the presets with perturbed coefficients)
 are fitted back within two standard errors; the log reader, the segment rule and the CLI; bad logs and names
-refused in one message naming the column or the name."""
+refused in one message naming the column or the name; the example script."""
 
 from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -204,3 +206,13 @@ def test_cli_writes_the_fitted_parameter_file_segments_summary_and_figure(logs, 
     assert summary["segments"] == 8 and summary["rms_after"]["rate"] < summary["rms_before"]["rate"]
     header = next(line for line in (out / "segments.csv").read_text().splitlines() if not line.startswith("#"))
     assert header.startswith("start [s],end [s],samples [-],depth [m],d_p [m],elevator [rad]")
+
+
+def test_example_runs(tmp_path):
+    script = Path(__file__).resolve().parents[1] / "examples" / "calibrate_glider.py"
+    proc = subprocess.run([sys.executable, str(script), str(tmp_path), "--cycles", "1", "--hold", str(HOLD_TIME)],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "against the truth:" in proc.stdout
+    assert (tmp_path / "calibrate_htauv.png").stat().st_size > 10_000
+    assert load_params(str(tmp_path / "calibrated_htauv.toml")).kind == "htauv"

@@ -15,7 +15,7 @@ _SHOWN = {"rate": ("cm/s", 100.0), "speed": ("cm/s", 100.0), "pitch": ("deg", ma
 
 
 def plot_calibration(calibration: Calibration, path: str | Path | None = None) -> Any:
-    """One panel per quantity: the model's value of each segment against the measured one.
+    """One column per quantity: the model's value of each segment against the measured one, and their difference.
 
     Parameters
     ----------
@@ -26,17 +26,20 @@ def plot_calibration(calibration: Calibration, path: str | Path | None = None) -
     Returns
     -------
     matplotlib.figure.Figure
-        Hollow markers at the starting values, filled ones at the fitted values, the line of equality;
-        dives and climbs in their own colours; vertical speed positive down.
+        Top row: hollow markers at the starting values, filled ones at the fitted values, the line of
+        equality; bottom row: the same as model minus measured over the log's time. Dives and climbs in their
+        own colours; vertical speed positive down.
     """
     from matplotlib.figure import Figure
 
     c = calibration
-    fig = Figure(figsize=(4.2 * len(c.quantities), 4.2), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(c.quantities)))
+    fig = Figure(figsize=(4.2 * len(c.quantities), 7.0), layout="constrained")
+    grid = fig.subplots(2, len(c.quantities), squeeze=False, height_ratios=(3, 2))
+    axes = grid[0]
     climb = np.array([s.climb for s in c.segments])
+    hours = np.array([0.5 * (s.start + s.end) for s in c.segments]) / 3600.0
     before, after = c.rms_before, c.rms_after
-    for j, (ax, q) in enumerate(zip(axes, c.quantities)):
+    for j, (ax, low, q) in enumerate(zip(axes, grid[1], c.quantities)):
         unit, factor = _SHOWN[q]
         measured = factor * c.measured[:, j]
         for sel, color, label in ((~climb, "C0", "dives"), (climb, "C3", "climbs")):
@@ -54,6 +57,14 @@ def plot_calibration(calibration: Calibration, path: str | Path | None = None) -
         ax.set_ylabel(f"model {QUANTITY_NAMES[q]} [{unit}]")
         ax.set_title(f"RMS {factor * before[q]:.3g} -> {factor * after[q]:.3g} {unit}", fontsize=10)
         ax.grid(True, alpha=0.3)
+        for values, hollow in ((c.before[:, j], True), (c.after[:, j], False)):
+            for sel, color in ((~climb, "C0"), (climb, "C3")):
+                low.plot(hours[sel], factor * (values[sel] - c.measured[sel, j]), "o", color=color,
+                         mfc="none" if hollow else color, ms=5 if hollow else 4)
+        low.axhline(0.0, color="k", lw=0.8)
+        low.set_xlabel("segment's mid-time [h]")
+        low.set_ylabel(f"model - measured [{unit}]")
+        low.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(f"Steady segments of {Path(c.source).name}: model against log, fitting {', '.join(c.names)}",
                  fontsize=10)
