@@ -1,4 +1,5 @@
-"""``htauv mpc``: a sawtooth mission under the MPC, with the no-elevator and PID baselines.
+"""``htauv mpc``: a sawtooth mission under the MPC, with the no-elevator and PID baselines; ``htauv mpc export``:
+the MPC as a C library.
 
 Writes into ``--out``: ``mission_mpc.csv``, ``mission_pid.csv``, ``mission_no_elevator.csv``
 (every state, input, reference, phase, slack, solver status, iterations and solve time per
@@ -57,6 +58,24 @@ def register(subparsers) -> None:
                    help="start at rest and neutral at the surface (default: in the dive's steady glide)")
     add_out_flag(p, "out/mpc")
     p.set_defaults(func=run)
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
+    export = actions.add_parser("export", help="write the MPC as a C library (sources, CMakeLists.txt, Makefile, "
+                                               "example main.c)",
+                                description="Generate the C core of the MPC for the parameter set, settings and "
+                                            "sawtooth mission (or plan): the filter, QP maps, target and fallback "
+                                            "law as constant arrays, each phase's QP as OSQP generated code, the "
+                                            "documented header htauv_mpc.h, a CMakeLists.txt and a Makefile, an "
+                                            "example main.c that replays a CSV of measurements, OSQP's licence "
+                                            "and a README.txt. Settings the core cannot bake (LTV mode, DAQP, "
+                                            "OSQP's polishing, the nonlinear filter) are refused.")
+    add_params_flag(export)
+    export.add_argument("--settings", metavar="FILE",
+                        help="TOML file overriding controller/presets/mpc.toml (the core needs "
+                             "mpc.osqp.polishing = false: controller/mpc/export/core.toml)")
+    export.add_argument("--plan", metavar="PLAN.toml", help="bake the phases of a mission plan (default: the "
+                                                             "settings' sawtooth mission)")
+    export.add_argument("--out", required=True, metavar="DIR", help="the folder to write (empty or absent)")
+    export.set_defaults(func=run_export)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,4 +124,25 @@ def run(args: argparse.Namespace) -> int:
     print(title)
     print(summary_table(results))
     print(f"wrote {out.final('mission.png')}, {out.final('summary.md')} and one CSV per controller")
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from controller.missions.plan import load_plan
+    from controller.missions.plan_flight import PlanMission
+    from controller.mpc.controller import MpcController
+    from controller.mpc.export.build import check_bakeable
+    from controller.mpc.export.library import export_library
+    from controller.settings import load_settings
+
+    settings = load_settings(args.settings)
+    check_bakeable(settings)
+    model = load_model(args)
+    mission = PlanMission(model, load_plan(args.plan), settings) if args.plan else None
+    ctrl = MpcController(model, settings, mission)
+    out = export_library(ctrl, Path(args.out))
+    print(f"wrote {out}: the C core of the MPC for '{model.params.name}' ({len(ctrl.mission.phases)} phases, "
+          f"{len(ctrl.measured)} measurements, {model.nu} commands); build with cmake or make (README.txt)")
     return 0

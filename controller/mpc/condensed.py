@@ -49,6 +49,7 @@ from controller.mpc import condensing
 from controller.mpc.backends.base import QpProblem
 from controller.mpc.condensing import SLACK_UNIT
 from controller.mpc.costs import SteadyStateTarget, augmented_lqr_problem, stage_weights, terminal_cost
+from controller.mpc.ordered import matvec
 from controller.mpc.phase_model import DiscreteModel
 from controller.settings import PATH_STATES, MpcSettings
 from plant.errors import ParameterError
@@ -236,8 +237,8 @@ class CondensedQP:
 
     def vectors(self, ps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, l, u)`` of the LTI QP at parameter ``ps`` (``l``, ``u`` with infinities)."""
-        q = np.concatenate([self._Fq_s @ ps, self._q_slack])
-        bias = self._L_s @ ps
+        q = np.concatenate([matvec(self._Fq_s, ps), self._q_slack])
+        bias = matvec(self._L_s, ps)
         return q, self._l0 + bias, self._u0 + bias
 
     def ltv_data(self, ps: np.ndarray, A_seq: np.ndarray, B_seq: np.ndarray,

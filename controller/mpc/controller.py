@@ -66,6 +66,7 @@ from controller.modes.interface import Measurement, MissionController
 from controller.modes.mode import mode_of, tabled_modes
 from controller.modes.phases import Mission, Navigation, PhaseSpec
 from controller.mpc.estimator import DisturbanceKalmanFilter, FilterModel, filter_model
+from controller.mpc.ordered import matvec
 from controller.mpc.phase_model import DiscreteModel, discrete_model, measurement_rows, prediction_states
 from controller.mpc.qp import PhaseQP, QpSolution
 from controller.settings import MOVE_SUFFIX, Settings
@@ -367,7 +368,7 @@ class MpcController(MissionController):
             return self._plan[self._plan_age], FALLBACK_PLAN
         dm, u_trim = data.dm, data.qp.dm.u_trim
         xi = np.concatenate([(x_use - dm.x_trim)[data.qp.cost_idx] - xs, u_prev[data.free] - u_trim - us])
-        return u_trim + us - data.K @ xi, FALLBACK_LQR
+        return u_trim + us - matvec(data.K, xi), FALLBACK_LQR
 
     def _full_state(self, x: np.ndarray) -> np.ndarray:
         """A model state vector (nx,) from a prediction-state vector (the horizontal position at 0)."""

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 import scipy.linalg
 
+from controller.mpc.ordered import matvec
 from controller.mpc.phase_model import DiscreteModel
 from controller.settings import MOVE_SUFFIX
 from plant.errors import ParameterError, SolverError
@@ -115,5 +116,5 @@ class SteadyStateTarget:
 
     def __call__(self, d_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Target deviations ``(x_s over the cost states (nc), u_s (nu))`` against ``d_hat`` (nd)."""
-        sol = self._inverse @ np.concatenate([-(self._Bd @ d_hat), self._ref])
+        sol = matvec(self._inverse, np.concatenate([-matvec(self._Bd, d_hat), self._ref]))
         return sol[:self._nc], sol[self._nc:]

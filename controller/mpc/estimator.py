@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controller.mpc.ordered import matvec
 from plant.errors import SolverError
 
 
@@ -176,11 +177,11 @@ class DisturbanceKalmanFilter:
         available = np.isfinite(y)
         n = m.A.shape[0]
         if available.all():
-            innovation = y - m.C @ self.x_pred - m.y_offset
-            gain = m.M @ innovation
+            innovation = y - matvec(m.C, self.x_pred) - m.y_offset
+            gain = matvec(m.M, innovation)
         else:
-            innovation = (y - m.C @ self.x_pred - m.y_offset)[available]
-            gain = m.gain(available) @ innovation
+            innovation = (y - matvec(m.C, self.x_pred) - m.y_offset)[available]
+            gain = matvec(m.gain(available), innovation)
         self.x_hat = self.x_pred + gain[:n]
         if m.held:
             held = list(m.held)
@@ -196,5 +197,5 @@ class DisturbanceKalmanFilter:
             self.x_pred = self.step(self.x_hat, u) + m.Bd @ self.d_hat
         else:
             dx = self.x_hat - m.x_trim
-            self.x_pred = m.x_trim + m.A @ dx + m.B @ (u - m.u_trim) + m.c + m.Bd @ self.d_hat
+            self.x_pred = m.x_trim + matvec(m.A, dx) + matvec(m.B, u - m.u_trim) + m.c + matvec(m.Bd, self.d_hat)
         self.d_pred = self.d_hat.copy()

@@ -19,12 +19,13 @@ import numpy as np
 from controller.disturbances import DISTURBANCE_NAMES
 from controller.modes.interface import Measurement
 from controller.modes.phases import Navigation
+from controller.mpc.export.commanded import CommandedMission
 from plant.errors import ParameterError, SolverError
 
 if TYPE_CHECKING:
     from controller.mpc.controller import MpcController
 
-ERRORS = {-1: "argument", -2: "mode", -3: "setpoint", -4: "phase", -5: "sequence"}
+ERRORS = {-1: "argument", -2: "mode", -3: "setpoint", -4: "phase", -5: "sequence", -6: "solver"}
 """The core's return codes (``HTAUV_MPC_ERR_*``) by value."""
 
 
@@ -178,9 +179,13 @@ class CoreStepper:
         """One step (the same arguments and result as :meth:`MpcController.step`)."""
         ctrl = self.ctrl
         ym = ctrl.measurement(y)
-        nav = self.core.estimate(t, ym)
-        ctrl.mission.update(nav)
-        r = self.core.control(self.index[ctrl.mission.key])
+        mission = ctrl.mission
+        if isinstance(mission, CommandedMission) and mission.mode is not None:  # the core's own phase rule
+            r = self.core.step(t, ym, mission.mode, mission.setpoints)
+            mission.follow(r.phase_index)
+        else:
+            mission.update(self.core.estimate(t, ym))
+            r = self.core.control(self.index[mission.key])
         self.last = r
         spec = ctrl.mission.spec
         ctrl._rows.append([*ctrl._reference_row(t, spec, r.u), *r.qp_u, *r.elevator_bounds, *r.slacks,

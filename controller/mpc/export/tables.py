@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from controller.disturbances import DISTURBANCE_NAMES
-from controller.modes.phases import Phase
+from controller.modes.phases import Phase, PhaseSpec
 from controller.mpc.backends.base import QpStatus
-from controller.mpc.backends.osqp_solver import STATUS_OF_OSQP
+from controller.mpc.backends.osqp_solver import STATUS_OF_OSQP, csc
 from controller.mpc.condensing import SLACK_UNIT
 from controller.settings import COMPUTATIONAL_DELAYS
 from plant.model import POSITION, RATE
@@ -84,9 +84,9 @@ def baked_settings(ctrl: MpcController) -> list[str]:
     return [f"{k} = {v!r}" for k, v in items if k != "mpc.backend"]
 
 
-def selectors(data: _PhaseData) -> tuple[float, float, float, float]:
+def selectors(spec: PhaseSpec) -> tuple[float, float, float, float]:
     """``(glide angle, depth, speed, pitch)`` that select a phase (NaN where its mode has none)."""
-    spec, nan = data.spec, math.nan
+    nan = math.nan
     if spec.phase in (Phase.DIVE, Phase.CLIMB):
         return abs(float(spec.trim["zeta"])), nan, nan, nan
     if spec.phase is Phase.LEVEL:
@@ -149,7 +149,7 @@ def config_header(ctrl: MpcController, nav_work: int, state_doubles: int, n_vars
     out.append(_names_macro("HTAUV_MPC_MODE_NAMES", [p.name.lower() for p in Phase] + ["glide"]))
     phases = []
     for data in ctrl._phases.values():
-        angle, depth, speed, pitch = selectors(data)
+        angle, depth, speed, pitch = selectors(data.spec)
         phases.append(f"{data.spec.phase.name.lower()} leg {data.spec.leg}: glide_angle {angle!r}, depth {depth!r}, "
                       f"speed {speed!r}, pitch {pitch!r}")
     define("N_PHASE_DESCRIPTIONS", len(phases))
@@ -199,7 +199,11 @@ def phase_tables(ctrl: MpcController, i: int, data: _PhaseData, n_regions: int) 
         ("double", "target_inverse", target._inverse), ("double", "target_Bd", target._Bd),
         ("double", "target_ref", target._ref)]
     text = "".join(c_array(t, p + name, np.asarray(v).ravel()) for t, name, v in arrays)
-    angle, depth, speed, pitch = selectors(data)
+    problem = qp.problem()
+    P_x = csc(problem.P, problem.P_entries).data
+    A_x = csc(problem.A, problem.A_entries).data
+    text += c_array("double", p + "P_x", P_x) + c_array("double", p + "A_x", A_x)
+    angle, depth, speed, pitch = selectors(data.spec)
     nps = qp._Fq_s.shape[1]
     fields = [f".phase = {int(spec.phase)}", f".glide_angle = {c_float(angle)}", f".depth = {c_float(depth)}",
               f".speed = {c_float(speed)}", f".pitch = {c_float(pitch)}"]
@@ -209,7 +213,9 @@ def phase_tables(ctrl: MpcController, i: int, data: _PhaseData, n_regions: int) 
                f".elevator_high = {c_float(spec.elevator_bounds[1])}",
                f".nv = {qp.n_variables}", f".nc = {qp._Arows.shape[0]}", f".nps = {nps}", f".nbu = {qp.nb * qp.nu}",
                f".ns = {qp.ns}", f".n_cost = {len(qp.cost_idx)}", f".nb = {qp.nb}",
-               f".solver = &htauv_ph{i}_solver", f".regions = htauv_ph{i}_regions", f".n_regions = {n_regions}"]
+               f".solver = &htauv_ph{i}_solver", f".P_x = {p}P_x", f".A_x = {p}A_x",
+               f".nnz_P = {len(P_x)}", f".nnz_A = {len(A_x)}", f".regions = htauv_ph{i}_regions",
+               f".n_regions = {n_regions}"]
     init = "    {\n        " + ",\n        ".join(fields) + "\n    }"
     return text, init
 

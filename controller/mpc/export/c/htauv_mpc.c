@@ -59,12 +59,13 @@ static double clip(double v, double lo, double hi) { return v < lo ? lo : (v > h
 static double max2(double a, double b) { return a >= b ? a : b; }
 static double min2(double a, double b) { return a <= b ? a : b; }
 
-/* out = M v for an (rows x cols) row-major M. */
+/* out = M v for an (rows x cols) row-major M, summed over the columns in index order: the order of
+   controller.mpc.ordered.matvec, so both compute the same bits. */
 static void matvec(const double *M, const double *v, int rows, int cols, double *out) {
     int i, j;
     for (i = 0; i < rows; i++) {
-        double s = 0.0;
-        for (j = 0; j < cols; j++) s += M[i * cols + j] * v[j];
+        double s = cols > 0 ? M[i * cols] * v[0] : 0.0;
+        for (j = 1; j < cols; j++) s += M[i * cols + j] * v[j];
         out[i] = s;
     }
 }
@@ -79,6 +80,7 @@ const char *htauv_mpc_message(int code) {
     case HTAUV_MPC_ERR_SETPOINT: return "set points no exported phase holds (they need a new trim: export with them)";
     case HTAUV_MPC_ERR_PHASE: return "phase index outside [0, HTAUV_MPC_NPHASES)";
     case HTAUV_MPC_ERR_SEQUENCE: return "htauv_mpc_control needs htauv_mpc_estimate first";
+    case HTAUV_MPC_ERR_SOLVER: return "the solver's workspace could not be set up (its KKT matrix is not quasi-definite)";
     default: return "unknown return code";
     }
 }
@@ -89,8 +91,14 @@ int htauv_mpc_init(htauv_mpc *c) {
     for (i = 0; i < HTAUV_MPC_NPHASES; i++) {
         if (owner[i] == c) owner[i] = NULL;
         if (!pristine_saved[i]) {  /* before any solve: the workspace as exported */
-            if (owner[i] != NULL) copy_regions(&htauv_mpc_phases[i], owner[i]->solver_state[i], 1);
-            copy_regions(&htauv_mpc_phases[i], pristine[i], 1);
+            const htauv_mpc_phase_data *ph = &htauv_mpc_phases[i];
+            /* The generated workspace prints its numbers with 20 decimals (small ones lose digits):
+               the exact matrices again, scaled and factorised by OSQP's own update, give the
+               workspace of the Python solver's setup to the bit. */
+            if (osqp_update_data_mat((OSQPSolver *)ph->solver, ph->P_x, OSQP_NULL, ph->nnz_P, ph->A_x, OSQP_NULL,
+                                     ph->nnz_A) != 0)
+                return HTAUV_MPC_ERR_SOLVER;
+            copy_regions(ph, pristine[i], 1);
             pristine_saved[i] = 1;
         }
         memcpy(c->solver_state[i], pristine[i], sizeof(pristine[i]));

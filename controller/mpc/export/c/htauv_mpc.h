@@ -43,6 +43,7 @@ extern "C" {
 #define HTAUV_MPC_ERR_SETPOINT (-3)  /* set points no baked phase of the mode holds (a new trim) */
 #define HTAUV_MPC_ERR_PHASE (-4)     /* a phase index outside [0, HTAUV_MPC_NPHASES) */
 #define HTAUV_MPC_ERR_SEQUENCE (-5)  /* htauv_mpc_control without htauv_mpc_estimate before it */
+#define HTAUV_MPC_ERR_SOLVER (-6)    /* htauv_mpc_init: a solver workspace could not be set up */
 
 /* Fallback in use (the status' fallback). */
 #define HTAUV_MPC_FALLBACK_NONE 0  /* the QP's solution */

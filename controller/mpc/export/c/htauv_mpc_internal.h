@@ -49,6 +49,8 @@ typedef struct {
     const double *target_Bd;   /* (n_cost x nd) */
     const double *target_ref;  /* (nu_free) */
     void *solver;              /* the phase's generated OSQPSolver */
+    const double *P_x, *A_x;   /* the QP's matrices exactly (CSC values as the solver was set up with) */
+    int nnz_P, nnz_A;
     const htauv_mpc_region *regions;
     int n_regions;
 } htauv_mpc_phase_data;
