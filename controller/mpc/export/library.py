@@ -148,7 +148,8 @@ def export_library(ctrl: MpcController, out: Path) -> Path:
     write_sources(ctrl, out)
     shutil.copyfile(core_file("main.c"), out / "main.c")
     (out / "CMakeLists.txt").write_text(_CMAKE)
-    (out / "Makefile").write_text(_MAKEFILE.format(strict=" ".join(STRICT_CFLAGS), generated=" ".join(GENERATED_CFLAGS)))
+    flags = {"strict": " ".join(STRICT_CFLAGS), "generated": " ".join(GENERATED_CFLAGS)}
+    (out / "Makefile").write_text(_MAKEFILE.format(**flags))
     (out / OSQP_LICENSE).write_text(osqp_license())
     (out / "README.txt").write_text(_readme(ctrl))
     return out
