@@ -74,6 +74,7 @@ QUOTE_KINDS: tuple[tuple[str, Tolerance], ...] = (
     ("htauv trim", TRIM), ("htauv analyze", LINEAR), ("python examples/fit_hydro.py", FITTED),
     ("htauv demo", OPEN_LOOP), ("htauv mpc", CLOSED_LOOP), ("htauv mission", CLOSED_LOOP),
     ("htauv cosim", CLOSED_LOOP), ("htauv campaign", CLOSED_LOOP), ("python examples/hybrid_mission.py", CLOSED_LOOP),
+    ("python examples/calibrate_glider.py", OPEN_LOOP),
 )
 """The kind of figure each quoted command prints (by the start of the command), and its tolerance."""
 
