@@ -81,7 +81,7 @@ clean:
 
 def _readme(ctrl: MpcController) -> str:
     m = ctrl.model
-    phases = []
+    phases: list[str] = []
     for key, spec in ctrl.mission.phases.items():
         phases.append(f"  {len(phases)}: {spec.phase.name.lower():6s} leg {spec.leg}  ({key})")
     settings = "\n".join(f"  {line}" for line in baked_settings(ctrl))
