@@ -121,6 +121,26 @@ def test_segments_are_the_holds_after_settling(logs):
         calibrate(log, params, ["hydrodynamics.KD0"], rule=SegmentRule(settle=500.0))
 
 
+def _with_columns(source: Path, target: Path, columns: dict[str, np.ndarray]) -> Path:
+    """``source`` with more columns (``{"name [unit]": values}``), its comment lines dropped."""
+    lines = [line for line in source.read_text().splitlines() if not line.startswith("#")]
+    out = [lines[0] + "".join(f",{name}" for name in columns)]
+    out += [line + "".join(f",{float(values[k])!r}" for values in columns.values())
+            for k, line in enumerate(lines[1:])]
+    target.write_text("\n".join(out) + "\n", encoding="utf-8")
+    return target
+
+
+def test_propelled_stretches_are_no_segments(logs, tmp_path):
+    model = GliderModel(load_params("htauv"))
+    source = _log("htauv", logs, 0)
+    t = read_log(source, model).t
+    thrust = np.where(t < HOLD_TIME, 5.0, 0.0)  # the first hold under thrust
+    log = read_log(_with_columns(source, tmp_path / "thrust.csv", {"thrust [N]": thrust}), model)
+    segments = find_segments(log, model)
+    assert len(segments) == 2 * len(CASES["htauv"][0]) - 1 and segments[0].start > HOLD_TIME
+
+
 def _write(path: Path, header: str, rows: list[str]) -> Path:
     path.write_text(header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
     return path
@@ -193,7 +213,9 @@ def test_a_parameter_the_glides_do_not_depend_on_cannot_be_identified(logs):
 
 def test_cli_writes_the_fitted_parameter_file_segments_summary_and_figure(logs, tmp_path, capsys):
     out = tmp_path / "cal"
-    log = _log("htauv", logs, 0)
+    source = _log("htauv", logs, 0)
+    rho = np.full(read_log(source, GliderModel(load_params("htauv"))).t.size, 1026.0)
+    log = _with_columns(source, tmp_path / "with_rho.csv", {"rho [kg/m^3]": rho})
     assert main(["calibrate", str(log), "--params", "htauv", "--fit", "hydrodynamics.KD0", "--json",
                  "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
@@ -206,6 +228,7 @@ def test_cli_writes_the_fitted_parameter_file_segments_summary_and_figure(logs, 
     assert summary["segments"] == 8 and summary["rms_after"]["rate"] < summary["rms_before"]["rate"]
     header = next(line for line in (out / "segments.csv").read_text().splitlines() if not line.startswith("#"))
     assert header.startswith("start [s],end [s],samples [-],depth [m],d_p [m],elevator [rad]")
+    assert header.endswith("rho_logged [kg/m^3],rho_model [kg/m^3]")
 
 
 def test_example_runs(tmp_path):

@@ -136,6 +136,13 @@ class Calibration:
             "elevator": ("rad", np.array([s.elevator for s in self.segments])),
             "rate_se": ("m/s", np.array([s.rate_se for s in self.segments])),
         }
+        if self.fitted.elevator is None:
+            del columns["elevator"]
+        for j, q in enumerate(self.quantities):
+            unit = QUANTITY_UNITS[q]
+            columns[f"{q}_measured"] = (unit, self.measured[:, j])
+            columns[f"{q}_before"] = (unit, self.before[:, j])
+            columns[f"{q}_after"] = (unit, self.after[:, j])
         logged = np.array([s.density for s in self.segments])
         if np.all(np.isfinite(logged)):
             model = GliderModel(self.fitted)
@@ -144,11 +151,6 @@ class Calibration:
             columns["rho_logged"] = ("kg/m^3", logged)
             columns["rho_model"] = ("kg/m^3", np.array([float(water.density(s.depth, P, rows))
                                                        for s in self.segments]))
-        for j, q in enumerate(self.quantities):
-            unit = QUANTITY_UNITS[q]
-            columns[f"{q}_measured"] = (unit, self.measured[:, j])
-            columns[f"{q}_before"] = (unit, self.before[:, j])
-            columns[f"{q}_after"] = (unit, self.after[:, j])
         comment = (f"steady segments of {self.source} against the model of '{self.params.name}' before and after "
                    f"fitting {', '.join(self.names)}\nrule: {self.rule.describe()}")
         return write_columns_csv(path, [(n, u) for n, (u, _) in columns.items()], lambda n: columns[n][1], comment)
