@@ -1,4 +1,5 @@
-"""``htauv fmu build``: export the plant as a standalone native FMU (FMI 2.0 or 3.0, CS and/or ME)."""
+"""``htauv fmu build``: export the plant as a standalone native FMU (FMI 2.0 or 3.0, CS and/or ME); with
+``--controller`` the MPC, and ``htauv fmu ssp`` the loop of both (:mod:`htauv_cli.cmd_fmu_loop`)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from fmu.export import (
     build_fmu,
     layout,
 )
+from htauv_cli.cmd_fmu_loop import add_controller_flags, register_ssp, run_build_controller
 from htauv_cli.common import add_params_flag, load_model, positive_float, print_json
 from plant.errors import OutputError, ParameterError
 from plant.files import check_writable_folder
@@ -35,6 +37,8 @@ def _check_flags(args: argparse.Namespace) -> None:
 
 
 def run_build(args: argparse.Namespace) -> int:
+    if args.controller:
+        return run_build_controller(args)
     _check_flags(args)
     model = load_model(args)
     path = build_fmu(model, args.out, fmi_version=args.fmi, interface=args.interface, step_size=args.step_size,
@@ -74,4 +78,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     build.add_argument("--cc", metavar="COMPILER", help="C compiler (default: $CC, else cc/gcc/clang on PATH)")
     build.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")
     build.add_argument("--json", action="store_true", help="print a summary as JSON")
+    add_controller_flags(build)
     build.set_defaults(func=run_build)
+    register_ssp(commands)

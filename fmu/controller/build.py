@@ -2,7 +2,8 @@
 
 :func:`build_controller_fmu` exports the core (:func:`fmu.controller.core.export_core`) next to the
 hand-written FMI layer of ``fmu/controller/c`` and the FMI headers FMPy ships, compiles the project's own C
-with warnings as errors and the solver's generated C with relaxed warnings, and zips binary, sources,
+with warnings as errors and the generated solver and navigation code with relaxed warnings (each with the
+core's flags: no floating-point contraction, so the products are the Python controller's), and zips binary, sources,
 ``buildDescription.xml``, ``modelDescription.xml`` and the solver's licence into the FMU. The binary links
 only the C library and libm: no Python.
 """
@@ -19,6 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from controller.mpc.export.build import GENERATED_CFLAGS as CORE_GENERATED_CFLAGS
+from controller.mpc.export.build import STRICT_CFLAGS as CORE_CFLAGS
 from fmu.build import CFLAGS, _check_library, binary_dir, find_compiler, fmi_header_dir
 from fmu.controller.core import CoreDescription, export_core
 from fmu.controller.description import block_config, build_description, model_description
@@ -33,8 +36,8 @@ FMI_VERSIONS = (2, 3)
 MODEL_IDENTIFIER = "htauv_mpc"
 """The controller FMU's model identifier (the binary's name)."""
 
-GENERATED_CFLAGS = ("-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-w")
-"""Flags of the solver's generated C (its own warnings are not the project's)."""
+LAYER_CFLAGS = (*CFLAGS, "-ffp-contract=off")
+"""Flags of the block's FMI layer: the plant FMU's (warnings as errors), no floating-point contraction."""
 
 BLOCK_SOURCES = ("block.h", "block.c", "block_model.h", "mpc_block.c")
 FMI_LAYER = {2: "block_fmi2.c", 3: "block_fmi3.c"}
@@ -55,16 +58,21 @@ def _token(core: CoreDescription, lay: BlockLayout, fmi_version: int, folder: Pa
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
-def _compile(cc: str, folder: Path, strict: Sequence[str], relaxed: Sequence[str], includes: Sequence[str],
+def _compile(cc: str, folder: Path, groups: Sequence[tuple[Sequence[str], Sequence[str]]], includes: Sequence[str],
              output: Path) -> None:
+    """Compile ``(flags, files)`` groups (files relative to ``folder``) and link them into ``output``.
+
+    Every symbol but the FMI functions is hidden, so the core's names cannot clash with another FMU's in
+    one process.
+    """
     flags = [f"-I{folder / d}" for d in ("", *includes)]
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="htauv_obj_") as tmp:
         objects = []
-        for k, name in enumerate([*strict, *relaxed]):
+        jobs = [(opts, name) for opts, names in groups for name in names]
+        for k, (opts, name) in enumerate(jobs):
             obj = Path(tmp) / f"{k}_{Path(name).stem}.o"
-            opts = CFLAGS if name in strict else GENERATED_CFLAGS
-            _run([cc, *opts, *flags, "-c", "-o", str(obj), str(folder / name)])
+            _run([cc, *opts, "-fvisibility=hidden", *flags, "-c", "-o", str(obj), str(folder / name)])
             objects.append(str(obj))
         _run([cc, "-shared", "-o", str(output), *objects, "-lm"])
     _check_library(output, cc)
@@ -132,10 +140,11 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
         header, body = block_config(core, lay, token)
         (src / "block_config.h").write_text(header)
         (src / "block_config.c").write_text(body)
-        strict = [*core.sources, "block_config.c", "block.c", "mpc_block.c", FMI_LAYER[fmi_version]]
+        layer = ["block_config.c", "block.c", "mpc_block.c", FMI_LAYER[fmi_version]]
+        groups = ((CORE_CFLAGS, core.sources), (CORE_GENERATED_CFLAGS, core.generated_sources), (LAYER_CFLAGS, layer))
         library = root / "binaries" / binary_dir(fmi_version) / (MODEL_IDENTIFIER + _suffix())
-        _compile(cc, src, strict, core.generated_sources, core.include_dirs, library)
-        compiled = [*strict, *core.generated_sources]
+        _compile(cc, src, groups, core.include_dirs, library)
+        compiled = [*core.sources, *core.generated_sources, *layer]
         (src / "buildDescription.xml").write_bytes(build_description(lay, compiled, core.include_dirs))
         stop = float(getattr(mission, "max_duration", 0.0) or 3600.0)
         (root / "modelDescription.xml").write_bytes(

@@ -62,6 +62,9 @@ class FmuController(MissionController):
     mission : Mission, optional
         Default the settings' sawtooth.
     instance_name : str
+    extracted : str or Path, optional
+        A folder the FMU is already extracted to (:func:`fmpy.extract`): controllers given the same folder
+        share one loaded library, as the instances of one FMU in a master do (the folder is theirs to keep).
 
     Raises
     ------
@@ -74,7 +77,8 @@ class FmuController(MissionController):
     name = "mpc-fmu"
 
     def __init__(self, path: str | Path, model: GliderModel, settings: Settings | None = None,
-                 mission: Mission | None = None, *, instance_name: str = "controller") -> None:
+                 mission: Mission | None = None, *, instance_name: str = "controller",
+                 extracted: str | Path | None = None) -> None:
         super().__init__(model, settings, mission)
         self.path = Path(path)
         if not self.path.is_file():
@@ -89,7 +93,7 @@ class FmuController(MissionController):
         if md.coSimulation is None or missing:
             raise FMUError(f"'{self.path}' is no controller FMU of 'htauv fmu build --controller' (it lacks "
                            f"{', '.join(missing) or 'a Co-Simulation interface'})")
-        measured = tuple(v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"
+        measured = tuple(v.name for v in md.modelVariables if v.causality == "input" and v.type in ("Real", "Float64")
                          and not v.name.startswith("setpoint."))
         if measured != self.measured:
             raise ParameterError(f"the controller FMU '{self.path.name}' measures {', '.join(measured)}; the "
@@ -102,7 +106,8 @@ class FmuController(MissionController):
         self.setpoint_inputs = tuple(v.name for v in md.modelVariables if v.name.startswith("setpoint."))
         self.fmi_version = md.fmiVersion
         self.messages: list[str] = []
-        self._unzipped = extract(str(self.path))
+        self._owns_folder = extracted is None
+        self._unzipped = extract(str(self.path)) if extracted is None else str(extracted)
         cls = FMU2Slave if md.fmiVersion == "2.0" else FMU3Slave
         try:
             self._fmu = cls(guid=md.guid, unzipDirectory=self._unzipped,
@@ -113,7 +118,8 @@ class FmuController(MissionController):
             else:
                 self._fmu.instantiate(logMessage=lambda env, status, cat, msg: self._record(status, cat, msg))
         except Exception as exc:  # noqa: BLE001 (fmpy raises plain Exception or OSError for a missing binary)
-            shutil.rmtree(self._unzipped, ignore_errors=True)
+            if self._owns_folder:
+                shutil.rmtree(self._unzipped, ignore_errors=True)
             raise FMUError(f"instantiating '{self.path}' failed: {exc}; {' '.join(self.messages)}") from None
         fmi2 = md.fmiVersion == "2.0"
         self._set_real = self._fmu.setReal if fmi2 else self._fmu.setFloat64
@@ -201,10 +207,11 @@ class FmuController(MissionController):
         u = out[:nu]
         depth, rate, distance = out[-3:]
         nav_t = t + self.command_delay * self.sample_time
-        spec = self.mission.spec
+        spec = self.mission.spec  # the phase the FMU was given (a plan's)
         self.mission.update(Navigation(nav_t, float(depth), float(rate), float(distance)))
         if isinstance(self.mission, SawtoothMission) and not self.mission.done:
             self.mission.phase = Phase(status[4])  # the core's turn (the same rule on the same view)
+            spec = self.mission.spec  # the phase the FMU flew
         self._rows.append([*self._reference_row(t, spec, u), *status[:4], out[nu], *ym, *out[nu + 1:-3]])
         return u.copy()
 
@@ -229,10 +236,9 @@ class FmuController(MissionController):
             self._fmu.terminate()
         except FMICallException:
             pass  # an instance in the error state cannot terminate; it is freed all the same
-        self._fmu.freeInstance()
-        if self.fmi_version == "2.0":
-            self._fmu.freeLibrary()
-        shutil.rmtree(self._unzipped, ignore_errors=True)
+        self._fmu.freeInstance()  # FMPy's also unloads the library (once per load: shared loads stay)
+        if self._owns_folder:
+            shutil.rmtree(self._unzipped, ignore_errors=True)
 
     def __enter__(self) -> Self:
         return self

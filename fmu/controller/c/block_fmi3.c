@@ -1,0 +1,638 @@
+/* The FMI 3.0 Co-Simulation interface of a block (block.c). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "block.h"
+#include "fmi3Functions.h"
+
+#define BEGIN(function, modes)                  \
+    Block *b = (Block *)(instance);             \
+    static const char *const fn = function;     \
+    if (b == NULL) {                            \
+        return fmi3Error;                       \
+    }                                           \
+    if (!block_allowed(b, fn, (modes))) {       \
+        return fmi3Error;                       \
+    }
+
+#define SETTABLE (Instantiated | InitializationMode | StepMode)
+#define GETTABLE (InitializationMode | StepMode | Terminated | ErrorState)
+
+/* A function this FMU does not offer: logged, and the instance moves to the error state. */
+#define UNSUPPORTED(function, why)                                                   \
+    {                                                                                \
+        Block *b = (Block *)(instance);                                              \
+        if (b == NULL) {                                                             \
+            return fmi3Error;                                                        \
+        }                                                                            \
+        return (fmi3Status)block_fail(b, function, "%s", why);                       \
+    }
+
+#define CS_ONLY_TEXT "this FMU implements Co-Simulation only (a sampled controller)"
+#define NO_STATES_TEXT "FMU states are not supported (canGetAndSetFMUState=false)"
+
+/* The importer's logger and its environment. */
+typedef struct {
+    fmi3InstanceEnvironment environment;
+    fmi3LogMessageCallback log_message;
+} Callbacks;
+
+static void sink(const Block *b, Status status, const char *category, const char *message)
+{
+    const Callbacks *cb = (const Callbacks *)b->sink_data;
+    if (cb == NULL || cb->log_message == NULL) {
+        return;
+    }
+    cb->log_message(cb->environment, (fmi3Status)status, category, message);
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[])
+{
+    BEGIN("fmi3SetDebugLogging", ANY_MODE)
+    (void)nCategories;
+    (void)categories;
+    b->logging_on = loggingOn ? 1 : 0;
+    return fmi3OK;
+}
+
+static void log_refusal(const Callbacks *cb, const char *message)
+{
+    Block tmp;
+    memset(&tmp, 0, sizeof(tmp));
+    strcpy(tmp.name, "?");
+    tmp.sink = sink;
+    tmp.sink_data = (void *)cb;
+    block_log(&tmp, StatusError, "logStatusError", "%s", message);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    Callbacks *cb = (Callbacks *)calloc(1, sizeof(Callbacks));
+    Block *b;
+    (void)resourcePath;
+    (void)visible;
+    (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables;
+    (void)nRequiredIntermediateVariables;
+    (void)intermediateUpdate;
+    if (cb == NULL) {
+        return NULL;
+    }
+    cb->environment = instanceEnvironment;
+    cb->log_message = logMessage;
+    if (instanceName == NULL || instanceName[0] == '\0') {
+        log_refusal(cb, "fmi3InstantiateCoSimulation: instanceName must be a non-empty string");
+    } else if (instantiationToken == NULL || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
+        log_refusal(cb, "fmi3InstantiateCoSimulation: the instantiationToken is not this FMU's " INSTANTIATION_TOKEN);
+    } else if (eventModeUsed) {
+        log_refusal(cb, "fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)");
+    } else {
+        b = block_new(instanceName, loggingOn ? 1 : 0, sink, cb);
+        if (b != NULL) {
+            return b;
+        }
+        log_refusal(cb, "fmi3InstantiateCoSimulation: the instance could not be created");
+    }
+    free(cb);
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage)
+{
+    Callbacks cb = {instanceEnvironment, logMessage};
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)resourcePath;
+    (void)visible;
+    (void)loggingOn;
+    log_refusal(&cb, "fmi3InstantiateModelExchange: " CS_ONLY_TEXT);
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
+                                               fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment instanceEnvironment,
+                                               fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption)
+{
+    Callbacks cb = {instanceEnvironment, logMessage};
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)resourcePath;
+    (void)visible;
+    (void)loggingOn;
+    (void)clockUpdate;
+    (void)lockPreemption;
+    (void)unlockPreemption;
+    log_refusal(&cb, "fmi3InstantiateScheduledExecution: " CS_ONLY_TEXT);
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance)
+{
+    Block *b = (Block *)instance;
+    if (b == NULL) {
+        return;
+    }
+    free(b->sink_data);
+    block_free(b);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
+{
+    BEGIN("fmi3EnterInitializationMode", Instantiated)
+    (void)toleranceDefined;
+    (void)tolerance;
+    (void)stopTimeDefined;
+    (void)stopTime;
+    if (block_setup(b, fn, startTime) != StatusOK) {
+        return fmi3Error;
+    }
+    b->mode = InitializationMode;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
+{
+    BEGIN("fmi3ExitInitializationMode", InitializationMode)
+    return (fmi3Status)block_exit_initialization(b, fn);
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) UNSUPPORTED("fmi3EnterEventMode", "event mode is not supported")
+
+fmi3Status fmi3Terminate(fmi3Instance instance)
+{
+    BEGIN("fmi3Terminate", StepMode)
+    b->mode = Terminated;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance)
+{
+    BEGIN("fmi3Reset", ANY_MODE)
+    return (fmi3Status)block_reset(b, fn);
+}
+
+static int same_count(Block *b, const char *function, size_t nvr, size_t n_values)
+{
+    if (nvr != n_values) {
+        block_fail(b, function, "expected nValues = nValueReferences = %zu (all variables are scalars), got %zu",
+                   nvr, n_values);
+        return 0;
+    }
+    return 1;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          fmi3Float64 values[], size_t nValues)
+{
+    BEGIN("fmi3GetFloat64", GETTABLE)
+    if (!same_count(b, fn, nValueReferences, nValues)) {
+        return fmi3Error;
+    }
+    return (fmi3Status)block_get_real(b, fn, valueReferences, nValueReferences, values);
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          const fmi3Float64 values[], size_t nValues)
+{
+    BEGIN("fmi3SetFloat64", SETTABLE)
+    if (!same_count(b, fn, nValueReferences, nValues)) {
+        return fmi3Error;
+    }
+    return (fmi3Status)block_set_real(b, fn, valueReferences, nValueReferences, values);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int32 values[], size_t nValues)
+{
+    BEGIN("fmi3GetInt32", GETTABLE)
+    if (!same_count(b, fn, nValueReferences, nValues)) {
+        return fmi3Error;
+    }
+    return (fmi3Status)block_get_int(b, fn, valueReferences, nValueReferences, (int *)values);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int32 values[], size_t nValues)
+{
+    BEGIN("fmi3SetInt32", SETTABLE)
+    if (!same_count(b, fn, nValueReferences, nValues)) {
+        return fmi3Error;
+    }
+    return (fmi3Status)block_set_int(b, fn, valueReferences, nValueReferences, (const int *)values);
+}
+
+/* Getters and setters of the types the block has no variables of. */
+#define NO_VARIABLES_GET(name, type)                                                                            \
+    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    type values[], size_t nValues)                                                             \
+    {                                                                                                          \
+        BEGIN(#name, GETTABLE)                                                                                 \
+        (void)valueReferences;                                                                                 \
+        (void)values;                                                                                          \
+        (void)nValues;                                                                                         \
+        if (nValueReferences == 0) {                                                                           \
+            return fmi3OK;                                                                                     \
+        }                                                                                                      \
+        return (fmi3Status)block_fail(b, fn, "this FMU has no variables of this type");                        \
+    }
+#define NO_VARIABLES_SET(name, type)                                                                            \
+    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    const type values[], size_t nValues)                                                       \
+    {                                                                                                          \
+        BEGIN(#name, SETTABLE)                                                                                 \
+        (void)valueReferences;                                                                                 \
+        (void)values;                                                                                          \
+        (void)nValues;                                                                                         \
+        if (nValueReferences == 0) {                                                                           \
+            return fmi3OK;                                                                                     \
+        }                                                                                                      \
+        return (fmi3Status)block_fail(b, fn, "this FMU has no variables of this type");                        \
+    }
+
+NO_VARIABLES_GET(fmi3GetFloat32, fmi3Float32)
+NO_VARIABLES_GET(fmi3GetInt8, fmi3Int8)
+NO_VARIABLES_GET(fmi3GetUInt8, fmi3UInt8)
+NO_VARIABLES_GET(fmi3GetInt16, fmi3Int16)
+NO_VARIABLES_GET(fmi3GetUInt16, fmi3UInt16)
+NO_VARIABLES_GET(fmi3GetUInt32, fmi3UInt32)
+NO_VARIABLES_GET(fmi3GetInt64, fmi3Int64)
+NO_VARIABLES_GET(fmi3GetUInt64, fmi3UInt64)
+NO_VARIABLES_GET(fmi3GetBoolean, fmi3Boolean)
+NO_VARIABLES_GET(fmi3GetString, fmi3String)
+NO_VARIABLES_SET(fmi3SetFloat32, fmi3Float32)
+NO_VARIABLES_SET(fmi3SetInt8, fmi3Int8)
+NO_VARIABLES_SET(fmi3SetUInt8, fmi3UInt8)
+NO_VARIABLES_SET(fmi3SetInt16, fmi3Int16)
+NO_VARIABLES_SET(fmi3SetUInt16, fmi3UInt16)
+NO_VARIABLES_SET(fmi3SetUInt32, fmi3UInt32)
+NO_VARIABLES_SET(fmi3SetInt64, fmi3Int64)
+NO_VARIABLES_SET(fmi3SetUInt64, fmi3UInt64)
+NO_VARIABLES_SET(fmi3SetBoolean, fmi3Boolean)
+NO_VARIABLES_SET(fmi3SetString, fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         size_t valueSizes[], fmi3Binary values[], size_t nValues)
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)valueSizes;
+    (void)values;
+    (void)nValues;
+    UNSUPPORTED("fmi3GetBinary", "this FMU has no Binary variables")
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         const size_t valueSizes[], const fmi3Binary values[], size_t nValues)
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)valueSizes;
+    (void)values;
+    (void)nValues;
+    UNSUPPORTED("fmi3SetBinary", "this FMU has no Binary variables")
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Clock values[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)values;
+    UNSUPPORTED("fmi3GetClock", "this FMU has no clocks")
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Clock values[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)values;
+    UNSUPPORTED("fmi3SetClock", "this FMU has no clocks")
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
+                                               size_t *nDependencies)
+{
+    (void)valueReference;
+    (void)nDependencies;
+    UNSUPPORTED("fmi3GetNumberOfVariableDependencies", "not supported (providesPerElementDependencies=false)")
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+                                       size_t nDependencies)
+{
+    (void)dependent;
+    (void)elementIndicesOfDependent;
+    (void)independents;
+    (void)elementIndicesOfIndependents;
+    (void)dependencyKinds;
+    (void)nDependencies;
+    UNSUPPORTED("fmi3GetVariableDependencies", "not supported (providesPerElementDependencies=false)")
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    (void)FMUState;
+    UNSUPPORTED("fmi3GetFMUState", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
+{
+    (void)FMUState;
+    UNSUPPORTED("fmi3SetFMUState", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    (void)FMUState;
+    UNSUPPORTED("fmi3FreeFMUState", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
+{
+    (void)FMUState;
+    (void)size;
+    UNSUPPORTED("fmi3SerializedFMUStateSize", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
+                                 size_t size)
+{
+    (void)FMUState;
+    (void)serializedState;
+    (void)size;
+    UNSUPPORTED("fmi3SerializeFMUState", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState)
+{
+    (void)serializedState;
+    (void)size;
+    (void)FMUState;
+    UNSUPPORTED("fmi3DeserializeFMUState", NO_STATES_TEXT)
+}
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                        size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity)
+{
+    (void)unknowns;
+    (void)nUnknowns;
+    (void)knowns;
+    (void)nKnowns;
+    (void)seed;
+    (void)nSeed;
+    (void)sensitivity;
+    (void)nSensitivity;
+    UNSUPPORTED("fmi3GetDirectionalDerivative", "directional derivatives are not provided (a sampled controller)")
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                    size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity)
+{
+    (void)unknowns;
+    (void)nUnknowns;
+    (void)knowns;
+    (void)nKnowns;
+    (void)seed;
+    (void)nSeed;
+    (void)sensitivity;
+    (void)nSensitivity;
+    UNSUPPORTED("fmi3GetAdjointDerivative", "adjoint derivatives are not provided (a sampled controller)")
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
+    UNSUPPORTED("fmi3EnterConfigurationMode", "the FMU has no structural parameters")
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
+    UNSUPPORTED("fmi3ExitConfigurationMode", "the FMU has no configuration mode")
+
+#define NO_CLOCKS(call)                                                            \
+    {                                                                              \
+        (void)valueReferences;                                                     \
+        (void)nValueReferences;                                                    \
+        UNSUPPORTED(call, "this FMU has no clocks")                                \
+    }
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
+{
+    (void)intervals;
+    (void)qualifiers;
+    NO_CLOCKS("fmi3GetIntervalDecimal")
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[])
+{
+    (void)counters;
+    (void)resolutions;
+    (void)qualifiers;
+    NO_CLOCKS("fmi3GetIntervalFraction")
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[])
+{
+    (void)shifts;
+    NO_CLOCKS("fmi3GetShiftDecimal")
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
+{
+    (void)counters;
+    (void)resolutions;
+    NO_CLOCKS("fmi3GetShiftFraction")
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[])
+{
+    (void)intervals;
+    NO_CLOCKS("fmi3SetIntervalDecimal")
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[])
+{
+    (void)counters;
+    (void)resolutions;
+    NO_CLOCKS("fmi3SetIntervalFraction")
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[])
+{
+    (void)shifts;
+    NO_CLOCKS("fmi3SetShiftDecimal")
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
+{
+    (void)counters;
+    (void)resolutions;
+    NO_CLOCKS("fmi3SetShiftFraction")
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
+    UNSUPPORTED("fmi3EvaluateDiscreteStates", "event mode is not supported")
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
+{
+    (void)discreteStatesNeedUpdate;
+    (void)terminateSimulation;
+    (void)nominalsOfContinuousStatesChanged;
+    (void)valuesOfContinuousStatesChanged;
+    (void)nextEventTimeDefined;
+    (void)nextEventTime;
+    UNSUPPORTED("fmi3UpdateDiscreteStates", "event mode is not supported")
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
+    UNSUPPORTED("fmi3EnterContinuousTimeMode", CS_ONLY_TEXT)
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    (void)enterEventMode;
+    (void)terminateSimulation;
+    UNSUPPORTED("fmi3CompletedIntegratorStep", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
+{
+    (void)time;
+    UNSUPPORTED("fmi3SetTime", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates)
+{
+    (void)continuousStates;
+    (void)nContinuousStates;
+    UNSUPPORTED("fmi3SetContinuousStates", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates)
+{
+    (void)derivatives;
+    (void)nContinuousStates;
+    UNSUPPORTED("fmi3GetContinuousStateDerivatives", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators)
+{
+    (void)eventIndicators;
+    (void)nEventIndicators;
+    UNSUPPORTED("fmi3GetEventIndicators", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates)
+{
+    (void)continuousStates;
+    (void)nContinuousStates;
+    UNSUPPORTED("fmi3GetContinuousStates", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates)
+{
+    (void)nominals;
+    (void)nContinuousStates;
+    UNSUPPORTED("fmi3GetNominalsOfContinuousStates", CS_ONLY_TEXT)
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
+{
+    BEGIN("fmi3GetNumberOfEventIndicators", ANY_MODE)
+    if (nEventIndicators == NULL) {
+        return (fmi3Status)block_fail(b, fn, "argument nEventIndicators must not be NULL");
+    }
+    *nEventIndicators = 0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
+{
+    BEGIN("fmi3GetNumberOfContinuousStates", ANY_MODE)
+    if (nContinuousStates == NULL) {
+        return (fmi3Status)block_fail(b, fn, "argument nContinuousStates must not be NULL");
+    }
+    *nContinuousStates = 0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance)
+{
+    BEGIN("fmi3EnterStepMode", StepMode)
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                    size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues)
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)orders;
+    (void)values;
+    (void)nValues;
+    UNSUPPORTED("fmi3GetOutputDerivatives", "output derivatives are not provided (maxOutputDerivativeOrder=0)")
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
+                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
+                      fmi3Float64 *lastSuccessfulTime)
+{
+    Status status;
+    BEGIN("fmi3DoStep", StepMode)
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (eventHandlingNeeded == NULL || terminateSimulation == NULL || earlyReturn == NULL
+        || lastSuccessfulTime == NULL) {
+        return (fmi3Status)block_fail(b, fn, "all output arguments must be non-NULL");
+    }
+    status = block_do_step(b, fn, currentCommunicationPoint, communicationStepSize);
+    *eventHandlingNeeded = fmi3False;
+    *terminateSimulation = fmi3False;
+    *earlyReturn = fmi3False;
+    *lastSuccessfulTime = b->time;
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime)
+{
+    (void)clockReference;
+    (void)activationTime;
+    UNSUPPORTED("fmi3ActivateModelPartition", "Scheduled Execution is not supported")
+}

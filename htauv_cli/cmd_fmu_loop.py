@@ -1,0 +1,141 @@
+"""``htauv fmu build --controller`` and ``htauv fmu ssp``: the MPC as an FMU, and the loop of plant and
+controller FMUs as an SSP archive that standard masters run with no Python.
+
+``htauv fmu build --controller`` exports the MPC core of ``--params`` / ``--settings`` (default the core's
+settings, ``controller/mpc/export/core.toml``) and its mission (the settings' sawtooth, or ``--plan``'s
+phases) as an FMI 2.0 or 3.0 Co-Simulation FMU. ``htauv fmu ssp`` connects a plant FMU and a controller
+FMU name to name, with the plant starting at the mission's start state, the master's step at the
+controller's sample time and the mission's duration as the stop time, and prints the ``ecos simulate``
+command that flies it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from htauv_cli.common import load_model, print_json
+from plant.errors import OutputError, ParameterError
+from plant.files import check_writable_folder
+
+DELAYS = ("none", "one_step")
+
+
+def _core_settings(args: argparse.Namespace):
+    from importlib import resources
+
+    from controller.settings import load_settings
+
+    path = args.settings
+    if path is None:
+        path = str(resources.files("controller.mpc.export").joinpath("core.toml"))
+    return load_settings(path, mpc={"computational_delay": args.computational_delay})
+
+
+def _mission(model, settings, plan_path: str | None):
+    if plan_path is None:
+        return None
+    from controller.missions.plan import load_plan
+    from controller.missions.plan_flight import PlanMission
+
+    return PlanMission(model, load_plan(plan_path), settings)
+
+
+def _check_out(out: Path, suffix: str) -> None:
+    if out.suffix != suffix:
+        raise ParameterError(f"The '--out' file must end in '{suffix}'. Got {str(out)!r} instead.")
+    if out.is_dir():
+        raise OutputError(f"--out '{out}': is a folder; name the file to write")
+    check_writable_folder(out.parent, "--out")
+
+
+def run_build_controller(args: argparse.Namespace) -> int:
+    """``htauv fmu build --controller``."""
+    from fmu.controller.build import build_controller_fmu
+
+    _check_out(Path(args.out), ".fmu")
+    model = load_model(args)
+    settings = _core_settings(args)
+    mission = _mission(model, settings, args.plan)
+    path = build_controller_fmu(model, args.out, settings=settings, mission=mission, fmi_version=args.fmi,
+                                compiler=args.cc)
+    summary = {"fmu": str(path), "fmi_version": args.fmi, "sample_time": settings.mpc.sample_time,
+               "computational_delay": settings.mpc.computational_delay,
+               "measurements": list(settings.estimator.measurements), "commands": list(model.input_names)}
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"wrote {path}: FMI {args.fmi}.0 Co-Simulation MPC of '{model.params.name}' (sample time "
+              f"{settings.mpc.sample_time:g} s, computational delay {settings.mpc.computational_delay}; measures "
+              f"{', '.join(summary['measurements'])}; commands {', '.join(summary['commands'])})")
+    return 0
+
+
+def run_ssp(args: argparse.Namespace) -> int:
+    """``htauv fmu ssp``."""
+    from controller.modes.sawtooth import SawtoothMission
+    from fmu.ssp import Component, fmu_variables, loop_connections, write_ssp
+    from fmu.ssp_run import ecos_command
+
+    out = Path(args.out)
+    _check_out(out, ".ssp")
+    plant, controller = fmu_variables(args.plant), fmu_variables(args.controller)
+    if controller.step_size is None:
+        raise ParameterError(f"--controller '{args.controller}': the FMU proposes no communication step "
+                             "(DefaultExperiment stepSize); build it with 'htauv fmu build --controller'")
+    model = load_model(args)
+    settings = _core_settings(args)
+    measured = [n for n in controller.inputs if not n.startswith("setpoint.") and n not in ("mode", "reset")]
+    links = loop_connections(plant, controller, required=measured)
+    if args.plan is not None:
+        raise ParameterError(f"--plan '{args.plan}': a plan's legs end on the vehicle's state, which a fixed "
+                             "parameter set cannot replay; fly a plan's controller FMU with FmuController "
+                             "(Python engine), or give the mission settings (--settings) for a sawtooth")
+    mission = SawtoothMission(model, settings.mission)
+    x0 = mission.initial_state()
+    start = {n: float(v) for n, v in zip(model.state_names, x0) if n in plant.settable}
+    stop = float(args.stop_time if args.stop_time is not None else mission.max_duration)
+    path = write_ssp(out, [Component("plant", Path(args.plant), start), Component("controller", Path(args.controller))],
+                     links, step_size=controller.step_size, stop_time=stop)
+    cmd = " ".join(ecos_command(path, step_size=controller.step_size, stop_time=stop))
+    if args.json:
+        print_json({"ssp": str(path), "step_size": controller.step_size, "stop_time": stop,
+                    "connections": len(links), "ecos": cmd})
+    else:
+        print(f"wrote {path}: plant '{Path(args.plant).name}' and controller '{Path(args.controller).name}', "
+              f"{len(links)} connections, step {controller.step_size:g} s, stop {stop:g} s\nrun it: {cmd}")
+    return 0
+
+
+def add_controller_flags(build: argparse.ArgumentParser) -> None:
+    """The ``--controller`` flags of ``htauv fmu build``."""
+    build.add_argument("--controller", action="store_true",
+                       help="export the MPC (the C core) instead of the plant: a Co-Simulation FMU whose inputs are "
+                            "the measurements by the plant's output names, the mode and its set points")
+    build.add_argument("--settings", metavar="FILE",
+                       help="with --controller: the controller settings (default controller/mpc/export/core.toml)")
+    build.add_argument("--plan", metavar="PLAN.toml", help="with --controller: bake the phases of this mission plan")
+    build.add_argument("--computational-delay", choices=DELAYS, default="one_step",
+                       help="with --controller: 'one_step' (default) optimises for the command acting one sample "
+                            "after its measurement, as a fixed-step Jacobi master delivers it; 'none' as if at once")
+
+
+def register_ssp(commands: argparse._SubParsersAction) -> None:
+    """``htauv fmu ssp``."""
+    from htauv_cli.common import add_params_flag, positive_float
+
+    ssp = commands.add_parser("ssp", help="connect a plant FMU and a controller FMU in an SSP 1.0 archive",
+                              description=__doc__.splitlines()[0])
+    ssp.add_argument("--plant", required=True, metavar="PLANT.fmu", help="the plant FMU (htauv fmu build)")
+    ssp.add_argument("--controller", required=True, metavar="MPC.fmu",
+                     help="the controller FMU (htauv fmu build --controller)")
+    add_params_flag(ssp)
+    ssp.add_argument("--settings", metavar="FILE",
+                     help="the mission settings (the sawtooth's start state and duration; default the core's)")
+    ssp.add_argument("--plan", metavar="PLAN.toml", help="a mission plan (refused: see the README)")
+    ssp.add_argument("--computational-delay", choices=DELAYS, default="one_step", help=argparse.SUPPRESS)
+    ssp.add_argument("--stop-time", type=positive_float, metavar="S",
+                     help="the master's stop time in s (default the mission's max_duration)")
+    ssp.add_argument("--out", required=True, metavar="LOOP.ssp", help="the SSP archive to write")
+    ssp.add_argument("--json", action="store_true", help="print a summary as JSON")
+    ssp.set_defaults(func=run_ssp)
