@@ -89,6 +89,12 @@ def check_bakeable(settings: Settings) -> None:
                              f"{MAX_MEASUREMENTS}")
 
 
+def core_settings_file() -> Path:
+    """The settings file of the core (``core.toml`` beside this module): the shipped settings with what the
+    core bakes (no polishing, ``max_iter`` sized to its time budget)."""
+    return Path(str(resources.files("controller.mpc.export") / "core.toml"))
+
+
 def core_file(name: str) -> Path:
     """A file of the core shipped with the package."""
     return Path(str(resources.files("controller.mpc.export") / "c" / name))
