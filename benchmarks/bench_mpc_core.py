@@ -11,7 +11,8 @@ Python controller and a fresh C one:
 Printed per run: the largest command difference as a fraction of each input's range (parity asks for at
 most 1e-9), steps whose phase, QP status or iteration count differ, the fallbacks used, the iterations
 (median, largest) against ``max_iter``, and the wall time of a whole step and of the QP alone (median, p95,
-max) on each side. Run: ``python benchmarks/bench_mpc_core.py``.
+max) on each side; and the cost of two C instances stepped in turn (their solver workspaces swapped).
+Run: ``python benchmarks/bench_mpc_core.py``.
 """
 
 from __future__ import annotations
@@ -68,6 +69,27 @@ def compare(name: str, model, make, t, y, commands=None, legs=None) -> None:
     print(f"  C                           {_ms(tc):25s} {_ms(lc['solve_time'])}")
 
 
+def swap_cost(model, settings, t, y, repeats: int = 3) -> None:
+    """The C step's time with one instance and with two stepped in turn (each phase's solver workspace
+    swapped between them at every step): the least of ``repeats`` replays, per step."""
+    def run(n: int) -> float:
+        best = np.inf
+        for _ in range(repeats):
+            ctrls = [MpcController(model, settings) for _ in range(n)]
+            start = time.perf_counter()
+            for tk, yk in zip(t, y):
+                for c in ctrls:
+                    c.step(tk, yk)
+            best = min(best, (time.perf_counter() - start) / (n * len(t)))
+        return best
+
+    one, two = run(1), run(2)
+    size = MpcController(model, settings)._core
+    nbytes = size.core._lib.htauv_mpc_size() if size is not None else 0
+    print(f"\nC instances: {1e6 * one:.1f} us a step alone, {1e6 * two:.1f} us each when two alternate "
+          f"(the swap: {1e6 * (two - one):.1f} us); sizeof(htauv_mpc) = {nbytes / 1024:.0f} KiB")
+
+
 def main() -> None:
     model = GliderModel(load_params("htauv"))
     core = load_settings(core_settings_file())
@@ -78,6 +100,7 @@ def main() -> None:
     y = np.column_stack([record.log[f"{n}_meas"] for n in measured])
     compare("3600 s sawtooth", model,
             lambda b: MpcController(model, replace_settings(long, mpc={"backend": b})), record.log["t"], y)
+    swap_cost(model, replace_settings(long, mpc={"backend": "c"}), record.log["t"][:1200], y[:1200])
 
     plan = load_plan(SURVEY)
     base = MpcController(model, core, PlanMission(model, plan, core))
