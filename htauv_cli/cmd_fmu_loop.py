@@ -6,7 +6,8 @@ settings, ``controller/mpc/export/core.toml``) and its mission (the settings' sa
 phases) as an FMI 2.0 or 3.0 Co-Simulation FMU. ``htauv fmu ssp`` connects a plant FMU and a controller
 FMU name to name, with the plant starting at the mission's start state, the master's step at the
 controller's sample time and the mission's duration as the stop time, and prints the ``ecos simulate``
-command that flies it.
+command that flies it. With ``--plan`` the legs' modes and set points come from a schedule FMU
+(:mod:`fmu.controller.schedule`) recorded from one Python run of the plan.
 """
 
 from __future__ import annotations
@@ -71,39 +72,64 @@ def run_build_controller(args: argparse.Namespace) -> int:
     return 0
 
 
+def _schedule(args: argparse.Namespace, model, settings, folder: Path):
+    """The plan flown once by the Python controller against the plant FMU (no noise), its mode and set-point
+    schedule as an FMU in ``folder``, and the run."""
+    from controller.missions.plan import load_plan
+    from controller.missions.plan_flight import PlanMission
+    from controller.mpc.controller import MpcController
+    from fmu.controller.schedule import build_schedule_fmu, record_schedule
+    from fmu.cosim import FmuPlant
+
+    ctrl = MpcController(model, settings, PlanMission(model, load_plan(args.plan), settings))
+    with FmuPlant(args.plant) as plant:
+        schedule, run = record_schedule(ctrl, plant=plant, noise=False)
+    return build_schedule_fmu(schedule, folder / "schedule.fmu"), ctrl.mission, run
+
+
 def run_ssp(args: argparse.Namespace) -> int:
     """``htauv fmu ssp``."""
+    import tempfile
+
     from controller.modes.sawtooth import SawtoothMission
-    from fmu.ssp import Component, fmu_variables, loop_connections, write_ssp
+    from fmu.ssp import Component, Connection, fmu_variables, loop_connections, write_ssp
     from fmu.ssp_run import ecos_command
 
     out = Path(args.out)
     _check_out(out, ".ssp")
     plant, controller = fmu_variables(args.plant), fmu_variables(args.controller)
-    if controller.step_size is None:
+    step = controller.step_size
+    if step is None:
         raise ParameterError(f"--controller '{args.controller}': the FMU proposes no communication step "
                              "(DefaultExperiment stepSize); build it with 'htauv fmu build --controller'")
     model = load_model(args)
     settings = _core_settings(args)
+    if abs(step - settings.mpc.sample_time) > 1e-12 * step:
+        raise ParameterError(f"--controller '{args.controller}' samples every {step:g} s; the settings' "
+                             f"'mpc.sample_time' is {settings.mpc.sample_time:g} s")
     measured = [n for n in controller.inputs if not n.startswith("setpoint.") and n not in ("mode", "reset")]
     links = loop_connections(plant, controller, required=measured)
-    if args.plan is not None:
-        raise ParameterError(f"--plan '{args.plan}': a plan's legs end on the vehicle's state, which a fixed "
-                             "parameter set cannot replay; fly a plan's controller FMU with FmuController "
-                             "(Python engine), or give the mission settings (--settings) for a sawtooth")
-    mission = SawtoothMission(model, settings.mission)
-    x0 = mission.initial_state()
-    start = {n: float(v) for n, v in zip(model.state_names, x0) if n in plant.settable}
-    stop = float(args.stop_time if args.stop_time is not None else mission.max_duration)
-    path = write_ssp(out, [Component("plant", Path(args.plant), start), Component("controller", Path(args.controller))],
-                     links, step_size=controller.step_size, stop_time=stop)
-    cmd = " ".join(ecos_command(path, step_size=controller.step_size, stop_time=stop))
+    with tempfile.TemporaryDirectory(prefix="htauv_ssp_") as tmp:
+        components = [Component("controller", Path(args.controller))]
+        if args.plan is not None:
+            schedule, mission, run = _schedule(args, model, settings, Path(tmp))
+            components.append(Component("schedule", schedule))
+            links += [Connection("schedule", n, "controller", n) for n in fmu_variables(schedule).outputs]
+            stop = float(args.stop_time if args.stop_time is not None else len(run.t) * step)
+        else:
+            mission = SawtoothMission(model, settings.mission)
+            stop = float(args.stop_time if args.stop_time is not None else mission.max_duration)
+        x0 = mission.initial_state()
+        start = {n: float(v) for n, v in zip(model.state_names, x0) if n in plant.settable}
+        components.insert(0, Component("plant", Path(args.plant), start))
+        path = write_ssp(out, components, links, step_size=step, stop_time=stop)
+    cmd = " ".join(ecos_command(path, step_size=step, stop_time=stop))
     if args.json:
-        print_json({"ssp": str(path), "step_size": controller.step_size, "stop_time": stop,
-                    "connections": len(links), "ecos": cmd})
+        print_json({"ssp": str(path), "step_size": step, "stop_time": stop, "connections": len(links),
+                    "components": [c.name for c in components], "ecos": cmd})
     else:
-        print(f"wrote {path}: plant '{Path(args.plant).name}' and controller '{Path(args.controller).name}', "
-              f"{len(links)} connections, step {controller.step_size:g} s, stop {stop:g} s\nrun it: {cmd}")
+        print(f"wrote {path}: {', '.join(c.name for c in components)}; {len(links)} connections, step {step:g} s, "
+              f"stop {stop:g} s\nrun it: {cmd}")
     return 0
 
 
@@ -132,7 +158,9 @@ def register_ssp(commands: argparse._SubParsersAction) -> None:
     add_params_flag(ssp)
     ssp.add_argument("--settings", metavar="FILE",
                      help="the mission settings (the sawtooth's start state and duration; default the core's)")
-    ssp.add_argument("--plan", metavar="PLAN.toml", help="a mission plan (refused: see the README)")
+    ssp.add_argument("--plan", metavar="PLAN.toml",
+                     help="fly this mission plan: its legs' modes and set points as a schedule FMU, recorded from "
+                          "one Python run against the plant FMU (the controller FMU built with the same --plan)")
     ssp.add_argument("--computational-delay", choices=DELAYS, default="one_step", help=argparse.SUPPRESS)
     ssp.add_argument("--stop-time", type=positive_float, metavar="S",
                      help="the master's stop time in s (default the mission's max_duration)")

@@ -24,7 +24,7 @@ from controller.mpc.export.build import GENERATED_CFLAGS as CORE_GENERATED_CFLAG
 from controller.mpc.export.build import STRICT_CFLAGS as CORE_CFLAGS
 from fmu.build import CFLAGS, _check_library, binary_dir, find_compiler, fmi_header_dir
 from fmu.controller.core import CoreDescription, export_core
-from fmu.controller.description import block_config, build_description, model_description
+from fmu.controller.description import block_config, build_description, model_description, mpc_description
 from fmu.controller.layout import BlockLayout, layout
 from fmu.errors import FMUError
 from plant.errors import OutputError, ParameterError
@@ -137,7 +137,7 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
             shutil.copyfile(fmi_header_dir() / name, src / name)
         lay = layout(core, MODEL_IDENTIFIER)
         token = _token(core, lay, fmi_version, src)
-        header, body = block_config(core, lay, token)
+        header, body = block_config(lay, token, sample_time=core.sample_time, include="htauv_mpc_config.h")
         (src / "block_config.h").write_text(header)
         (src / "block_config.c").write_text(body)
         layer = ["block_config.c", "block.c", "mpc_block.c", FMI_LAYER[fmi_version]]
@@ -148,8 +148,8 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
         (src / "buildDescription.xml").write_bytes(build_description(lay, compiled, core.include_dirs))
         stop = float(getattr(mission, "max_duration", 0.0) or 3600.0)
         (root / "modelDescription.xml").write_bytes(
-            model_description(core, lay, fmi_version=fmi_version, token=token, sources=compiled, stop_time=stop,
-                              vehicle=model.params.name))
+            model_description(lay, fmi_version=fmi_version, token=token, sources=compiled, stop_time=stop,
+                              sample_time=core.sample_time, description=mpc_description(core, model.params.name)))
         licences = root / "documentation" / "licenses"
         licences.mkdir(parents=True)
         for file in core.licences:

@@ -24,7 +24,7 @@ static const char *mode_name(Mode mode)
 
 static void set_start_values(Block *b)
 {
-    size_t i;
+    int i; /* signed: a block may have no inputs of a kind */
     for (i = 0; i < N_REAL_IN; i++) {
         b->real_in[i] = REAL_IN_START[i];
         b->real_in_set[i] = 0;
@@ -309,7 +309,7 @@ Status block_do_step(Block *b, const char *function, double current_point, doubl
 {
     double tolerance = TIME_TOLERANCE * (fabs(b->time) > 1.0 ? fabs(b->time) : 1.0);
     int code;
-    size_t i;
+    int i; /* signed: a block may have no real inputs */
     if (!isfinite(step_size) || fabs(step_size - SAMPLE_TIME) > TIME_TOLERANCE * SAMPLE_TIME) {
         return block_fail(b, function, "communicationStepSize must be the sample time %.17g s (the block steps "
                           "once per sample), got %.17g", SAMPLE_TIME, step_size);
