@@ -22,7 +22,7 @@ from controller.missions.plan import load_plan
 from controller.missions.plan_flight import PlanMission
 from controller.modes.phases import Phase
 from controller.mpc.controller import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
-from controller.mpc.export.build import check_bakeable, core_settings_file
+from controller.mpc.export.build import check_bakeable, core_settings_file, write_sources
 from controller.mpc.export.commanded import CommandedMission, leg_commands
 from controller.mpc.export.tables import GLIDE_MODE, SETPOINT_NAMES
 from controller.settings import load_settings, replace_settings
@@ -233,6 +233,14 @@ def test_modes_and_set_points_refused(model, core_settings, short_plan):
                 ctrl._core.core.step(0.0, y, Phase.HOVER, sp)
             with pytest.raises(ParameterError, match="htauv_mpc_step refused the step \\(-2\\): unknown mode"):
                 ctrl._core.core.step(0.0, y, 9, sp)
+
+
+def test_the_core_comes_from_a_controller_that_never_solved(model, core_settings, sawtooth_record, tmp_path):
+    t, y = sawtooth_record
+    ctrl = MpcController(model, core_settings)
+    ctrl.step(t[0], y[0])
+    with pytest.raises(ParameterError, match="whose QPs never ran"):
+        write_sources(ctrl, tmp_path)
 
 
 @pytest.mark.parametrize(("changes", "key"), [

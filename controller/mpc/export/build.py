@@ -106,9 +106,12 @@ def write_sources(ctrl: MpcController, folder: Path) -> CoreSources:
     Raises
     ------
     ParameterError
-        For settings the core cannot bake (:func:`check_bakeable`).
+        For settings the core cannot bake (:func:`check_bakeable`), or a controller that has solved.
     """
     check_bakeable(ctrl.settings)
+    if any(data.qp.last is not None for data in ctrl._phases.values()):
+        raise ParameterError("the C core is generated from a controller whose QPs never ran (their solvers' "
+                             "state is the core's start): build a new MpcController")
     folder.mkdir(parents=True, exist_ok=True)
     solvers = generate_solvers(ctrl, folder)
     state_doubles = max(s.bound_doubles for s in solvers)
