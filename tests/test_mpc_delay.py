@@ -253,3 +253,23 @@ def test_the_default_path_has_no_delay(model, settings, rk4_plant):
     again = run_mission(MpcController(model, load_settings(mpc={"computational_delay": "none"})),
                         plant=rk4_plant, seed=1, dropout=0.05, t_end=10.0, command_delay=0)
     np.testing.assert_array_equal(again.u, result.u)
+
+
+def test_the_fmu_plant_flies_the_same_delayed_loop(model, built_fmu):
+    """Against the plant FMU (``htauv cosim``'s plant) the delayed loop is the one against its RK4 step: the
+    same numbers by construction (the FMU step is CasADi's C of that RK4 step), the turn included."""
+    from fmu_support import DEFAULT_STEP_SIZE
+
+    from fmu.cosim import FmuPlant
+
+    settings = load_settings(mission={"cycles": 1, "shallow_depth": 2.0, "deep_depth": 6.0},
+                             mpc={"computational_delay": "one_step"})
+    reference = run_mission(MpcController(model, settings), seed=2, rk4_step=DEFAULT_STEP_SIZE, t_end=40.0)
+    with FmuPlant(built_fmu(model, 2, "cs")) as plant:
+        result = run_mission(MpcController(model, settings), plant=plant, seed=2, t_end=40.0)
+    np.testing.assert_array_equal(result.u, reference.u)
+    np.testing.assert_array_equal(result["theta"], reference["theta"])
+    assert np.unique(result.log["phase"]).size == 2
+    for name in result.log:
+        if name != "solve_time":
+            np.testing.assert_array_equal(result.log[name], reference.log[name], err_msg=name)
