@@ -75,7 +75,7 @@ def fly(name: str, model: GliderModel, settings, mission_of, fmu_path: Path) -> 
     rows = []
     py = MpcController(model, settings, mission_of())
     timed = Timed(py.step)
-    py.step = timed  # type: ignore[method-assign]
+    py.step = timed  # type: ignore[method-assign,assignment]
     run = run_mission(py, rk4_step=DEFAULT_STEP_SIZE, seed=1, t_end=DURATION)
     rows.append({"mission": name, "controller": "Python", "steps": len(run.t), **stats(timed.times),
                  "qp_median_ms": float(np.median(run.log["solve_time"]) * 1e3),
