@@ -169,7 +169,18 @@ def short_plan(tmp_path_factory):
     return load_plan(path)
 
 
-def test_plan_replayed_through_the_cores_phase_rule(model, core_settings, short_plan):
+@pytest.fixture(scope="module")
+def commanded_controllers(model, core_settings, short_plan):
+    """A Python and a C controller over the short plan's phases, each on a commanded mission."""
+    out = {}
+    for backend in ("python", "c"):
+        s = _backend(core_settings, backend)
+        mission = CommandedMission(PlanMission(model, short_plan, s), s.mission.turn_lead_time)
+        out[backend] = (MpcController(model, s, mission), mission)
+    return out
+
+
+def test_plan_replayed_through_the_cores_phase_rule(model, core_settings, short_plan, commanded_controllers):
     """Every leg of a plan as the core's mode and set points (glide, dive, level, hover, climb): the compiled
     phase rule (htauv_mpc_step) and its Python twin (CommandedMission) select the same phases and give the
     same commands; both fly the recorded plan's phases."""
@@ -183,9 +194,8 @@ def test_plan_replayed_through_the_cores_phase_rule(model, core_settings, short_
     assert [mode for mode, _ in commands] == [GLIDE_MODE, Phase.DIVE, Phase.LEVEL, Phase.HOVER, Phase.CLIMB]
 
     def replay(backend: str):
-        s = _backend(core_settings, backend)
-        mission = CommandedMission(PlanMission(model, plan, s), s.mission.turn_lead_time)
-        ctrl = MpcController(model, s, mission)
+        ctrl, mission = commanded_controllers[backend]
+        ctrl.reset()
         u = []
         for k, (tk, yk) in enumerate(zip(log["t"], y)):
             mission.command(*commands[int(log["leg"][k])])
@@ -212,12 +222,9 @@ def test_instances_are_independent(model, core_settings, sawtooth_record):
     np.testing.assert_array_equal(np.array(ub), _replay(MpcController(model, s), t[:150], other[:150]))
 
 
-def test_modes_and_set_points_refused(model, core_settings, short_plan):
+def test_modes_and_set_points_refused(commanded_controllers):
     """An unknown mode and set points no baked phase holds: refused by the Python rule and by the core."""
-    for backend in ("python", "c"):
-        s = _backend(core_settings, backend)
-        mission = CommandedMission(PlanMission(model, short_plan, s), s.mission.turn_lead_time)
-        ctrl = MpcController(model, s, mission)
+    for backend, (ctrl, mission) in commanded_controllers.items():
         sp = np.full(len(SETPOINT_NAMES), math.nan)
         with pytest.raises(ParameterError, match="unknown mode: expected one of 0 \\(dive\\)"):
             mission.command(7, sp)
