@@ -273,3 +273,17 @@ def test_the_fmu_plant_flies_the_same_delayed_loop(model, built_fmu):
     for name in result.log:
         if name != "solve_time":
             np.testing.assert_array_equal(result.log[name], reference.log[name], err_msg=name)
+
+
+def test_a_campaign_controller_takes_the_delay_from_its_settings():
+    """A campaign's controller variant with ``mpc = {computational_delay = "one_step"}`` flies the delayed loop."""
+    from controller.campaign import campaign_from_dict
+    from controller.campaign.task import fly
+
+    spec = campaign_from_dict({"runs": 1, "mission": {"cycles": 1, "shallow_depth": 2.0, "deep_depth": 5.0},
+                               "controllers": {"delayed": {"kind": "mpc",
+                                                           "mpc": {"computational_delay": "one_step"}}}})
+    row, result = fly(spec, 0, "delayed")
+    assert row["completed"] and result is not None
+    assert "theta_pred" in result.log
+    np.testing.assert_array_equal(np.column_stack([result.log[n] for n in result.model.input_names]), result.u)
