@@ -7,6 +7,7 @@ layer compiles and which variables it declares, so no name, size or setting is t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +16,7 @@ from typing import Any
 from controller.disturbances import DISTURBANCE_NAMES
 from controller.modes.phases import Phase, PhaseSpec
 from controller.modes.sawtooth import SawtoothMission
-from controller.mpc.export.tables import GLIDE_MODE, SETPOINT_NAMES
+from controller.mpc.export.tables import GLIDE_MODE, SETPOINT_NAMES, selectors
 from fmu.errors import FMUError
 from plant.model import GliderModel
 
@@ -108,19 +109,16 @@ def osqp_licence() -> Path:
 
 
 def mission_setpoints(spec: PhaseSpec, settings: Any = None) -> tuple[float, ...]:
-    """The core's set points (:data:`controller.mpc.export.tables.SETPOINT_NAMES`) that select a phase:
-    the glide angle of a dive or climb, the depth, speed and pitch of a level flight, the depth of a hover;
-    with mission settings, their glide's depth limits. Entries a mode does not read are 0."""
+    """The core's set points (:data:`controller.mpc.export.tables.SETPOINT_NAMES`) that select a phase
+    (:func:`controller.mpc.export.tables.selectors`: the glide angle of a dive or climb, the depth, speed and
+    pitch of a level flight, the depth of a hover); with mission settings, their glide's depth limits.
+    Entries a mode does not read are 0."""
     sp = dict.fromkeys(SETPOINT_NAMES, 0.0)
     if settings is not None:
         sp["shallow_depth"], sp["deep_depth"] = float(settings.shallow_depth), float(settings.deep_depth)
-    if spec.phase in (Phase.DIVE, Phase.CLIMB):
-        sp["glide_angle"] = abs(float(spec.trim["zeta"]))
-    elif spec.phase is Phase.LEVEL:
-        sp["depth"], sp["speed"], sp["pitch"] = (float(spec.setpoints["z"]), float(spec.trim["V"]),
-                                                 float(spec.setpoints["theta"]))
-    else:
-        sp["depth"] = float(spec.setpoints["z"])
+    for name, value in zip(("glide_angle", "depth", "speed", "pitch"), selectors(spec)):
+        if not math.isnan(value):
+            sp[name] = value
     return tuple(sp[n] for n in SETPOINT_NAMES)
 
 
