@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from htauv_cli.common import add_out_flag, add_params_flag, output_folder, positive_float, print_json
-from plant.calibration import SegmentRule, calibrate, plot_calibration, read_log
+from plant.calibration import SegmentRule, calibrate, fit_dynamic, plot_calibration, plot_dynamic, read_log
 from plant.errors import ParameterError
+from plant.files import atomic_file
 from plant.model import GliderModel
 from plant.params import load_params, save_params
 
@@ -17,6 +20,7 @@ PARAMS_NAME = "calibrated.toml"
 SEGMENTS_NAME = "segments.csv"
 SUMMARY_NAME = "calibration.json"
 PNG_NAME = "calibration.png"
+DYNAMIC_PNG_NAME = "calibration_dynamic.png"
 FILES = {"params": PARAMS_NAME, "segments": SEGMENTS_NAME, "summary": SUMMARY_NAME, "figure": PNG_NAME}
 
 
@@ -31,11 +35,18 @@ def non_negative_float(text: str) -> float:
     return value
 
 
-def _names(text: str) -> list[str]:
+def _names(text: str, flag: str) -> list[str]:
     names = [n.strip() for n in text.split(",")]
     if not all(names):
-        raise ParameterError(f"--fit: expected comma-separated parameter names 'section.key', got {text!r}")
+        raise ParameterError(f"{flag}: expected comma-separated parameter names 'section.key', got {text!r}")
     return names
+
+
+def write_json(path: Path, data: dict) -> None:
+    """``data`` as an indented JSON file, written atomically."""
+    with atomic_file(path, encoding="utf-8") as fh:
+        json.dump(data, fh, indent=2)
+        fh.write("\n")
 
 
 def _rule(args: argparse.Namespace) -> SegmentRule:
@@ -59,32 +70,44 @@ def _progress() -> tuple[Callable[[int], None] | None, Callable[[], None]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = output_folder(args, list(FILES.values()))
+    files = FILES | ({"dynamic_figure": DYNAMIC_PNG_NAME} if args.dynamic else {})
+    out = output_folder(args, list(files.values()))
     params = load_params(args.params)
-    names = _names(args.fit)
+    names = _names(args.fit, "--fit")
+    dynamic_names = _names(args.dynamic, "--dynamic") if args.dynamic else []
     rule = _rule(args)
     log = read_log(args.log, GliderModel(params))
     progress, close = _progress()
     try:
         cal = calibrate(log, params, names, rule=rule, progress=progress)
+        dyn = fit_dynamic(log, cal.fitted, dynamic_names, rule=rule, progress=progress) if dynamic_names else None
     finally:
         close()
+    fitted = cal.fitted if dyn is None else dyn.fitted
+    errors = [f"{n} {cal.std_errors[n]:.3g} {cal.units[n]}" for n in cal.names]
+    summary = cal.as_dict() | ({"dynamic": dyn.as_dict()} if dyn is not None else {})
     with out:
-        header = (f"'{params.name}' with {', '.join(cal.names)} fitted to the steady segments of {cal.source} "
-                  f"by htauv calibrate\n(standard errors: "
-                  + ", ".join(f"{n} {cal.std_errors[n]:.3g} {cal.units[n]}" for n in cal.names) + ").")
-        save_params(cal.fitted, out.path(PARAMS_NAME), header=header)
+        header = (f"'{params.name}' with {', '.join(cal.names)} fitted to the steady segments of {cal.source}"
+                  + (f" and {', '.join(dyn.names)} to its transitions" if dyn is not None else "")
+                  + " by htauv calibrate\n(standard errors: " + ", ".join(errors)
+                  + ("".join(f", {n} {dyn.std_errors[n]:.3g}" for n in dyn.names) if dyn is not None else "") + ").")
+        save_params(fitted, out.path(PARAMS_NAME), header=header)
         cal.write_segments_csv(out.path(SEGMENTS_NAME))
-        cal.write_json(out.path(SUMMARY_NAME))
+        write_json(out.path(SUMMARY_NAME), summary)
         plot_calibration(cal, out.path(PNG_NAME))
-    files = {key: str(out.final(name)) for key, name in FILES.items()}
+        if dyn is not None:
+            plot_dynamic(dyn, out.path(DYNAMIC_PNG_NAME))
+    paths = {key: str(out.final(name)) for key, name in files.items()}
     if args.json:
-        print_json(cal.as_dict() | {"files": files})
+        print_json(summary | {"files": paths})
     else:
         print(f"Steady fit of {', '.join(cal.names)} to {args.log} ('{params.name}', {len(log)} rows, "
               f"{log.duration:g} s):")
         print(cal.format_table())
-        print("wrote " + ", ".join(files.values()))
+        if dyn is not None:
+            print(f"\nDynamic fit of {', '.join(dyn.names)} to the pitch through the transitions:")
+            print(dyn.format_table())
+        print("wrote " + ", ".join(paths.values()))
     return 0
 
 
@@ -104,6 +127,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--fit", required=True, metavar="NAMES",
                         help="comma-separated parameters to fit, as the parameter file names them, e.g. "
                              "hydrodynamics.KD0,hydrodynamics.KL,body.displaced_mass")
+    parser.add_argument("--dynamic", metavar="NAMES",
+                        help="then also fit these parameters (moment and damping coefficients, e.g. "
+                             "hydrodynamics.KM,hydrodynamics.Kq) by simulating the transitions between the steady "
+                             "segments with the logged actuators and matching the logged pitch; needs every "
+                             f"actuator logged; writes {DYNAMIC_PNG_NAME}")
     rule = SegmentRule()
     parser.add_argument("--settle", type=non_negative_float, default=rule.settle, metavar="S",
                         help=f"seconds dropped at the start of each hold of the buoyancy state (default "

@@ -216,8 +216,8 @@ def test_cli_writes_the_fitted_parameter_file_segments_summary_and_figure(logs, 
     source = _log("htauv", logs, 0)
     rho = np.full(read_log(source, GliderModel(load_params("htauv"))).t.size, 1026.0)
     log = _with_columns(source, tmp_path / "with_rho.csv", {"rho [kg/m^3]": rho})
-    assert main(["calibrate", str(log), "--params", "htauv", "--fit", "hydrodynamics.KD0", "--json",
-                 "--out", str(out)]) == 0
+    names = ",".join(CASES["htauv"][2])
+    assert main(["calibrate", str(log), "--params", "htauv", "--fit", names, "--json", "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert sorted(p.name for p in out.iterdir()) == ["calibrated.toml", "calibration.json", "calibration.png",
                                                      "segments.csv"]
@@ -239,3 +239,37 @@ def test_example_runs(tmp_path):
     assert "against the truth:" in proc.stdout
     assert (tmp_path / "calibrate_htauv.png").stat().st_size > 10_000
     assert load_params(str(tmp_path / "calibrated_htauv.toml")).kind == "htauv"
+
+
+def test_dynamic_fit_recovers_the_damping_from_the_transitions(tmp_path, capsys):
+    """The steady fit gives the moment slope from the pitch of the steady glides, the dynamic one the pitch
+    damping from the swings between them: both within two standard errors of the truth."""
+    params = load_params("htauv")
+    start = _values(params, ["hydrodynamics.KM", "hydrodynamics.Kq"])
+    truth = with_values(params, {"hydrodynamics.KM": 1.2 * start["hydrodynamics.KM"],
+                                 "hydrodynamics.Kq": 0.8 * start["hydrodynamics.Kq"]})
+    holds = yo_holds(GliderModel(truth), [0.03, 0.05], [0.05, -0.05])
+    log = synthetic_log(truth, holds, tmp_path / "dynamic.csv", hold_time=HOLD_TIME, seed=0)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(log), "--fit", "hydrodynamics.KM", "--dynamic", "hydrodynamics.Kq", "--json",
+                 "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    expected = _values(truth, ["hydrodynamics.KM", "hydrodynamics.Kq"])
+    fitted = {**summary["parameters"], **summary["dynamic"]["parameters"]}
+    for name, fit in fitted.items():
+        assert abs(fit["value"] - expected[name]) <= WITHIN_STD_ERRORS * fit["std_error"], (name, fit)
+    assert summary["dynamic"]["rms_after"]["pitch"] < summary["dynamic"]["rms_before"]["pitch"]
+    assert summary["dynamic"]["windows"] == len(holds) - 1
+    written = load_params(str(out / "calibrated.toml"))
+    assert written.hydrodynamics.Kq == fitted["hydrodynamics.Kq"]["value"]
+    assert written.hydrodynamics.KM == fitted["hydrodynamics.KM"]["value"]
+    assert (out / "calibration_dynamic.png").stat().st_size > 10_000
+
+
+def test_dynamic_fit_needs_every_actuator_logged(logs):
+    from plant.calibration import fit_dynamic
+
+    params = load_params("slocum")
+    log = read_log(_log("slocum", logs, 0), GliderModel(params))
+    with pytest.raises(ParameterError, match=r"the 'slocum' vehicle's r_p1 is not logged"):
+        fit_dynamic(log, params, ["hydrodynamics.Kq"])

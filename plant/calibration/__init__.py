@@ -16,20 +16,24 @@ of the toolkit::
 * :mod:`plant.calibration.fit` fits the named parameters so that the model's steady glides
   (:func:`plant.trim.steady_glide`) at each segment's buoyancy state, depth and elevator match its vertical
   speed, speed through the water and pitch (:func:`calibrate`);
+* :mod:`plant.calibration.dynamic` fits moment and damping coefficients to the pitch through the transitions
+  between the segments, by simulation error with the logged actuators (:func:`fit_dynamic`);
 * :mod:`plant.calibration.result` holds the result (:class:`Calibration`) and writes its files;
-  :mod:`plant.calibration.plot` draws it;
+  :mod:`plant.calibration.plot` draws it (and a dynamic fit);
 * :mod:`plant.calibration.synth` simulates logs of known truth to validate on (:func:`synthetic_log`).
 """
 
-from plant.calibration.fit import PRIOR_SCALES, QUANTITIES, calibrate, check_names, predict
+from plant.calibration.dynamic import DynamicFit, fit_dynamic
+from plant.calibration.fit import PRIOR_SCALES, QUANTITIES, calibrate, check_names, glide_of, predict
 from plant.calibration.log import MIN_LOG_ROWS, OPTIONAL_COLUMNS, FlightLog, log_columns, read_log
-from plant.calibration.plot import plot_calibration
+from plant.calibration.plot import plot_calibration, plot_dynamic
 from plant.calibration.result import Calibration
 from plant.calibration.segments import MIN_SEGMENT_SAMPLES, Segment, SegmentRule, find_segments
 from plant.calibration.synth import LogNoise, synthetic_log, yo_holds
 
 __all__ = [
     "MIN_LOG_ROWS", "MIN_SEGMENT_SAMPLES", "OPTIONAL_COLUMNS", "PRIOR_SCALES", "QUANTITIES", "Calibration",
-    "FlightLog", "LogNoise", "Segment", "SegmentRule", "calibrate", "check_names", "find_segments", "log_columns",
-    "plot_calibration", "predict", "read_log", "synthetic_log", "yo_holds",
+    "DynamicFit", "FlightLog", "LogNoise", "Segment", "SegmentRule", "calibrate", "check_names", "find_segments",
+    "fit_dynamic", "glide_of", "log_columns", "plot_calibration", "plot_dynamic", "predict", "read_log",
+    "synthetic_log", "yo_holds",
 ]

@@ -31,7 +31,7 @@ from plant.calibration.segments import Segment, SegmentRule, find_segments
 from plant.errors import DataError, HtauvError, ParameterError
 from plant.model import GliderModel
 from plant.params import Params, parameter_specs, with_values
-from plant.trim import steady_glide
+from plant.trim import TrimPoint, steady_glide
 
 QUANTITIES: dict[str, str] = {"rate": "m/s", "speed": "m/s", "pitch": "rad"}
 """What a segment's model is compared on (vertical speed, speed through the water, pitch), with units."""
@@ -92,23 +92,46 @@ def quantities_of(model: GliderModel, segments: Sequence[Segment]) -> tuple[str,
     return tuple(out)
 
 
-def predict(model: GliderModel, segment: Segment) -> dict[str, float]:
-    """The model's steady glide of a segment: vertical speed, speed and pitch (SI units).
+def glide_of(model: GliderModel, segment: Segment, depth: float | None = None) -> TrimPoint:
+    """The model's steady glide of a segment (module docstring), at its mean depth or at ``depth`` (m).
 
     Raises
     ------
     TrimError, ParameterError
         If the model has no steady glide there.
     """
-    m_0 = model.net_buoyancy(segment.buoyancy, segment.depth)
+    depth = segment.depth if depth is None else depth
+    m_0 = model.net_buoyancy(segment.buoyancy, depth)
     knob = model.vehicle.glide_knob(model.buoyancy_state)
     fixed = {knob: segment.buoyancy} if knob is not None else {"net_buoyancy": m_0}
     if model.has_elevator:
         fixed["elevator"] = segment.elevator
     else:
         fixed["pitch"] = segment.pitch
-    trim = steady_glide(model, climb=m_0 < 0.0, depth=segment.depth, **fixed)
+    return steady_glide(model, climb=m_0 < 0.0, depth=depth, **fixed)
+
+
+def predict(model: GliderModel, segment: Segment) -> dict[str, float]:
+    """The vertical speed, speed and pitch of the model's steady glide of a segment (SI units).
+
+    Raises
+    ------
+    TrimError, ParameterError
+        If the model has no steady glide there.
+    """
+    trim = glide_of(model, segment)
     return {"rate": trim["z_dot"], "speed": trim["V"], "pitch": trim["theta"]}
+
+
+def scaling(params: Params, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """The starting values of named parameters, their scales (``|value|``, 1 for a zero) and the bounds of the
+    scaled parameters ``(value - initial) / scale`` from the parameters' ranges."""
+    specs = {s.name: s for s in parameter_specs(params)}
+    initial = np.array([specs[n].value for n in names])
+    scale = np.where(initial != 0.0, np.abs(initial), 1.0)
+    low = np.array([np.nextafter(specs[n].low, np.inf) if specs[n].low_open else specs[n].low for n in names])
+    high = np.array([specs[n].high for n in names])
+    return initial, scale, ((low - initial) / scale, (high - initial) / scale)
 
 
 def _measured(segment: Segment) -> dict[str, float]:
@@ -121,12 +144,7 @@ class _Problem:
     def __init__(self, params: Params, names: list[str], segments: list[Segment], quantities: tuple[str, ...],
                  progress: Callable[[int], None] | None) -> None:
         self.params, self.names, self.segments, self.quantities = params, names, segments, quantities
-        specs = {s.name: s for s in parameter_specs(params)}
-        self.initial = np.array([specs[n].value for n in names])
-        self.scale = np.where(self.initial != 0.0, np.abs(self.initial), 1.0)
-        low = np.array([np.nextafter(specs[n].low, np.inf) if specs[n].low_open else specs[n].low for n in names])
-        high = np.array([specs[n].high for n in names])
-        self.bounds = ((low - self.initial) / self.scale, (high - self.initial) / self.scale)
+        self.initial, self.scale, self.bounds = scaling(params, names)
         self.measured = np.array([[_measured(s)[q] for q in quantities] for s in segments])
         self.weights = np.array([1.0 / PRIOR_SCALES[q] for q in quantities])
         self.progress = progress
@@ -163,8 +181,14 @@ class _Problem:
                                             gtol=1e-10, max_nfev=100 * (len(self.names) + 1))
 
 
-def _check_rank(J: np.ndarray, names: Sequence[str], segments: int, source: str) -> None:
-    """Refuse a Jacobian (residuals by scaled parameters) with a zero column or a (nearly) dependent set."""
+def check_rank(J: np.ndarray, names: Sequence[str], segments: int, source: str) -> None:
+    """Refuse a Jacobian (residuals by scaled parameters) with a zero column or a (nearly) dependent set.
+
+    Raises
+    ------
+    DataError
+        Naming the parameters that cannot be identified from the log's ``segments`` steady segments.
+    """
     dead = [n for n, column in zip(names, J.T) if not np.any(column)]
     singular = np.linalg.svd(J, compute_uv=False)
     if dead or singular[-1] <= _RANK_RTOL * singular[0]:
@@ -176,9 +200,9 @@ def _check_rank(J: np.ndarray, names: Sequence[str], segments: int, source: str)
 
 
 def _check_identifiable(problem: _Problem, x0: np.ndarray, source: str) -> None:
-    """:func:`_check_rank` at the starting values (a finite-difference Jacobian), before any iteration."""
+    """:func:`check_rank` at the starting values (a finite-difference Jacobian), before any iteration."""
     J = scipy.optimize.approx_fprime(x0, problem.residuals, DIFF_STEP)
-    _check_rank(np.atleast_2d(np.asarray(J, dtype=float).reshape(-1, x0.size)), problem.names,
+    check_rank(np.atleast_2d(np.asarray(J, dtype=float).reshape(-1, x0.size)), problem.names,
                 len(problem.segments), source)
 
 
@@ -251,7 +275,7 @@ def calibrate(log: FlightLog, params: Params, names: Sequence[str], *, rule: Seg
     result = problem.solve(first.x)
     after = problem.predictions(result.x)
     J = np.asarray(result.jac, dtype=float)
-    _check_rank(J, names, len(segments), log.source)
+    check_rank(J, names, len(segments), log.source)
     resid = np.asarray(result.fun, dtype=float)
     s2 = float(resid @ resid) / (m - k)
     cov_x = s2 * np.linalg.inv(J.T @ J)

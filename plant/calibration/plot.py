@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from plant.calibration.result import QUANTITY_NAMES, Calibration
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from plant.calibration.dynamic import DynamicFit
 
 _SHOWN = {"rate": ("cm/s", 100.0), "speed": ("cm/s", 100.0), "pitch": ("deg", math.degrees(1.0))}
 """The plotted unit of each quantity and its factor from SI."""
@@ -68,6 +71,39 @@ def plot_calibration(calibration: Calibration, path: str | Path | None = None) -
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(f"Steady segments of {Path(c.source).name}: model against log, fitting {', '.join(c.names)}",
                  fontsize=10)
+    if path is not None:
+        fig.savefig(Path(path), dpi=120)
+    return fig
+
+
+def plot_dynamic(fit: DynamicFit, path: str | Path | None = None, windows: int = 4) -> Any:
+    """The logged pitch of the first ``windows`` transitions against the simulations before and after the fit.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per transition, time from its start (s), pitch in degrees.
+    """
+    from matplotlib.figure import Figure
+
+    shown = fit.windows[:windows]
+    fig = Figure(figsize=(3.6 * len(shown), 3.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(shown), sharey=True))
+    j = fit.quantities.index("pitch")
+    deg = math.degrees(1.0)
+    for ax, (start, end) in zip(axes, shown):
+        sel = (fit.t > start) & (fit.t <= end)
+        t = fit.t[sel] - start
+        ax.plot(t, deg * fit.measured[sel, j], ".", color="0.6", ms=2, label="log")
+        ax.plot(t, deg * fit.before[sel, j], "--", color="C1", lw=1.2, label="starting values")
+        ax.plot(t, deg * fit.after[sel, j], "-", color="C0", lw=1.2, label="fitted")
+        ax.set_xlabel(f"time from {start / 3600:.2f} h [s]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("pitch [deg]")
+    axes[0].legend(fontsize=7, loc="best")
+    rms = (deg * fit.rms_before["pitch"], deg * fit.rms_after["pitch"])
+    fig.suptitle(f"Transitions of {Path(fit.source).name}: pitch RMS {rms[0]:.3g} -> {rms[1]:.3g} deg, fitting "
+                 f"{', '.join(fit.names)}", fontsize=10)
     if path is not None:
         fig.savefig(Path(path), dpi=120)
     return fig
