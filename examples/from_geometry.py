@@ -22,7 +22,7 @@ def main(out: Path) -> None:
     result = from_geometry(GEOMETRY)
     for d in result.estimate.derivatives.values():
         print(f"{d.name:<10} {d.value:10.4g} {d.unit:<12} {d.method}")
-    path = save_params(result.params, out / "htauv_from_geometry.toml", header=result.header)
+    path = save_params(result.params, out / "htauv_from_geometry.toml", header=result.header, comments=result.comments)
     params = load_params(str(path))
     trim = steady_glide(GliderModel(params), glide_angle=math.radians(25.0), piston=0.048)
     print(f"elevator lever arm {result.checks['elevator_lever']:.3f} m, "

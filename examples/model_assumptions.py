@@ -7,7 +7,7 @@ Writes to OUT_DIR (default ``out/model_assumptions``) and prints the numbers the
 * ``hydro_all_angles.png`` -- lift, drag and moment coefficients over every angle of attack: eqs 56-58
   up to the stall angle, blending into cross-flow drag, against the linear law extrapolated;
 * ``from_rest.png`` -- the paper's set-up (suspended at rest, piston driven at its speed limit) beside
-  the elevator study's default start (a slow level glide), with the time outside the fitted range;
+  the elevator study's default start (the zero-elevator glide), with the time outside the fitted range;
 * ``water_column.png`` -- net buoyancy over depth in a stratified column with a compressible hull, and
   the 20 deg glide's speed at each depth;
 * ``munk_fit.png`` -- a CFD-like table fitted with the Munk moment subtracted and kept, and the glides of
@@ -76,7 +76,7 @@ fig, axes = new_figure(4, 1, figsize=(8, 9), sharex=True)
 for start, style in (("glide", "--"), ("rest", "-")):
     for run in (r for r in runs[start] if not r.climb):
         r = run.result
-        origin = "from rest" if start == "rest" else "slow level glide"
+        origin = "from rest" if start == "rest" else "zero-elevator glide"
         label = f"{origin}, elevator {math.degrees(run.elevator):.0f} deg"
         axes[0].plot(r.t, np.degrees(r["alpha"]), style, label=label)
         axes[1].plot(r.t, r["V"], style)
@@ -165,7 +165,7 @@ print(f"Munk: m_f3 - m_f1 = {munk_mass:g} kg; KM fitted {fits['subtract'].coeffi
       f"{fits['subtract'].coefficients['KM'] + munk_mass:.1f} vs {fits['keep'].coefficients['KM'] + munk_mass:.1f}")
 
 # --- pitch damping ------------------------------------------------------------------------------------------
-speeds = np.linspace(0.1, 0.6, 11)
+speeds = np.linspace(0.15, 0.6, 10)
 fig, axes = new_figure(1, 1, figsize=(6, 3.8))
 for form in ("qV2", "qV"):
     m = GliderModel(replace_params(params, hydrodynamics={"damping_form": form}))

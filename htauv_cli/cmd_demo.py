@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(rows)
     else:
-        start = ("from rest, the piston driven to" if args.from_rest else "from a slow level glide, piston")
+        start = ("from rest, the piston driven to" if args.from_rest else "from the zero-elevator glide, piston")
         print(f"Elevator effect at equal net buoyancy ({start} d_p = +-{args.piston} m), "
               f"values after {args.duration:g} s:")
         print(format_table(runs))
@@ -72,8 +72,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="length of each run in s (default 300)")
     parser.add_argument("--from-rest", action="store_true",
                         help="the paper's set-up: start suspended at rest with neutral buoyancy and drive the "
-                             "piston at its speed limit to --piston (default: released from a slow level glide "
-                             "at --piston)")
+                             "piston at its speed limit to --piston (default: released from the zero-elevator "
+                             "steady glide at --piston)")
     parser.add_argument("--json", action="store_true", help="print the final values as JSON (SI units)")
     add_out_flag(parser)
     parser.set_defaults(func=run)

@@ -1,15 +1,21 @@
 """The elevator-effect study (the source paper's figs 13-15).
 
-At one net buoyancy (one piston displacement) the HTAUV is released from a
-slow level glide with the elevator held at 0 and at several deflections:
-positive (trailing edge down) while diving, negative while surfacing. The study
+At one net buoyancy (one piston displacement) the HTAUV is released from its
+steady glide with the elevator at 0, the elevator then held at 0 and at several
+deflections: positive (trailing edge down) while diving, negative while surfacing.
+(A slow start -- a level glide at 0.1 m/s, or rest -- sinks the vehicle at up to
+90 deg of incidence first; where the Munk moment outweighs the cross-flow moment
+there, as for the geometry's twin-hull vehicle, it settles in a deep stall, a
+steady descent at about 45 deg of incidence where the elevator has no authority,
+instead of the glide.) The study
 records pitch, glide speed and depth over time and the final values, so the
 paper's finding -- larger pitch, glide speed and depth with the elevator
 deflected -- comes out of the model rather than being assumed.
 
 With ``from_rest=True`` each run has the paper's own set-up instead: the vehicle is suspended at
 rest with neutral buoyancy and the piston is driven at its speed limit to the displacement, the
-elevator held at its deflection from the start. The glide it ends in is the same.
+elevator held at its deflection from the start. For a vehicle that pitches over into the glide, the glide
+it ends in is the same.
 """
 
 from __future__ import annotations
@@ -23,7 +29,8 @@ import numpy as np
 
 from plant.errors import ParameterError
 from plant.model import GliderModel
-from plant.simulate import SimulationResult, level_glide_state, simulate
+from plant.simulate import SimulationResult, simulate
+from plant.trim import steady_glide
 
 DEFAULT_DEFLECTIONS_DEG = (0.0, 5.0, 10.0, 15.0)
 CLIMB_START_DEPTH = 300.0
@@ -74,7 +81,7 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
         Length of each run and output sample time (s).
     from_rest : bool, default False
         Start suspended at rest with neutral buoyancy and drive the piston at its speed limit to
-        ``+-piston`` (the paper's set-up), instead of from a slow level glide at ``+-piston``.
+        ``+-piston`` (the paper's set-up), instead of from the zero-elevator steady glide at ``+-piston``.
 
     Returns
     -------
@@ -110,7 +117,8 @@ def run_study(model: GliderModel, *, piston: float = 0.05,
                 x0[model.state_index("delta")] = delta
                 U[:, model.input_index("piston_speed_cmd")] = piston_run_in(model, t, sign * piston)
             else:
-                x0 = level_glide_state(model, depth=depth, d_p=sign * piston, delta=delta)
+                x0 = steady_glide(model, piston=sign * piston, elevator=0.0, climb=climb, depth=depth).x.copy()
+                x0[model.state_index("delta")] = delta
             result = simulate(model, x0, t, U)
             runs.append(StudyRun(climb, delta, result))
     return runs

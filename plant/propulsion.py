@@ -11,7 +11,11 @@ Power
 -----
 * Thrusters: momentum theory of the two disks of total area ``A`` advancing at the surge speed
   through the water ``v1``: the ideal power is ``|T| (|v1|/2 + sqrt(v1^2/4 + |T| / (2 rho A)))``
-  (thrust times the flow speed through the disk), over the propulsive efficiency ``eta``.
+  (thrust times the flow speed through the disk), over ``eta = thruster.efficiency``. The ideal power
+  holds the induced loss (the ideal efficiency ``|T v1|`` over it, ``2 / (1 + sqrt(1 + T / (rho A v1^2 / 2)))``),
+  so ``eta`` holds only what momentum theory leaves out: motor and drive times the blades' profile and
+  swirl losses (an open-water propeller efficiency, which already contains the induced loss, over the
+  ideal efficiency). Each loss counts once.
 * Buoyancy engine: pumping water out against the gauge pressure ``p(z)`` at the volume rate ``Q``
   takes ``p Q / eta_pump``; taking water in costs nothing (the sea pushes the piston).
 * Hotel load: constant.

@@ -41,13 +41,13 @@ PLAN_FILES.update({
     "pl_deep.toml": "[envelope]\nbottom = 200.0\n[[legs]]\nkind = \"descend\"\ndepth = 150.0\n",
     # parameter sets legal key by key: a water column without water below 102.5 m, a hull crushed
     # at 10 km, and magnitudes no vehicle has
-    "pp_gradient.toml": _param("rho = 1025.0 ", "density_gradient = -10.0\nrho = 1025.0 "),
-    "pp_compressible.toml": _param("displaced_mass = 80.0", "displaced_mass = 80.0\ncompressibility = 1e-7"),
-    "pp_kd_huge.toml": _param("KD0 = 6.0", "KD0 = 1e300"),
-    "pp_displaced_huge.toml": _param("displaced_mass = 80.0", "displaced_mass = 1e300"),
+    "pp_gradient.toml": _param("density_gradient = 0.0 ", "density_gradient = -10.0 "),
+    "pp_compressible.toml": _param("compressibility = 0.0 ", "compressibility = 1e-7 "),
+    "pp_kd_huge.toml": _param("KD0 = 6.056", "KD0 = 1e300"),
+    "pp_displaced_huge.toml": _param("displaced_mass = 75.08", "displaced_mass = 1e300"),
     "pp_rho_tiny.toml": _param("rho = 1025.0", "rho = 1e-300"),
     "pp_rho_denormal.toml": _param("rho = 1025.0", "rho = 5e-324"),
-    "pp_displaced_1e6.toml": _param("displaced_mass = 80.0", "displaced_mass = 1e6"),
+    "pp_displaced_1e6.toml": _param("displaced_mass = 75.08", "displaced_mass = 1e6"),
     # settings whose cost is past a limit
     "ss_horizon.toml": "[mpc]\nhorizon = 1000\n",
     "ss_long_mission.toml": "[mission]\nmax_duration = 1e6\n",
@@ -110,11 +110,11 @@ for name, expected in [("pp_kd_huge.toml", "The parameter 'hydrodynamics.KD0' = 
     case(["trim", "--glide-angle", "25", "--piston", "0.05", "--params", f"{{files}}/{name}"], expected)
 for name in ("pp_displaced_huge.toml", "pp_rho_tiny.toml"):
     case(["trim", "--hover", "--depth", "10", "--params", f"{{files}}/{name}"], "is of a magnitude no vehicle has")
-# of magnitudes a vehicle may have, but a hull that displaces 12 500 times the vehicle's mass is never heavy
+# of magnitudes a vehicle may have, but a hull that displaces 13 300 times the vehicle's mass is never heavy
 for argv, never in ((["--glide-angle", "25", "--piston", "0.05"], "heavy"), (["--hover", "--depth", "10"], "neutral")):
     case(["trim", *argv, "--params", "{files}/pp_displaced_1e6.toml"],
          f"so it is never {never}: the hull displaces 'body.displaced_mass' = 1e+06 kg at the surface against "
-         "'body.static_mass' + 'body.moving_mass' = 80 kg")
+         "'body.static_mass' + 'body.moving_mass' = 75.08 kg")
 # a failed integration: CVODES' dozen lines of warnings held back, the one line names the parameter
 case(["simulate", "--duration", "20", "--params", "{files}/pp_kd_huge.toml", *OUT],
      "'hydrodynamics.KD0' = 1e+300 kg/m: of a magnitude no vehicle has")

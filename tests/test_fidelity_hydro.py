@@ -102,7 +102,8 @@ def test_forces_inside_the_fitted_range_are_eqs_56_58(htauv_model):
     V, alpha, delta = _grid("htauv")
     loads = steady_loads(htauv_model, V, alpha, delta)
     k = {key: v for key, v in htauv_model.hydro_coefficients().items() if key not in ("stall_angle", "stall_width")}
-    for got, want in zip((loads["L"], loads["D"], loads["M"]), lift_drag_moment(V, alpha, delta, k)):
+    for got, want in zip((loads["L"], loads["D"], loads["M"]),
+                         lift_drag_moment(V, alpha, delta, k, drag_form=htauv_model.drag_form)):
         scale = np.maximum(np.abs(want), 1e-3 * np.max(np.abs(want)))
         assert np.max(np.abs(got - want) / scale) <= FORCE_TOL
 
@@ -165,8 +166,15 @@ def _one_sided(model, trim, side: int, h: float = 1e-6) -> np.ndarray:
     return (-3 * f(0.0) + 4 * f(side * h) - f(2 * side * h)) / (2 * side * h)
 
 
+@pytest.fixture(scope="module")
+def abs_drag_model() -> GliderModel:
+    """The htauv with the seed's elevator drag KD_delta |delta|, whose kink at zero the linearisation meets."""
+    return GliderModel(replace_params(load_params("htauv"), elevator={"drag_form": "abs"}))
+
+
 @pytest.mark.parametrize("climb", [False, True], ids=["dive", "climb"])
-def test_linearisation_at_zero_elevator_is_one_sided_on_the_phase_side(htauv_model, climb):
+def test_linearisation_at_zero_elevator_is_one_sided_on_the_phase_side(abs_drag_model, climb):
+    htauv_model = abs_drag_model
     trim = steady_glide(htauv_model, piston=-0.05 if climb else 0.05, climb=climb)
     assert trim["delta"] == 0.0
     side = -1 if climb else 1
@@ -198,8 +206,8 @@ def test_square_drag_is_smooth_at_zero_elevator():
 def test_qv_damping_equals_qv2_at_its_speed_and_damps_slow_flight_more():
     from controller.analysis.eigenmodes import modes
 
-    base = load_params("htauv")
-    qv = replace_params(base, hydrodynamics={"damping_form": "qV"})
+    qv = load_params("htauv")  # the preset's strip-theory form
+    base = replace_params(qv, hydrodynamics={"damping_form": "qV2"})
 
     def pitch_damping(params, speed: float) -> float:
         model = GliderModel(params)
@@ -208,7 +216,8 @@ def test_qv_damping_equals_qv2_at_its_speed_and_damps_slow_flight_more():
 
     assert pitch_damping(qv, base.hydrodynamics.damping_speed) == pytest.approx(
         pitch_damping(base, base.hydrodynamics.damping_speed), rel=1e-4)
-    assert pitch_damping(base, 0.19) < 0.1 < pitch_damping(qv, 0.19)
+    # at a third of the damping speed the strip-theory form damps the pitch mode more than twice as much
+    assert 2.0 * pitch_damping(base, 0.19) < pitch_damping(qv, 0.19)
 
 
 def test_pitch_damping_at_rest_is_kqq_q_abs_q_smooth_at_zero_rate():
@@ -216,7 +225,7 @@ def test_pitch_damping_at_rest_is_kqq_q_abs_q_smooth_at_zero_rate():
 
     assert load_params("slocum").hydrodynamics.Kqq == 0.0  # the default: the earlier model's damping
     kqq = -30.0  # N m s^2/rad^2, the size the twin-hull geometry gives
-    model = GliderModel(replace_params(load_params("htauv"), hydrodynamics={"Kqq": kqq}))
+    model = GliderModel(replace_params(load_params("htauv"), hydrodynamics={"Kqq": kqq, "damping_form": "qV2"}))
     k = model.hydro_coefficients()
     for q in (-0.2, 0.05, 0.3):
         assert damping_moment(q, 0.0, k, "qV2") == pytest.approx(kqq * q * abs(q), rel=1e-12)

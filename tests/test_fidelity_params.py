@@ -141,7 +141,7 @@ def test_saved_file_has_the_presets_layout(name, tmp_path):
     doc = tomllib.loads(text)
     assert list(doc) == ["kind", "name", *section_classes(name)]
     # every value with its unit and meaning beside it
-    assert "KL = 300.0  # kg/m/rad: lift slope" in text if name == "htauv" else "KL = 132.5  # kg/m/rad" in text
+    assert "KL = 282.2  # kg/m/rad: lift slope" in text if name == "htauv" else "KL = 132.5  # kg/m/rad" in text
     assert load_params(save_params(params, tmp_path / "p.toml")) == params
 
 
@@ -154,7 +154,7 @@ def test_files_without_the_new_keys_load_with_their_defaults():
         del data["environment"][key]
     for key in ("compressibility", "thermal_expansion"):
         del data["body"][key]
-    for key in ("form", "damping_form", "damping_speed", "KD90", "KM90", "stall_angle", "stall_width",
+    for key in ("form", "damping_form", "damping_speed", "Kqq", "KD90", "KM90", "stall_angle", "stall_width",
                 "fit_alpha_max", "fit_speed_min", "fit_speed_max", "reference_area", "reference_length"):
         del data["hydrodynamics"][key]
     del data["elevator"]["drag_form"]
@@ -164,10 +164,12 @@ def test_files_without_the_new_keys_load_with_their_defaults():
     h = old.hydrodynamics
     assert h.KD90 == pytest.approx(h.KD0 + h.KD * (math.pi / 2) ** 2) and h.KM90 == pytest.approx(h.KD90 * h.KM / h.KL)
     assert (old.environment.current_x, old.body.compressibility, old.piston.water_x) == (0.0, 0.0, 0.0)
-    assert (h.form, h.damping_form, old.elevator.drag_form) == ("dimensional", "qV2", "abs")
-    # the glides (all inside the stall angle) are the preset's
+    assert (h.form, h.damping_form, old.elevator.drag_form, h.Kqq) == ("dimensional", "qV2", "abs", 0.0)
+    # the glides (all inside the stall angle) are the preset's with the seed's elevator drag |delta|, the
+    # earlier default (the preset's own is the geometry's induced drag, delta^2)
     a = steady_glide(GliderModel(old), glide_angle=math.radians(25), piston=0.05)
-    b = steady_glide(GliderModel(load_params("htauv")), glide_angle=math.radians(25), piston=0.05)
+    seed_drag = replace_params(load_params("htauv"), elevator={"drag_form": "abs"})
+    b = steady_glide(GliderModel(seed_drag), glide_angle=math.radians(25), piston=0.05)
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
 
 

@@ -26,21 +26,47 @@ from fmu.export import default_start, is_tunable
 from htauv_cli.main import main
 from plant import load_params
 from plant.elevator_study import run_study
+from plant.params import replace_params
 from plant.simulate import CasadiPlant, simulate
 from plant.trim import steady_glide
 
 GLIDE_TOL = 1e-6
 """Check 3: the glide reached from rest against the study's default start (SI units)."""
 DEFLECTIONS_DEG = (0.0, 10.0)
+PITCHING_OVER = {"body": {"added_mass_x": 4.0, "added_mass_z": 75.0}, "hydrodynamics": {"KM90": -188.0}}
+"""A vehicle that pitches over into the glide from rest: the htauv with the earlier preset's added masses (a
+Munk moment of 71 instead of 130 kg) and cross-flow centre (0.55 m aft of the CB instead of 0.17 m). The
+geometry's own vehicle settles from rest into a deep stall instead (test_the_geometrys_vehicle_deep_stalls_
+from_rest)."""
 
 
 @pytest.fixture(scope="module")
-def studies(htauv_model):
-    return {start: run_study(htauv_model, piston=0.05, deflections_deg=DEFLECTIONS_DEG, duration=300.0,
+def pitching_over(htauv_model):
+    return htauv_model.with_params(replace_params(htauv_model.params, **PITCHING_OVER))
+
+
+@pytest.fixture(scope="module")
+def studies(pitching_over):
+    return {start: run_study(pitching_over, piston=0.05, deflections_deg=DEFLECTIONS_DEG, duration=300.0,
                              from_rest=start == "rest") for start in ("glide", "rest")}
 
 
-def test_from_rest_reaches_the_studys_steady_glide(htauv_model, studies):
+def test_the_geometrys_vehicle_deep_stalls_from_rest(htauv_model):
+    # A property of the preset: from rest the Munk moment (m_f3 - m_f1 = 130 kg, wing plate and hulls)
+    # outweighs the cross-flow moment once the flow has separated, and the vehicle descends steadily at an
+    # angle of attack past the stall blend, where the elevator has no authority: every deflection ends alike.
+    h = htauv_model.params.hydrodynamics
+    rest = run_study(htauv_model, piston=0.05, deflections_deg=(10.0,), duration=300.0, from_rest=True)
+    finals = [run.final() for run in rest if not run.climb]
+    for final in finals:
+        assert final["alpha"] > h.stall_angle + h.stall_width and 0.1 < final["V"] < 0.3
+        assert final["alpha"] == pytest.approx(finals[0]["alpha"], abs=GLIDE_TOL)
+    tail = rest[0].result["V"][-20:]
+    assert np.ptp(tail) < 1e-3 * tail[-1]  # steady
+
+
+def test_from_rest_reaches_the_studys_steady_glide(pitching_over, studies):
+    htauv_model = pitching_over
     for glide, rest in zip(studies["glide"], studies["rest"]):
         assert rest.result["d_p"][-1] == pytest.approx(math.copysign(0.05, -1 if rest.climb else 1), abs=1e-12)
         trim = steady_glide(htauv_model, piston=rest.result["d_p"][-1], elevator=rest.elevator, climb=rest.climb)
@@ -50,7 +76,7 @@ def test_from_rest_reaches_the_studys_steady_glide(htauv_model, studies):
 
 
 def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studies):
-    h = htauv_model.params.hydrodynamics
+    h = htauv_model.params.hydrodynamics  # the fitted range is the preset's, as the variant's
     for run in studies["rest"]:
         ex = run.result.fitted_range
         # from rest the vehicle first sinks in heave: near 90 deg, at no speed
@@ -63,14 +89,14 @@ def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studi
     assert inside.fitted_range.describe().startswith("within the fitted range")
 
 
-def test_mpc_mission_from_rest(htauv_model):
+def test_mpc_mission_from_rest(pitching_over):
     from controller.missions.closed_loop import run_mission
     from controller.mpc.controller import MpcController
     from controller.reports.mission import summary_table
     from controller.settings import load_settings
 
-    ctrl = MpcController(htauv_model, load_settings(mission={"cycles": 1, "shallow_depth": 3.0,
-                                                              "deep_depth": 20.0}))
+    ctrl = MpcController(pitching_over, load_settings(mission={"cycles": 1, "shallow_depth": 3.0, "deep_depth": 20.0,
+                                                               "glide_angle": math.radians(35.0)}))
     result = run_mission(ctrl, x0=ctrl.mission.rest_state(), seed=1)
     s = result.summary()
     assert result.completed and s["solver_failures"] == 0

@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from htauv_cli.main import main
@@ -17,7 +18,7 @@ from plant.errors import ParameterError
 from plant.geometry import estimate, from_geometry, load_geometry
 from plant.geometry.empirical import spheroid_k_factors
 from plant.geometry.hull import MyringHull
-from plant.params import load_params, save_params
+from plant.params import load_params, replace_params, save_params
 from plant.trim import TRIM_RESIDUAL_TOL, steady_glide
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -180,7 +181,7 @@ def test_cli_writes_a_loadable_file_and_json(tmp_path, capsys):
     assert set(data["derivatives"]) >= {"X_udot", "Z_wdot", "M_qdot", "X_uu", "Z_uw", "M_uw", "Z_uq", "M_uq",
                                         "Z_ww", "M_ww", "Z_qq", "M_qq", "Z_uudelta", "M_uudelta"}
     assert data["derivatives"]["M_qq"]["unit"] == "kg m^2/rad^2"
-    assert load_params(str(out)).name == "htauv-geometry"
+    assert load_params(str(out)).name == "htauv"  # the geometry file's name: the preset's
     assert data["params"]["hydrodynamics"]["KL"] == load_params(str(out)).hydrodynamics.KL
     assert main(["params", "from-geometry", str(REMUS), "--out", str(tmp_path / "r.toml")]) == 0
     text = capsys.readouterr().out
@@ -213,3 +214,49 @@ def test_example_runs(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "25 deg dive" in proc.stdout
     assert load_params(str(tmp_path / "htauv_from_geometry.toml")).kind == "htauv"
+
+
+def test_the_htauv_preset_is_written_from_the_geometry_file(tmp_path):
+    # by construction: the script that wrote the preset, run again, writes the same text
+    out = tmp_path / "htauv.toml"
+    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "vehicles" / "htauv_preset.py"), str(out)],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_text() == (ROOT / "plant" / "presets" / "htauv.toml").read_text()
+    # its checks: the elevator's lever arm at its station, the cross-flow centre at the projected area's
+    preset, est = load_params("htauv"), from_geometry(HTAUV)
+    lever = -preset.elevator.KM_delta / preset.elevator.KL_delta
+    assert lever == pytest.approx(est.checks["elevator_station"], rel=LEVER_TOL)
+    centre = preset.hydrodynamics.KM90 / preset.hydrodynamics.KD90
+    assert abs(centre - est.checks["projected_area_centroid"]) < CROSS_FLOW_TOL * est.estimate.geometry.hulls.length
+    assert preset.hydrodynamics.Kqq == pytest.approx(est.estimate["M_qq"], rel=1e-3)  # 4 significant digits
+
+
+HOVER_RELEASE_DEG = 5.0
+"""Check 1: the hover pitch release (hover trim, theta + 5 deg, 300 s)."""
+
+
+def test_hover_pitch_release_decays(htauv_model):
+    from scipy.signal import find_peaks
+
+    from plant.simulate import simulate
+    from plant.trim import hover
+
+    trim = hover(htauv_model, 30.0)
+    x0 = trim.x.copy()
+    x0[htauv_model.state_index("theta")] += math.radians(HOVER_RELEASE_DEG)
+    t = np.linspace(0.0, 300.0, 3001)
+    theta = np.degrees(simulate(htauv_model, x0, t, trim.u)["theta"] - trim["theta"])
+    peaks, _ = find_peaks(np.abs(theta))
+    swings = np.abs(theta[peaks])
+    assert np.all(np.diff(swings) < 0.0)  # every swing smaller than the one before
+    # the q|q| damping (Kqq = -30 N m s^2): equivalent damping ratio ~0.03 at 5 deg, falling with the swing
+    log_decrement = np.log(swings[:-2] / swings[2:])
+    zeta = log_decrement / np.sqrt(4 * math.pi ** 2 + log_decrement ** 2)
+    assert 0.02 < zeta[0] < 0.04 and np.all(np.diff(zeta) < 0.0)
+    assert np.max(np.abs(theta[t > 280.0])) < 0.2 * HOVER_RELEASE_DEG
+    # without it the swing would stay: the linear pitch mode at rest has only the 'qV' floor's damping
+    # (damping ratio 0.0013: 80 % of the swing left after 300 s)
+    still = htauv_model.with_params(replace_params(htauv_model.params, hydrodynamics={"Kqq": 0.0}))
+    undamped = np.degrees(simulate(still, x0, t, trim.u)["theta"] - trim["theta"])
+    assert np.max(np.abs(undamped[t > 280.0])) > 0.7 * HOVER_RELEASE_DEG

@@ -21,8 +21,10 @@ FD_STEP = 1e-5
 RESPONSE_RTOL = 0.01
 """Issue 3, check 2: linear vs nonlinear small-step response, fraction of the response's peak."""
 
-STEP_FRACTION = 1e-3
-"""Issue 3, check 2: input step as a fraction of the actuator range (upper - lower limit)."""
+STEP_FRACTION = 1e-4
+"""Issue 3, check 2: input step as a fraction of the actuator range (upper - lower limit): 0.005 deg of
+elevator. The htauv's along-track response to the elevator nearly cancels (faster, on a steeper path), so
+its second-order part, proportional to the step, is 3 % of it at 1e-3 and 0.3 % here."""
 
 STEP_HORIZON = 60.0
 """Issue 3, check 2: length of the step response (s)."""
@@ -34,13 +36,19 @@ SAMPLE_TIME = 0.5
 
 
 def _central_differences(fun, x0: np.ndarray) -> np.ndarray:
-    cols = []
-    for j in range(x0.size):
-        h = FD_STEP * max(1.0, abs(x0[j]))
+    """Central differences with one Richardson step, ``2 D(h/2) - D(h)``: the pitch damping at rest
+    ``Kqq q|q|`` has a kink in its second derivative at q = 0, where a central difference is off by
+    ``Kqq h``; the step halving removes that term and keeps the others at O(h^2)."""
+    def central(j: int, h: float) -> np.ndarray:
         xp, xm = x0.copy(), x0.copy()
         xp[j] += h
         xm[j] -= h
-        cols.append((fun(xp) - fun(xm)) / (2 * h))
+        return (fun(xp) - fun(xm)) / (2 * h)
+
+    cols = []
+    for j in range(x0.size):
+        h = FD_STEP * max(1.0, abs(x0[j]))
+        cols.append(2.0 * central(j, h / 2) - central(j, h))
     return np.column_stack(cols)
 
 

@@ -43,16 +43,16 @@ def test_file_path_loads(tmp_path):
 
 
 @pytest.mark.parametrize("old, new, match", [
-    ("KL = 300.0", "KL = 300.0\nKL2 = 1.0", r"unknown key 'hydrodynamics\.KL2'"),
-    ("KD0 = 6.0", "", r"missing key 'hydrodynamics\.KD0'"),
-    ("KL = 300.0", 'KL = "big"', r"'hydrodynamics\.KL' parameter must be a number .* Got 'big' \(str\)"),
-    ("KL = 300.0", "KL = nan", r"'hydrodynamics\.KL' parameter .* must be in \(0\.0, inf\] kg/m/rad\. Got nan"),
-    ("KD0 = 6.0", "KD0 = inf", r"'hydrodynamics\.KD0' .* Got inf instead"),
+    ("KL = 282.2", "KL = 282.2\nKL2 = 1.0", r"unknown key 'hydrodynamics\.KL2'"),
+    ("KD0 = 6.056", "", r"missing key 'hydrodynamics\.KD0'"),
+    ("KL = 282.2", 'KL = "big"', r"'hydrodynamics\.KL' parameter must be a number .* Got 'big' \(str\)"),
+    ("KL = 282.2", "KL = nan", r"'hydrodynamics\.KL' parameter .* must be in \(0\.0, inf\] kg/m/rad\. Got nan"),
+    ("KD0 = 6.056", "KD0 = inf", r"'hydrodynamics\.KD0' .* Got inf instead"),
     ("moving_mass = 3.0", "moving_mass = -1.0", r"'body\.moving_mass' .* must be in \(0\.0, inf\] kg\. Got -1\.0"),
     ("max_angle = 0.4363", "max_angle = 25.0", r"'elevator\.max_angle' .*rad.*not degrees.*Got 25\.0"),
-    ("stroke_min = -0.06\nstroke_max = 0.06", "stroke_min = 0.06\nstroke_max = -0.06",
+    ("stroke_min = -0.06 ", "stroke_min = 0.07 ",
      r"'piston\.stroke_min' parameter must be below 'piston\.stroke_max'.*limits reversed"),
-    ("Kq = -80.0", "Kq = 80.0", r"'hydrodynamics\.Kq' .* Got 80\.0"),
+    ("Kq = -82.84", "Kq = 80.0", r"'hydrodynamics\.Kq' .* Got 80\.0"),
     ("max_speed = 0.002", "max_speed = true", r"'piston\.max_speed' parameter must be a number.*bool"),
     ('kind = "htauv"', 'kind = "submarine"', r"'kind' key must be one of \['htauv', 'slocum'\]\. Got 'submarine'"),
 ])

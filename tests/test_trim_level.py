@@ -43,7 +43,7 @@ def stratified(tmp_path_factory) -> GliderModel:
 
     text = resources.files("plant").joinpath("presets", "htauv.toml").read_text("utf-8")
     path = tmp_path_factory.mktemp("stratified") / "stratified.toml"
-    path.write_text(text.replace("rho = 1025.0 ", f"density_gradient = {STRATIFIED_GRADIENT}\nrho = 1025.0 ", 1),
+    path.write_text(text.replace("density_gradient = 0.0 ", f"density_gradient = {STRATIFIED_GRADIENT} ", 1),
                     encoding="utf-8")
     return GliderModel(load_params(path))
 
@@ -61,12 +61,13 @@ def _level(model, depth, speed, pitch_deg):
 
 def _seed_lift_drag(model: GliderModel, trim) -> tuple[float, float]:
     """Lift and drag (N) of seed eqs 56-57 at the trim, from the parameter set's coefficients
-    (the preset's elevator drag is the 'abs' form, the attached flow holds below the stall angle)."""
+    (the elevator drag in the set's form; the attached flow holds below the stall angle)."""
     k = model.hydro_coefficients(depth=trim["z"])
     alpha, delta, V = trim["alpha"], trim["delta"], trim["V"]
-    assert abs(alpha) < k["stall_angle"] and model.drag_form == "abs"
+    assert abs(alpha) < k["stall_angle"]
     lift = (k["KL0"] + k["KL"] * alpha + k["KL_delta"] * delta) * V ** 2
-    drag = (k["KD0"] + k["KD"] * alpha ** 2 + k["KD_delta"] * abs(delta)) * V ** 2
+    elevator_drag = k["KD_delta"] * (abs(delta) if model.drag_form == "abs" else delta ** 2)
+    drag = (k["KD0"] + k["KD"] * alpha ** 2 + elevator_drag) * V ** 2
     return lift, drag
 
 
@@ -103,9 +104,11 @@ def test_level_thrust_balances_the_surge_force(htauv_model, depth, speed, pitch)
     trim = _level(model, depth, speed, pitch)
     theta, alpha = trim["theta"], trim["alpha"]
     g = model.params.environment.g
-    # net buoyancy of the piston in the uniform column: m_0 = rho 2 pi r^2 d_p (README, "Signals")
-    m_0 = model.params.environment.rho * 2 * math.pi * model.params.piston.radius ** 2 * trim["d_p"]
-    assert trim["m_0"] == pytest.approx(m_0, rel=1e-12, abs=1e-15)
+    # net buoyancy in the uniform column: the offset at d_p = 0 plus rho 2 pi r^2 d_p (README, "Signals"),
+    # to the round-off of the masses' sum (m_s + m_p + m_b - m_disp, 75 kg terms)
+    p = model.params
+    m_0 = p.net_buoyancy_offset + p.environment.rho * 2 * math.pi * p.piston.radius ** 2 * trim["d_p"]
+    assert trim["m_0"] == pytest.approx(m_0, rel=1e-12, abs=4 * np.finfo(float).eps * p.body.displaced_mass)
     lift, drag = _seed_lift_drag(model, trim)
     needed = drag * math.cos(alpha) - lift * math.sin(alpha) + m_0 * g * math.sin(theta)
     assert trim["thrust"] == pytest.approx(needed, abs=THRUST_BALANCE_TOL)
@@ -139,8 +142,10 @@ def test_least_thrust_pitch_is_the_least(htauv_model, stratified, column, depth,
         except TrimError:
             continue
         assert other["thrust"] >= best["thrust"] - 1e-12
-    if column == "stratified":  # the column makes it nose-down, with the elevator at zero
-        assert theta < 0.0 and best["delta"] == pytest.approx(0.0, abs=1e-6)
+    if column == "stratified":  # the column makes it nose-down
+        assert theta < 0.0
+        if model.drag_form == "abs":  # the kink of |delta| in the drag holds the elevator at zero there
+            assert best["delta"] == pytest.approx(0.0, abs=1e-6)
 
 
 # --------------------------------------------------------- the fastest flight

@@ -104,4 +104,4 @@ def test_reported_ends_are_the_ends_of_the_feasible_glides(preset, request_, act
 def test_the_range_at_a_fixed_piston_covers_the_elevator_travel():
     """``htauv trim --glide-angle 12 --piston 0.05``: 12 deg is shallower than any glide at that piston."""
     lo, hi, _ = reported_range(MODELS["htauv"], {"glide_angle": 12 * DEG, "piston": 0.05})
-    assert 13.0 < lo < 13.4 and 33.4 < hi < 33.9
+    assert 16.4 < lo < 16.9 and 33.0 < hi < 33.5  # the preset's

@@ -7,7 +7,7 @@ them, a parameter set of this toolkit (:mod:`plant.geometry.mapping`) written wi
 :func:`plant.params.save_params`. ``from_geometry`` does both::
 
     result = from_geometry("examples/vehicles/htauv_geometry.toml")
-    save_params(result.params, "params.toml", header=result.header)
+    save_params(result.params, "params.toml", header=result.header, comments=result.comments)
 """
 
 from __future__ import annotations
@@ -35,6 +35,9 @@ class FromGeometry:
         ``section.key`` of the values the geometry gave, and of those taken from the base set.
     header : str
         The parameter file's header comment naming each value's method.
+    comments : dict of str to str
+        ``{"section.key": method}`` of every estimated value, written above it in the parameter file
+        (:func:`plant.params.save_params`).
     checks : dict of str to float
         Figures to hold against the geometry: the elevator lever arm ``-KM_delta/KL_delta`` (m) and
         the elevators' quarter-chord distance aft of the CB (m), the cross-flow centre ``KM90/KD90``
@@ -48,6 +51,7 @@ class FromGeometry:
     kept: list[str]
     header: str
     checks: dict[str, float]
+    comments: dict[str, str]
 
 
 def from_geometry(path: str | Path, base: str = "htauv") -> FromGeometry:
@@ -66,7 +70,8 @@ def from_geometry(path: str | Path, base: str = "htauv") -> FromGeometry:
     if params.elevator.KL_delta > 0.0 and "elevator_x" in est.extras:
         checks = {"elevator_lever": -params.elevator.KM_delta / params.elevator.KL_delta,
                   "elevator_station": -est.extras["elevator_x"]} | checks
-    return FromGeometry(est, params, estimated, kept, header(est, base, estimated, kept), checks)
+    comments = {key: f"from the geometry: {ESTIMATED[key]}" for key in estimated}
+    return FromGeometry(est, params, estimated, kept, header(est, base, estimated, kept), checks, comments)
 
 
 __all__ = ["ESTIMATED", "UNITS", "Derivative", "Estimate", "FromGeometry", "Geometry", "estimate", "from_geometry",

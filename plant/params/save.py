@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import textwrap
+from collections.abc import Mapping
 from pathlib import Path
 
 from plant.files import atomic_file
@@ -34,7 +36,13 @@ def _float(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
-def params_to_toml(params: Params, header: str = "") -> str:
+def _above(text: str) -> list[str]:
+    """Comment lines written above a key: ``text`` wrapped at 100 characters, its own line breaks kept."""
+    return [f"# {_comment(part)}".rstrip() for line in text.splitlines()
+            for part in (textwrap.wrap(line, 98) or [""])]
+
+
+def params_to_toml(params: Params, header: str = "", comments: Mapping[str, str] | None = None) -> str:
     """The text of :func:`save_params`.
 
     Parameters
@@ -42,7 +50,11 @@ def params_to_toml(params: Params, header: str = "") -> str:
     params : HtauvParams or SlocumParams
     header : str
         Comment lines written first (without the ``#``), e.g. where the set came from.
+    comments : mapping of str to str, optional
+        ``{"section.key": text}``: comment lines written above a key (where its value came from, why it
+        was chosen), beside the unit and description every value has.
     """
+    comments = comments or {}
     opts = options(params)
     form = opts.get("hydrodynamics.form", "dimensional")
     lines = [f"# {_comment(line)}".rstrip() for line in header.splitlines()]
@@ -54,6 +66,7 @@ def params_to_toml(params: Params, header: str = "") -> str:
         for f in dataclasses.fields(section):
             value = getattr(section, f.name)
             m = f.metadata
+            lines += _above(comments.get(f"{sec}.{f.name}", ""))
             kind = kind_of(f)
             if kind == OPTION:
                 lines.append(f"{f.name} = {_string(value)}  # one of {', '.join(m['choices'])}: {m['doc']}")
@@ -69,7 +82,8 @@ def params_to_toml(params: Params, header: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_params(params: Params, path: str | Path, header: str = "") -> Path:
+def save_params(params: Params, path: str | Path, header: str = "",
+                comments: Mapping[str, str] | None = None) -> Path:
     """Write a parameter set to a TOML file (atomically); ``load_params(path)`` gives it back exactly.
 
     Parameters
@@ -79,6 +93,8 @@ def save_params(params: Params, path: str | Path, header: str = "") -> Path:
         The file to write; missing directories are created.
     header : str
         Comment lines written first.
+    comments : mapping of str to str, optional
+        Comment lines above a key, ``{"section.key": text}`` (:func:`params_to_toml`).
 
     Returns
     -------
@@ -92,5 +108,5 @@ def save_params(params: Params, path: str | Path, header: str = "") -> Path:
     """
     path = Path(path)
     with atomic_file(path, encoding="utf-8") as fh:
-        fh.write(params_to_toml(params, header))
+        fh.write(params_to_toml(params, header, comments))
     return path

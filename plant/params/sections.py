@@ -199,15 +199,19 @@ class Thruster:
     Thrust acts at ``z`` below the centre of buoyancy, so it also pitches the vehicle (``z * thrust``,
     nose-up for a thrust line below the CB). It follows its command with a first-order lag and a rate
     limit, within ``[min_thrust, max_thrust]`` (``min_thrust = 0``: forward only; negative: reversible).
-    Electric power from momentum theory of the two disks, ``T (V/2 + sqrt(V^2/4 + T / (2 rho A))) / eta``.
+    Electric power from momentum theory of the two disks, ``T (V/2 + sqrt(V^2/4 + T / (2 rho A))) / eta``:
+    the induced loss (the ideal efficiency ``T V`` over the disks' power, 0.86 at 1 m/s for the htauv) is
+    in momentum theory, so ``efficiency`` holds only the rest -- motor and drive times the blades' profile
+    and swirl losses, an open-water propeller efficiency over the ideal one -- and each loss counts once.
     """
 
     max_thrust: float = number("N", 0.0, 1e4, low_open=True, doc="largest thrust of both thrusters together")
     max_rate: float = number("N/s", 0.0, 1e5, low_open=True, doc="rate limit |d thrust/dt|")
     time_constant: float = number("s", 0.0, 60.0, low_open=True, doc="first-order lag of the thrust")
     disk_area: float = number("m^2", 0.0, 10.0, low_open=True, doc="swept area of both propeller disks")
-    efficiency: float = number("", 0.0, 1.0, low_open=True, doc="propulsive efficiency: thrust power over "
-                                                                "electric power")
+    efficiency: float = number("", 0.0, 1.0, low_open=True,
+                               doc="what momentum theory leaves out (motor, drive, blade profile losses): the "
+                                   "disks' ideal power over the electric power")
     min_thrust: float = number("N", -1e4, 0.0, default=0.0, doc="smallest thrust (0: forward only; negative: "
                                                                 "reversible)")
     z: float = number("m", -1.0, 1.0, default=0.0, doc="height of the thrust line below the CB")

@@ -107,7 +107,34 @@ def _solve_least_thrust(model: GliderModel, speed: float, depth: float) -> np.nd
     res = scipy.optimize.minimize_scalar(thrust, bounds=(best - step, best + step), method="bounded",
                                          options={"xatol": 1e-10})
     pitch = float(res.x) if math.isfinite(res.fun) and res.fun <= thrust(best) else best
-    return _solve_fixed_pitch(model, speed, depth, pitch)
+    w = _solve_fixed_pitch(model, speed, depth, pitch)
+    if w is None:
+        return None
+    polished = _stationary(model, speed, depth, w)
+    if polished is not None and _within_limits(model, polished) and polished[2] <= w[2] + 1e-9 * abs(w[2]):
+        return polished
+    return w
+
+
+def _stationary(model: GliderModel, speed: float, depth: float, w0: np.ndarray) -> np.ndarray | None:
+    """The least-thrust trim near ``w0`` to round-off, or None: Brent's minimum of a smooth thrust is only
+    resolved to ~1e-8 rad (the thrust is flat there to sqrt(eps)), so Newton on the stationarity
+    conditions of thrust subject to the balances (exact CasADi derivatives, multipliers ``lam``) refines
+    it. Not used where the elevator drag's ``|delta|`` kink holds the minimum (not stationary there)."""
+    residual, _ = _level_equations(model)
+    w, lam = ca.SX.sym("w", len(_LEVEL_UNKNOWNS)), ca.SX.sym("lam", len(_BALANCE) + 1)
+    par = ca.SX.sym("par", 2)  # speed, depth
+    lagrangian = w[2] - ca.dot(lam, residual(w, par[0], par[1]))
+    G = ca.Function("level_least_thrust", [ca.vertcat(w, lam), par],
+                    [ca.vertcat(ca.gradient(lagrangian, w), residual(w, par[0], par[1]))])
+    jac = np.asarray(ca.Function("J", [w, par], [ca.jacobian(residual(w, par[0], par[1]), w)])(w0, [speed, depth]))
+    lam0 = np.linalg.lstsq(jac.T, np.eye(len(_LEVEL_UNKNOWNS))[2], rcond=None)[0]
+    solver = ca.rootfinder("least_thrust", "newton", G, {"error_on_fail": False, "abstol": 1e-13, "max_iter": 20,
+                                                         "print_iteration": False, "show_eval_warnings": False})
+    sol = np.asarray(solver(np.concatenate([w0, lam0]), [speed, depth])).ravel()
+    if not solver.stats().get("success", False) or not np.all(np.isfinite(sol)):
+        return None
+    return sol[:len(_LEVEL_UNKNOWNS)]
 
 
 def _within_limits(model: GliderModel, w: np.ndarray) -> bool:
