@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         close()
     fitted = cal.fitted if dyn is None else dyn.fitted
     errors = [f"{n} {cal.std_errors[n]:.3g} {cal.units[n]}" for n in cal.names]
-    summary = cal.as_dict() | ({"dynamic": dyn.as_dict()} if dyn is not None else {})
+    summary = cal.as_dict() | {"log_columns": log.columns} | ({"dynamic": dyn.as_dict()} if dyn is not None else {})
     with out:
         header = (f"'{params.name}' with {', '.join(cal.names)} fitted to the steady segments of {cal.source}"
                   + (f" and {', '.join(dyn.names)} to its transitions" if dyn is not None else "")
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary | {"files": paths})
     else:
         print(f"Steady fit of {', '.join(cal.names)} to {args.log} ('{params.name}', {len(log)} rows, "
-              f"{log.duration:g} s):")
+              f"{log.duration:g} s; columns {', '.join(log.columns)}):")
         print(cal.format_table())
         if dyn is not None:
             print(f"\nDynamic fit of {', '.join(dyn.names)} to the pitch through the transitions:")

@@ -226,6 +226,7 @@ def test_cli_writes_the_fitted_parameter_file_segments_summary_and_figure(logs, 
     assert fitted.hydrodynamics.KD0 == value
     assert json.loads((out / "calibration.json").read_text())["parameters"]["hydrodynamics.KD0"]["value"] == value
     assert summary["segments"] == 8 and summary["rms_after"]["rate"] < summary["rms_before"]["rate"]
+    assert summary["log_columns"] == ["t", "z", "theta", "d_p", "u_water", "rho", "delta"]
     header = next(line for line in (out / "segments.csv").read_text().splitlines() if not line.startswith("#"))
     assert header.startswith("start [s],end [s],samples [-],depth [m],d_p [m],elevator [rad]")
     assert header.endswith("rho_logged [kg/m^3],rho_model [kg/m^3]")

@@ -67,6 +67,11 @@ class FlightLog:
         return int(self.t.size)
 
     @property
+    def columns(self) -> list[str]:
+        """The log's columns that were read (the others a glider logs are ignored), by name."""
+        return ["t", self.depth_from, "theta", self.buoyancy_state, *self.optional]
+
+    @property
     def duration(self) -> float:
         """Time from the first to the last row (s)."""
         return float(self.t[-1] - self.t[0])
