@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Callable
-from pathlib import Path
 
 from htauv_cli.common import add_out_flag, add_params_flag, output_folder, positive_float, print_json
 from plant.calibration import SegmentRule, calibrate, fit_dynamic, plot_calibration, plot_dynamic, read_log
 from plant.errors import ParameterError
-from plant.files import atomic_file
 from plant.model import GliderModel
 from plant.params import load_params, save_params
 
@@ -41,12 +38,6 @@ def _names(text: str, flag: str) -> list[str]:
         raise ParameterError(f"{flag}: expected comma-separated parameter names 'section.key', got {text!r}")
     return names
 
-
-def write_json(path: Path, data: dict) -> None:
-    """``data`` as an indented JSON file, written atomically."""
-    with atomic_file(path, encoding="utf-8") as fh:
-        json.dump(data, fh, indent=2)
-        fh.write("\n")
 
 
 def _rule(args: argparse.Namespace) -> SegmentRule:
@@ -85,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         close()
     fitted = cal.fitted if dyn is None else dyn.fitted
     errors = [f"{n} {cal.std_errors[n]:.3g} {cal.units[n]}" for n in cal.names]
-    summary = cal.as_dict() | {"log_columns": log.columns} | ({"dynamic": dyn.as_dict()} if dyn is not None else {})
+    extra = {"log_columns": log.columns} | ({"dynamic": dyn.as_dict()} if dyn is not None else {})
     with out:
         header = (f"'{params.name}' with {', '.join(cal.names)} fitted to the steady segments of {cal.source}"
                   + (f" and {', '.join(dyn.names)} to its transitions" if dyn is not None else "")
@@ -93,13 +84,13 @@ def run(args: argparse.Namespace) -> int:
                   + ("".join(f", {n} {dyn.std_errors[n]:.3g}" for n in dyn.names) if dyn is not None else "") + ").")
         save_params(fitted, out.path(PARAMS_NAME), header=header)
         cal.write_segments_csv(out.path(SEGMENTS_NAME))
-        write_json(out.path(SUMMARY_NAME), summary)
+        cal.write_json(out.path(SUMMARY_NAME), extra)
         plot_calibration(cal, out.path(PNG_NAME))
         if dyn is not None:
             plot_dynamic(dyn, out.path(DYNAMIC_PNG_NAME))
     paths = {key: str(out.final(name)) for key, name in files.items()}
     if args.json:
-        print_json(summary | {"files": paths})
+        print_json(cal.as_dict() | extra | {"files": paths})
     else:
         print(f"Steady fit of {', '.join(cal.names)} to {args.log} ('{params.name}', {len(log)} rows, "
               f"{log.duration:g} s; columns {', '.join(log.columns)}):")

@@ -116,11 +116,11 @@ class Calibration:
             "rule": {k: float(v) for k, v in vars(self.rule).items()},
         }
 
-    def write_json(self, path: str | Path) -> Path:
-        """The summary (:meth:`as_dict`) as a JSON file."""
+    def write_json(self, path: str | Path, extra: dict[str, Any] | None = None) -> Path:
+        """The summary (:meth:`as_dict`, updated with ``extra``) as a JSON file."""
         path = Path(path)
         with atomic_file(path, encoding="utf-8") as fh:
-            json.dump(self.as_dict(), fh, indent=2)
+            json.dump(self.as_dict() | (extra or {}), fh, indent=2)
             fh.write("\n")
         return path
 
