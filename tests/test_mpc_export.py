@@ -7,6 +7,7 @@ construction the same bits); the folder's licence and README; settings it cannot
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import subprocess
 
@@ -100,6 +101,33 @@ def test_main_replays_a_recorded_csv_with_the_python_commands(model, settings_fi
     assert float(np.max(np.abs(printed[:, 1:4] - expected) / ranges)) <= COMMAND_TOL
     np.testing.assert_array_equal(printed[:, 4], python.log()["phase"])
     assert len(set(printed[:, 4])) == 2  # the turn
+
+
+def _memcheck(binary, folder, n: int) -> tuple[int, int]:
+    """Run the example on ``n`` samples under memcheck; ``(allocations, output lines)``."""
+    rng = np.random.default_rng(4)
+    y = np.column_stack([np.linspace(0.0, 8.0, n), np.full(n, -0.3), np.zeros(n), np.full(n, 0.05),
+                         np.full(n, 0.1)]) + rng.normal(0.0, 0.01, (n, 5))
+    y[::7, 1] = math.nan
+    sp = np.tile([5.0, 20.0, 0.4363, math.nan, math.nan, math.nan], (n, 1))
+    csv = folder / f"input_{n}.csv"
+    write_replay_csv(csv, np.arange(n) * 0.5, [GLIDE_MODE] * n, sp, y, ["z", "theta", "q", "d_p", "delta"])
+    proc = subprocess.run(["valgrind", "--tool=memcheck", "--leak-check=full", "--errors-for-leak-kinds=all",
+                           "--error-exitcode=3", str(binary), str(csv)], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in proc.stderr
+    match = re.search(r"total heap usage: ([\d,]+) allocs", proc.stderr)
+    assert match is not None, proc.stderr[-2000:]
+    return int(match.group(1).replace(",", "")), len(proc.stdout.strip().splitlines())
+
+
+def test_replay_runs_clean_under_valgrind(replay_binary, tmp_path):
+    """The library's example under memcheck: no invalid access, no leak, and as many heap allocations over
+    40 samples as over 5 (the C library's own file and stdout buffers; the core allocates nothing)."""
+    assert shutil.which("valgrind"), "valgrind is needed (.ci/system_deps.sh installs it)"
+    short, long = _memcheck(replay_binary, tmp_path, 5), _memcheck(replay_binary, tmp_path, 40)
+    assert short[0] == long[0]
+    assert (short[1], long[1]) == (6, 41)
 
 
 def test_settings_it_cannot_bake_are_refused(tmp_path, capsys):
