@@ -35,6 +35,12 @@ PITCH_TOLERANCE = 1e-6
 DEPTH_TOLERANCE = 1e-4
 """Largest depth difference (m) of the no-Python loop from the Python loop (check 2)."""
 
+PARITY = 1e-9
+"""Largest command difference from the Python controller, as a fraction of each input's range (check 1)."""
+
+DROPOUT = 0.02
+"""Probability of a sensor dropout per signal and step in the parity run."""
+
 
 @pytest.fixture(scope="module")
 def settings():
@@ -118,3 +124,20 @@ def test_fmu_controller_flies_the_plan_in_the_python_engine(survey, htauv_model,
         run = run_mission(ctrl, rk4_step=0.05, noise=False)
     assert run.completed
     np.testing.assert_array_equal(np.unique(run.log["leg"]), np.unique(survey["python"].log["leg"]))
+
+
+def test_fmu_commands_replaying_the_survey_are_the_python_controller_s(survey, htauv_model, settings, plan):
+    """Check 1 (the FMU half) on the survey: the FMU given the Python run's modes and set points step by step,
+    with noise and 2 % dropouts, commands as the Python controller to 1e-9 of each input's range."""
+    noisy = {"rk4_step": 0.05, "seed": 5, "dropout": DROPOUT}
+    schedule, python = record_schedule(MpcController(htauv_model, settings, PlanMission(htauv_model, plan, settings)),
+                                       **noisy)
+    assert python.completed
+    with FmuController(survey["controller_fmu"], htauv_model, settings, PlanMission(htauv_model, plan, settings),
+                       schedule=schedule) as ctrl:
+        run = run_mission(ctrl, **noisy)
+    n = min(len(run.t), len(python.t))
+    assert n >= len(python.t) - 1 and ctrl.dropouts > 0
+    lo, hi = htauv_model.input_bounds
+    dev = (np.abs(run.u[:n] - python.u[:n]) / np.where(hi > lo, hi - lo, 1.0)).max(axis=0)
+    assert dev.max() <= PARITY, dict(zip(htauv_model.input_names, dev))

@@ -36,6 +36,7 @@ from controller.modes.phases import Mission, Navigation, Phase
 from controller.modes.sawtooth import SawtoothMission
 from controller.settings import Settings
 from fmu.controller.core import MODES, mission_setpoints
+from fmu.controller.schedule import Schedule
 from fmu.cosim import _fmi2_callbacks
 from fmu.errors import FMUError
 from plant.errors import ParameterError
@@ -62,6 +63,10 @@ class FmuController(MissionController):
     mission : Mission, optional
         Default the settings' sawtooth.
     instance_name : str
+    schedule : Schedule, optional
+        Modes and set points as functions of time (:func:`fmu.controller.schedule.record_schedule`): the FMU
+        is given those instead of the mission's current phase, replaying a recorded run's phase sequence
+        (the mission still follows the FMU's navigation outputs to know when it is over).
     extracted : str or Path, optional
         A folder the FMU is already extracted to (:func:`fmpy.extract`): controllers given the same folder
         share one loaded library, as the instances of one FMU in a master do (the folder is theirs to keep).
@@ -78,8 +83,9 @@ class FmuController(MissionController):
 
     def __init__(self, path: str | Path, model: GliderModel, settings: Settings | None = None,
                  mission: Mission | None = None, *, instance_name: str = "controller",
-                 extracted: str | Path | None = None) -> None:
+                 schedule: Schedule | None = None, extracted: str | Path | None = None) -> None:
         super().__init__(model, settings, mission)
+        self.schedule = schedule
         self.path = Path(path)
         if not self.path.is_file():
             raise FMUError(f"controller FMU file '{self.path}' does not exist")
@@ -175,9 +181,11 @@ class FmuController(MissionController):
         """The FMU's command outputs before its first step (what acts until its first command does)."""
         return self._initial.copy()
 
-    def mode_inputs(self) -> tuple[int, tuple[float, ...]]:
-        """The FMU's mode and set points for the mission's current phase: a sawtooth is the glide mode between
-        its depth limits; a plan's phase is its own mode."""
+    def mode_inputs(self, t: float) -> tuple[int, tuple[float, ...]]:
+        """The FMU's mode and set points at ``t``: the schedule's if given; else for the mission's current
+        phase (a sawtooth is the glide mode between its depth limits, a plan's phase its own mode)."""
+        if self.schedule is not None:
+            return self.schedule.at(t)
         if isinstance(self.mission, SawtoothMission):
             return MODES["glide"], mission_setpoints(self.mission.phases[Phase.DIVE], self.mission.settings)
         spec = self.mission.spec
@@ -197,7 +205,7 @@ class FmuController(MissionController):
             If the FMU refuses the step (its message says why: an unknown mode, set points it has no phase for).
         """
         ym = self.measurement(y)
-        mode, setpoints = self.mode_inputs()
+        mode, setpoints = self.mode_inputs(t)
         self._call("setting the inputs", self._set_real, self._in_real, [*ym.tolist(), *setpoints])
         self._call("setting the mode", self._set_int, self._in_int, [mode, 0])
         self._call(f"doStep at t = {t!r} s", self._fmu.doStep, float(t), self.sample_time)
@@ -209,7 +217,7 @@ class FmuController(MissionController):
         nav_t = t + self.command_delay * self.sample_time
         spec = self.mission.spec  # the phase the FMU was given (a plan's)
         self.mission.update(Navigation(nav_t, float(depth), float(rate), float(distance)))
-        if isinstance(self.mission, SawtoothMission) and not self.mission.done:
+        if isinstance(self.mission, SawtoothMission) and not self.mission.done and self.schedule is None:
             self.mission.phase = Phase(status[4])  # the core's turn (the same rule on the same view)
             spec = self.mission.spec  # the phase the FMU flew
         self._rows.append([*self._reference_row(t, spec, u), *status[:4], out[nu], *ym, *out[nu + 1:-3]])
