@@ -8,6 +8,8 @@ from pathlib import Path
 from htauv_cli.common import add_out_flag, add_params_flag, output_folder, print_json
 from plant.errors import OutputError
 from plant.files import check_writable_folder
+from plant.geometry import estimate, load_geometry
+from plant.geometry.mapping import estimated_values
 from plant.hydro import COEFFICIENTS, FORCES
 from plant.hydro.fit import (
     DRAG_FORMS,
@@ -20,7 +22,8 @@ from plant.hydro.fit import (
     plot_fit,
     read_hydro_table,
 )
-from plant.params import load_params, save_params
+from plant.params import load_params, replace_params, save_params
+from plant.params.sections import Params
 
 TOML_NAME = "hydro_fit.toml"
 PNG_NAME = "hydro_fit.png"
@@ -44,6 +47,17 @@ def format_fit(fit: HydroFit) -> str:
     return "\n".join(lines)
 
 
+GEOMETRY_KEYS = ("added_mass_x", "added_mass_z", "pitch_inertia")
+"""What ``--geometry`` takes from a geometry file: the added masses (so the Munk moment subtracted is the
+geometry's) and the pitch inertia with its added part."""
+
+
+def with_geometry_inertia(params: Params, geometry: str) -> Params:
+    """``params`` with :data:`GEOMETRY_KEYS` of ``[body]`` estimated from the geometry file ``geometry``."""
+    body = estimated_values(estimate(load_geometry(geometry)))["body"]
+    return replace_params(params, body={key: body[key] for key in GEOMETRY_KEYS})
+
+
 def _params_target(text: str | None) -> Path | None:
     """The ``--write-params`` file, checked before any work."""
     if text is None:
@@ -59,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args, [TOML_NAME, PNG_NAME])
     params_file = _params_target(args.write_params)
     params = load_params(args.params)
+    if args.geometry is not None:
+        params = with_geometry_inertia(params, args.geometry)
     table = read_hydro_table(args.table)
     fit = fit_hydro(table, weighting=args.weighting, params=params, munk=args.munk, drag_form=args.drag_form)
     fitted = fit.apply_to(params)  # validated before anything is written
@@ -67,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
         plot_fit(fit, table, out.path(PNG_NAME))
     if params_file is not None:
         header = (f"'{params.name}' with hydrodynamic coefficients fitted to {fit.source} by htauv fit-hydro\n"
-                  f"(weighting '{fit.weighting}', munk '{fit.munk}', drag form '{fit.drag_form}').")
+                  f"(weighting '{fit.weighting}', munk '{fit.munk}', drag form '{fit.drag_form}')"
+                  + (f"; added masses and pitch inertia from the geometry {args.geometry}." if args.geometry else "."))
         save_params(fitted, params_file, header=header)
     toml_path, png_path = out.final(TOML_NAME), out.final(PNG_NAME)
     if args.json:
@@ -101,6 +118,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="'subtract' (default): fit the moments minus the Munk moment (m_f3 - m_f1) v1 v3 of "
                              "--params, which a steady CFD moment contains; 'keep': fit them as they are "
                              "(tables that exclude it)")
+    parser.add_argument("--geometry", metavar="GEOM.toml", default=None,
+                        help="take the added masses and the pitch inertia of [body] from this geometry file "
+                             "(htauv params from-geometry's estimates), so the Munk moment subtracted and the "
+                             "parameter file written are the geometry's")
     parser.add_argument("--drag-form", choices=DRAG_FORMS, default=None,
                         help="elevator drag KD_delta*|delta| ('abs') or KD_delta*delta^2 ('square'); "
                              "default the parameter set's elevator.drag_form")

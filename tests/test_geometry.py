@@ -260,3 +260,16 @@ def test_hover_pitch_release_decays(htauv_model):
     still = htauv_model.with_params(replace_params(htauv_model.params, hydrodynamics={"Kqq": 0.0}))
     undamped = np.degrees(simulate(still, x0, t, trim.u)["theta"] - trim["theta"])
     assert np.max(np.abs(undamped[t > 280.0])) > 0.7 * HOVER_RELEASE_DEG
+
+
+def test_fit_hydro_takes_the_added_masses_from_the_geometry(tmp_path, capsys):
+    table = ROOT / "examples" / "data" / "hydro_cfd_table.csv"
+    out = tmp_path / "fitted.toml"
+    assert main(["fit-hydro", str(table), "--params", "htauv", "--geometry", str(HTAUV), "--out",
+                 str(tmp_path / "o"), "--write-params", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    body = estimate(load_geometry(HTAUV))
+    fitted = load_params(str(out))
+    assert fitted.body.added_mass_z == -body["Z_wdot"] and fitted.body.added_mass_x == -body["X_udot"]
+    assert data["munk_mass"] == pytest.approx(-body["Z_wdot"] + body["X_udot"], rel=1e-12)
+    assert "added masses and pitch inertia from the geometry" in out.read_text()
