@@ -5,10 +5,11 @@ In one run, on the core's settings with the one-step computational delay, each a
 the plant FMU's RK4 step, with measurement noise:
 
 * the survey plan (``--plan``) and a 3600 s sawtooth, flown by the Python controller (``backend =
-  "python"``, every step timed around ``step``) and by the controller FMU through FMPy
-  (:class:`fmu.controller.FmuController`, every ``doStep`` timed around the FMI call): median, 95th
-  percentile and largest step, and the QP solve alone as each reports it, with the largest iteration count
-  beside the baked ``max_iter`` and how often the fallback ran;
+  "python"``, every step timed around ``step``) and by the controller FMU through FMPy given the Python
+  run's modes and set points step by step (:class:`fmu.controller.FmuController` with its ``schedule``,
+  every ``doStep`` timed around the FMI call), both with noise and 2 % dropouts: median, 95th percentile
+  and largest step, the QP solve alone as each reports it, the largest iteration count beside the baked
+  ``max_iter``, how often the fallback ran, and the largest command difference (check 1);
 * the 3600 s sawtooth as plant FMU + controller FMU in ``ecos simulate`` (the SSP of ``htauv fmu ssp``,
   no noise), beside the same loop in Python (the plant FMU through FMPy, the Python controller), wall time.
 
@@ -34,6 +35,7 @@ from controller.mpc.controller import MpcController
 from controller.settings import load_settings
 from fmu.controller.build import build_controller_fmu
 from fmu.controller.fmu_controller import FmuController
+from fmu.controller.schedule import record_schedule
 from fmu.cosim import FmuPlant
 from fmu.export import DEFAULT_STEP_SIZE, build_fmu
 from fmu.ssp import Component, fmu_variables, loop_connections, write_ssp
@@ -43,6 +45,9 @@ from plant import GliderModel, load_params
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 3600.0
 """Length of the long sawtooth (s)."""
+
+DROPOUT = 0.02
+"""Probability of a sensor dropout per signal and step."""
 
 
 def settings_for(duration: float | None = None):
@@ -71,21 +76,28 @@ def stats(times: list[float] | np.ndarray) -> dict[str, float]:
 
 
 def fly(name: str, model: GliderModel, settings, mission_of, fmu_path: Path) -> list[dict[str, Any]]:
-    """The mission under the Python controller and under the controller FMU: per-step statistics."""
+    """The mission under the Python controller and under the controller FMU given the Python run's modes and
+    set points step by step (:func:`fmu.controller.schedule.record_schedule`): per-step statistics, and the
+    largest command difference as a fraction of each input's range."""
     rows = []
     py = MpcController(model, settings, mission_of())
     timed = Timed(py.step)
     py.step = timed  # type: ignore[method-assign,assignment]
-    run = run_mission(py, rk4_step=DEFAULT_STEP_SIZE, seed=1, t_end=DURATION)
+    schedule, run = record_schedule(py, rk4_step=DEFAULT_STEP_SIZE, seed=1, dropout=DROPOUT, t_end=DURATION)
+    python_u = run.u
     rows.append({"mission": name, "controller": "Python", "steps": len(run.t), **stats(timed.times),
                  "qp_median_ms": float(np.median(run.log["solve_time"]) * 1e3),
                  "qp_max_ms": float(run.log["solve_time"].max() * 1e3),
                  "max_iterations": int(run.log["iterations"].max()), "fallbacks": int((run.log["fallback"] > 0).sum())})
-    with FmuController(fmu_path, model, settings, mission_of()) as fc:
+    with FmuController(fmu_path, model, settings, mission_of(), schedule=schedule) as fc:
         timed = Timed(fc._fmu.doStep)
         fc._fmu.doStep = timed  # the FMI call alone
-        run = run_mission(fc, rk4_step=DEFAULT_STEP_SIZE, seed=1, t_end=DURATION)
+        run = run_mission(fc, rk4_step=DEFAULT_STEP_SIZE, seed=1, dropout=DROPOUT, t_end=DURATION)
+        n = min(len(run.u), len(python_u))
+        lo, hi = model.input_bounds
+        parity = float((np.abs(run.u[:n] - python_u[:n]) / np.where(hi > lo, hi - lo, 1.0)).max())
         rows.append({"mission": name, "controller": "C (FMU)", "steps": len(run.t), **stats(timed.times),
+                     "parity": parity,
                      "qp_median_ms": float(np.median(run.log["solve_time"]) * 1e3),
                      "qp_max_ms": float(run.log["solve_time"].max() * 1e3),
                      "max_iterations": int(run.log["iterations"].max()),
@@ -128,12 +140,13 @@ def main(argv: list[str] | None = None) -> int:
         walls = loops(model, long, plant_fmu, saw_fmu, folder)
     max_iter = int(long.mpc.osqp.max_iter)
     print("| mission | controller | steps | step median (ms) | p95 (ms) | max (ms) | QP median (ms) | QP max (ms) "
-          f"| most iterations (max_iter {max_iter}) | fallbacks |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+          f"| most iterations (max_iter {max_iter}) | fallbacks | largest C - Python (of range) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
+        parity = f"{r['parity']:.1e}" if "parity" in r else ""
         print(f"| {r['mission']} | {r['controller']} | {r['steps']} | {r['median_ms']:.3f} | {r['p95_ms']:.3f} | "
               f"{r['max_ms']:.3f} | {r['qp_median_ms']:.3f} | {r['qp_max_ms']:.3f} | {r['max_iterations']} | "
-              f"{r['fallbacks']} |")
+              f"{r['fallbacks']} | {parity} |")
     print(f"\n{DURATION:g} s sawtooth loop, wall time: ecos (plant FMU + controller FMU, no Python) "
           f"{walls['ecos_wall_s']:.2f} s; Python (plant FMU via FMPy + Python controller) "
           f"{walls['python_wall_s']:.2f} s")
