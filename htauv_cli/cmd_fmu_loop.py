@@ -87,6 +87,16 @@ def _schedule(args: argparse.Namespace, model, settings, folder: Path):
     return build_schedule_fmu(schedule, folder / "schedule.fmu"), ctrl.mission, run
 
 
+def _baked(path: str, name: str) -> float | None:
+    """The start value of a controller FMU's baked constant, None if it has none of that name."""
+    from fmpy import read_model_description
+
+    for v in read_model_description(path).modelVariables:
+        if v.name == name and v.start is not None:
+            return float(v.start)
+    return None
+
+
 def run_ssp(args: argparse.Namespace) -> int:
     """``htauv fmu ssp``."""
     import tempfile
@@ -104,6 +114,13 @@ def run_ssp(args: argparse.Namespace) -> int:
                              "(DefaultExperiment stepSize); build it with 'htauv fmu build --controller'")
     model = load_model(args)
     settings = _core_settings(args)
+    from controller.settings import COMPUTATIONAL_DELAYS
+
+    baked_delay = _baked(args.controller, "baked.command_delay")
+    if baked_delay is not None and int(baked_delay) != COMPUTATIONAL_DELAYS[settings.mpc.computational_delay]:
+        raise ParameterError(f"--controller '{args.controller}' was built with a computational delay of "
+                             f"{int(baked_delay)} sample(s); --computational-delay is "
+                             f"'{settings.mpc.computational_delay}'")
     if abs(step - settings.mpc.sample_time) > 1e-12 * step:
         raise ParameterError(f"--controller '{args.controller}' samples every {step:g} s; the settings' "
                              f"'mpc.sample_time' is {settings.mpc.sample_time:g} s")
@@ -161,7 +178,9 @@ def register_ssp(commands: argparse._SubParsersAction) -> None:
     ssp.add_argument("--plan", metavar="PLAN.toml",
                      help="fly this mission plan: its legs' modes and set points as a schedule FMU, recorded from "
                           "one Python run against the plant FMU (the controller FMU built with the same --plan)")
-    ssp.add_argument("--computational-delay", choices=DELAYS, default="one_step", help=argparse.SUPPRESS)
+    ssp.add_argument("--computational-delay", choices=DELAYS, default="one_step",
+                     help="the computational delay the controller FMU was built with (default one_step; checked "
+                          "against the FMU): the Python run of a --plan flies with it")
     ssp.add_argument("--stop-time", type=positive_float, metavar="S",
                      help="the master's stop time in s (default the mission's max_duration)")
     ssp.add_argument("--out", required=True, metavar="LOOP.ssp", help="the SSP archive to write")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 import zipfile
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -56,15 +57,29 @@ def settings():
     return core_settings()
 
 
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, htauv_model, settings):
+    """``built(fmi_version)``: the controller FMU of that version, built at most once in this module."""
+    cache: dict[int, Path] = {}
+
+    def get(version: int) -> Path:
+        if version not in cache:
+            folder = tmp_path_factory.mktemp(f"mpc_fmu{version}")
+            cache[version] = build_controller_fmu(htauv_model, folder / "mpc.fmu", settings=settings,
+                                                  fmi_version=version)
+        return cache[version]
+
+    return get
+
+
 @pytest.fixture(scope="module", params=(2, 3), ids=("fmi2", "fmi3"))
-def controller_fmu(request, tmp_path_factory, htauv_model, settings):
-    folder = tmp_path_factory.mktemp(f"mpc_fmu{request.param}")
-    return build_controller_fmu(htauv_model, folder / "mpc.fmu", settings=settings, fmi_version=request.param)
+def controller_fmu(request, built):
+    return built(request.param)
 
 
 @pytest.fixture(scope="module")
-def fmi2_fmu(tmp_path_factory, htauv_model, settings):
-    return build_controller_fmu(htauv_model, tmp_path_factory.mktemp("mpc_fmu") / "mpc.fmu", settings=settings)
+def fmi2_fmu(built):
+    return built(2)
 
 
 @pytest.fixture(scope="module")
@@ -291,3 +306,7 @@ def test_fmu_ssp_command_connects_the_loop_and_prints_the_ecos_command(plant_fmu
     assert f"ecos simulate --path {out} --stepSize 0.5 --stopTime 60.0 --parameterSet start" in text
     csv, _ = run_ecos(out, step_size=0.5, stop_time=60.0)
     assert csv["time"][-1] == pytest.approx(60.0)
+    assert main(["fmu", "ssp", "--plant", str(plant_fmu), "--controller", str(fmi2_fmu), "--computational-delay",
+                 "none", "--out", str(tmp_path / "other.ssp")]) != 0
+    assert "was built with a computational delay of 1 sample(s); --computational-delay is 'none'" in \
+        capsys.readouterr().err

@@ -4,5 +4,13 @@ drives such an FMU as a mission controller.
 * :mod:`fmu.controller.core` -- the core's sources and name tables (:mod:`controller.mpc.export`);
 * :mod:`fmu.controller.layout` -- the FMU's variables;
 * :mod:`fmu.controller.description` -- ``modelDescription.xml``, ``buildDescription.xml``, the C tables;
-* :mod:`fmu.controller.build` -- compiling and packaging (:func:`build_controller_fmu`).
+* :mod:`fmu.controller.build` -- compiling and packaging (:func:`build_controller_fmu`);
+* :mod:`fmu.controller.schedule` -- a plan's modes and set points as a recorded time table and its FMU;
+* :mod:`fmu.controller.fmu_controller` -- :class:`FmuController`, the FMU as a mission controller.
 """
+
+from fmu.controller.build import build_controller_fmu
+from fmu.controller.fmu_controller import FmuController
+from fmu.controller.schedule import Schedule, build_schedule_fmu, record_schedule
+
+__all__ = ["FmuController", "Schedule", "build_controller_fmu", "build_schedule_fmu", "record_schedule"]
