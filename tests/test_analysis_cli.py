@@ -143,7 +143,7 @@ def test_analyze_hover_writes_its_files_and_names_the_lost_modes(tmp_path, capsy
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     lines = captured.out.splitlines()
     assert lines[0] == ("hover at 30 m: LQR loops at delta_cmd: no loop through the vehicle; piston_speed_cmd: "
-                        "phase margin 68.0 deg, |S|max 1.000; thrust_cmd: phase margin 96.6 deg, |S|max 1.000")
+                        "phase margin 67.8 deg, |S|max 1.000; thrust_cmd: phase margin 96.6 deg, |S|max 1.000")
     assert lines[1].startswith("the elevator (delta_cmd) has no authority here (V = 0 m/s); modes lost from it: "
                                "thruster lag, pitch pendulum (undamped at rest), along-track position")
     assert lines[2] == "From all inputs together every mode is reachable."
@@ -163,10 +163,10 @@ def test_analyze_level_flight(tmp_path, capsys):
     captured = capsys.readouterr()
     assert rc == 0, captured.err
     assert sorted(p.name for p in out.iterdir()) == sorted(LEVEL_FILES)
-    assert captured.out.startswith("level flight at 1.000 m/s, 30 m, pitch 0.00 deg, thrust 6.000 N: LQR loops at "
+    assert captured.out.startswith("level flight at 1.000 m/s, 30 m, pitch 0.00 deg, thrust 6.056 N: LQR loops at "
                                    "delta_cmd: phase margin")
     data = json.loads((out / "analysis.json").read_text(), parse_constant=pytest.fail)
     assert data["trim_kind"] == "level" and data["inputs_in_use"] == ["delta_cmd", "piston_speed_cmd", "thrust_cmd"]
     assert set(data["margins"]) == {"lqr", "lqr at piston_speed_cmd", "lqr at thrust_cmd"}
     assert "thrust_cmd->V" in data["transfer_functions"] and data["absent_loops"] == {}
-    assert data["trim"]["thrust"] == pytest.approx(6.0, rel=1e-12)  # KD0 V^2 of the preset (6 kg/m, 1 m/s)
+    assert data["trim"]["thrust"] == pytest.approx(6.056, rel=1e-12)  # KD0 V^2 of the preset (6.056 kg/m, 1 m/s)

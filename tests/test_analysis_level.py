@@ -43,12 +43,20 @@ def level(htauv_model):
 
 
 # --------------------------------------------------------------------- hover
-def test_hover_modes_are_the_pendulum_and_the_drifts(at_hover):
+def test_hover_modes_are_the_pendulum_and_the_drifts(at_hover, htauv_model):
     names = [m.name for m in at_hover.modes]
     assert names == ["elevator servo", "thruster lag", *ELEVATOR_LOST_AT_REST[1:]]
     pendulum = next(m for m in at_hover.modes if m.name.startswith("pitch pendulum"))
-    # undamped to round-off: a mode's eigenvalue has its real part set to exactly 0 then (clean_eigenvalue)
-    assert pendulum.eigenvalue.real == 0.0 and pendulum.eigenvalue.imag > 0.1
+    # linearly undamped but for the preset's 'qV' damping, whose speed floor leaves c = |Kq| V_d floor at rest
+    # (the q|q| damping has no Jacobian there): real part -c / (2 J2), the surge coupling through the CG
+    # offset moving it by 5e-4 of itself
+    from plant.hydro import DAMPING_SPEED_FLOOR
+
+    h, body = htauv_model.params.hydrodynamics, htauv_model.params.body
+    assert h.damping_form == "qV"
+    c = -h.Kq * h.damping_speed * DAMPING_SPEED_FLOOR
+    assert pendulum.eigenvalue.real == pytest.approx(-c / (2 * body.pitch_inertia), rel=1e-3)
+    assert pendulum.eigenvalue.imag > 0.1
     assert {"theta", "q"} == set(pendulum.dominant)
 
 

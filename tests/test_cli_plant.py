@@ -83,7 +83,7 @@ def test_trim_level_and_hover(capsys):
     assert main(["trim", "--level", "--speed", "1.0", "--depth", "30", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["kind"] == "level" and data["residual"] <= 1e-9 and data["z"] == 30.0
-    assert data["thrust"] == pytest.approx(6.0, rel=1e-12) and data["P_propulsion"] > 0
+    assert data["thrust"] == pytest.approx(6.056, rel=1e-12) and data["P_propulsion"] > 0  # the preset's KD0 V^2
     assert main(["trim", "--level", "--speed", "1.0", "--depth", "30", "--pitch", "1"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("level flight of 'htauv' at 30 m and 1 m/s (residual ")
