@@ -49,6 +49,12 @@ the LQR law of the fallback chain all start from ``x_{k+1|k}``; the plan's first
 (``<state>_pred``), and gives each row the command and phase acting at its time
 (:meth:`~controller.modes.interface.MissionController.log`). With ``"none"`` (the default) every step is as
 without the option.
+
+Backend (``[mpc] backend``): ``"python"`` runs the steps above in NumPy and OSQP's Python interface; ``"c"`` in
+the generated C core (:mod:`controller.mpc.export`: the same matrices as constant arrays, each phase's QP as OSQP
+generated code, this discrete logic in ``htauv_mpc.c``), compiled on first use and called through ctypes, the
+mission, measurement handling and log staying here. Both compute the same floating-point operations in the
+same order (:mod:`controller.mpc.ordered`), so their commands are the same bits.
 """
 
 from __future__ import annotations
