@@ -66,6 +66,9 @@ def register(subparsers) -> None:
                    help="fly this mission plan leg by leg (e.g. examples/missions/survey.toml; SI units, angles "
                         "in rad) instead of the settings' sawtooth; not with --cycles")
     p.add_argument("--cycles", type=positive_int, help="dive/climb cycles of the sawtooth (default from the settings)")
+    p.add_argument("--controller-fmu", metavar="MPC.fmu",
+                   help="fly this controller FMU (htauv fmu build --controller, built with the same --settings) "
+                        "instead of the Python MPC in both runs")
     p.add_argument("--seed", type=seed_int, default=0,
                    help="measurement-noise seed, >= 0, the same for both runs (default 0)")
     p.add_argument("--no-noise", action="store_true", help="run without measurement noise")
@@ -133,11 +136,14 @@ def run(args: argparse.Namespace) -> int:
 
     from controller.missions.plan_flight import PlanMission
 
-    def controller() -> tuple[MpcController, PlanMission | None]:
-        """A fresh controller and its plan mission, if any (each run keeps its own leg events)."""
-        if plan is None:
-            return MpcController(model, settings), None
-        mission = PlanMission(model, plan, settings)
+    def controller() -> tuple[Any, PlanMission | None]:
+        """A fresh controller and its plan mission, if any (each run keeps its own leg events); with
+        --controller-fmu the controller FMU (fmu.controller.FmuController) instead of the Python MPC."""
+        mission = None if plan is None else PlanMission(model, plan, settings)
+        if args.controller_fmu is not None:
+            from fmu.controller import FmuController
+
+            return FmuController(args.controller_fmu, model, settings, mission), mission
         return MpcController(model, settings, mission), mission
 
     ctrl, fmu_mission = controller()  # a plan the vehicle cannot fly is refused here, naming the leg and key

@@ -125,7 +125,11 @@ def test_commands_are_the_compiled_core_s_and_the_python_controller_s(controller
     np.testing.assert_array_equal(run.u, core.u)  # the same generated C, the same flags
     dev = relative(run.u, python_runs["python"].u, htauv_model)
     assert dev.max() <= PARITY, dict(zip(htauv_model.input_names, dev))
-    np.testing.assert_array_equal(run.log["phase"], core.log["phase"])
+    assert set(run.log) == set(core.log)  # the Python MPC's log columns
+    # every logged figure but the solves' wall time, up to the last step: there the Python mission is over
+    # and stays in its climb, while the core's glide mode turns (that command never acts)
+    for name in set(run.log) - {"solve_time"}:
+        np.testing.assert_array_equal(run.log[name][:-1], core.log[name][:-1], err_msg=name)
 
 
 def test_two_instances_in_one_process_give_the_results_of_one(fmi2_fmu, htauv_model, settings, tmp_path):
@@ -310,3 +314,16 @@ def test_fmu_ssp_command_connects_the_loop_and_prints_the_ecos_command(plant_fmu
                  "none", "--out", str(tmp_path / "other.ssp")]) != 0
     assert "was built with a computational delay of 1 sample(s); --computational-delay is 'none'" in \
         capsys.readouterr().err
+
+
+def test_htauv_cosim_flies_the_controller_fmu_against_both_plants(plant_fmu, fmi2_fmu, tmp_path, capsys):
+    import json
+
+    from htauv_cli.main import main
+
+    assert main(["cosim", "--fmu", str(plant_fmu), "--controller-fmu", str(fmi2_fmu), "--cycles", "1", "--no-noise",
+                 "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "difference.json").read_text())
+    # the plant FMU's RK4 step is CasADi's (bit-identical), so the controller FMU flies both alike
+    assert max(report["max_difference_of_input_range"].values()) <= PARITY
+    assert report["status"] == {"fmu": "completed", "casadi": "completed"}

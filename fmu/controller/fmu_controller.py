@@ -34,6 +34,7 @@ from controller.disturbances import DISTURBANCES
 from controller.modes.interface import Measurement, MissionController
 from controller.modes.phases import Mission, Navigation, Phase
 from controller.modes.sawtooth import SawtoothMission
+from controller.mpc.controller import DISTURBANCE_LOG_NAMES
 from controller.settings import Settings
 from fmu.controller.core import MODES, mission_setpoints
 from fmu.controller.schedule import Schedule
@@ -95,7 +96,7 @@ class FmuController(MissionController):
             raise FMUError(f"'{self.path}' is not a readable FMU: {str(exc).splitlines()[0]}") from None
         self._vr = {v.name: v.valueReference for v in md.modelVariables}
         self._start = {v.name: v.start for v in md.modelVariables}
-        missing = [n for n in ("mode", "reset", *model.input_names, "nav.depth") if n not in self._vr]
+        missing = [n for n in ("mode", "reset", *model.input_names, "nav.depth", "elevator_low") if n not in self._vr]
         if md.coSimulation is None or missing:
             raise FMUError(f"'{self.path}' is no controller FMU of 'htauv fmu build --controller' (it lacks "
                            f"{', '.join(missing) or 'a Co-Simulation interface'})")
@@ -134,10 +135,15 @@ class FmuController(MissionController):
         self._get_int = self._fmu.getInteger if fmi2 else self._fmu.getInt32
         self._in_real = [self._vr[n] for n in (*self.measured, *self.setpoint_inputs)]
         self._in_int = [self._vr["mode"], self._vr["reset"]]
-        self._hats = [n for n in self._vr if n.startswith("x_hat.")]
-        outputs = (*model.input_names, "solve_time", *self._hats, *(f"d_hat.{d.name}" for d in DISTURBANCES),
-                   "nav.depth", "nav.depth_rate", "nav.distance")
-        self._out_real = [self._vr[n] for n in outputs]
+        self.states = tuple(n.removeprefix("x_hat.") for n in self._vr if n.startswith("x_hat."))
+        """The prediction states the FMU estimates (``x_hat.<state>``)."""
+        # in the order of the Python controller's log row: command, QP, filter, then the phase logic's view
+        self._outputs = {
+            "u": list(model.input_names), "qp": [f"qp.{n}" for n in model.input_names],
+            "bounds": ["elevator_low", "elevator_high", "slack_pitch", "slack_depth"], "solve_time": ["solve_time"],
+            "x_hat": [f"x_hat.{n}" for n in self.states], "d_hat": [f"d_hat.{d.name}" for d in DISTURBANCES],
+            "x_pred": [f"x_pred.{n}" for n in self.states], "nav": ["nav.depth", "nav.depth_rate", "nav.distance"]}
+        self._out_real = [self._vr[n] for names in self._outputs.values() for n in names]
         self._out_int = [self._vr[n] for n in STATUS_OUTPUTS]
         self._open = True
         self._initialized = False
@@ -209,30 +215,44 @@ class FmuController(MissionController):
         self._call("setting the inputs", self._set_real, self._in_real, [*ym.tolist(), *setpoints])
         self._call("setting the mode", self._set_int, self._in_int, [mode, 0])
         self._call(f"doStep at t = {t!r} s", self._fmu.doStep, float(t), self.sample_time)
-        out = np.asarray(self._call("getting the outputs", self._get_real, self._out_real), dtype=float)
+        values = np.asarray(self._call("getting the outputs", self._get_real, self._out_real), dtype=float)
         status = [int(v) for v in self._call("getting the status", self._get_int, self._out_int)]
-        nu = self.model.nu
-        u = out[:nu]
-        depth, rate, distance = out[-3:]
+        out, k = {}, 0
+        for key, names in self._outputs.items():
+            out[key] = values[k:k + len(names)]
+            k += len(names)
+        u = out["u"]
+        depth, rate, distance = out["nav"]
         nav_t = t + self.command_delay * self.sample_time
         spec = self.mission.spec  # the phase the FMU was given (a plan's)
         self.mission.update(Navigation(nav_t, float(depth), float(rate), float(distance)))
         if isinstance(self.mission, SawtoothMission) and not self.mission.done and self.schedule is None:
             self.mission.phase = Phase(status[4])  # the core's turn (the same rule on the same view)
             spec = self.mission.spec  # the phase the FMU flew
-        self._rows.append([*self._reference_row(t, spec, u), *status[:4], out[nu], *ym, *out[nu + 1:-3]])
+        qp_status, iterations, fallback = status[:3]
+        self._rows.append([*self._reference_row(t, spec, u), *out["qp"], *out["bounds"], qp_status, iterations,
+                           *out["solve_time"], fallback, *ym, *out["x_hat"], *out["d_hat"],
+                           *(out["x_pred"] if self.command_delay else ())])
         return u.copy()
 
     @property
     def log_columns(self) -> tuple[tuple[str, str], ...]:
-        """``(name, unit)`` of the log: the reference columns, the QP's status, iterations, fallback, dropouts
-        and solve time, the measurements, the filtered states and the disturbance estimates."""
+        """``(name, unit)`` of the log, the Python MPC's columns (:attr:`MpcController.log_columns`): the
+        references and commands, the QP's first input, the elevator bounds and envelope slacks, the QP's
+        status, iterations, solve time and fallback, the measurements, the filtered states and disturbances,
+        and with the computational delay the one-step prediction."""
         m = self.model
+        elevator = m.signal("delta_cmd").unit
         cols = self._reference_columns()
-        cols += [("status", "-"), ("iterations", "-"), ("fallback", "-"), ("fmu_dropouts", "-"), ("solve_time", "s")]
+        cols += [(f"qp_{s.name}", s.unit) for s in m.inputs]
+        cols += [("elevator_low", elevator), ("elevator_high", elevator), ("slack_pitch", m.signal("theta").unit),
+                 ("slack_depth", m.signal("z").unit), ("status", "-"), ("iterations", "-"), ("solve_time", "s"),
+                 ("fallback", "-")]
         cols += [(f"{n}_meas", m.signal(n).unit) for n in self.measured]
-        cols += [(f"{n.removeprefix('x_hat.')}_hat", m.signal(n.removeprefix("x_hat.")).unit) for n in self._hats]
-        cols += [(f"{d.name}_hat", d.unit) for d in DISTURBANCES]
+        cols += [(f"{n}_hat", m.signal(n).unit) for n in self.states]
+        cols += [(DISTURBANCE_LOG_NAMES[d.name], d.unit) for d in DISTURBANCES]
+        if self.command_delay:
+            cols += [(f"{n}_pred", m.signal(n).unit) for n in self.states]
         return tuple(cols)
 
     def close(self) -> None:

@@ -9,7 +9,8 @@ which ``block.c`` relies on (``block_config.h``)::
     real inputs             the measurements (NY), then the set points ``setpoint.<name>`` (NSP)
     integer inputs          mode, reset
     real outputs            the commands (NU), solve_time, x_hat.<state> (NX), d_hat.<name> (ND),
-                            nav.depth, nav.depth_rate, nav.distance
+                            nav.depth, nav.depth_rate, nav.distance, qp.<command> (NU), elevator_low,
+                            elevator_high, slack_pitch, slack_depth, x_pred.<state> (NX)
     integer outputs         phase, qp_status, iterations, fallback, dropouts
     constants               baked.<setting>: what the export baked in (a master cannot set them)
 """
@@ -117,6 +118,16 @@ def layout(core: CoreDescription, model_identifier: str) -> BlockLayout:
     add("nav.depth", "m", "the phase logic's depth (positive down)", "real_out")
     add("nav.depth_rate", "m/s", "the phase logic's depth rate", "real_out")
     add("nav.distance", "m", "horizontal distance dead-reckoned through the water since the reset", "real_out")
+    for name in core.input_names:
+        add(f"qp.{name}", core.units.get(name, ""), f"the QP's first {name} before the projection", "real_out")
+    elevator = core.units.get(core.input_names[0], "")
+    add("elevator_low", elevator, "the phase's lower elevator bound", "real_out")
+    add("elevator_high", elevator, "the phase's upper elevator bound", "real_out")
+    add("slack_pitch", "rad", "the largest pitch-envelope slack of the QP", "real_out")
+    add("slack_depth", "m", "the largest depth-envelope slack of the QP", "real_out")
+    for name in core.state_names:
+        add(f"x_pred.{name}", core.units.get(name, ""), f"the one-step prediction of {name} the QP starts from",
+            "real_out")
     add("phase", "", f"the phase flown ({modes})", "int_out")
     add("qp_status", "", "the QP's status (0: solved, the only one applied)", "int_out")
     add("iterations", "", "the solver's iterations", "int_out")

@@ -17,7 +17,13 @@
 #define OUT_X_HAT0 (OUT_SOLVE_TIME + 1)
 #define OUT_D_HAT0 (OUT_X_HAT0 + HTAUV_MPC_NX)
 #define OUT_NAV0 (OUT_D_HAT0 + HTAUV_MPC_ND)
-#define N_REAL_OUT_MPC (OUT_NAV0 + 3)
+/* ... and what the Python controller logs besides: the QP's first input, the phase's elevator bounds, the
+   envelope slacks and the one-step prediction the QP starts from. */
+#define OUT_QP_U0 (OUT_NAV0 + 3)
+#define OUT_ELEVATOR0 (OUT_QP_U0 + HTAUV_MPC_NU)
+#define OUT_SLACK0 (OUT_ELEVATOR0 + 2)
+#define OUT_X_PRED0 (OUT_SLACK0 + 2)
+#define N_REAL_OUT_MPC (OUT_X_PRED0 + HTAUV_MPC_NX)
 /* Integer outputs. */
 #define OUT_PHASE 0
 #define OUT_QP_STATUS 1
@@ -88,6 +94,16 @@ int block_model_step(BlockData *data, double t, const double *real_in, const int
     real_out[OUT_NAV0] = status.nav.depth;
     real_out[OUT_NAV0 + 1] = status.nav.depth_rate;
     real_out[OUT_NAV0 + 2] = status.nav.distance;
+    for (i = 0; i < HTAUV_MPC_NU; i++) {
+        real_out[OUT_QP_U0 + i] = status.qp_u[i];
+    }
+    real_out[OUT_ELEVATOR0] = status.elevator_low;
+    real_out[OUT_ELEVATOR0 + 1] = status.elevator_high;
+    real_out[OUT_SLACK0] = status.slack_pitch;
+    real_out[OUT_SLACK0 + 1] = status.slack_depth;
+    for (i = 0; i < HTAUV_MPC_NX; i++) {
+        real_out[OUT_X_PRED0 + i] = status.x_pred[i];
+    }
     int_out[OUT_PHASE] = status.phase;
     int_out[OUT_QP_STATUS] = status.qp_status;
     int_out[OUT_ITERATIONS] = status.iterations;
