@@ -25,6 +25,9 @@ def register(subparsers) -> None:
     add_params_flag(p)
     p.add_argument("--settings", metavar="FILE", help="TOML file overriding controller/presets/mpc.toml")
     p.add_argument("--no-baselines", action="store_true", help="fly the MPC only")
+    p.add_argument("--controller-fmu", metavar="MPC.fmu",
+                   help="the MPC is this controller FMU (htauv fmu build --controller --plan PLAN.toml) flown "
+                        "through FMPy: its phase changes fall one sample after the Python MPC's")
     p.add_argument("--seed", type=seed_int, default=0, help="measurement-noise seed, >= 0 (default 0)")
     add_out_flag(p, "out/mission")
     p.set_defaults(func=run)
@@ -42,6 +45,15 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args)
     out = output_folder(args, plan_output_names(["MPC"] if args.no_baselines else ["MPC", "PID"]))
     controllers = plan_controllers(model, plan, settings, baselines=not args.no_baselines)
+    if args.controller_fmu is not None:
+        from controller.missions.plan_flight import PlanMission
+        from controller.mpc.controller import MpcController
+        from fmu.controller import FmuController
+
+        i = next(k for k, c in enumerate(controllers) if isinstance(c, MpcController))
+        fmu = FmuController(args.controller_fmu, model, settings, PlanMission(model, plan, settings))
+        fmu.name = controllers[i].name  # in the MPC's place: its outputs, its row of the tables
+        controllers[i] = fmu
     with out:
         results = fly_plan(controllers, seed=args.seed, progress=lambda name: progress_bar(f"{name:6s}"))
         title = f"{model.params.name}: {controllers[0].mission.describe()}"

@@ -141,3 +141,12 @@ def test_fmu_commands_replaying_the_survey_are_the_python_controller_s(survey, h
     lo, hi = htauv_model.input_bounds
     dev = (np.abs(run.u[:n] - python.u[:n]) / np.where(hi > lo, hi - lo, 1.0)).max(axis=0)
     assert dev.max() <= PARITY, dict(zip(htauv_model.input_names, dev))
+
+
+def test_htauv_mission_flies_the_controller_fmu_in_the_mpc_s_place(survey, tmp_path, capsys):
+    from htauv_cli.main import main
+
+    assert main(["mission", str(SURVEY), "--controller-fmu", str(survey["controller_fmu"]), "--no-baselines",
+                 "--out", str(tmp_path)]) == 0
+    assert "MPC: completed" in capsys.readouterr().out
+    assert (tmp_path / "mission_mpc.csv").is_file() and (tmp_path / "legs.csv").is_file()
