@@ -146,7 +146,12 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
         _compile(cc, src, groups, core.include_dirs, library)
         compiled = [*core.sources, *core.generated_sources, *layer]
         (src / "buildDescription.xml").write_bytes(build_description(lay, compiled, core.include_dirs))
-        stop = float(getattr(mission, "max_duration", 0.0) or 3600.0)
+        if mission is None:
+            from controller.settings import load_settings
+
+            stop = float((settings if settings is not None else load_settings()).mission.max_duration)
+        else:
+            stop = float(mission.max_duration)
         (root / "modelDescription.xml").write_bytes(
             model_description(lay, fmi_version=fmi_version, token=token, sources=compiled, stop_time=stop,
                               sample_time=core.sample_time, description=mpc_description(core, model.params.name)))
