@@ -28,8 +28,9 @@ STOP = 60.0
 
 COMPARED = ("x", "z", "theta", "q", "d_p", "delta")
 
-ECOS_RESOLUTION = 0.5 * 10.0 ** -ECOS_CSV_DECIMALS
-"""Largest difference the CSV's fixed-point printing makes (half its last decimal)."""
+ECOS_RESOLUTION = 0.5 * 10.0 ** -ECOS_CSV_DECIMALS * (1.0 + 1e-6)
+"""Largest difference the CSV's fixed-point printing makes: half its last decimal, and the round-off of reading
+the decimal back (a few units in the last place of the value)."""
 
 
 @pytest.fixture(scope="module")
