@@ -27,6 +27,36 @@ from htauv_cli.main import main
 COMMAND_TOL = 1e-9
 """Largest difference of a printed command from the Python controller's, as a fraction of the input's range."""
 
+PLAN = """
+name = "legs"
+[start]
+depth = 0.0
+rest = true
+[envelope]
+top = 0.0
+bottom = 30.0
+[[legs]]
+kind = "glide"
+cycles = 1
+shallow_depth = 4.0
+deep_depth = 16.0
+[[legs]]
+kind = "descend"
+depth = 18.0
+[[legs]]
+kind = "inspect"
+depth = 18.0
+speed = 1.0
+distance = 40.0
+[[legs]]
+kind = "hover"
+depth = 18.0
+duration = 30.0
+[[legs]]
+kind = "surface"
+"""
+"""A plan with every leg kind once."""
+
 STEPS = 260
 """Samples replayed (130 s: a dive, its turn and part of the climb)."""
 
@@ -128,6 +158,20 @@ def test_replay_runs_clean_under_valgrind(replay_binary, tmp_path):
     short, long = _memcheck(replay_binary, tmp_path, 5), _memcheck(replay_binary, tmp_path, 40)
     assert short[0] == long[0]
     assert (short[1], long[1]) == (6, 41)
+
+
+def test_a_plan_bakes_every_phase_of_its_legs(tmp_path, settings_file):
+    """``--plan``: one phase per leg phase (a glide's dive and climb, a descent, level flight, a hover, a
+    climb to the surface), each listed in the README with its leg."""
+    plan = tmp_path / "plan.toml"
+    plan.write_text(PLAN)
+    out = tmp_path / "core"
+    assert main(["mpc", "export", "--settings", str(settings_file), "--plan", str(plan), "--out", str(out)]) == 0
+    assert "#define HTAUV_MPC_NPHASES 6 " in (out / "htauv_mpc_config.h").read_text()
+    readme = (out / "README.txt").read_text()
+    for line in ("0: dive   leg 0", "1: climb  leg 0", "2: dive   leg 1", "3: level  leg 2", "4: hover  leg 3",
+                 "5: climb  leg 4"):
+        assert line in readme, line
 
 
 def test_settings_it_cannot_bake_are_refused(tmp_path, capsys):
