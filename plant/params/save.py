@@ -2,8 +2,9 @@
 
 The file has the layout of the presets: a header comment, ``kind`` and ``name``, then one table per
 section with every key (defaults included) and a comment beside each value giving its unit and
-meaning from the field metadata. Numbers are written with ``repr`` (the shortest text that reads
-back to the same double), so ``load_params(save_params(p, path)) == p``.
+meaning from the field metadata; optional comment lines above a key say where its value came from.
+Numbers are written with ``repr`` (the shortest text that reads back to the same double), so
+``load_params(save_params(p, path)) == p``.
 """
 
 from __future__ import annotations
