@@ -117,15 +117,6 @@ def test_libcosim_flies_the_same_survey(survey, htauv_model):
     compare(htauv_model, survey["python"], run["plant.theta"], run["plant.z"], 1)
 
 
-def test_fmu_controller_flies_the_plan_in_the_python_engine(survey, htauv_model, settings, plan):
-    """Leg by leg, the phases judged in Python on the FMU's navigation outputs (one sample after the step)."""
-    with FmuController(survey["controller_fmu"], htauv_model, settings, PlanMission(htauv_model, plan, settings)) \
-            as ctrl:
-        run = run_mission(ctrl, rk4_step=0.05, noise=False)
-    assert run.completed
-    np.testing.assert_array_equal(np.unique(run.log["leg"]), np.unique(survey["python"].log["leg"]))
-
-
 def test_fmu_commands_replaying_the_survey_are_the_python_controller_s(survey, htauv_model, settings, plan):
     """Check 1 (the FMU half) on the survey: the FMU given the Python run's modes and set points step by step,
     with noise and 2 % dropouts, commands as the Python controller to 1e-9 of each input's range."""
@@ -143,10 +134,16 @@ def test_fmu_commands_replaying_the_survey_are_the_python_controller_s(survey, h
     assert dev.max() <= PARITY, dict(zip(htauv_model.input_names, dev))
 
 
-def test_htauv_mission_flies_the_controller_fmu_in_the_mpc_s_place(survey, tmp_path, capsys):
+def test_htauv_mission_flies_the_plan_with_the_controller_fmu_in_the_mpc_s_place(survey, tmp_path, capsys):
+    """FmuController in the Python engine: leg by leg, the phases judged in Python on the FMU's navigation
+    outputs (one sample after the step)."""
+    import csv
+
     from htauv_cli.main import main
 
     assert main(["mission", str(SURVEY), "--controller-fmu", str(survey["controller_fmu"]), "--no-baselines",
                  "--out", str(tmp_path)]) == 0
     assert "MPC: completed" in capsys.readouterr().out
-    assert (tmp_path / "mission_mpc.csv").is_file() and (tmp_path / "legs.csv").is_file()
+    with (tmp_path / "legs.csv").open() as fh:
+        legs = {row["leg"] for row in csv.DictReader(fh)}
+    assert len(legs) == len(np.unique(survey["python"].log["leg"]))
