@@ -9,6 +9,7 @@ log; each step it runs the core's two halves around the mission's update, as its
 from __future__ import annotations
 
 import ctypes
+import threading
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,16 @@ from plant.errors import ParameterError, SolverError
 
 if TYPE_CHECKING:
     from controller.mpc.controller import MpcController
+
+_LOCKS: dict[str, threading.Lock] = {}
+"""One lock per loaded core: its instances share each phase's static solver workspace, and ctypes releases
+the GIL during a call, so two threads must not step instances of one core at once."""
+
+def _release(lib: ctypes.CDLL, workspace: ctypes.Array, lock: threading.Lock) -> None:
+    """``htauv_mpc_release`` of a workspace about to be freed."""
+    with lock:
+        lib.htauv_mpc_release(ctypes.cast(workspace, ctypes.c_void_p))
+
 
 ERRORS = {-1: "argument", -2: "mode", -3: "setpoint", -4: "phase", -5: "sequence", -6: "solver"}
 """The core's return codes (``HTAUV_MPC_ERR_*``) by value."""
@@ -79,6 +90,7 @@ class CoreInstance:
     def __init__(self, library: Path, nx: int, nu: int, ny: int, nd: int) -> None:
         lib = ctypes.CDLL(str(library))
         self._lib = lib
+        self._lock = _LOCKS.setdefault(str(library), threading.Lock())
         self.nx, self.nu, self.ny, self.nd = nx, nu, ny, nd
         self._Status = status_type(nx, nu, nd)
         P, D, I = ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
@@ -95,8 +107,9 @@ class CoreInstance:
         lib.htauv_mpc_message.restype = ctypes.c_char_p
         self._buffer = ctypes.create_string_buffer(int(lib.htauv_mpc_size()))
         self._c = ctypes.cast(self._buffer, P)
-        self._check(lib.htauv_mpc_init(self._c), "htauv_mpc_init")
-        weakref.finalize(self, lib.htauv_mpc_release, self._c)
+        with self._lock:
+            self._check(lib.htauv_mpc_init(self._c), "htauv_mpc_init")
+        weakref.finalize(self, _release, lib, self._buffer, self._lock)  # keeps the workspace until released
         self._y = (ctypes.c_double * ny)()
         self._u = (ctypes.c_double * nu)()
         self._status = self._Status()
@@ -125,23 +138,27 @@ class CoreInstance:
     def estimate(self, t: float, y: np.ndarray) -> Navigation:
         """``htauv_mpc_estimate``: the measurement update; the phase logic's view."""
         self._load_y(y)
-        self._check(self._lib.htauv_mpc_estimate(self._c, t, self._y, None, ctypes.byref(self._nav)),
-                    "htauv_mpc_estimate")
+        with self._lock:
+            code = self._lib.htauv_mpc_estimate(self._c, t, self._y, None, ctypes.byref(self._nav))
+        self._check(code, "htauv_mpc_estimate")
         n = self._nav
         return Navigation(n.t, n.depth, n.depth_rate, n.distance)
 
     def control(self, phase_index: int) -> StepResult:
         """``htauv_mpc_control`` in the baked phase ``phase_index``."""
-        self._check(self._lib.htauv_mpc_control(self._c, phase_index, self._u, ctypes.byref(self._status)),
-                    "htauv_mpc_control")
+        with self._lock:
+            code = self._lib.htauv_mpc_control(self._c, phase_index, self._u, ctypes.byref(self._status))
+        self._check(code, "htauv_mpc_control")
         return self._result()
 
     def step(self, t: float, y: np.ndarray, mode: int, setpoints: np.ndarray) -> StepResult:
         """``htauv_mpc_step``: a whole step with the core's own phase rule for ``mode`` and ``setpoints``."""
         self._load_y(y)
         sp = (ctypes.c_double * len(setpoints))(*np.asarray(setpoints, dtype=float))
-        self._check(self._lib.htauv_mpc_step(self._c, t, self._y, None, int(mode), sp, self._u,
-                                             ctypes.byref(self._status)), "htauv_mpc_step")
+        with self._lock:
+            code = self._lib.htauv_mpc_step(self._c, t, self._y, None, int(mode), sp, self._u,
+                                            ctypes.byref(self._status))
+        self._check(code, "htauv_mpc_step")
         return self._result()
 
     def _result(self) -> StepResult:
