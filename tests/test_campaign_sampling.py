@@ -23,20 +23,20 @@ BASE = {"runs": N, "seed": 11, "mission": {"cycles": 1}, "controllers": {"MPC": 
 
 UNCERTAIN = {
     "hydrodynamics": {
-        "KM": {"distribution": "uniform", "relative": 0.2},            # nominal -120 kg/rad: [-144, -96]
+        "KM": {"distribution": "uniform", "relative": 0.2},            # the preset's -169.4 kg/rad: [-203.28, -135.52]
         "KM0": {"distribution": "normal", "mean": 0.0, "std": 2.0},
         "KL": {"distribution": "normal", "relative": 0.1, "truncate": True},
-        "KD0": {"distribution": "lognormal", "sigma": 0.3},            # median: the nominal 6 kg/m
+        "KD0": {"distribution": "lognormal", "sigma": 0.3},            # median: the preset's 6.056 kg/m
     },
     "body": {"pitch_inertia": {"distribution": "uniform", "low": 30.0, "high": 40.0}},
 }
 FAULTS = {"noise_scale": {"distribution": "lognormal", "median": 1.0, "sigma": 0.5}, "dropout": 0.02}
 
 MARGINALS = {
-    "hydrodynamics.KM": stats.uniform(loc=-144.0, scale=48.0),
+    "hydrodynamics.KM": stats.uniform(loc=-203.28, scale=67.76),
     "hydrodynamics.KM0": stats.norm(loc=0.0, scale=2.0),
-    "hydrodynamics.KL": stats.norm(loc=300.0, scale=30.0),  # truncation at 0 removes ~1e-23 of it
-    "hydrodynamics.KD0": stats.lognorm(s=0.3, scale=6.0),
+    "hydrodynamics.KL": stats.norm(loc=282.2, scale=28.22),  # truncation at 0 removes ~1e-23 of it
+    "hydrodynamics.KD0": stats.lognorm(s=0.3, scale=6.056),
     "body.pitch_inertia": stats.uniform(loc=30.0, scale=10.0),
     "faults.noise_scale": stats.lognorm(s=0.5, scale=1.0),
 }
@@ -95,8 +95,8 @@ def test_a_grid_is_the_full_factorial():
     assert spec.runs == 12
     table = plan_table(spec)
     points = list(zip(table["hydrodynamics.KM"], table["hydrodynamics.KL"], table["elevator.KM_delta"]))
-    # relative to the nominal -120 kg/rad, in the file's order
-    expected = list(itertools.product([-96.0, -120.0, -144.0], [250.0, 350.0], [-30.0, -25.0]))
+    # relative to the preset's -169.4 kg/rad, in the file's order
+    expected = list(itertools.product([-135.52, -169.4, -203.28], [250.0, 350.0], [-30.0, -25.0]))
     np.testing.assert_allclose(points, expected, rtol=1e-12)  # the first quantity varies slowest
     without_runs = {k: v for k, v in BASE.items() if k != "runs"}
     assert campaign_from_dict({**without_runs, "sampling": "grid", "uncertain": uncertain}, "g.toml").runs == 12
@@ -148,7 +148,7 @@ def test_the_plant_gets_the_sampled_values_and_the_controller_only_the_known_one
     from controller.campaign.task import _plant, build_controller
 
     uncertain = {"hydrodynamics": {"KM": {"distribution": "uniform", "relative": 0.2}},
-                 "body": {"cg_z": {"distribution": "uniform", "low": 0.018, "high": 0.022,
+                 "body": {"cg_z": {"distribution": "uniform", "low": 0.0135, "high": 0.0165,  # the preset's 0.015 +-10%
                                    "known_to_controller": True}}}
     data = {**BASE, "runs": 4, "sampling": "random", "uncertain": uncertain,
             "controllers": {"NE": {"kind": "no_elevator"}}}
@@ -157,7 +157,7 @@ def test_the_plant_gets_the_sampled_values_and_the_controller_only_the_known_one
     ctrl = build_controller(spec, spec.controllers[0], values)
     model = ctrl.model
     _, p = _plant(spec, model, values)
-    assert p[model.parameter_index("hydrodynamics.KM")] == values["hydrodynamics.KM"] != -120.0
+    assert p[model.parameter_index("hydrodynamics.KM")] == values["hydrodynamics.KM"] != -169.4
     assert p[model.parameter_index("body.cg_z")] == values["body.cg_z"]
-    assert model.p0[model.parameter_index("hydrodynamics.KM")] == -120.0  # a model error: the plant's only
+    assert model.p0[model.parameter_index("hydrodynamics.KM")] == -169.4  # a model error: the plant's only
     assert model.p0[model.parameter_index("body.cg_z")] == values["body.cg_z"]  # known to the controller

@@ -296,7 +296,7 @@ def test_instances_in_one_process_are_independent(fmu_path):
     try:
         initialize(a)
         initialize(b)
-        set_real(b, [vr["hydrodynamics.KD0"]], [6.0])  # same value: touches b only
+        set_real(b, [vr["hydrodynamics.KD0"]], [6.056])  # the preset's value: touches b only
         rows_a, rows_b = [], []
         for k in range(N_STEPS):  # interleaved
             rows_a.append(run(a, vr, k, 1, k * DT)[0])
