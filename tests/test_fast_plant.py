@@ -106,7 +106,8 @@ def test_models_that_differ_in_values_only_share_one_compiled_map(htauv_model):
     from plant.simulate.steps import compiled_step_map, structure_key
 
     other_values = GliderModel(replace_params(htauv_model.params, hydrodynamics={"KM": -100.0}))
-    other_form = GliderModel(replace_params(htauv_model.params, hydrodynamics={"damping_form": "qV2"}))  # not the preset's
+    # the preset's damping form is 'qV': the other form changes the equations
+    other_form = GliderModel(replace_params(htauv_model.params, hydrodynamics={"damping_form": "qV2"}))
     assert structure_key(other_values) == structure_key(htauv_model)
     assert structure_key(other_form) != structure_key(htauv_model)
     if shutil.which("cc") is not None or shutil.which("gcc") is not None:
