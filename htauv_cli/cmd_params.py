@@ -49,7 +49,7 @@ def as_dict(result: FromGeometry, out: Path) -> dict[str, Any]:
 def run_from_geometry(args: argparse.Namespace) -> int:
     out = _target(args.out)
     result = from_geometry(args.geometry, base=args.base)
-    save_params(result.params, out, header=result.header)
+    save_params(result.params, out, header=result.header, comments=result.comments)
     if args.json:
         print_json(as_dict(result, out))
     else:
