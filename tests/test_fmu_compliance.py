@@ -1,7 +1,7 @@
 """The FMU Compliance Checker's rules where FMI 2.0 applies (:mod:`compliance_rules`), on the controller FMU and
 the plant FMU, in FMI 2.0 and (where a rule has an FMI 3.0 equivalent) 3.0 (check 3).
 
-fmuchk itself is not installable here; each test does what it does: the archive's layout, the model
+fmuchk itself is not installable here; these tests do what it does: the archive's layout, the model
 description (FMPy's ``validate_fmu`` for the schema, the rules for the rest), the binary's exports and
 version, the simulation run (instantiate, setupExperiment with the default experiment, initialisation with
 every output read, ``doStep`` to the stop time with every variable read after each step, terminate, free),
@@ -170,6 +170,8 @@ def test_the_binary_exports_the_interface_and_says_its_version(case):
 
 
 def test_the_checker_s_run_over_the_default_experiment_is_clean(case):
+    """fmuchk's Co-Simulation run: every variable read in initialisation and after each step to the stop time,
+    no status worse than OK, every output finite."""
     kind, path = case
     log = Log()
     fmu, md = open_cs(path, log)
