@@ -247,9 +247,9 @@ class FmuPlant:
             self._fmu.terminate()
         except FMICallException:
             pass  # an instance in the error state cannot terminate; it is freed all the same
+        # FMPy's freeInstance also unloads the library (FMI 2.0 and 3.0): a second dlclose would close a
+        # handle no longer open, or take a load away from another user of the same library
         self._fmu.freeInstance()
-        if self.fmi_version == "2.0":
-            self._fmu.freeLibrary()
         self._cleanup()
 
     def _cleanup(self) -> None:
