@@ -54,6 +54,7 @@ def _check_flags(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     _check_flags(args)
+    import fmu.controller  # noqa: F401 (registers the controller kind 'fmu': a campaign may fly a controller FMU)
     from controller.campaign import load_campaign, replay_run, run_campaign
     from controller.campaign.executors import ExecutorError, check_executor, check_scheduler
 

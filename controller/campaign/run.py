@@ -41,7 +41,15 @@ from controller.campaign.store import (
     read_rows,
     row_schema,
 )
-from controller.campaign.task import STATUS_ERROR, STATUS_PLANT_FAILURE, TaskResult, build_controller, fly, run_task
+from controller.campaign.task import (
+    STATUS_ERROR,
+    STATUS_PLANT_FAILURE,
+    TaskResult,
+    build_controller,
+    close_controller,
+    fly,
+    run_task,
+)
 from controller.reports.mission import mission_output_names, write_mission_outputs
 from plant import interrupts
 from plant.errors import HtauvError, OutputError, ParameterError
@@ -87,7 +95,7 @@ def preflight(spec: CampaignSpec) -> None:
     hit is refused before any run."""
     for c in spec.controllers:
         try:
-            build_controller(spec, c)
+            close_controller(build_controller(spec, c))
         except HtauvError as exc:
             raise type(exc)(f"{spec.source}: controller '{c.name}': {exc}") from None
 

@@ -22,6 +22,10 @@ A campaign file is TOML in SI units (angles in rad)::
     kind = "mpc"
     mpc = {horizon = 30}      # settings overrides: tables [mpc], [estimator]
 
+    [controllers."MPC as C"]  # a kind that flies a file: kind "fmu" (registered by fmu.controller) and
+    kind = "fmu"              # the controller FMU (relative to this file), checked against the
+    file = "mpc.fmu"          # parameter set and the controller's settings before any run
+
     [uncertain.hydrodynamics] # plant parameters by name (controller.campaign.quantities)
     KM = {distribution = "uniform", relative = 0.2}
 
@@ -48,8 +52,9 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from controller.campaign.files import check_baked, controller_file
 from controller.campaign.limits import (
     MAX_CONTROLLERS,
     MAX_LHS_VALUES,
@@ -67,6 +72,9 @@ from plant.errors import ParameterError
 from plant.params import PRESETS, Params, load_params, params_to_dict
 from plant.toml_files import read_toml
 from plant.validate import Field, Wording, check_keys, check_mapping, check_table, check_value
+
+if TYPE_CHECKING:
+    from controller.kinds import ControllerKind
 
 ROOT = "campaign"
 """How the file's top level is named in messages."""
@@ -94,7 +102,7 @@ WORDS = Wording(whole=True)
 
 _TOP_KEYS = ("name", "params", "settings", "runs", "seed", "sampling", "plant", "mission", "controllers",
              "uncertain", "faults", "report")
-_CONTROLLER_KEYS = ("kind", "settings", "mpc", "estimator")
+_CONTROLLER_KEYS = ("kind", "settings", "mpc", "estimator", "file")
 _STRING = Field("name", str)
 _SAMPLING = Field("sampling", str, required=False, default="random", choices=PLANS)
 _MISSION_KIND = Field("kind", str, required=False, default="sawtooth", choices=MISSION_KINDS)
@@ -112,11 +120,19 @@ ROW_FORMAT = 1
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """One controller of the comparison: its name (the rows' ``controller``), kind and settings."""
+    """One controller of the comparison: its name (the rows' ``controller``), kind and settings.
+
+    ``entry`` is the kind's registry entry, carried to the workers (a kind registered by a package above
+    :mod:`controller` is then built in a process that never registered it); ``file`` and ``file_sha256``
+    are the path and content hash of the file a kind that flies one flies.
+    """
 
     name: str
     kind: str
     settings: Settings
+    entry: ControllerKind | None = None
+    file: str | None = None
+    file_sha256: str | None = None
 
 
 @dataclass(frozen=True)
@@ -198,7 +214,8 @@ class CampaignSpec:
         data = {
             "format": ROW_FORMAT, "params": params_to_dict(self.params), "mission": self.mission_kind,
             "plan": repr(self.plan),
-            "controllers": [[c.name, c.kind, repr(c.settings)] for c in self.controllers],
+            "controllers": [[c.name, c.kind, repr(c.settings), *((c.file_sha256,) if c.file_sha256 else ())]
+                            for c in self.controllers],
             "quantities": [[q.name, repr(q.distribution), q.known_to_controller] for q in self.quantities],
             "sampling": self.sampling, "runs": self.runs, "seed": self.seed, "integrator": self.integrator,
             "rk4_step": self.rk4_step,
@@ -250,7 +267,7 @@ def _in_table(key: str, exc: ParameterError) -> ParameterError:
 
 
 def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str, Any],
-                 base_dir: Path) -> tuple[ControllerSpec, ...]:
+                 base_dir: Path, params: Params) -> tuple[ControllerSpec, ...]:
     from controller.kinds import CONTROLLER_KINDS, controller_kind
 
     where = f"{ROOT}.controllers"
@@ -270,7 +287,7 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
                                  f"(it names files). Got {name!r} instead.")
         entry = check_mapping(entry, key)
         check_keys(entry, _CONTROLLER_KEYS, key, WORDS)
-        kind = controller_kind(entry.get("kind"), f"{key}.kind").name
+        kind = controller_kind(entry.get("kind"), f"{key}.kind")
         file = csv_name(str(name))
         if file in files:
             raise ParameterError(f"The controller names '{where}.{files[file]}' and '{key}' both write the "
@@ -286,7 +303,9 @@ def _controllers(table: Any, base_settings: str | Path | None, mission: dict[str
             settings = load_settings(path, mission=mission, mpc=mpc, estimator=estimator)
         except ParameterError as exc:
             raise _in_table(key, exc) from None
-        out.append(ControllerSpec(str(name), kind, settings))
+        path = _file(entry["file"], f"{key}.file", base_dir) if "file" in entry else None
+        path, digest = controller_file(kind, key, path, params, settings)
+        out.append(ControllerSpec(str(name), kind.name, settings, kind, path, digest))
     return tuple(out)
 
 
@@ -397,10 +416,11 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>", base_dir
             raise _in_table(f"{ROOT}.mission", exc) from None
         if "controllers" not in body:
             raise ParameterError(f"missing key '{ROOT}.controllers': the controllers to compare")
-        controllers = _controllers(body["controllers"], settings, mission, base)
+        controllers = _controllers(body["controllers"], settings, mission, base, params)
         if plan is not None:
             check_plan(plan, params, controllers, ROOT)
         quantities = parameter_quantities(body.get("uncertain", {}), params, f"{ROOT}.uncertain")
+        check_baked(controllers, quantities, f"{ROOT}.controllers")
         check_support(params, quantities, *_depth_reach(controllers, plan))
         check_known(params, quantities, lambda changed: build_missions(changed, controllers, plan))
         quantities += fault_quantities(body.get("faults", {}), params, f"{ROOT}.faults")

@@ -86,7 +86,15 @@ def build_controller(spec: CampaignSpec, controller: ControllerSpec,
     known = {q.name: values[q.name] for q in spec.quantities
              if values is not None and q.is_parameter and q.known_to_controller}
     model = GliderModel(_with_values(spec.params, known))
-    return make_controller(controller.kind, model, controller.settings, spec.plan)
+    kind = controller.entry if controller.entry is not None else controller.kind
+    return make_controller(kind, model, controller.settings, spec.plan, file=controller.file)
+
+
+def close_controller(ctrl: MissionController | None) -> None:
+    """Release what a controller holds outside Python (a controller FMU's instance and extracted files)."""
+    close = getattr(ctrl, "close", None)
+    if callable(close):
+        close()
 
 
 def _plant(spec: CampaignSpec, model: GliderModel, values: Mapping[str, float]) -> tuple[Plant, np.ndarray]:
@@ -136,6 +144,7 @@ def _fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[st
     row: dict[str, Any] = {"run_id": int(run_id), "controller": controller_name, "seed": seed,
                            "status": STATUS_ERROR, "completed": False, "error": None, **values}
     row.update({name: math.nan for name in METRIC_NAMES})
+    ctrl = None
     try:
         ctrl = build_controller(spec, spec.controller(controller_name), values)
         plant, p = _plant(spec, ctrl.model, values)
@@ -152,6 +161,8 @@ def _fly(spec: CampaignSpec, run_id: int, controller_name: str) -> tuple[dict[st
         text = " ".join(str(exc).split())
         row["error"] = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
         return row, None
+    finally:
+        close_controller(ctrl)
 
 
 def run_task(spec: CampaignSpec, run_id: int, controller_name: str) -> TaskResult:
