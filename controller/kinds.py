@@ -5,8 +5,8 @@ glides only, so it flies the sawtooth alone). Adding a controller kind is one :c
 in :data:`CONTROLLER_KINDS`; everything that builds controllers by name asks this module.
 
 A package above this one adds its kinds with :func:`register_controller_kind`, its factory named by
-module path (``"package.module:Class"``, imported on first use): the entry then works in a process that
-never imported the package (a campaign's worker), and this module imports nothing of it. A kind that
+module path (``"package.module:Class"``, imported on first use): an entry carried to another process (a
+campaign's worker) builds there without the registration, and this module imports nothing of the package. A kind that
 flies a file (``file``, e.g. a controller FMU) is built as ``factory(path, model, settings, mission)``.
 
 This module sits above :mod:`controller.mpc`, :mod:`controller.baselines` and

@@ -8,6 +8,7 @@ import contextlib
 import csv
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -23,6 +24,7 @@ from scipy import stats
 from controller.campaign import load_campaign, read_rows, replay_run, run_campaign
 from controller.campaign.report import FIGURES, REPORT_METRICS
 from controller.campaign.store import RUNS_DIR, TIMESERIES_DIR
+from controller.kinds import CONTROLLER_KINDS
 from htauv_cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -283,7 +285,9 @@ def test_a_campaign_flies_a_mission_plan(tmp_path):
         assert r["energy_total"] > r["energy.hotel_load"] * r["duration"]  # thrust power besides the hotel load
         assert math.isfinite(r["pitch_rms"])  # over the level leg (the hover holds no pitch)
     bad = CAMPAIGN_PLAN.replace('kind = "pid"', 'kind = "no_elevator"')
-    with pytest.raises(Exception, match=r"'campaign.controllers.PID.kind' key must be one of \['mpc', 'pid'\]"):
+    plans = [k.name for k in CONTROLLER_KINDS.values() if k.flies_plans]  # 'mpc', 'pid' and any registered
+    assert plans[:2] == ["mpc", "pid"] and "no_elevator" not in plans
+    with pytest.raises(Exception, match=re.escape(f"'campaign.controllers.PID.kind' key must be one of {plans}")):
         load_campaign(write_campaign(tmp_path, bad, "bad.toml"))
     (tmp_path / "fast.toml").write_text(PLAN.replace("speed = 1.0", "speed = 3.0"), encoding="utf-8")
     with pytest.raises(Exception, match=r"'campaign.mission.plan' with controller 'MPC': .*legs\[0\] \(inspect\): "

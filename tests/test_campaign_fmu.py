@@ -13,6 +13,8 @@ refused before any run, naming the key.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from importlib import resources
 from pathlib import Path
 
@@ -115,6 +117,17 @@ def test_the_fmu_flies_the_campaign_as_the_python_mpc_does(flown, htauv_model):
     span = np.where(hi > lo, hi - lo, 1.0)
     assert fmu_u.shape == python_u.shape
     assert (np.abs(fmu_u - python_u) / span).max() <= PARITY
+
+
+def test_htauv_campaign_replays_the_fmu_s_run_in_a_fresh_process(flown, folder, tmp_path):
+    """The command line registers the kind: a process that imported nothing of the toolkit reads the file."""
+    out = tmp_path / "replay"
+    proc = subprocess.run([sys.executable, "-m", "htauv_cli.main", "campaign", str(folder / "test.toml"), "--replay",
+                           "0", "--controller", "FMU", "--out", str(out)], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    (row,) = [r for r in canonical(flown.rows) if r["run_id"] == 0 and r["controller"] == "FMU"]
+    assert f"run 0, FMU: completed; pitch RMS {math.degrees(row['pitch_rms']):.3f} deg" in proc.stdout
+    assert (out / "mission_fmu.csv").is_file()
 
 
 def _refused(folder: Path, old: str, new: str, match: str) -> None:
