@@ -286,6 +286,12 @@ def test_sensitivity_peak_matches_a_dense_frequency_sweep(dive, poles):
         assert m.sensitivity_peak >= 1.0 / m.stability_margin - 1e-12
 
 
+def _largest_loop_gain(L: control.StateSpace, dt: float) -> float:
+    """Largest ``|L(e^{jwT})|`` of a discrete state-space loop on a fine grid up to the Nyquist frequency."""
+    w = np.logspace(-5, math.log10(math.pi / dt), 4000)
+    return float(np.max(np.abs(np.squeeze(L(np.exp(1j * w * dt))))))
+
+
 def test_any_state_feedback_gain_full_state_and_discrete(dive):
     # a full-state gain (2 x 9 over the glide inputs and the vehicle's states, zeros on x and z), as an MPC's
     # unconstrained equivalent gain would be
@@ -305,7 +311,11 @@ def test_any_state_feedback_gain_full_state_and_discrete(dive):
     m = an.loop_margins(disc, Kd, states=design.states, inputs=design.inputs)
     L = an.broken_loop(disc, Kd, states=design.states, inputs=design.inputs)
     assert L.dt == 0.5
-    assert m.phase_margin_deg == pytest.approx(control.stability_margins(L)[1], rel=1e-9)
+    # python-control's margins convert the loop to a transfer function, whose polynomials are ill-conditioned
+    # here: they report crossovers near 0.05 rad/s where the state-space loop's gain is 0.49. The loop's own
+    # response on a fine grid stays below 1, so there is no gain crossover
+    assert _largest_loop_gain(L, 0.5) < 0.9
+    assert m.phase_margin_deg == math.inf and math.isnan(m.gain_crossover)
     assert m.closed_loop_stable and m.phase_margin_deg > 0
 
 
@@ -340,13 +350,17 @@ def test_discrete_gain_with_controller_memory_as_an_mpc_with_move_penalty(dive):
         [plant, ctrl], connections=[[f"ctrl.{n}", f"plant.{n}"] for n in st]
         + [["plant.piston_speed_cmd", "ctrl.piston_speed_cmd_fb"]],
         inplist=["plant.delta_cmd"], outlist=["ctrl.delta_cmd_fb"], inputs=["w"], outputs=["y"])
-    gm, pm, sm, _, _, _ = control.stability_margins(-closed)
-    # this loop gain stays below 1 (no crossover: infinite phase and delay margins); the distance
-    # to -1 tells that both loops are the same
+    gm, _, sm, _, _, _ = control.stability_margins(-closed)
+    # this loop gain stays below 1 (no crossover: infinite phase and delay margins), as the independent
+    # loop's response on a fine grid shows (python-control's transfer-function search reports two
+    # crossovers near 0.038 rad/s where the gain is 0.68: the margins drop them); the distance to -1
+    # tells that both loops are the same
+    assert _largest_loop_gain(-closed, 0.5) < 0.9
+    assert m.phase_margin_deg == math.inf and m.delay_margin_s == math.inf
     assert 0.5 < sm < 1.0
     assert m.stability_margin == pytest.approx(sm, rel=1e-7)
     assert m.sensitivity_peak == pytest.approx(1.0 / sm, rel=1e-6)
-    assert m.phase_margin_deg == pytest.approx(pm) and m.gain_margin == pytest.approx(gm)
+    assert m.gain_margin == pytest.approx(gm)
     with pytest.raises(ParameterError, match="previous-input columns .* need a discrete-time model"):
         an.loop_margins(dive, K, states=cols, inputs=ins)
     with pytest.raises(ParameterError, match="unknown gain column 'pitch'; expected one of: x, z"):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
+from margin_support import grid_gain_margins
 
 from controller import analysis as an
 from controller import mpc
@@ -29,9 +30,17 @@ def test_mpc_gain_loop_at_the_elevator(htauv_model, controller):
         disc = linearize_trim(htauv_model, spec.trim).discretize(controller.sample_time)
         margins = an.loop_margins(disc, K, "delta_cmd", states=cols, inputs=inputs)
         L = an.broken_loop(disc, K, "delta_cmd", states=cols, inputs=inputs)
-        gm, pm, _, _, _, _ = control.stability_margins(L)
+        _, pm, _, _, _, _ = control.stability_margins(L)
         assert margins.closed_loop_stable, phase
-        assert margins.phase_margin_deg == pytest.approx(pm) and margins.gain_margin == pytest.approx(gm)
+        assert margins.phase_margin_deg == pytest.approx(pm)
+        # python-control's transfer-function search can report a phase crossing the state-space loop does not
+        # have (ill-conditioned polynomials: the climb's at 0.86 rad/s, where L = -0.09 - 1.65j): the gain
+        # margin is the one of the loop's own response
+        grid = grid_gain_margins(L, controller.sample_time)
+        if grid:
+            assert margins.gain_margin == pytest.approx(min(grid, key=lambda g: abs(np.log(g))), rel=1e-3)
+        else:
+            assert margins.gain_margin == np.inf
         assert 0.0 < margins.phase_margin_deg < 180.0 and margins.delay_margin_s > controller.sample_time
         poles = an.closed_loop_poles(disc, K, states=cols, inputs=inputs)
         on_circle = np.abs(poles) >= 1.0 - an.ZERO_EIG_RTOL * spectral_scale(disc.A, disc.dt) * disc.dt

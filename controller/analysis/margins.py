@@ -20,7 +20,7 @@ from plant.linearize import LinearModel
 
 from ._common import _names_index, operating_inputs, pitch_input, vehicle_dynamics
 from .frequency import bode_data
-from .tolerances import INTEGRATOR_GAIN_TOL, is_stable, spectral_scale, structural_zeros
+from .tolerances import CROSSING_RTOL, INTEGRATOR_GAIN_TOL, is_stable, spectral_scale, structural_zeros
 
 PREVIOUS_SUFFIX = "_prev"
 """Gain columns ``"{input}_prev"`` weigh the controller's output of the previous sample."""
@@ -209,6 +209,22 @@ def broken_loop(lin: LinearModel, K: np.ndarray, input: str | None = None, *,
                       inputs=[e], outputs=[f"{e}_fb"], states=[names[k] for k in keep], name=f"loop@{e}")
 
 
+def _response(L: control.LTI, w: float) -> complex:
+    """``L(jw)``, or ``L(e^{jwT})`` for a discrete loop, at the frequency ``w`` (rad/s)."""
+    s = np.exp(1j * w * L.dt) if L.dt else 1j * w
+    return complex(np.asarray(L(s, warn_infinite=False)).ravel()[0])
+
+
+def _true_crossings(L: control.LTI, gms: np.ndarray, wpcs: np.ndarray, pms: np.ndarray,
+                    wgcs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The phase crossings ``(gms, wpcs)`` and gain crossovers ``(pms, wgcs)`` of ``control.stability_margins``
+    (``returnall=True``) where the loop's response really crosses (:data:`CROSSING_RTOL`)."""
+    phase = [k for k, w in enumerate(wpcs) if w == 0.0 or not np.isfinite(gms[k])
+             or abs(_response(L, w).imag) <= CROSSING_RTOL * abs(_response(L, w))]
+    gain = [k for k, w in enumerate(wgcs) if abs(abs(_response(L, w)) - 1.0) <= CROSSING_RTOL]
+    return gms[phase], wpcs[phase], pms[gain], wgcs[gain]
+
+
 def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | None = None) -> Margins:
     """Gain, phase and delay margins and ``|S|max`` of a SISO loop transfer ``L`` (negative feedback).
 
@@ -221,8 +237,14 @@ def margins_of_loop(L: control.LTI, input: str = "", closed_loop_stable: bool | 
     closed_loop_stable : bool, optional
         Known closed-loop stability; computed from ``control.feedback(L, 1)`` if omitted.
     """
-    gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
-    gms, pms, _, wpcs, wgcs, _ = (np.asarray(v, dtype=float) for v in control.stability_margins(L, returnall=True))
+    gms, pms, sms, wpcs, wgcs, _ = (np.asarray(v, dtype=float) for v in control.stability_margins(L, returnall=True))
+    gms, wpcs, pms, wgcs = _true_crossings(L, gms, wpcs, pms, wgcs)
+    with np.errstate(divide="ignore"):  # a gain margin 0 (log -inf) is as far from 1 as inf
+        k_gm = int(np.argmin(np.abs(np.log(gms)))) if gms.size and not np.all(np.isinf(gms)) else -1
+    gm, wpc = (float(gms[k_gm]), float(wpcs[k_gm])) if k_gm >= 0 else (math.inf, math.nan)
+    k_pm = int(np.argmin(np.abs(pms))) if pms.size else -1
+    pm, wgc = (float(pms[k_pm]), float(wgcs[k_pm])) if k_pm >= 0 else (math.inf, math.nan)
+    sm = float(np.min(sms)) if sms.size else math.inf
     # python-control's phase crossings include w = 0 as an exact root (Im L(jw) is odd in w): by construction
     integrating = (wpcs == 0.0) & (gms < INTEGRATOR_GAIN_TOL)
     if np.any(integrating):  # an open-loop pole at the origin: its infinite static gain is no phase crossing

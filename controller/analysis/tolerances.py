@@ -78,6 +78,12 @@ CANCEL_RTOL = 1e-8
 input cannot reach or the output cannot see, whose pole and zero agree to round-off of the polynomial
 roots."""
 
+CROSSING_RTOL = 1e-4
+"""A gain crossover whose loop response differs from 1 in magnitude by more than this (relative), or a phase
+crossing whose response lies off the negative real axis by more than this fraction of its magnitude, is a
+spurious root of python-control's polynomial crossing search (ill-conditioned where the loop gain only
+approaches 1: roots 30 % off have been seen) and is dropped. Real crossings meet it to ~1e-10."""
+
 INTEGRATOR_GAIN_TOL = 1e-12
 """A gain margin (dimensionless: relative to the unit loop gain) below this at zero frequency is the
 infinite static gain of an open-loop pole at the origin, not a phase crossing."""
