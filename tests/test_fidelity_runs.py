@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import vehicle_variants as variants
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -26,23 +27,17 @@ from fmu.export import default_start, is_tunable
 from htauv_cli.main import main
 from plant import load_params
 from plant.elevator_study import run_study
-from plant.params import replace_params
 from plant.simulate import CasadiPlant, simulate
 from plant.trim import steady_glide
 
 GLIDE_TOL = 1e-6
 """Check 3: the glide reached from rest against the study's default start (SI units)."""
 DEFLECTIONS_DEG = (0.0, 10.0)
-PITCHING_OVER = {"body": {"added_mass_x": 4.0, "added_mass_z": 75.0}, "hydrodynamics": {"KM90": -188.0}}
-"""A vehicle that pitches over into the glide from rest: the htauv with the earlier preset's added masses (a
-Munk moment of 71 instead of 130 kg) and cross-flow centre (0.55 m aft of the CB instead of 0.17 m). The
-geometry's own vehicle settles from rest into a deep stall instead (test_the_geometrys_vehicle_deep_stalls_
-from_rest)."""
-
-
 @pytest.fixture(scope="module")
 def pitching_over(htauv_model):
-    return htauv_model.with_params(replace_params(htauv_model.params, **PITCHING_OVER))
+    """A vehicle that pitches over into the glide from rest (:mod:`vehicle_variants`); the geometry's own
+    vehicle settles from rest into a deep stall instead (test_the_geometrys_vehicle_deep_stalls_from_rest)."""
+    return variants.pitching_over(htauv_model)
 
 
 @pytest.fixture(scope="module")

@@ -12,6 +12,7 @@ import re
 
 import numpy as np
 import pytest
+import vehicle_variants as variants
 from campaign_support import write_campaign
 from test_mpc import QP_MATCH_TOL, _clarabel, _random_parameters, _trim_measurement
 
@@ -219,7 +220,10 @@ def test_daqp_iteration_limit_of_one_fails_every_qp_and_the_mission_flies_on_the
 
 def test_the_survey_plan_on_daqp_has_the_leg_figures_of_osqp(model, settings):
     """Acceptance: the survey plan completes on DAQP with OSQP's leg figures, within what solving the
-    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`)."""
+    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`). Flown by a vehicle whose
+    glides from rest pitch over (:mod:`vehicle_variants`): recovering from the preset's deep stall, the
+    legs' ends move with the last bits of the solutions."""
+    model = variants.pitching_over(model)
     plan = load_plan(SURVEY_PLAN)
     legs = {}
     for solver in BACKENDS:
