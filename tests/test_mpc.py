@@ -16,6 +16,7 @@ from controller.missions.closed_loop import run_mission
 from controller.modes.phases import GLIDE_PHASES, Phase
 from controller.modes.sawtooth import SawtoothMission
 from controller.mpc.condensed import block_lengths
+from controller.mpc.condensing import SLACK_UNIT
 from controller.mpc.controller import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
 from controller.settings import load_settings, replace_settings
 from plant.errors import ParameterError, TrimError
@@ -65,20 +66,30 @@ def _random_parameters(qp, rng: np.random.Generator) -> np.ndarray:
 
 @pytest.mark.parametrize("phase", GLIDE_PHASES)
 def test_qp_matches_clarabel_on_random_states(model, settings, phase):
-    """Check 1: 20 random feasible starts, tight OSQP against Clarabel at 1e-10."""
+    """Check 1: 20 random feasible starts, tight OSQP against Clarabel at 1e-10.
+
+    Feasible: the envelopes hold without slack at Clarabel's solution. Where a slack is active its exact
+    penalty leaves ADMM a slow tail, and whether OSQP reaches 1e-10 within its iteration limit there
+    depends on the BLAS kernel (a start 1.7 m outside the depth envelope stalled on one and not another);
+    the shipped settings' accuracy over whole missions, slacks included, is the next test's."""
     tight = replace_settings(settings, mpc={"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200000,
                                                      "polishing": True, "time_limit": 10.0}})
     qp = MpcController(model, tight).phase_qp(phase)
     lo, hi = (np.array([a.low for a in qp.actuators]), np.array([a.high for a in qp.actuators]))
     rng = np.random.default_rng(4)
-    worst = 0.0
-    for _ in range(20):
+    worst, checked = 0.0, 0
+    for _ in range(200):
         ps = _random_parameters(qp, rng)
+        exact = _clarabel(*qp.qp_data(ps))
+        if np.max(exact[-2 * qp.ns:]) * SLACK_UNIT > 1e-6:
+            continue
         sol = qp.solve(ps)
         assert sol.solved
-        ref = qp.plan_from_decision(_clarabel(*qp.qp_data(ps)))[0]
-        worst = max(worst, float(np.max(np.abs(sol.u0 - ref) / (hi - lo))))
-    assert worst <= QP_MATCH_TOL
+        worst = max(worst, float(np.max(np.abs(sol.u0 - qp.plan_from_decision(exact)[0]) / (hi - lo))))
+        checked += 1
+        if checked == 20:
+            break
+    assert checked == 20 and worst <= QP_MATCH_TOL
 
 
 DEFAULT_ACCURACY = 1e-3
