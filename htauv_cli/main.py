@@ -86,20 +86,16 @@ class _StoppedEarly(KeyboardInterrupt):
 
 
 class _EarlySignals:
-    """The handler of the stop signals around :mod:`plant.interrupts`' own: while armed (the toolkit's
-    imports, about 0.5 s) it notes the first signal, which stops the command once the imports are done;
-    once disarmed (the process is ending) it does nothing.
-
-    It never raises inside an import: an exception there can surface as another one (numpy turns it into
-    an ImportError about its C extensions), which would end the command with a traceback."""
+    """The handler of the stop signals around :mod:`plant.interrupts`' own: raises while armed (the
+    toolkit's imports, about 0.5 s), does nothing once disarmed (the process is ending)."""
 
     def __init__(self) -> None:
         self.armed = True
-        self.signum: int | None = None
 
     def __call__(self, signum: int, frame: FrameType | None) -> None:
-        if self.armed and self.signum is None:
-            self.signum = signum
+        if self.armed:
+            self.armed = False
+            raise _StoppedEarly(signum)
 
 
 def _run(argv: Sequence[str] | None, early: _EarlySignals) -> int:
@@ -108,8 +104,6 @@ def _run(argv: Sequence[str] | None, early: _EarlySignals) -> int:
 
     with interrupts.stop_signals():
         early.armed = False  # from here on plant.interrupts' handlers are set (and then, again, the early ones)
-        if early.signum is not None:  # a signal came during the imports
-            raise _StoppedEarly(early.signum)
         try:
             args = build_parser().parse_args(argv)
         except KeyboardInterrupt as exc:
