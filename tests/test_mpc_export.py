@@ -79,8 +79,7 @@ def exported(tmp_path_factory, settings_file):
 @pytest.fixture(scope="module")
 def replay_binary(exported):
     cmake = shutil.which("cmake")
-    if cmake is None:
-        pytest.skip("cmake is not installed")
+    assert cmake, "cmake is needed (.ci/system_deps.sh installs it)"
     build = exported / "build"
     for cmd in ([cmake, "-S", str(exported), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release"],
                 [cmake, "--build", str(build), "-j", "2"]):
