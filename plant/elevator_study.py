@@ -5,9 +5,10 @@ steady glide with the elevator at 0, the elevator then held at 0 and at several
 deflections: positive (trailing edge down) while diving, negative while surfacing.
 (A slow start -- a level glide at 0.1 m/s, or rest -- sinks the vehicle at up to
 90 deg of incidence first; where the Munk moment outweighs the cross-flow moment
-there, as for the geometry's twin-hull vehicle, it settles in a deep stall, a
-steady descent at about 45 deg of incidence where the elevator has no authority,
-instead of the glide.) The study
+there -- as for the geometry's twin-hull vehicle with the whole Munk moment kept in
+separated flow, ``hydrodynamics.KMsep = 0`` -- it settles in a deep stall, a steady
+descent at about 45 deg of incidence where the elevator has no authority, instead
+of the glide.) The study
 records pitch, glide speed and depth over time and the final values, so the
 paper's finding -- larger pitch, glide speed and depth with the elevator
 deflected -- comes out of the model rather than being assumed.

@@ -116,7 +116,7 @@ def test_forces_are_bounded_and_shaped_at_every_angle(htauv_model):
     # bounded: by the attached law at the end of the blend, or the cross-flow force (sin^2 cos <= 0.385)
     end = k["stall_angle"] + k["stall_width"]
     assert np.max(np.abs(CL)) <= max(abs(k["KL0"]) + k["KL"] * end, 0.385 * k["KD90"]) and np.all(CD > 0)
-    assert np.max(np.abs(CM)) <= max(abs(k["KM0"]) + abs(k["KM"]) * end, abs(k["KM90"]))
+    assert np.max(np.abs(CM)) <= max(abs(k["KM0"]) + abs(k["KM"]) * end, abs(k["KM90"]) + 0.5 * abs(k["KMsep"]))
     # lift and moment fall off past the stall angle: less than the linear law of eqs 56-58 gives there
     past = (np.abs(alpha) > k["stall_angle"]) & (np.abs(alpha) <= math.radians(45.0))
     assert np.all(np.abs(CL[past]) < k["KL"] * np.abs(alpha[past]))
@@ -125,6 +125,24 @@ def test_forces_are_bounded_and_shaped_at_every_angle(htauv_model):
     loads = steady_loads(htauv_model, 0.3, math.pi / 2)
     assert loads["D"] == pytest.approx(k["KD90"] * 0.09, rel=1e-12)
     assert loads["L"] == pytest.approx(0.0, abs=1e-12) and loads["M"] == pytest.approx(k["KM90"] * 0.09, rel=1e-12)
+
+
+def test_the_separated_flow_leaves_out_KMsep_of_the_munk_moment(htauv_model):
+    # past the blend the viscous moment is KM90 sin|sin| + KMsep sin cos, so that with the Munk moment
+    # (m_f3 - m_f1) sin cos the potential share left is (m_f3 - m_f1 + KMsep); without KMsep (a file that
+    # does not give it) the whole Munk moment acts there
+    k = htauv_model.hydro_coefficients()
+    b = htauv_model.params.body
+    alpha = np.radians([35.0, 45.0, 60.0, 135.0, -50.0])
+    s, c = np.sin(alpha), np.cos(alpha)
+    _, _, CM = htauv_model.force_coefficients(alpha)
+    assert np.allclose(CM, k["KM90"] * s * np.abs(s) + k["KMsep"] * s * c, rtol=1e-12, atol=0.0)
+    assert -(b.added_mass_z - b.added_mass_x) < k["KMsep"] < 0.0
+    full = GliderModel(replace_params(htauv_model.params, hydrodynamics={"KMsep": 0.0}))
+    _, _, CM_full = full.force_coefficients(alpha)
+    assert np.allclose(CM_full, k["KM90"] * s * np.abs(s), rtol=1e-12, atol=0.0)
+    inside = np.radians(np.linspace(-19.0, 19.0, 39))  # attached flow: unchanged
+    assert np.array_equal(htauv_model.force_coefficients(inside)[2], full.force_coefficients(inside)[2])
 
 
 # --- check 2: smooth at rest, one-sided at delta = 0 ----------------------------------------------------------

@@ -154,7 +154,7 @@ def test_files_without_the_new_keys_load_with_their_defaults():
         del data["environment"][key]
     for key in ("compressibility", "thermal_expansion"):
         del data["body"][key]
-    for key in ("form", "damping_form", "damping_speed", "Kqq", "KD90", "KM90", "stall_angle", "stall_width",
+    for key in ("form", "damping_form", "damping_speed", "Kqq", "KD90", "KM90", "KMsep", "stall_angle", "stall_width",
                 "fit_alpha_max", "fit_speed_min", "fit_speed_max", "reference_area", "reference_length"):
         del data["hydrodynamics"][key]
     del data["elevator"]["drag_form"]
@@ -164,7 +164,7 @@ def test_files_without_the_new_keys_load_with_their_defaults():
     h = old.hydrodynamics
     assert h.KD90 == pytest.approx(h.KD0 + h.KD * (math.pi / 2) ** 2) and h.KM90 == pytest.approx(h.KD90 * h.KM / h.KL)
     assert (old.environment.current_x, old.body.compressibility, old.piston.water_x) == (0.0, 0.0, 0.0)
-    assert (h.form, h.damping_form, old.elevator.drag_form, h.Kqq) == ("dimensional", "qV2", "abs", 0.0)
+    assert (h.form, h.damping_form, old.elevator.drag_form, h.Kqq, h.KMsep) == ("dimensional", "qV2", "abs", 0.0, 0.0)
     # the glides (all inside the stall angle) are the preset's with the seed's elevator drag |delta|, the
     # earlier default (the preset's own is the geometry's induced drag, delta^2)
     a = steady_glide(GliderModel(old), glide_angle=math.radians(25), piston=0.05)

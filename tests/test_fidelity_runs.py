@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import vehicle_variants as variants
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -27,6 +26,7 @@ from fmu.export import default_start, is_tunable
 from htauv_cli.main import main
 from plant import load_params
 from plant.elevator_study import run_study
+from plant.params import replace_params
 from plant.simulate import CasadiPlant, simulate
 from plant.trim import steady_glide
 
@@ -34,34 +34,28 @@ GLIDE_TOL = 1e-6
 """Check 3: the glide reached from rest against the study's default start (SI units)."""
 DEFLECTIONS_DEG = (0.0, 10.0)
 @pytest.fixture(scope="module")
-def pitching_over(htauv_model):
-    """A vehicle that pitches over into the glide from rest (:mod:`vehicle_variants`); the geometry's own
-    vehicle settles from rest into a deep stall instead (test_the_geometrys_vehicle_deep_stalls_from_rest)."""
-    return variants.pitching_over(htauv_model)
-
-
-@pytest.fixture(scope="module")
-def studies(pitching_over):
-    return {start: run_study(pitching_over, piston=0.05, deflections_deg=DEFLECTIONS_DEG, duration=300.0,
+def studies(htauv_model):
+    return {start: run_study(htauv_model, piston=0.05, deflections_deg=DEFLECTIONS_DEG, duration=300.0,
                              from_rest=start == "rest") for start in ("glide", "rest")}
 
 
-def test_the_geometrys_vehicle_deep_stalls_from_rest(htauv_model):
-    # A property of the preset: from rest the Munk moment (m_f3 - m_f1 = 130 kg, wing plate and hulls)
-    # outweighs the cross-flow moment once the flow has separated, and the vehicle descends steadily at an
-    # angle of attack past the stall blend, where the elevator has no authority: every deflection ends alike.
+def test_without_the_separated_flows_munk_correction_the_vehicle_deep_stalls_from_rest(htauv_model):
+    # What KMsep is for: with the whole Munk moment kept past the stall (m_f3 - m_f1 = 130 kg, wing plate and
+    # hulls) it outweighs the cross-flow moment once the flow has separated, and the vehicle released from rest
+    # descends steadily at an angle of attack past the stall blend, where the elevator has no authority.
+    # The preset's KMsep (the stalled plate's share and the hulls' separated after-body) lets it pitch over.
     h = htauv_model.params.hydrodynamics
-    rest = run_study(htauv_model, piston=0.05, deflections_deg=(10.0,), duration=300.0, from_rest=True)
-    finals = [run.final() for run in rest if not run.climb]
-    for final in finals:
-        assert final["alpha"] > h.stall_angle + h.stall_width and 0.1 < final["V"] < 0.3
-        assert final["alpha"] == pytest.approx(finals[0]["alpha"], abs=GLIDE_TOL)
-    tail = rest[0].result["V"][-20:]
-    assert np.ptp(tail) < 1e-3 * tail[-1]  # steady
+    assert h.KMsep < 0.0
+    full_munk = htauv_model.with_params(replace_params(htauv_model.params, hydrodynamics={"KMsep": 0.0}))
+    for model, stalls in ((full_munk, True), (htauv_model, False)):
+        final = run_study(model, piston=0.05, deflections_deg=(10.0,), duration=300.0, from_rest=True)[0].final()
+        if stalls:
+            assert final["alpha"] > h.stall_angle + h.stall_width and 0.1 < final["V"] < 0.3
+        else:
+            assert abs(final["alpha"]) < h.fit_alpha_max and final["V"] > 0.5
 
 
-def test_from_rest_reaches_the_studys_steady_glide(pitching_over, studies):
-    htauv_model = pitching_over
+def test_from_rest_reaches_the_studys_steady_glide(htauv_model, studies):
     for glide, rest in zip(studies["glide"], studies["rest"]):
         assert rest.result["d_p"][-1] == pytest.approx(math.copysign(0.05, -1 if rest.climb else 1), abs=1e-12)
         trim = steady_glide(htauv_model, piston=rest.result["d_p"][-1], elevator=rest.elevator, climb=rest.climb)
@@ -71,7 +65,7 @@ def test_from_rest_reaches_the_studys_steady_glide(pitching_over, studies):
 
 
 def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studies):
-    h = htauv_model.params.hydrodynamics  # the fitted range is the preset's, as the variant's
+    h = htauv_model.params.hydrodynamics
     for run in studies["rest"]:
         ex = run.result.fitted_range
         # from rest the vehicle first sinks in heave: near 90 deg, at no speed
@@ -84,13 +78,13 @@ def test_runs_report_their_excursion_outside_the_fitted_range(htauv_model, studi
     assert inside.fitted_range.describe().startswith("within the fitted range")
 
 
-def test_mpc_mission_from_rest(pitching_over):
+def test_mpc_mission_from_rest(htauv_model):
     from controller.missions.closed_loop import run_mission
     from controller.mpc.controller import MpcController
     from controller.reports.mission import summary_table
     from controller.settings import load_settings
 
-    ctrl = MpcController(pitching_over, load_settings(mission={"cycles": 1, "shallow_depth": 3.0, "deep_depth": 20.0,
+    ctrl = MpcController(htauv_model, load_settings(mission={"cycles": 1, "shallow_depth": 3.0, "deep_depth": 20.0,
                                                                "glide_angle": math.radians(35.0)}))
     result = run_mission(ctrl, x0=ctrl.mission.rest_state(), seed=1)
     s = result.summary()

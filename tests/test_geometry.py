@@ -147,6 +147,16 @@ def test_htauv_munk_moment_is_left_to_the_model(htauv):
     assert "hydrodynamics.KM: M_uw - (m_f3 - m_f1)" in htauv.header
 
 
+def test_htauv_separated_flow_keeps_the_hulls_slender_body_moment_only(htauv):
+    # past the stall the stalled plates' Munk share is gone (their normal force acts at mid-chord, in KM90) and
+    # the hulls keep their slender-body moment to Hopkins' station, as attached flow does: KMsep takes the rest
+    p, extras = htauv.params, htauv.estimate.extras
+    munk = p.body.added_mass_z - p.body.added_mass_x
+    assert p.hydrodynamics.KMsep == pytest.approx(extras["hull_M_uw"] - munk, rel=1e-12)
+    assert 0.0 < extras["hull_M_uw"] < extras["hull_munk"] < munk  # separation takes some of the hulls' share
+    assert "hydrodynamics.KMsep: M_uw(hulls) - (m_f3 - m_f1)" in htauv.header
+
+
 def _bad(tmp_path: Path, old: str, new: str) -> Path:
     path = tmp_path / "bad.toml"
     text = HTAUV.read_text()

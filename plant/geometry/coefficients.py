@@ -149,6 +149,7 @@ def estimate(g: Geometry) -> Estimate:
     m_qq = -cross * hull.integral(lambda s: 2 * hull.radius(s) * x(s) ** 2 * abs(x(s)))
     kd90, km90 = cross * hull.planform, cross * hull.integral(lambda s: 2 * hull.radius(s) * x(s))
     induced = n * rho * kp * area0  # the body's normal force tilted with the flow (no suction)
+    hull_m_uw, hull_munk = m_uw, -z_wdot + x_udot  # the hulls' slender-body moment and Munk moment
     projected = [(n * hull.planform, hull.integral(lambda s: 2 * hull.radius(s) * x(s)) / hull.planform)]
 
     # -- plates: added masses, friction, lift at the quarter chord, cross-flow
@@ -210,7 +211,8 @@ def estimate(g: Geometry) -> Estimate:
     area_total = sum(p[0] for p in projected)
     est.extras.update(
         eta=eta, separation_station=s0, induced_drag=induced, lift_only_M_uq=m_uq, lift_only_Z_uq=z_uq,
-        KD90=kd90, KM90=km90, projected_centroid=sum(p[0] * p[1] for p in projected) / area_total,
+        KD90=kd90, KM90=km90, KMsep=hull_m_uw - (-z_wdot + x_udot), hull_M_uw=hull_m_uw, hull_munk=hull_munk,
+        projected_centroid=sum(p[0] * p[1] for p in projected) / area_total,
         M_qq_without_eta=m_qq + (1.0 / eta - 1.0) * -cross * hull.integral(
             lambda s: 2 * hull.radius(s) * x(s) ** 2 * abs(x(s))),
         hull_volume=hull.volume, wetted_area=hull.wetted_area, friction=cf)

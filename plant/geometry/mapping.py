@@ -10,6 +10,7 @@ added masses. At small angles, with ``u = V cos(alpha)``, ``w = V sin(alpha)``::
     Kq = M_uq (lift part) / speed        (damping_form "qV": Kq q V speed = M_uq u q at speed V)
     Kqq = M_qq                           (the pitch damping at rest, q|q|: strip integral of the cross-flow)
     KD90, KM90 = the cross-flow drag and its moment at 90 deg (hulls with the Allen-Perkins factor)
+    KMsep = M_uw(hulls) - (m_f3 - m_f1)  (past the stall: the Munk moment that separated flow leaves out)
 
 Terms the model has no parameter for (``Z_qdot``, ``Z_uq``, ``Z_qq``; ``Z_ww`` and ``M_ww`` enter only as
 the cross-flow ``KD90``, ``KM90``) stay in the derivatives table.
@@ -50,6 +51,9 @@ ESTIMATED = {
                          "x Allen-Perkins eta, wing plate and elevators)",
     "hydrodynamics.KD90": "cross-flow drag: hulls 1.2 x Allen-Perkins eta, plates 1.17",
     "hydrodynamics.KM90": "the cross-flow drag's moment about the CB (strip integral)",
+    "hydrodynamics.KMsep": "M_uw(hulls) - (m_f3 - m_f1): past the stall the hulls keep their slender-body moment "
+                           "to Hopkins' station, the stalled plates none (their normal force acts at mid-chord, "
+                           "in KM90)",
     "elevator.KL_delta": "-Z_uudelta: Helmbold lift slope, the hull as reflection plane",
     "elevator.KD_delta": "elevators' induced drag per delta^2",
     "elevator.drag_form": "'square' (induced drag)",
@@ -90,7 +94,7 @@ def estimated_values(est: Estimate) -> dict[str, dict[str, Any]]:
                           "KD": est.extras["induced_drag"], "KM0": 0.0, "KM": d["M_uw"].value - (m_f3 - m_f1),
                           "Kq": min(0.0, est.extras["lift_only_M_uq"] / speed), "damping_form": "qV",
                           "damping_speed": speed, "Kqq": min(0.0, d["M_qq"].value), "KD90": est.extras["KD90"],
-                          "KM90": est.extras["KM90"]},
+                          "KM90": est.extras["KM90"], "KMsep": est.extras["KMsep"]},
     }
     p = g.pistons
     if p is not None:

@@ -10,11 +10,18 @@ Separated flow (cross-flow model, every angle): in body axes a normal force ``KD
 and an axial force ``KD0 V^2 cos(a)|cos(a)|`` -- the cross-flow drag of a slender body at incidence
 (Allen & Perkins, NACA Report 1048, 1951; the normal force of a flat plate, Hoerner, *Fluid-Dynamic
 Drag*, 1965, ch. 3) -- so at 90 deg the heave force is ``-KD90 v3|v3|``, and a moment
-``KM90 V^2 sin(a)|sin(a)|`` of that normal force about the CB::
+``KM90 V^2 sin(a)|sin(a)|`` of that normal force about the CB, plus ``KMsep V^2 sin(a) cos(a)``, the share
+of the Munk moment ``(m_f3 - m_f1) v1 v3`` (which the equations of motion carry at every angle) that
+separated flow does not develop::
 
     CL_s = sin(a) cos(a) (KD90 |sin(a)| - KD0 |cos(a)|)
     CD_s = KD90 |sin(a)|^3 + KD0 |cos(a)|^3
-    CM_s = KM90 sin(a) |sin(a)|
+    CM_s = KM90 sin(a) |sin(a)| + KMsep sin(a) cos(a)
+
+A stalled plate's pressure centre moves to its mid-chord, where its normal force is part of ``KM90``, so
+its potential moment is gone; a body of revolution keeps its slender-body moment only ahead of the
+station where its after-body separates (Hopkins), as in attached flow. ``KMsep = 0`` keeps the whole
+Munk moment past the stall (files that do not give it).
 
 Between ``alpha_s`` and ``alpha_s + width`` the coefficients blend from the attached to the separated
 values with the quintic smooth step ``s(t) = 10 t^3 - 15 t^4 + 6 t^5`` (continuous to the second
@@ -23,7 +30,7 @@ forces are eqs 56-58 exactly for ``|alpha| <= alpha_s``, bounded for every angle
 and backwards flight meets the axial drag ``KD0``. Past stall the forms do not fall off: the
 cross-flow lift ``CL_s`` grows with the angle to its maximum between about 45 and 55 deg (at
 ``tan^2(a) = 2`` for ``KD0 = 0``: 54.7 deg) and falls to zero at 90 deg, where the drag is ``KD90``;
-the moment ``CM_s`` grows steadily to ``KM90`` at 90 deg.
+the cross-flow moment grows steadily to ``KM90`` at 90 deg, where the Munk moment and its correction vanish.
 
 The pitch damping (:func:`damping_moment`) is ``Kq q V^2`` (or the strip theory's ``Kq q V V_d``),
 which vanishes at rest, plus ``Kqq q |q|``: the cross-flow drag of the hull sections swept by a pitch
@@ -123,7 +130,7 @@ def force_coefficients(alpha: Any, delta: Any, q: Any, k: Mapping[str, Any], *, 
         sa, ca_ = _abs(s), _abs(c)
         CL_s = s * c * (k["KD90"] * sa - k["KD0"] * ca_)
         CD_s = k["KD90"] * sa ** 3 + k["KD0"] * ca_ ** 3
-        CM_s = k["KM90"] * s * sa
+        CM_s = k["KM90"] * s * sa + k.get("KMsep", 0.0) * s * c
         w = separation(alpha, k["stall_angle"], k["stall_width"])
         CL, CD, CM = (_blend(w, a, b) for a, b in ((CL, CL_s), (CD, CD_s), (CM, CM_s)))
     return CL, CD, CM + k.get("Kq", 0.0) * q

@@ -94,7 +94,8 @@ class Hydrodynamics:
     and the large-angle model.
 
     Inside the stall angle ``L = (KL0 + KL*alpha) V^2``, ``D = (KD0 + KD*alpha^2) V^2``,
-    ``M = (KM0 + KM*alpha) V^2``; beyond it the forces blend into cross-flow drag (``KD90``, ``KM90``);
+    ``M = (KM0 + KM*alpha) V^2``; beyond it the forces blend into cross-flow drag (``KD90``, ``KM90``)
+    and the separated flow's correction of the Munk moment (``KMsep``, default 0: none);
     pitch damping ``Kq*q*V^2`` (``damping_form = "qV"``: ``Kq*q*V*damping_speed``) plus ``Kqq*q*|q|``, the
     damping that remains at rest (default 0: none). With
     ``form = "coefficients"`` the K values are dimensionless coefficients, scaled by
@@ -127,6 +128,10 @@ class Hydrodynamics:
     KM90: float = coefficient("kg", doc="moment of the cross-flow drag at 90 deg (negative: nose-down)", force="M",
                               fitted=False, derived=_cross_flow_moment,
                               not_fitted="the table does not reach separated flow")
+    KMsep: float = coefficient("kg", -INF, 0.0, default=0.0, force="M", fitted=False,
+                               doc="separated-flow share of the Munk moment that is not developed (times "
+                                   "sin(a) cos(a)), <= 0: stalled plates and separated after-bodies",
+                               not_fitted="the table does not reach separated flow")
     stall_angle: float = number("rad", 0.0, math.pi / 2, low_open=True, default=0.3491,
                                 doc="angle of attack where the flow starts to separate (eqs 56-58 hold below)")
     stall_width: float = number("rad", 0.0, math.pi / 2, low_open=True, default=0.1745,
