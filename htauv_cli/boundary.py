@@ -9,7 +9,8 @@ Exit statuses: 0 success, 1 a run that failed on its own terms (e.g. a mission t
 or an unexpected internal error, 2 a bad flag, file or request, 130 interrupted (Ctrl-C, SIGINT),
 141 the reader of stdout went away, 143 terminated (SIGTERM: ``kill``, ``timeout``, a batch scheduler).
 The command runs inside :func:`plant.interrupts.stop_signals`: SIGINT and SIGTERM stop it wherever they
-land, even where a library took the interruption as its own failure.
+land, even where a library took the interruption as its own failure; around it (the streams redirected
+and put back, the one line printed) they are held (:func:`plant.interrupts.held`).
 """
 
 from __future__ import annotations
@@ -174,11 +175,14 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
     prefix = f"htauv {command}"
     status: int
     message = ""
-    # the one line is printed with the handlers still set: a second Ctrl-C cannot break into it
-    with interrupts.stop_signals():
+    # The signals are held but in the command itself: one that comes while the streams are redirected or
+    # put back, or while the one line is printed, is recorded only (one that came before the command
+    # raises as it starts; one after its status is decided is ignored).
+    with interrupts.held(), interrupts.stop_signals():
         with captured_library_output(not verbose) as captured:
             try:
-                status = int(func() or 0)
+                with interrupts.released():
+                    status = int(func() or 0)
                 # a library took a signal as its own failure and went on (unless the command said it stopped)
                 signum = interrupts.pending()
                 if signum is not None and status != 128 + signum:

@@ -77,38 +77,47 @@ def _commands(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
     return out
 
 
-class _StoppedEarly(KeyboardInterrupt):
-    """SIGINT or SIGTERM while the toolkit is imported, before :mod:`plant.interrupts` handles them."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
 class _EarlySignals:
-    """The handler of the stop signals around :mod:`plant.interrupts`' own: raises while armed (the
-    toolkit's imports, about 0.5 s), does nothing once disarmed (the process is ending)."""
+    """The handler of the stop signals before and after :mod:`plant.interrupts`' own: while armed (the
+    toolkit's imports, about 0.5 s) it records the first signal, which stops the command once the imports
+    are done; once disarmed (the process is ending) it does nothing.
+
+    It never raises: raised inside an import, the exception can surface as another one (numpy's C core
+    turns it into an ``ImportError`` about ``datetime``), which would end the command with a traceback.
+    """
 
     def __init__(self) -> None:
         self.armed = True
+        self.signum: int | None = None
 
     def __call__(self, signum: int, frame: FrameType | None) -> None:
-        if self.armed:
-            self.armed = False
-            raise _StoppedEarly(signum)
+        if self.armed and self.signum is None:
+            self.signum = signum
+
+
+def _stopped_line(signum: int) -> str:
+    """The one line of a command stopped before it started (no toolkit module needed)."""
+    how = "interrupted" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
+    return f"htauv: {how}; nothing was written"
 
 
 def _run(argv: Sequence[str] | None, early: _EarlySignals) -> int:
-    from htauv_cli.boundary import interrupted_line, run_guarded, stopped_by
+    """The toolkit's imports, the parser and the command, with the stop signals held throughout but
+    inside the command itself (:func:`htauv_cli.boundary.run_guarded` releases them there)."""
+    from htauv_cli.boundary import run_guarded
     from plant import interrupts
 
-    with interrupts.stop_signals():
-        early.armed = False  # from here on plant.interrupts' handlers are set (and then, again, the early ones)
+    with interrupts.held(), interrupts.stop_signals():
+        early.armed = False  # plant.interrupts' handlers are set: they record what comes from here on
         try:
             args = build_parser().parse_args(argv)
-        except KeyboardInterrupt as exc:
-            signum = stopped_by(exc) or signal.SIGINT
-            print(interrupted_line("htauv", signum, "nothing was written"), file=sys.stderr)
+        except SystemExit:  # --help or a bad flag: a signal that came meanwhile stops the command instead
+            if (early.signum or interrupts.pending()) is None:
+                raise
+            args = argparse.Namespace()
+        signum = early.signum or interrupts.pending()
+        if signum is not None:
+            print(_stopped_line(signum), file=sys.stderr)
             return 128 + signum
         command = " ".join(str(v) for v in (args.command, getattr(args, "action", None)) if v)
         return run_guarded(command, lambda: args.func(args), debug=args.debug, verbose=args.verbose)
@@ -116,6 +125,11 @@ def _run(argv: Sequence[str] | None, early: _EarlySignals) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``htauv`` with ``argv``; return the exit status.
+
+    From the first line to the end, a stop signal gives one line and the status 130 or 143: one that
+    comes during the imports or the parsing is recorded and stops the command before it starts, one that
+    comes during the command stops it where it lands (:func:`htauv_cli.boundary.run_guarded`), one that
+    comes after the command decided its status is ignored.
 
     Without ``argv`` (the ``htauv`` program: the process's own arguments) the stop signals stay ignored
     after the command, while the interpreter shuts down (threads joined, worker processes reaped), so
@@ -127,10 +141,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = {s: signal.signal(s, early) for s in STOP_SIGNALS} if in_main_thread else {}
     try:
         status = _run(argv, early)
-    except _StoppedEarly as exc:
-        how = "interrupted" if exc.signum == signal.SIGINT else f"terminated ({signal.Signals(exc.signum).name})"
-        print(f"htauv: {how}; nothing was written", file=sys.stderr)
-        status = 128 + exc.signum
+    except KeyboardInterrupt as exc:  # not raised while the signals are held: the guard of last resort
+        signum = getattr(exc, "signum", None) or early.signum or signal.SIGINT
+        print(_stopped_line(signum), file=sys.stderr)
+        status = 128 + signum
     finally:
         early.armed = False
         if argv is not None:

@@ -10,7 +10,9 @@ failure into an error or a result calls :func:`check` first, which raises the re
 instead (:meth:`plant.simulate.CasadiPlant.advance`, :func:`plant.simulate.simulate`, the closed loop
 at every sample, a campaign before it stores a row). Around a library call that would swallow the
 exception (a plant's integration step), :func:`deferred` holds the raise until the call returns, so the
-library neither fails nor prints its failure.
+library neither fails nor prints its failure; :func:`held` records a signal without raising it at all,
+for code that must run to its end (imports, moving results into place), and :func:`released` lets it
+raise again inside such a block.
 
 Only the first signal raises; a later one (Ctrl-C pressed twice) is recorded and otherwise ignored,
 so that the cleanup the first started (worker processes stopped, temporary folders removed) runs to
@@ -121,6 +123,48 @@ def deferred() -> _Deferred:
     Example: ``with interrupts.deferred(): x_next = step(x, u, p)``.
     """
     return _DEFERRED
+
+
+class _Held:
+    """The block of :func:`held` (``release=False``) or :func:`released`: it puts back the holding depth
+    it found at its end, rather than counting down, so that a signal raised while a block is entered
+    leaves the depth to the enclosing block's end."""
+
+    def __init__(self, release: bool) -> None:
+        self._release = release
+        self._saved: int | None = None  # None: outside the main thread, where no handler runs
+
+    def __enter__(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        self._saved = _State.deferring
+        _State.deferring = 0 if self._release else _State.deferring + 1
+        if not _State.deferring and _State.pending is not None and not _State.raised:
+            _State.raised = True  # recorded while held: it raises now that the block lets it
+            raise Interrupted(_State.pending)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._saved is not None:
+            _State.deferring, self._saved = self._saved, None
+
+
+def held() -> _Held:
+    """A block in which a signal is recorded and never raised, for code that must run to its end:
+    imports (a ``KeyboardInterrupt`` raised inside one can surface as an ``ImportError``), moving results
+    into place, restoring the process's streams. After it, :func:`pending` tells whether one came; it
+    raises at the next :func:`check`, at the end of a :func:`deferred` block or where :func:`released` lets
+    it.
+
+    The command line holds the signals from its start (its imports under a handler of its own that only
+    records) and releases them for the command alone.
+    """
+    return _Held(release=False)
+
+
+def released() -> _Held:
+    """A block inside :func:`held` in which a signal raises where it lands again; one recorded while held
+    raises as the block is entered."""
+    return _Held(release=True)
 
 
 def _handle(signum: int, frame: FrameType | None) -> None:

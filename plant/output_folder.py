@@ -3,7 +3,8 @@
 :class:`OutputFolder` checks the destination before any work, has the files written into a temporary
 folder next to it, and moves them into place together at the end. On any failure (or Ctrl-C) the
 temporary folder is removed: nothing new is left and files that were there are untouched (also after a
-signal that a library took as its own failure: :func:`plant.interrupts.check` before the move). The
+signal that a library took as its own failure: :func:`plant.interrupts.check` before the move). Inside
+:func:`plant.interrupts.stop_signals` a signal during the move is held until all the files are in. The
 commands' ``--out`` folders and a campaign's replay folder use it; errors are
 :class:`~plant.errors.OutputError` (an ``OSError``) naming the path and the reason.
 """
@@ -106,7 +107,8 @@ class OutputFolder:
         try:
             if exc_type is None:
                 interrupts.check()  # a signal a library took as its own failure: the results are not whole
-                self._commit(tmp)
+                with interrupts.held():  # all the files or none: a signal now is acted on after the move
+                    self._commit(tmp)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
