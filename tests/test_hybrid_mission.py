@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-import vehicle_variants as variants
 
 from controller.baselines import PidController
 from controller.kinds import plan_controllers
@@ -175,16 +174,8 @@ def test_the_survey_completes_within_every_limit(model, survey, index):
     assert np.max(r["z"]) <= bottom and np.min(r["z"]) >= top - 0.5
 
 
-@pytest.fixture(scope="module")
-def survey_pitching_over(model, settings):
-    """The survey flown by a vehicle whose glides from rest pitch over (:mod:`vehicle_variants`): the preset's
-    own first glide and last climb descend in the deep stall, covering little distance."""
-    plan = load_plan("examples/missions/survey.toml")
-    return plan, fly_plan(plan_controllers(variants.pitching_over(model), plan, settings), seed=0)
-
-
-def test_the_survey_reports_energy_per_km_of_every_leg(survey_pitching_over):
-    plan, results = survey_pitching_over
+def test_the_survey_reports_energy_per_km_of_every_leg(survey):
+    plan, _, results = survey
     for r in results:
         rows = leg_summaries(r, plan)
         assert all(math.isfinite(row["energy_Wh_per_km"]) and row["energy_Wh_per_km"] > 0 for row in rows)

@@ -12,7 +12,6 @@ import re
 
 import numpy as np
 import pytest
-import vehicle_variants as variants
 from campaign_support import write_campaign
 from test_mpc import QP_MATCH_TOL, _clarabel, _random_parameters, _trim_measurement
 
@@ -48,6 +47,21 @@ errors differ by up to 0.02 deg and 1.5 mm here."""
 LEG_RELATIVE_TOLERANCES = {"energy_Wh": 0.02, "energy_Wh_per_km": 0.02, "pumped_out_L": 0.02,
                            "piston_travel_mm": 0.03}
 """Relative tolerances of the leg figures that sum the piston's motion (0.3-0.8 % apart here, the level leg)."""
+SOLVE_ACCURACY = 1e-3
+"""Both backends' first inputs agree within this fraction of each input's range (:data:`QP_MATCH_TOL`'s scale)."""
+
+
+def piston_sum_floor(model, key: str, duration: float) -> float:
+    """The difference the solve accuracy alone allows in a leg's sum of the piston's motion over ``duration`` (s):
+    ``SOLVE_ACCURACY`` of the piston speed's range all along the leg, as travel (mm) or as water volume (L).
+    A hover moves the piston a few mm in all, so there the relative tolerances would ask for a few um."""
+    piston = model.actuator("piston_speed_cmd")
+    travel = SOLVE_ACCURACY * (piston.high - piston.low) * duration  # m
+    if key == "piston_travel_mm":
+        return 1e3 * travel
+    if key == "pumped_out_L":
+        return 1e3 * travel * 2.0 * math.pi * model.params.piston.radius ** 2
+    return 0.0
 
 
 def _small_problem(lower_sum: float) -> QpProblem:
@@ -220,10 +234,7 @@ def test_daqp_iteration_limit_of_one_fails_every_qp_and_the_mission_flies_on_the
 
 def test_the_survey_plan_on_daqp_has_the_leg_figures_of_osqp(model, settings):
     """Acceptance: the survey plan completes on DAQP with OSQP's leg figures, within what solving the
-    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`). Flown by a vehicle whose
-    glides from rest pitch over (:mod:`vehicle_variants`): recovering from the preset's deep stall, the
-    legs' ends move with the last bits of the solutions."""
-    model = variants.pitching_over(model)
+    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`)."""
     plan = load_plan(SURVEY_PLAN)
     legs = {}
     for solver in BACKENDS:
@@ -236,7 +247,8 @@ def test_the_survey_plan_on_daqp_has_the_leg_figures_of_osqp(model, settings):
         for key, tol in LEG_TOLERANCES.items():
             assert math.isnan(a[key]) == math.isnan(b[key]) and not abs(a[key] - b[key]) > tol, (a["kind"], key)
         for key, rel in LEG_RELATIVE_TOLERANCES.items():
-            assert not abs(a[key] - b[key]) > rel * abs(a[key]), (a["kind"], key, a[key], b[key])
+            tol = max(rel * abs(a[key]), piston_sum_floor(model, key, a["duration"]))
+            assert not abs(a[key] - b[key]) > tol, (a["kind"], key, a[key], b[key])
 
 
 SOLVER_CAMPAIGN = """name = "solvers"

@@ -70,17 +70,11 @@ loop carries that over the mission (the sawtooth's PID pitch RMS: 10.722 deg quo
 an AMD EPYC with OpenBLAS 0.3.31: 0.1 %).
 ``abs``: a violation or an error of 0 may come out as the round-off of its bound."""
 
-AFTER_THE_STALL = Tolerance(rel=0.15, abs=1e-9)
-"""The survey's figures with the preset from the geometry, whose first glide and last climb descend in the deep
-stall (README, "A finding of the geometry: a deep stall"): the recovery from the stall carries round-off into
-the later legs, and the hover's depth error RMS, 0.022 m with two BLAS threads, comes out 0.020 m with one
-(10 %). Back to :data:`CLOSED_LOOP` once the vehicle pitches over from rest."""
-
 QUOTE_KINDS: tuple[tuple[str, Tolerance], ...] = (
     ("htauv trim", TRIM), ("htauv analyze", LINEAR), ("python examples/fit_hydro.py", FITTED),
     ("htauv demo", OPEN_LOOP), ("htauv mpc", CLOSED_LOOP), ("htauv mission", CLOSED_LOOP),
     ("htauv cosim", CLOSED_LOOP), ("htauv campaign", CLOSED_LOOP),
-    ("python examples/hybrid_mission.py", AFTER_THE_STALL),
+    ("python examples/hybrid_mission.py", CLOSED_LOOP),
     ("python examples/calibrate_glider.py", OPEN_LOOP),
 )
 """The kind of figure each quoted command prints (by the start of the command), and its tolerance."""
