@@ -1,5 +1,5 @@
 """Shared fixtures, each built once per test session: the two preset models, their 25 deg glides, the
-FMU variants and the open-loop case of the FMU checks."""
+plant and controller FMU variants and the open-loop case of the FMU checks."""
 
 from __future__ import annotations
 
@@ -68,6 +68,16 @@ def built_fmu(tmp_path_factory) -> Callable[..., Path]:
     from fmu_support import fmu_variant  # FMPy and the FMU export only for the tests that ask
 
     return functools.partial(fmu_variant, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def built_controller_fmu(tmp_path_factory) -> Callable[..., Path]:
+    """``built_controller_fmu(model, fmi_version, settings=None)``: the path of that controller FMU (default
+    the core's settings with the one-step delay), built at most once per session
+    (:func:`fmu_support.controller_fmu_variant`)."""
+    from fmu_support import controller_fmu_variant
+
+    return functools.partial(controller_fmu_variant, tmp_path_factory)
 
 
 @pytest.fixture(scope="session")

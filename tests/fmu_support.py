@@ -1,8 +1,8 @@
 """Helpers of the FMU tests: FMU variants built once per session, reference runs, FMPy low-level calls.
 
-Every FMU variant is built at most once per test session (:func:`fmu_variant` caches by variant in the
-session's temporary folder), whichever test asks first; tests reach it through the ``built_fmu``
-fixture of ``conftest.py``.
+Every FMU variant is built at most once per test session (:func:`fmu_variant` and
+:func:`controller_fmu_variant` cache by variant in the session's temporary folder), whichever test asks
+first; tests reach them through the ``built_fmu`` and ``built_controller_fmu`` fixtures of ``conftest.py``.
 """
 
 from __future__ import annotations
@@ -48,6 +48,35 @@ def fmu_variant(factory: pytest.TempPathFactory, model: GliderModel, fmi_version
         _BUILT[key] = build_fmu(model, folder / f"{model.params.name}.fmu", fmi_version=fmi_version,
                                 interface=interface, step_size=step_size)
     return _BUILT[key]
+
+
+def core_fmu_settings(**mpc: Any):
+    """The controller FMU tests' settings: the C core's (``controller/mpc/export/core.toml``) with the one-step
+    computational delay a fixed-step master needs, over a 2-cycle sawtooth; ``mpc``: further MPC settings."""
+    from importlib import resources
+
+    from controller.settings import load_settings
+
+    path = str(resources.files("controller.mpc.export").joinpath("core.toml"))
+    return load_settings(path, mpc={"computational_delay": "one_step", **mpc}, mission={"cycles": 2})
+
+
+_BUILT_CONTROLLERS: dict[tuple, Path] = {}
+
+
+def controller_fmu_variant(factory: pytest.TempPathFactory, model: GliderModel, fmi_version: int,
+                           settings: Any = None) -> Path:
+    """The controller FMU of a model, FMI version and settings (default :func:`core_fmu_settings`), built on
+    first use in this session (``factory``: the session's)."""
+    from fmu.controller.build import build_controller_fmu
+
+    settings = core_fmu_settings() if settings is None else settings
+    key = (model.params, fmi_version, repr(settings))  # the settings' dataclass repr holds every value
+    if key not in _BUILT_CONTROLLERS:
+        folder = factory.mktemp(f"mpc_fmu{fmi_version}")
+        _BUILT_CONTROLLERS[key] = build_controller_fmu(model, folder / "mpc.fmu", settings=settings,
+                                                       fmi_version=fmi_version)
+    return _BUILT_CONTROLLERS[key]
 
 
 PHASE_STARTS = (0.0, 100.0, 200.0)

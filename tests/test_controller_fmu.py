@@ -12,20 +12,18 @@ from __future__ import annotations
 
 import sys
 import zipfile
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from fmu_support import core_fmu_settings
 
 from controller.missions.closed_loop import run_mission
 from controller.mpc.backends.base import QpStatus
 from controller.mpc.controller import MpcController
 from controller.settings import load_settings
-from fmu.controller.build import build_controller_fmu
 from fmu.controller.fmu_controller import FmuController
 from fmu.cosim import FmuPlant
 from fmu.errors import FMUError
@@ -47,39 +45,19 @@ DROPOUT = 0.02
 """Probability of a sensor dropout per signal and step in the parity runs."""
 
 
-def core_settings(**mpc):
-    path = str(resources.files("controller.mpc.export").joinpath("core.toml"))
-    return load_settings(path, mpc={"computational_delay": "one_step", **mpc}, mission={"cycles": 2})
-
-
 @pytest.fixture(scope="module")
 def settings():
-    return core_settings()
-
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory, htauv_model, settings):
-    """``built(fmi_version)``: the controller FMU of that version, built at most once in this module."""
-    cache: dict[int, Path] = {}
-
-    def get(version: int) -> Path:
-        if version not in cache:
-            folder = tmp_path_factory.mktemp(f"mpc_fmu{version}")
-            cache[version] = build_controller_fmu(htauv_model, folder / "mpc.fmu", settings=settings,
-                                                  fmi_version=version)
-        return cache[version]
-
-    return get
+    return core_fmu_settings()
 
 
 @pytest.fixture(scope="module", params=(2, 3), ids=("fmi2", "fmi3"))
-def controller_fmu(request, built):
-    return built(request.param)
+def controller_fmu(request, built_controller_fmu, htauv_model, settings):
+    return built_controller_fmu(htauv_model, request.param, settings)
 
 
 @pytest.fixture(scope="module")
-def fmi2_fmu(built):
-    return built(2)
+def fmi2_fmu(built_controller_fmu, htauv_model, settings):
+    return built_controller_fmu(htauv_model, 2, settings)
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +78,7 @@ def noisy_run(ctrl):
 @pytest.fixture(scope="module")
 def python_runs(htauv_model, settings):
     """The Python controller's run with noise and dropouts, on its Python and on its compiled-core backend."""
-    return {backend: noisy_run(MpcController(htauv_model, core_settings(backend=backend)))
+    return {backend: noisy_run(MpcController(htauv_model, core_fmu_settings(backend=backend)))
             for backend in ("python", "c")}
 
 

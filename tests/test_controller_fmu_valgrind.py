@@ -15,13 +15,11 @@ import re
 import shutil
 import subprocess
 import zipfile
-from importlib import resources
 
 import pytest
 from fmpy import read_model_description
+from fmu_support import core_fmu_settings
 
-from controller.settings import load_settings
-from fmu.controller.build import build_controller_fmu
 from fmu.export import fmi_header_dir
 
 DRIVER = r"""
@@ -190,13 +188,12 @@ def vrs_header(md, measured: list[str], inputs: list[str]) -> str:
 
 
 @pytest.fixture(scope="module", params=(2, 3), ids=("fmi2", "fmi3"))
-def controller(request, tmp_path_factory, htauv_model):
+def controller(request, tmp_path_factory, built_controller_fmu, htauv_model):
     assert shutil.which("valgrind"), "valgrind is needed (.ci/system_deps.sh installs it)"
     version = request.param
     folder = tmp_path_factory.mktemp(f"valgrind{version}")
-    settings = load_settings(str(resources.files("controller.mpc.export").joinpath("core.toml")),
-                             mpc={"computational_delay": "one_step"})
-    path = build_controller_fmu(htauv_model, folder / "mpc.fmu", settings=settings, fmi_version=version)
+    settings = core_fmu_settings()
+    path = built_controller_fmu(htauv_model, version, settings)
     with zipfile.ZipFile(path) as zf:
         zf.extractall(folder / "unzipped")
     md = read_model_description(path)

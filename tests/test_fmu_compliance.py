@@ -8,7 +8,8 @@ every output read, ``doStep`` to the stop time with every variable read after ea
 and the calls the standard says return an error. Like ``fmuchk -h <stepSize> -i <inputs.csv>``, the run takes
 the default experiment's step (the controller samples at a fixed step; fmuchk's default, stop time / 500, it
 refuses) and feeds the controller a constant measurement (without one it refuses to step: a measurement must be
-connected).
+connected). The plant runs its whole default experiment; the controller, like ``fmuchk -s``, the first
+:data:`CONTROLLER_RUN` of its 7200 s one.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import ctypes
 import math
 import re
 import zipfile
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +37,6 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
-from controller.settings import load_settings
-from fmu.controller.build import build_controller_fmu
 from fmu.export import fmi_header_dir
 
 FMI_ERROR = 3
@@ -51,24 +49,19 @@ ENVIRONMENT = 0x5EED
 MEASURED = {"z": 20.0, "theta": -0.35, "q": 0.0, "d_p": 0.05, "delta": 0.1}
 """The controller's input table of the run: a constant dive (m, rad, rad/s, m, rad)."""
 
+CONTROLLER_RUN = 1800.0
+"""Length (s) of the controller's run. Its setupExperiment discards the stop time, so nothing in the FMU
+depends on where the run ends; what a step can change is the filter's state, and under the constant dive of
+:data:`MEASURED` the integer outputs (status, iterations, phase) hold from the 13th step on and the depth and
+buoyancy estimates stop moving after 1780 s (measured over the whole 7200 s default experiment)."""
+
 CASES = (("controller", 2), ("controller", 3), ("plant", 2), ("plant", 3))
 
 
 @pytest.fixture(scope="module")
-def controller_fmu(tmp_path_factory, htauv_model):
-    """``controller_fmu(version)``: the controller FMU of the core's settings, built at most once here."""
-    settings = load_settings(str(resources.files("controller.mpc.export").joinpath("core.toml")),
-                             mpc={"computational_delay": "one_step"}, mission={"cycles": 2})
-    cache: dict[int, Path] = {}
-
-    def get(version: int) -> Path:
-        if version not in cache:
-            folder = tmp_path_factory.mktemp(f"compliance_mpc{version}")
-            cache[version] = build_controller_fmu(htauv_model, folder / "mpc.fmu", settings=settings,
-                                                  fmi_version=version)
-        return cache[version]
-
-    return get
+def controller_fmu(built_controller_fmu, htauv_model):
+    """``controller_fmu(version)``: the controller FMU of the core's settings (built once per session)."""
+    return lambda version: built_controller_fmu(htauv_model, version)
 
 
 @pytest.fixture(params=CASES, ids=[f"{kind}-fmi{v}" for kind, v in CASES])
@@ -170,8 +163,8 @@ def test_the_binary_exports_the_interface_and_says_its_version(case):
 
 
 def test_the_checker_s_run_over_the_default_experiment_is_clean(case):
-    """fmuchk's Co-Simulation run: every variable read in initialisation and after each step to the stop time,
-    no status worse than OK, every output finite."""
+    """fmuchk's Co-Simulation run: every variable read in initialisation and after each step to the stop time
+    (the controller's: :data:`CONTROLLER_RUN`), no status worse than OK, every output finite."""
     kind, path = case
     log = Log()
     fmu, md = open_cs(path, log)
@@ -185,6 +178,9 @@ def test_the_checker_s_run_over_the_default_experiment_is_clean(case):
     table = {inputs[n]: value for n, value in MEASURED.items()} if kind == "controller" else {}
     de = md.defaultExperiment
     start, stop, step = float(de.startTime or 0.0), float(de.stopTime), float(de.stepSize)
+    if kind == "controller":
+        assert stop - start > CONTROLLER_RUN
+        stop = start + CONTROLLER_RUN
     outputs: list[np.ndarray] = []
 
     def read_all() -> None:
