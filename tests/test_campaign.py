@@ -80,8 +80,11 @@ def test_every_run_is_a_row_and_a_run_that_raises_is_recorded(serial):
 
 @pytest.mark.parametrize("executor", ["processes", "dask"])
 def test_every_executor_gives_the_same_rows(executor, campaign_file, serial, tmp_path):
-    """Check 1: 40 runs on 2 local processes and on a 2-worker distributed.LocalCluster."""
+    """Check 1: 40 runs on 2 local processes and on a 2-worker distributed.LocalCluster; this process's
+    environment is left as it was (a LocalCluster's nannies set OMP_NUM_THREADS=1 and others in it)."""
+    environment = dict(os.environ)
     result = run_campaign(campaign_file, tmp_path / executor, executor=executor, workers=2)
+    assert dict(os.environ) == environment
     assert result.flown == RUNS * len(CONTROLLERS)
     assert "2 worker processes" in result.executor or "2 local processes" in result.executor
     assert canonical(result.rows) == canonical(serial[1].rows)

@@ -234,9 +234,32 @@ def open_executor(kind: str, workers: int | None = None, scheduler: str | None =
         else:
             pool.shutdown(wait=True)
         return
-    with _dask_client(n, scheduler) as (client, description):
+    with _environment_kept(), _dask_client(n, scheduler) as (client, description):
         slots = sum(client.nthreads().values()) or 1
         yield client.get_executor(pure=False), slots, description
+
+
+@contextlib.contextmanager
+def _environment_kept() -> Iterator[None]:
+    """Put this process's ``os.environ`` back as it was at the end of the block.
+
+    A LocalCluster's nannies run in this process and, before each worker process starts, set Dask's
+    ``distributed.nanny.pre-spawn-environ`` in its environment (``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``
+    and ``OPENBLAS_NUM_THREADS`` = 1, ``MALLOC_TRIM_THRESHOLD_``, ``PYTHONHASHSEED``; Dask's documentation:
+    "this leaks variables into the nanny process"), so that the workers inherit them. Left there, they
+    would reach every later subprocess of the caller, whose numbers would then come from another BLAS
+    thread count. They stay set while the cluster runs, since a nanny restarting a worker sets them again.
+    """
+    before = dict(os.environ)
+    try:
+        yield
+    finally:
+        with interrupts.held():
+            for key in set(os.environ) - set(before):
+                del os.environ[key]
+            for key, value in before.items():
+                if os.environ.get(key) != value:
+                    os.environ[key] = value
 
 
 LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
