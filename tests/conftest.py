@@ -1,5 +1,5 @@
 """Shared fixtures, each built once per test session: the two preset models, their 25 deg glides, the
-plant and controller FMU variants and the open-loop case of the FMU checks."""
+survey plan's flight, the plant and controller FMU variants and the open-loop case of the FMU checks."""
 
 from __future__ import annotations
 
@@ -59,6 +59,20 @@ def glide_trims(htauv_model, slocum_model) -> dict[str, tuple[GliderModel, TrimP
         "slocum-climb": (slocum_model, steady_glide(slocum_model, glide_angle=GLIDE_ANGLE, speed=SLOCUM_SPEED,
                                                     climb=True)),
     }
+
+
+@pytest.fixture(scope="session")
+def survey_flight(htauv_model):
+    """``(plan, controllers, results)``: the survey plan (``examples/missions/survey.toml``) flown by the MPC
+    and every baseline that flies plans, with the shipped settings and noise seed 0 (the README's example)."""
+    from controller.kinds import plan_controllers
+    from controller.missions.plan import load_plan
+    from controller.missions.plan_flight import fly_plan
+    from controller.settings import load_settings
+
+    plan = load_plan(Path(__file__).resolve().parents[1] / "examples" / "missions" / "survey.toml")
+    controllers = plan_controllers(htauv_model, plan, load_settings())
+    return plan, controllers, fly_plan(controllers, seed=0)
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ from controller.baselines import PidController
 from controller.kinds import plan_controllers
 from controller.missions.closed_loop import LIMIT_TOL, run_mission
 from controller.missions.faults import parameter_burst
-from controller.missions.plan import load_plan, plan_from_dict
+from controller.missions.plan import plan_from_dict
 from controller.missions.plan_flight import PlanMission, fly_plan
 from controller.modes.phases import Phase
 from controller.mpc.controller import MpcController
@@ -132,10 +132,9 @@ def test_reversals_count_changes_of_direction_beyond_the_step():
 
 
 @pytest.fixture(scope="module")
-def survey(model, settings):
-    plan = load_plan("examples/missions/survey.toml")
-    controllers = plan_controllers(model, plan, settings)
-    return plan, controllers, fly_plan(controllers, seed=0)
+def survey(survey_flight, settings):
+    assert settings == load_settings()  # the shared flight's settings
+    return survey_flight
 
 
 def _switches(result):

@@ -18,7 +18,7 @@ from test_mpc import QP_MATCH_TOL, _clarabel, _random_parameters, _trim_measurem
 from controller.campaign import load_campaign, run_campaign
 from controller.kinds import plan_controllers
 from controller.missions.closed_loop import run_mission
-from controller.missions.plan import load_plan, plan_from_dict
+from controller.missions.plan import plan_from_dict
 from controller.missions.plan_flight import PlanMission, fly_plan
 from controller.modes.phases import GLIDE_PHASES, Phase
 from controller.mpc.backends import BACKENDS, DaqpBackend, OsqpBackend, QpProblem, QpStatus
@@ -35,8 +35,6 @@ ACCURATE_SHARE = 0.99
 SOLUTION_TOL = 1e-6
 """Decision-vector tolerance on the small QP (DAQP's primal tolerance; OSQP polished at eps 1e-4)."""
 
-SURVEY_PLAN = "examples/missions/survey.toml"
-"""The survey plan (glides, a descent, level flight, a hover, the ascent)."""
 LEG_TOLERANCES = {"start": 0.5, "duration": 0.5, "distance": 0.5, "depth_error_rms": 0.005,
                   "depth_error_max": 0.005, "pitch_error_rms_deg": 0.1, "piston_reversals": 2,
                   "solver_failures": 0}
@@ -232,14 +230,17 @@ def test_daqp_iteration_limit_of_one_fails_every_qp_and_the_mission_flies_on_the
     assert res.summary()["piston_stroke_violation"] == 0.0 and np.all(np.isfinite(res.x))
 
 
-def test_the_survey_plan_on_daqp_has_the_leg_figures_of_osqp(model, settings):
+def test_the_survey_plan_on_daqp_has_the_leg_figures_of_osqp(model, settings, survey_flight):
     """Acceptance: the survey plan completes on DAQP with OSQP's leg figures, within what solving the
-    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`)."""
-    plan = load_plan(SURVEY_PLAN)
+    same QP to 1e-3 of each input's range moves them (:data:`LEG_TOLERANCES`). OSQP's flight is the shared
+    survey's MPC (the shipped settings solve with OSQP)."""
+    plan, _, flown = survey_flight
+    assert settings.mpc.solver == "osqp" and set(BACKENDS) == {"osqp", "daqp"}
+    runs = {"osqp": next(r for r in flown if r.name == "MPC")}
+    s = replace_settings(settings, mpc={"solver": "daqp"})
+    (runs["daqp"],) = fly_plan(plan_controllers(model, plan, s, baselines=False), seed=0)
     legs = {}
-    for solver in BACKENDS:
-        s = replace_settings(settings, mpc={"solver": solver})
-        (result,) = fly_plan(plan_controllers(model, plan, s, baselines=False), seed=0)
+    for solver, result in runs.items():
         assert result.completed, (solver, result.status)
         legs[solver] = leg_summaries(result, plan)
     assert [r["kind"] for r in legs["daqp"]] == [r["kind"] for r in legs["osqp"]] == [leg.kind for leg in plan.legs]
