@@ -76,6 +76,23 @@ def survey_flight(htauv_model):
 
 
 @pytest.fixture(scope="session")
+def core_settings():
+    """The C core's settings over a short sawtooth (:func:`core_support.short_core_settings`)."""
+    from core_support import short_core_settings
+
+    return short_core_settings()
+
+
+@pytest.fixture(scope="session")
+def core_sawtooth_record(htauv_model, core_settings) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)``: the Python controller's loop over the core's short sawtooth, with noise and dropouts
+    (:func:`core_support.recorded_loop`), for the C core to replay."""
+    from core_support import recorded_loop
+
+    return recorded_loop(htauv_model, core_settings)
+
+
+@pytest.fixture(scope="session")
 def built_fmu(tmp_path_factory) -> Callable[..., Path]:
     """``built_fmu(model, fmi_version, interface="both", step_size=...)``: the path of that FMU variant,
     built at most once per session (:func:`fmu_support.fmu_variant`)."""

@@ -16,58 +16,22 @@ import math
 
 import numpy as np
 import pytest
+from core_support import LEGS_PLAN
 
 from controller.missions.closed_loop import run_mission
 from controller.missions.plan import load_plan
 from controller.missions.plan_flight import PlanMission
 from controller.modes.phases import Phase
 from controller.mpc.controller import FALLBACK_LQR, FALLBACK_NONE, FALLBACK_PLAN, MpcController
-from controller.mpc.export.build import check_bakeable, core_settings_file, write_sources
+from controller.mpc.export.build import check_bakeable, write_sources
 from controller.mpc.export.commanded import CommandedMission, leg_commands
 from controller.mpc.export.tables import GLIDE_MODE, SETPOINT_NAMES
-from controller.settings import load_settings, replace_settings
+from controller.settings import replace_settings
 from plant.errors import ParameterError
 
 COMMAND_TOL = 1e-9
 """Largest difference of a command between the backends, as a fraction of the input's range (the issue's
 bound; by construction both compute the same bits)."""
-
-SHORT_PLAN = """
-name = "short survey"
-[start]
-depth = 0.0
-rest = true
-[envelope]
-top = 0.0
-bottom = 30.0
-[[legs]]
-kind = "glide"
-cycles = 1
-shallow_depth = 4.0
-deep_depth = 16.0
-[[legs]]
-kind = "descend"
-depth = 18.0
-[[legs]]
-kind = "inspect"
-depth = 18.0
-speed = 1.0
-distance = 40.0
-[[legs]]
-kind = "hover"
-depth = 18.0
-duration = 30.0
-[[legs]]
-kind = "surface"
-"""
-"""Every leg kind once, short (about 600 samples): every mode and every switch of the survey plan."""
-
-
-@pytest.fixture(scope="module")
-def core_settings():
-    """The core's settings (controller/mpc/export/core.toml) over a short sawtooth (two cycles, 5-20 m)."""
-    s = load_settings(core_settings_file())
-    return replace_settings(s, mission={"cycles": 2, "deep_depth": 20.0})
 
 
 def _backend(settings, backend: str, **mpc):
@@ -82,13 +46,6 @@ def _replay(ctrl, t, y) -> np.ndarray:
     return np.array([ctrl.step(tk, yk) for tk, yk in zip(t, y)])
 
 
-def _recorded(model, settings, **run):
-    """A closed loop of the Python controller: times and measurements (noise and 2 % dropouts)."""
-    res = run_mission(MpcController(model, settings), noise=True, dropout=0.02, seed=5, **run)
-    ctrl_meas = [c for c in res.log if c.endswith("_meas")]
-    return res.log["t"], np.column_stack([res.log[c] for c in ctrl_meas])
-
-
 def _assert_same(model, up, uc, lp, lc) -> float:
     diff = float(np.max(np.abs(up - uc) / _ranges(model)))
     assert diff <= COMMAND_TOL
@@ -100,14 +57,9 @@ def _assert_same(model, up, uc, lp, lc) -> float:
     return diff
 
 
-@pytest.fixture(scope="module")
-def sawtooth_record(model, core_settings):
-    return _recorded(model, core_settings)
-
-
-def test_recorded_sawtooth_gives_the_same_commands(model, core_settings, sawtooth_record):
+def test_recorded_sawtooth_gives_the_same_commands(model, core_settings, core_sawtooth_record):
     """Dive, turn, climb, turn, with noise and dropouts: the same commands, phases, statuses and estimates."""
-    t, y = sawtooth_record
+    t, y = core_sawtooth_record
     py = MpcController(model, _backend(core_settings, "python"))
     c = MpcController(model, _backend(core_settings, "c"))
     up, uc = _replay(py, t, y), _replay(c, t, y)
@@ -123,9 +75,9 @@ def test_recorded_sawtooth_gives_the_same_commands(model, core_settings, sawtoot
     _assert_same(model, _replay(py, t[:80], y[:80]), _replay(c, t[:80], y[:80]), py.log(), c.log())
 
 
-def test_computational_delay_gives_the_same_commands(model, core_settings, sawtooth_record):
+def test_computational_delay_gives_the_same_commands(model, core_settings, core_sawtooth_record):
     """With ``computational_delay = "one_step"`` the core optimises from the same one-step prediction."""
-    t, y = sawtooth_record
+    t, y = core_sawtooth_record
     s = replace_settings(core_settings, mpc={"computational_delay": "one_step"})
     py = MpcController(model, _backend(s, "python"))
     c = MpcController(model, _backend(s, "c"))
@@ -137,10 +89,10 @@ def test_computational_delay_gives_the_same_commands(model, core_settings, sawto
     assert np.count_nonzero(np.diff(lp["phase"])) >= 2
 
 
-def test_fallbacks_projection_and_dropouts_on_random_sequences(model, core_settings, sawtooth_record):
+def test_fallbacks_projection_and_dropouts_on_random_sequences(model, core_settings, core_sawtooth_record):
     """A solver starved of iterations (both fallbacks), measurements shaken far off (the elevator at its
     bounds and rate, the piston at its speed and travel) and dropped (one, and all at once)."""
-    t, y = sawtooth_record
+    t, y = core_sawtooth_record
     rng = np.random.default_rng(11)
     y = y[:300] + rng.normal(0.0, 1.0, (300, y.shape[1])) * np.array([2.0, 0.3, 0.2, 0.02, 0.2])
     y[rng.random(y.shape) < 0.05] = math.nan
@@ -165,7 +117,7 @@ def test_fallbacks_projection_and_dropouts_on_random_sequences(model, core_setti
 @pytest.fixture(scope="module")
 def short_plan(tmp_path_factory):
     path = tmp_path_factory.mktemp("plan") / "short.toml"
-    path.write_text(SHORT_PLAN)
+    path.write_text(LEGS_PLAN)
     return load_plan(path)
 
 
@@ -208,9 +160,9 @@ def test_plan_replayed_through_the_cores_phase_rule(model, core_settings, short_
     assert set(lp["phase"].astype(int)) == set(map(int, Phase))
 
 
-def test_instances_are_independent(model, core_settings, sawtooth_record):
+def test_instances_are_independent(model, core_settings, core_sawtooth_record):
     """Two C instances stepped in turn (their solver workspaces swapped) give what each gives alone."""
-    t, y = sawtooth_record
+    t, y = core_sawtooth_record
     s = _backend(core_settings, "c")
     a, b = MpcController(model, s), MpcController(model, s)
     other = y[::-1].copy()
@@ -242,8 +194,8 @@ def test_modes_and_set_points_refused(commanded_controllers):
                 ctrl._core.core.step(0.0, y, 9, sp)
 
 
-def test_the_core_comes_from_a_controller_that_never_solved(model, core_settings, sawtooth_record, tmp_path):
-    t, y = sawtooth_record
+def test_the_core_comes_from_a_controller_that_never_solved(model, core_settings, core_sawtooth_record, tmp_path):
+    t, y = core_sawtooth_record
     ctrl = MpcController(model, core_settings)
     ctrl.step(t[0], y[0])
     with pytest.raises(ParameterError, match="whose QPs never ran"):

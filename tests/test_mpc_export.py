@@ -13,11 +13,10 @@ import subprocess
 
 import numpy as np
 import pytest
+from core_support import LEGS_PLAN, short_core_settings_text
 
-from controller.missions.closed_loop import run_mission
 from controller.modes.sawtooth import SawtoothMission
 from controller.mpc.controller import MpcController
-from controller.mpc.export.build import core_settings_file
 from controller.mpc.export.commanded import CommandedMission
 from controller.mpc.export.library import OSQP_LICENSE, write_replay_csv
 from controller.mpc.export.tables import GLIDE_MODE, SETPOINT_NAMES
@@ -27,36 +26,6 @@ from htauv_cli.main import main
 COMMAND_TOL = 1e-9
 """Largest difference of a printed command from the Python controller's, as a fraction of the input's range."""
 
-PLAN = """
-name = "legs"
-[start]
-depth = 0.0
-rest = true
-[envelope]
-top = 0.0
-bottom = 30.0
-[[legs]]
-kind = "glide"
-cycles = 1
-shallow_depth = 4.0
-deep_depth = 16.0
-[[legs]]
-kind = "descend"
-depth = 18.0
-[[legs]]
-kind = "inspect"
-depth = 18.0
-speed = 1.0
-distance = 40.0
-[[legs]]
-kind = "hover"
-depth = 18.0
-duration = 30.0
-[[legs]]
-kind = "surface"
-"""
-"""A plan with every leg kind once."""
-
 STEPS = 260
 """Samples replayed (130 s: a dive, its turn and part of the climb)."""
 
@@ -65,7 +34,7 @@ STEPS = 260
 def settings_file(tmp_path_factory):
     """The core's settings over a short sawtooth (5-20 m)."""
     path = tmp_path_factory.mktemp("settings") / "core.toml"
-    path.write_text(core_settings_file().read_text() + "\n[mission]\ncycles = 2\ndeep_depth = 20.0\n")
+    path.write_text(short_core_settings_text())
     return path
 
 
@@ -102,13 +71,11 @@ def test_the_folder_holds_sources_build_files_licence_and_readme(exported):
     assert '#define HTAUV_MPC_INPUT_NAMES {"delta_cmd", "piston_speed_cmd", "thrust_cmd"}' in config
 
 
-def test_main_replays_a_recorded_csv_with_the_python_commands(model, settings_file, replay_binary, tmp_path):
+def test_main_replays_a_recorded_csv_with_the_python_commands(model, settings_file, core_settings,
+                                                              core_sawtooth_record, replay_binary, tmp_path):
     settings = load_settings(settings_file)
-    record = run_mission(MpcController(model, settings), noise=True, dropout=0.02, seed=8,
-                         t_end=STEPS * settings.mpc.sample_time)
-    t = record.log["t"][:STEPS]
-    ctrl_py = MpcController(model, settings)
-    y = np.column_stack([record.log[f"{n}_meas"] for n in ctrl_py.measured])[:STEPS]
+    assert settings == core_settings  # the settings the record was flown with
+    t, y = (a[:STEPS].copy() for a in core_sawtooth_record)
     y[100:102] = math.nan  # every sensor lost twice
     sp = np.full(len(SETPOINT_NAMES), math.nan)
     s = settings.mission
@@ -163,7 +130,7 @@ def test_a_plan_bakes_every_phase_of_its_legs(tmp_path, settings_file):
     """``--plan``: one phase per leg phase (a glide's dive and climb, a descent, level flight, a hover, a
     climb to the surface), each listed in the README with its leg."""
     plan = tmp_path / "plan.toml"
-    plan.write_text(PLAN)
+    plan.write_text(LEGS_PLAN)
     out = tmp_path / "core"
     assert main(["mpc", "export", "--settings", str(settings_file), "--plan", str(plan), "--out", str(out)]) == 0
     assert "#define HTAUV_MPC_NPHASES 6 " in (out / "htauv_mpc_config.h").read_text()
