@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import os
 import signal
 import sys
@@ -77,11 +78,14 @@ def _real_fd(stream: object) -> int:
 @contextlib.contextmanager
 def captured_library_output(enabled: bool) -> Iterator[_Captured]:
     """Redirect the process's stdout and stderr file descriptors into a temporary file while the
-    Python streams keep writing where they did, and record Python warnings.
+    Python streams keep writing where they did, record Python warnings and silence Python logging.
 
     C libraries write to the descriptors 1 and 2 directly; the command's own ``print`` and progress
     go through ``sys.stdout`` / ``sys.stderr``, which are re-opened on copies of the original
-    descriptors when they are the process's own streams.
+    descriptors when they are the process's own streams. A library's logging handler made during the
+    command (Dask's, when a campaign first imports it) writes to those copies, so its records (e.g. a
+    LocalCluster's comms closing after Ctrl-C) are dropped instead; ``--verbose`` lets them through with
+    the rest. The toolkit itself does not log.
     """
     captured = _Captured()
     with warnings.catch_warnings(record=True) as caught:
@@ -95,7 +99,9 @@ def captured_library_output(enabled: bool) -> Iterator[_Captured]:
         sink = tempfile.TemporaryFile(mode="w+b")  # noqa: SIM115 (read, then closed, in the finally below)
         saved = {fd: os.dup(fd) for fd in (1, 2)}
         streams = {"stdout": sys.stdout, "stderr": sys.stderr}
+        logging_disabled = logging.root.manager.disable
         try:
+            logging.disable(logging.CRITICAL)
             for fd in (1, 2):
                 os.dup2(sink.fileno(), fd)
             for name, fd in (("stdout", 1), ("stderr", 2)):
@@ -107,6 +113,7 @@ def captured_library_output(enabled: bool) -> Iterator[_Captured]:
                                                         write_through=True))
             yield captured
         finally:
+            logging.disable(logging_disabled)
             for name in ("stdout", "stderr"):
                 current = getattr(sys, name)
                 current.flush()

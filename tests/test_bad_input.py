@@ -173,17 +173,26 @@ def test_an_unexpected_error_is_one_line_and_debug_shows_the_traceback(tmp_path,
 
 
 def test_library_printouts_are_captured_unless_verbose(capfd, monkeypatch):
-    """A C library's writes to the process's stdout and stderr do not reach the user; --verbose shows them."""
+    """A C library's writes to the process's stdout and stderr, and the records of a logging handler a
+    library sets up during the command (as Dask does), do not reach the user; --verbose shows them."""
     import ctypes
+    import logging
+    import sys
 
     from htauv_cli import cmd_trim
 
     libc = ctypes.CDLL(None)
     original = cmd_trim.run
+    logger = logging.getLogger("a_library")
+    monkeypatch.setattr(logger, "handlers", [])
+    monkeypatch.setattr(logger, "propagate", False)
+    monkeypatch.setattr(logger, "level", logging.INFO)
 
     def noisy(args):
         libc.write(2, b"CVODES: chatter from C\n", 23)
         libc.write(1, b"IPOPT banner\n", 13)
+        logger.handlers = [logging.StreamHandler(sys.stderr)]  # the command's stream, as Dask's on import
+        logger.info("Batched Comm Closed")
         return original(args)
 
     monkeypatch.setattr(cmd_trim, "run", noisy)
@@ -192,4 +201,6 @@ def test_library_printouts_are_captured_unless_verbose(capfd, monkeypatch):
         captured = capfd.readouterr()
         assert ("chatter from C" in captured.err) is shown, captured.err
         assert ("IPOPT banner" in captured.out + captured.err) is shown
+        assert ("Batched Comm Closed" in captured.err) is shown, captured.err
         assert "steady dive" in captured.out
+    assert logging.root.manager.disable == logging.NOTSET  # logging is back as it was

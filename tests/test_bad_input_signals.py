@@ -349,7 +349,7 @@ def test_signals_at_random_moments_then_resume_give_the_uninterrupted_dataset(ex
                                        twice=k == TWICE and executor == "processes")
         assert not alive, f"attempt {k} ({signal.Signals(signum).name} at {delay:.2f} s) left {alive}"
         if status is None:  # the campaign ended before the signal: it is complete
-            assert _check_rows(out, _rows_of(reference)) == len(reference)
+            assert _check_rows(out, _rows_of(reference)) == len(reference), f"attempt {k} ended early: {err}"
             continue
         assert_one_line(status, err, signum, args)
         _check_rows(out, _rows_of(reference))
