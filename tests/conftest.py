@@ -1,18 +1,30 @@
 """Shared fixtures, each built once per test session: the two preset models, their 25 deg glides, the
-survey plan's flight, the plant and controller FMU variants and the open-loop case of the FMU checks."""
+survey plan's flight, the plant and controller FMU variants and the open-loop case of the FMU checks.
+
+The tests run on one BLAS thread, they and the commands and workers they start, unless the run names its
+own count (``OMP_NUM_THREADS`` or ``OPENBLAS_NUM_THREADS``, README "Set-up"): the products here are small
+(40-stage horizons) and a second thread costs more in waking and waiting than it saves (the LTV mission's
+first 60 s: 13.1 s with two threads on the 2 shared cores, 4.4 s with one).
+"""
 
 from __future__ import annotations
 
 import functools
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_limits
 
 from plant import GliderModel, load_params
 from plant.trim import TrimPoint, steady_glide
+
+if not {"OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"} & set(os.environ):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"  # the libraries loaded from here on and every child process
+    threadpool_limits(limits=1, user_api="blas")  # the ones this process has loaded already
 
 GLIDE_ANGLE = math.radians(25.0)
 """Glide angle of the shared trims (rad)."""
