@@ -12,6 +12,8 @@ from __future__ import annotations
 import functools
 import math
 import os
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -25,6 +27,9 @@ from plant.trim import TrimPoint, steady_glide
 if not {"OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"} & set(os.environ):
     os.environ["OPENBLAS_NUM_THREADS"] = "1"  # the libraries loaded from here on and every child process
     threadpool_limits(limits=1, user_api="blas")  # the ones this process has loaded already
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository."""
 
 GLIDE_ANGLE = math.radians(25.0)
 """Glide angle of the shared trims (rad)."""
@@ -82,9 +87,28 @@ def survey_flight(htauv_model):
     from controller.missions.plan_flight import fly_plan
     from controller.settings import load_settings
 
-    plan = load_plan(Path(__file__).resolve().parents[1] / "examples" / "missions" / "survey.toml")
+    plan = load_plan(ROOT / "examples" / "missions" / "survey.toml")
     controllers = plan_controllers(htauv_model, plan, load_settings())
     return plan, controllers, fly_plan(controllers, seed=0)
+
+
+@pytest.fixture(scope="session")
+def example_run(tmp_path_factory) -> Callable[..., tuple[subprocess.CompletedProcess, Path]]:
+    """``example_run(script, *args)``: ``(process, out)`` of ``python SCRIPT ARGS`` (``script`` relative to the
+    repository, ``{out}`` in ``args`` a fresh folder, the working folder too), run at most once per session
+    for the tests that check its output."""
+    runs: dict[tuple[str, ...], tuple[subprocess.CompletedProcess, Path]] = {}
+
+    def run(script: str, *args: str) -> tuple[subprocess.CompletedProcess, Path]:
+        key = (script, *args)
+        if key not in runs:
+            out = tmp_path_factory.mktemp("example") / "out"
+            cmd = [sys.executable, str(ROOT / script), *(a.replace("{out}", str(out)) for a in args)]
+            runs[key] = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False,
+                                       cwd=out.parent), out
+        return runs[key]
+
+    return run
 
 
 @pytest.fixture(scope="session")

@@ -319,13 +319,12 @@ def test_table_generator_runs(tmp_path):
     assert len(read_hydro_table(out)) == 546
 
 
-def test_example_script_runs(tmp_path):
-    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "fit_hydro.py"), str(tmp_path / "o")],
-                          capture_output=True, text=True, timeout=120, check=False)
+def test_example_script_runs(example_run):
+    proc, out = example_run("examples/fit_hydro.py", "{out}")  # the README quotes this run's output
     assert proc.returncode == 0, proc.stderr
     assert "KL_delta" in proc.stdout and "R^2 of M" in proc.stdout
-    assert tomllib.loads((tmp_path / "o" / "hydro_fit.toml").read_text())["elevator"]
-    assert (tmp_path / "o" / "hydro_fit.png").stat().st_size > 0
+    assert tomllib.loads((out / "hydro_fit.toml").read_text())["elevator"]
+    assert (out / "hydro_fit.png").stat().st_size > 0
 
 
 def test_cli_json_and_files(tmp_path, capsys):

@@ -20,8 +20,6 @@ from __future__ import annotations
 import math
 import re
 import shlex
-import subprocess
-import sys
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -188,7 +186,8 @@ def test_several_outputs_are_quoted():
 
 
 @pytest.mark.parametrize("command, file, expected", QUOTED, ids=[c for c, _, _ in QUOTED])
-def test_quoted_output_is_what_the_command_prints(command, file, expected, tmp_path, capsys, monkeypatch):
+def test_quoted_output_is_what_the_command_prints(command, file, expected, tmp_path, capsys, monkeypatch,
+                                                 example_run):
     out = tmp_path / "out"
     monkeypatch.chdir(tmp_path)
     preset = resources.files("plant").joinpath("presets", "htauv.toml").read_text("utf-8")
@@ -199,8 +198,7 @@ def test_quoted_output_is_what_the_command_prints(command, file, expected, tmp_p
         captured = capsys.readouterr()
         printed = captured.out + captured.err
     elif argv[0] == "python":
-        proc = subprocess.run([sys.executable, str(ROOT / argv[1]), *argv[2:]], capture_output=True, text=True,
-                              timeout=600, check=False)
+        proc, out = example_run(*shlex.split(command)[1:])  # once per session: other tests check its files
         assert proc.returncode == 0, proc.stderr
         printed = proc.stdout + proc.stderr
     else:
