@@ -26,7 +26,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterator
 
-from plant import interrupts
+from plant import interrupts, output_folder
 from plant.errors import HtauvError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE, EXIT_TERMINATED = 0, 1, 2, 130, 141, 143
@@ -146,11 +146,21 @@ def interrupted_line(prefix: str, signum: int, what: str) -> str:
     return f"{prefix}: {how}; {what}"
 
 
-def _failure(prefix: str, exc: BaseException, debug: bool) -> tuple[int, str]:
-    """The exit status and the one line of a command that raised ``exc``."""
+def written_since(mark: int) -> str:
+    """What a stopped command wrote: ``"nothing was written"``, or the folders its results were moved into
+    after the first ``mark`` of :func:`plant.output_folder.committed` (all of each folder's files are in)."""
+    folders = output_folder.committed()[mark:]
+    if not folders:
+        return "nothing was written"
+    return "its results are in " + ", ".join(f"'{f}'" for f in dict.fromkeys(folders))
+
+
+def _failure(prefix: str, exc: BaseException, debug: bool, written: str) -> tuple[int, str]:
+    """The exit status and the one line of a command that raised ``exc`` (``written``: what it wrote, for a
+    signal's line)."""
     signum = stopped_by(exc)
     if signum is not None:
-        return 128 + signum, interrupted_line(prefix, signum, "nothing was written")
+        return 128 + signum, interrupted_line(prefix, signum, written)
     if isinstance(exc, HtauvError):
         return EXIT_BAD_INPUT, f"{prefix}: error: {one_line(str(exc))}"
     if isinstance(exc, BrokenPipeError):
@@ -185,6 +195,7 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
     # The signals are held but in the command itself: one that comes while the streams are redirected or
     # put back, or while the one line is printed, is recorded only (one that came before the command
     # raises as it starts; one after its status is decided is ignored).
+    mark = len(output_folder.committed())
     with interrupts.held(), interrupts.stop_signals():
         with captured_library_output(not verbose) as captured:
             try:
@@ -194,11 +205,13 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
                 signum = interrupts.pending()
                 if signum is not None and status != 128 + signum:
                     status = 128 + signum
-                    message = interrupted_line(prefix, signum, "its results may be incomplete")
+                    written = written_since(mark)
+                    message = interrupted_line(prefix, signum, "its results may be incomplete"
+                                               if written == "nothing was written" else written)
             except Exception as exc:  # noqa: BLE001 (the boundary: anything unexpected still becomes one line)
-                status, message = _failure(prefix, exc, debug)
+                status, message = _failure(prefix, exc, debug, written_since(mark))
             except KeyboardInterrupt as exc:
-                status, message = _failure(prefix, exc, debug)
+                status, message = _failure(prefix, exc, debug, written_since(mark))
         if status == EXIT_BROKEN_PIPE:
             # The reader (e.g. `| head`) went away: stop quietly, as Unix tools do.
             devnull = os.open(os.devnull, os.O_WRONLY)

@@ -27,6 +27,16 @@ if TYPE_CHECKING:
     from typing_extensions import Self
 
 
+_COMMITTED: list[Path] = []
+"""Every destination an :class:`OutputFolder` moved its results into, in this process, in order."""
+
+
+def committed() -> tuple[Path, ...]:
+    """The destinations whose results were moved in so far (in this process, oldest first): after a
+    signal, what a command did write."""
+    return tuple(_COMMITTED)
+
+
 def _umask() -> int:
     """The process's file-creation mask (read by setting it and setting it back)."""
     mask = os.umask(0)
@@ -109,6 +119,7 @@ class OutputFolder:
                 interrupts.check()  # a signal a library took as its own failure: the results are not whole
                 with interrupts.held():  # all the files or none: a signal now is acted on after the move
                     self._commit(tmp)
+                    _COMMITTED.append(self.destination)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

@@ -105,9 +105,32 @@ def test_a_signal_while_the_results_move_in_leaves_every_new_file_in_place(signu
     done = _htauv(f"replace-into:{out}", signum, [*SIMULATE, "--out", str(out)], tmp_path)
     assert done.returncode == 128 + signum, done.stderr
     assert LINE.fullmatch(done.stderr), done.stderr
+    assert done.stderr.endswith(f"; its results are in '{out}'\n")  # all of them: the line says so
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no .out.*.partial left
     assert sorted(p.name for p in out.iterdir()) == sorted(RESULTS)
     assert all((out / name).read_bytes() != b"an earlier run" for name in RESULTS)
+
+
+def test_a_signal_after_the_results_are_in_says_where_they_are(tmp_path, capsys):
+    from htauv_cli.boundary import run_guarded
+    from plant.output_folder import OutputFolder
+
+    def command() -> int:
+        with OutputFolder(tmp_path / "out", ["a.txt"]) as out:
+            out.path("a.txt").write_text("done")
+        os.kill(os.getpid(), signal.SIGINT)  # after the move, before the command returns
+        return 0
+
+    assert run_guarded("simulate", command) == 128 + signal.SIGINT
+    assert capsys.readouterr().err == f"htauv simulate: interrupted; its results are in '{tmp_path / 'out'}'\n"
+    assert (tmp_path / "out" / "a.txt").read_text() == "done"
+
+    def nothing() -> int:
+        os.kill(os.getpid(), signal.SIGTERM)
+        return 0
+
+    assert run_guarded("simulate", nothing) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err == "htauv simulate: terminated (SIGTERM); nothing was written\n"
 
 
 def test_a_held_signal_is_recorded_and_raises_where_the_block_releases_it():
