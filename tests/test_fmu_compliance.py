@@ -52,8 +52,8 @@ MEASURED = {"z": 20.0, "theta": -0.35, "q": 0.0, "d_p": 0.05, "delta": 0.1}
 CONTROLLER_RUN = 1800.0
 """Length (s) of the controller's run. Its setupExperiment discards the stop time, so nothing in the FMU
 depends on where the run ends; what a step can change is the filter's state, and under the constant dive of
-:data:`MEASURED` the integer outputs (status, iterations, phase) hold from the 13th step on and the depth and
-buoyancy estimates stop moving after 1780 s (measured over the whole 7200 s default experiment)."""
+:data:`MEASURED` the integer outputs (status, iterations, phase) hold from the 14th step on and the depth, speed
+and buoyancy estimates stop moving by 1794 s (measured over the whole 7200 s default experiment)."""
 
 CASES = (("controller", 2), ("controller", 3), ("plant", 2), ("plant", 3))
 
