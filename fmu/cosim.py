@@ -41,6 +41,17 @@ if TYPE_CHECKING:
     from typing_extensions import Self  # typing.Self from Python 3.11
 
 
+def free_instance(fmu: Any) -> None:
+    """Terminate and free an FMPy Co-Simulation instance (FMI 2.0 or 3.0), and with it its library."""
+    try:
+        fmu.terminate()
+    except FMICallException:
+        pass  # an instance in the error state cannot terminate; it is freed all the same
+    # FMPy's freeInstance also unloads the library (FMI 2.0 and 3.0): a second dlclose would close a
+    # handle no longer open, or take a load away from another user of the same library
+    fmu.freeInstance()
+
+
 class FmuPlant:
     """One Co-Simulation instance of an FMU, driven through FMPy's low-level API.
 
@@ -243,13 +254,7 @@ class FmuPlant:
         if not getattr(self, "_open", False):
             return
         self._open = False
-        try:
-            self._fmu.terminate()
-        except FMICallException:
-            pass  # an instance in the error state cannot terminate; it is freed all the same
-        # FMPy's freeInstance also unloads the library (FMI 2.0 and 3.0): a second dlclose would close a
-        # handle no longer open, or take a load away from another user of the same library
-        self._fmu.freeInstance()
+        free_instance(self._fmu)
         self._cleanup()
 
     def _cleanup(self) -> None:

@@ -60,7 +60,7 @@ same order (:mod:`controller.mpc.ordered`), so their commands are the same bits.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -90,6 +90,26 @@ FALLBACK_NONE, FALLBACK_PLAN, FALLBACK_LQR = 0, 1, 2
 
 DISTURBANCE_LOG_NAMES = {"pitch_acceleration": "d_pitch_hat", "buoyancy_offset": "d_buoyancy_hat"}
 """Log column of each disturbance estimate."""
+
+
+def mpc_log_columns(ctrl: MissionController, measured: Sequence[str], states: Sequence[str],
+                    command_delay: int) -> tuple[tuple[str, str], ...]:
+    """``(name, unit)`` of an MPC's log, one row per step (the Python MPC's, a controller FMU's): references,
+    commands, the QP's first input, elevator bounds, envelope slacks, QP status, iterations, solve time,
+    fallback, measurements, filtered states and disturbances, with a delay the one-step prediction."""
+    m = ctrl.model
+    elevator = m.signal("delta_cmd").unit
+    cols = ctrl._reference_columns()
+    cols += [(f"qp_{s.name}", s.unit) for s in m.inputs]
+    cols += [("elevator_low", elevator), ("elevator_high", elevator), ("slack_pitch", m.signal("theta").unit),
+             ("slack_depth", m.signal("z").unit), ("status", "-"), ("iterations", "-"), ("solve_time", "s"),
+             ("fallback", "-")]
+    cols += [(f"{n}_meas", m.signal(n).unit) for n in measured]
+    cols += [(f"{n}_hat", m.signal(n).unit) for n in states]
+    cols += [(DISTURBANCE_LOG_NAMES[d.name], d.unit) for d in DISTURBANCES]
+    if command_delay:
+        cols += [(f"{n}_pred", m.signal(n).unit) for n in states]
+    return tuple(cols)
 
 
 @dataclass
@@ -262,20 +282,8 @@ class MpcController(MissionController):
 
     @property
     def log_columns(self) -> tuple[tuple[str, str], ...]:
-        """``(name, unit)`` of the controller log, one row per step, units from the model's tables."""
-        m = self.model
-        elevator = m.signal("delta_cmd").unit
-        cols = self._reference_columns()
-        cols += [(f"qp_{s.name}", s.unit) for s in m.inputs]
-        cols += [("elevator_low", elevator), ("elevator_high", elevator), ("slack_pitch", m.signal("theta").unit),
-                 ("slack_depth", m.signal("z").unit), ("status", "-"), ("iterations", "-"), ("solve_time", "s"),
-                 ("fallback", "-")]
-        cols += [(f"{n}_meas", m.signal(n).unit) for n in self.measured]
-        cols += [(f"{n}_hat", m.signal(n).unit) for n in self.states]
-        cols += [(DISTURBANCE_LOG_NAMES[d.name], d.unit) for d in DISTURBANCES]
-        if self.command_delay:
-            cols += [(f"{n}_pred", m.signal(n).unit) for n in self.states]
-        return tuple(cols)
+        """``(name, unit)`` of the controller log, one row per step (:func:`mpc_log_columns`)."""
+        return mpc_log_columns(self, self.measured, self.states, self.command_delay)
 
     def step(self, t: float, y: Measurement) -> np.ndarray:
         """One control step.

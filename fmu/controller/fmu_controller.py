@@ -34,11 +34,11 @@ from controller.disturbances import DISTURBANCES
 from controller.modes.interface import Measurement, MissionController
 from controller.modes.phases import Mission, Navigation, Phase
 from controller.modes.sawtooth import SawtoothMission
-from controller.mpc.controller import DISTURBANCE_LOG_NAMES
+from controller.mpc.controller import mpc_log_columns
 from controller.settings import Settings
 from fmu.controller.core import MODES, mission_setpoints
 from fmu.controller.schedule import Schedule
-from fmu.cosim import _fmi2_callbacks
+from fmu.cosim import _fmi2_callbacks, free_instance
 from fmu.errors import FMUError
 from plant.errors import ParameterError
 from plant.model import GliderModel
@@ -241,30 +241,14 @@ class FmuController(MissionController):
         references and commands, the QP's first input, the elevator bounds and envelope slacks, the QP's
         status, iterations, solve time and fallback, the measurements, the filtered states and disturbances,
         and with the computational delay the one-step prediction."""
-        m = self.model
-        elevator = m.signal("delta_cmd").unit
-        cols = self._reference_columns()
-        cols += [(f"qp_{s.name}", s.unit) for s in m.inputs]
-        cols += [("elevator_low", elevator), ("elevator_high", elevator), ("slack_pitch", m.signal("theta").unit),
-                 ("slack_depth", m.signal("z").unit), ("status", "-"), ("iterations", "-"), ("solve_time", "s"),
-                 ("fallback", "-")]
-        cols += [(f"{n}_meas", m.signal(n).unit) for n in self.measured]
-        cols += [(f"{n}_hat", m.signal(n).unit) for n in self.states]
-        cols += [(DISTURBANCE_LOG_NAMES[d.name], d.unit) for d in DISTURBANCES]
-        if self.command_delay:
-            cols += [(f"{n}_pred", m.signal(n).unit) for n in self.states]
-        return tuple(cols)
+        return mpc_log_columns(self, self.measured, self.states, self.command_delay)
 
     def close(self) -> None:
         """Terminate and free the instance and its library; remove the extracted files."""
         if not getattr(self, "_open", False):
             return
         self._open = False
-        try:
-            self._fmu.terminate()
-        except FMICallException:
-            pass  # an instance in the error state cannot terminate; it is freed all the same
-        self._fmu.freeInstance()  # FMPy's also unloads the library (once per load: shared loads stay)
+        free_instance(self._fmu)
         if self._owns_folder:
             shutil.rmtree(self._unzipped, ignore_errors=True)
 
