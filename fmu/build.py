@@ -53,7 +53,11 @@ FMI_SOURCES = {2: "fmi2Functions.c", 3: "fmi3Functions.c"}
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 COMPILED_SOURCES = ("model_config.c", "model_casadi.c", "model.c", "instance.c")
-"""C files compiled into every binary (generated, then hand-written), before the FMI layer's file."""
+"""C files compiled into every binary (generated, then hand-written), before the FMI front end's files."""
+
+FMI_COMMON_HEADER = "fmi_common.h"
+FMI_COMMON_SOURCES = {2: ("fmi_common.c", "fmi2_common.c"), 3: ("fmi_common.c", "fmi3_common.c")}
+"""The FMI front end the plant FMU and the controller FMUs share (``fmu/c``), compiled into each of them."""
 
 
 def find_compiler(compiler: str | None = None) -> str:
@@ -73,6 +77,19 @@ def find_compiler(compiler: str | None = None) -> str:
 def c_source_dir() -> Path:
     """Directory of the hand-written FMI layer (``fmu/c``)."""
     return Path(__file__).resolve().parent / "c"
+
+
+def copy_fmi_common(folder: Path, fmi_version: int) -> list[str]:
+    """Copy the shared FMI front end of one FMI version into an FMU's ``sources`` folder.
+
+    Returns
+    -------
+    list of str
+        The C files to compile (and to list in the model and build descriptions).
+    """
+    for name in (FMI_COMMON_HEADER, *FMI_COMMON_SOURCES[fmi_version]):
+        shutil.copyfile(c_source_dir() / name, folder / name)
+    return list(FMI_COMMON_SOURCES[fmi_version])
 
 
 def fmi_header_dir() -> Path:
@@ -215,7 +232,7 @@ def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, int
     lay = layout(model, x0=x0, u0=u0, tunable=tunable, model_identifier=model_identifier)
     token = _token(model, lay, fmi_version, interface, float(step_size))
     funcs = casadi_functions(model)
-    sources = [*COMPILED_SOURCES, FMI_SOURCES[fmi_version]]
+    sources = [*COMPILED_SOURCES, *FMI_COMMON_SOURCES[fmi_version], FMI_SOURCES[fmi_version]]
 
     with tempfile.TemporaryDirectory(prefix="htauv_fmu_") as tmp:
         root = Path(tmp)
@@ -223,6 +240,7 @@ def build_fmu(model: GliderModel, path: str | Path, *, fmi_version: int = 2, int
         src.mkdir()
         for name in HAND_WRITTEN_SOURCES + (FMI_SOURCES[fmi_version],):
             shutil.copyfile(c_source_dir() / name, src / name)
+        copy_fmi_common(src, fmi_version)
         for name in FMI_HEADERS[fmi_version]:
             shutil.copyfile(fmi_header_dir() / name, src / name)
         header, body = model_config(model, lay, funcs, interface=interface, step_size=float(step_size), token=token)

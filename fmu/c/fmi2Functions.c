@@ -1,109 +1,60 @@
-/* The FMI 2.0 interface (Model Exchange and Co-Simulation) on top of instance.c. */
-#include <math.h>
-#include <stdlib.h>
+/* The FMI 2.0 interface (Model Exchange and Co-Simulation) of the plant FMU on top of instance.c; the functions
+   both FMUs implement alike are in fmi2_common.c. */
 #include <string.h>
 
 #include "fmi2Functions.h"
 #include "instance.h"
 
-#define CAST(c) ((Instance *)(c))
-/* Every function starts here: a NULL instance is refused, then the allowed modes are checked. */
-#define BEGIN(function, modes)                                 \
-    Instance *inst = CAST(c);                                  \
-    static const char *const fn = function;                    \
-    if (inst == NULL) {                                        \
-        return fmi2Error;                                      \
-    }                                                          \
-    if (!instance_allowed(inst, fn, (modes))) {                \
-        return fmi2Error;                                      \
+#define BEGIN(function, modes)        \
+    Instance *inst = (Instance *)(c); \
+    FMI_BEGIN(inst, function, modes, fmi2Error)
+#define ME_ONLY(function)                                        \
+    if (!fmi_interface(&inst->base, function, ModelExchange)) { \
+        return fmi2Error;                                        \
     }
-
-#define ME_ONLY(function)                                                                            \
-    if (inst->type != ModelExchange) {                                                               \
-        return (fmi2Status)instance_fail(inst, function, "only allowed for Model Exchange instances"); \
+#define CS_ONLY(function)                                       \
+    if (!fmi_interface(&inst->base, function, CoSimulation)) { \
+        return fmi2Error;                                       \
     }
-#define CS_ONLY(function)                                                                           \
-    if (inst->type != CoSimulation) {                                                               \
-        return (fmi2Status)instance_fail(inst, function, "only allowed for Co-Simulation instances"); \
-    }
-
-#define SETTABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
-#define GETTABLE (InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
-
-static void sink(const Instance *inst, Status status, const char *category, const char *message)
-{
-    const fmi2CallbackFunctions *cb = (const fmi2CallbackFunctions *)inst->sink_data;
-    char escaped[2048];
-    size_t i = 0, j = 0;
-    if (cb == NULL || cb->logger == NULL) {
-        return;
-    }
-    /* The FMI 2.0 logger takes a printf format: a literal % must be doubled. */
-    while (message[i] != '\0' && j + 2 < sizeof(escaped)) {
-        if (message[i] == '%') {
-            escaped[j++] = '%';
-        }
-        escaped[j++] = message[i++];
-    }
-    escaped[j] = '\0';
-    cb->logger(cb->componentEnvironment, inst->name, (fmi2Status)status, category, escaped);
-}
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
-{
-    BEGIN("fmi2SetDebugLogging", ANY_MODE)
-    (void)nCategories;
-    (void)categories;
-    inst->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
-}
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
-    Instance tmp;
+    const char *name = instanceName ? instanceName : "?";
+    void *callbacks = (void *)functions;
     Instance *inst;
     (void)visible;
-    memset(&tmp, 0, sizeof(tmp));
-    tmp.name = (char *)(instanceName ? instanceName : "?");
-    tmp.sink = sink;
-    tmp.sink_data = (void *)functions;
     if (functions == NULL) {
         return NULL;
     }
     if (instanceName == NULL || instanceName[0] == '\0') {
-        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: instanceName must be a non-empty string");
+        fmi_log_detached(fmi2_sink, callbacks, name, "fmi2Instantiate: instanceName must be a non-empty string");
         return NULL;
     }
     if (fmuGUID == NULL || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
-        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: expected GUID %s, got %s",
-                     INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
+        fmi_log_detached(fmi2_sink, callbacks, name, "fmi2Instantiate: expected GUID %s, got %s",
+                         INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
         return NULL;
     }
     if ((fmuType == fmi2ModelExchange && !HAS_MODEL_EXCHANGE) || (fmuType == fmi2CoSimulation && !HAS_CO_SIMULATION)
         || (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation)) {
-        instance_log(&tmp, StatusError, "logStatusError",
-                     "fmi2Instantiate: this FMU does not implement the requested interface type %d", (int)fmuType);
+        fmi_log_detached(fmi2_sink, callbacks, name,
+                         "fmi2Instantiate: this FMU does not implement the requested interface type %d", (int)fmuType);
         return NULL;
     }
     inst = instance_new(instanceName, fmuResourceLocation,
-                        fmuType == fmi2ModelExchange ? ModelExchange : CoSimulation, loggingOn ? 1 : 0, sink,
-                        (void *)functions);
+                        fmuType == fmi2ModelExchange ? ModelExchange : CoSimulation, loggingOn ? 1 : 0, fmi2_sink,
+                        callbacks);
     if (inst == NULL) {
-        instance_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: out of memory");
+        fmi_log_detached(fmi2_sink, callbacks, name, "fmi2Instantiate: out of memory");
     }
     return inst;
 }
 
 void fmi2FreeInstance(fmi2Component c)
 {
-    instance_free(CAST(c));
+    instance_free((Instance *)c);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
@@ -113,27 +64,6 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)toleranceDefined;
     (void)tolerance;
     return (fmi2Status)instance_setup(inst, fn, startTime, stopTimeDefined ? 1 : 0, stopTime);
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    BEGIN("fmi2EnterInitializationMode", Instantiated)
-    inst->mode = InitializationMode;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    BEGIN("fmi2ExitInitializationMode", InitializationMode)
-    inst->mode = inst->type == ModelExchange ? EventMode : StepMode;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c)
-{
-    BEGIN("fmi2Terminate", EventMode | ContinuousTimeMode | StepMode)
-    inst->mode = Terminated;
-    return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
@@ -153,21 +83,21 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 {
     BEGIN("fmi2GetInteger", GETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
     BEGIN("fmi2GetBoolean", GETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     BEGIN("fmi2GetString", GETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
@@ -180,21 +110,21 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 {
     BEGIN("fmi2SetInteger", SETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     BEGIN("fmi2SetBoolean", SETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
     BEGIN("fmi2SetString", SETTABLE)
     (void)value;
-    return (fmi2Status)instance_unknown_vrs(inst, fn, vr, nvr);
+    return (fmi2Status)fmi_unknown_vrs(&inst->base, fn, vr, nvr);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
@@ -249,7 +179,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
     BEGIN("fmi2EnterEventMode", EventMode | ContinuousTimeMode)
     ME_ONLY(fn)
-    inst->mode = EventMode;
+    inst->base.mode = EventMode;
     return fmi2OK;
 }
 
@@ -258,7 +188,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     BEGIN("fmi2NewDiscreteStates", EventMode)
     ME_ONLY(fn)
     if (eventInfo == NULL) {
-        return (fmi2Status)instance_fail(inst, fn, "argument eventInfo must not be NULL");
+        return (fmi2Status)fmi_fail(&inst->base, fn, "argument eventInfo must not be NULL");
     }
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
@@ -273,7 +203,7 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
     BEGIN("fmi2EnterContinuousTimeMode", EventMode)
     ME_ONLY(fn)
-    inst->mode = ContinuousTimeMode;
+    inst->base.mode = ContinuousTimeMode;
     return fmi2OK;
 }
 
@@ -284,7 +214,8 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     ME_ONLY(fn)
     (void)noSetFMUStatePriorToCurrentPoint;
     if (enterEventMode == NULL || terminateSimulation == NULL) {
-        return (fmi2Status)instance_fail(inst, fn, "arguments enterEventMode and terminateSimulation must not be NULL");
+        return (fmi2Status)fmi_fail(&inst->base, fn,
+                                    "arguments enterEventMode and terminateSimulation must not be NULL");
     }
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
@@ -318,7 +249,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
     ME_ONLY(fn)
     (void)eventIndicators;
     if (ni != 0) {
-        return (fmi2Status)instance_fail(inst, fn, "expected 0 event indicators, got %zu", ni);
+        return (fmi2Status)fmi_fail(&inst->base, fn, "expected 0 event indicators, got %zu", ni);
     }
     return fmi2OK;
 }
@@ -339,18 +270,6 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 
 /* ------------------------------------------------------------------ Co-Simulation */
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    BEGIN("fmi2SetRealInputDerivatives", Instantiated | InitializationMode | StepMode)
-    CS_ONLY(fn)
-    (void)vr;
-    (void)order;
-    (void)value;
-    return (fmi2Status)instance_fail(inst, fn, "input derivatives are not supported (canInterpolateInputs=false), "
-                                               "got %zu", nvr);
-}
-
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
@@ -359,68 +278,6 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     (void)vr;
     (void)order;
     (void)value;
-    return (fmi2Status)instance_fail(inst, fn, "output derivatives are not supported (maxOutputDerivativeOrder=0), "
-                                               "got %zu", nvr);
-}
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
-                      fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint)
-{
-    BEGIN("fmi2DoStep", StepMode)
-    CS_ONLY(fn)
-    (void)noSetFMUStatePriorToCurrentCommunicationPoint;
-    return (fmi2Status)instance_do_step(inst, fn, currentCommunicationPoint, communicationStepSize);
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c)
-{
-    BEGIN("fmi2CancelStep", StepMode)
-    CS_ONLY(fn)
-    return (fmi2Status)instance_fail(inst, fn, "doStep never returns fmi2Pending, so there is no step to cancel");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    BEGIN("fmi2GetStatus", StepMode | Terminated)
-    CS_ONLY(fn)
-    (void)value;
-    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (doStep is synchronous)", (int)s);
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
-{
-    BEGIN("fmi2GetRealStatus", StepMode | Terminated)
-    CS_ONLY(fn)
-    if (s == fmi2LastSuccessfulTime && value != NULL) {
-        *value = inst->time;
-        return fmi2OK;
-    }
-    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (only fmi2LastSuccessfulTime)", (int)s);
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    BEGIN("fmi2GetIntegerStatus", StepMode | Terminated)
-    CS_ONLY(fn)
-    (void)value;
-    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided", (int)s);
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    BEGIN("fmi2GetBooleanStatus", StepMode | Terminated)
-    CS_ONLY(fn)
-    if (s == fmi2Terminated && value != NULL) {
-        *value = fmi2False;
-        return fmi2OK;
-    }
-    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided (only fmi2Terminated)", (int)s);
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    BEGIN("fmi2GetStringStatus", StepMode | Terminated)
-    CS_ONLY(fn)
-    (void)value;
-    return (fmi2Status)instance_fail(inst, fn, "status kind %d is not provided", (int)s);
+    return (fmi2Status)fmi_fail(&inst->base, fn, "output derivatives are not supported (maxOutputDerivativeOrder=0), "
+                                "got %zu", nvr);
 }

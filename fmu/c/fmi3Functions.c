@@ -1,95 +1,52 @@
-/* The FMI 3.0 interface (Model Exchange and Co-Simulation) on top of instance.c. */
-#include <math.h>
+/* The FMI 3.0 interface (Model Exchange and Co-Simulation) of the plant FMU on top of instance.c; the functions
+   both FMUs implement alike are in fmi3_common.c. */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
 #include "instance.h"
 
-#define CAST(c) ((Instance *)(c))
-/* Every function starts here: a NULL instance is refused, then the allowed modes are checked. */
-#define BEGIN(function, modes)                                 \
-    Instance *inst = CAST(instance);                           \
-    static const char *const fn = function;                    \
-    if (inst == NULL) {                                        \
-        return fmi3Error;                                      \
-    }                                                          \
-    if (!instance_allowed(inst, fn, (modes))) {                \
-        return fmi3Error;                                      \
+#define BEGIN(function, modes)               \
+    Instance *inst = (Instance *)(instance); \
+    FMI_BEGIN(inst, function, modes, fmi3Error)
+#define ME_ONLY(function)                                        \
+    if (!fmi_interface(&inst->base, function, ModelExchange)) { \
+        return fmi3Error;                                        \
     }
-
-#define ME_ONLY(function)                                                                            \
-    if (inst->type != ModelExchange) {                                                               \
-        return (fmi3Status)instance_fail(inst, function, "only allowed for Model Exchange instances"); \
+#define CS_ONLY(function)                                       \
+    if (!fmi_interface(&inst->base, function, CoSimulation)) { \
+        return fmi3Error;                                       \
     }
-#define CS_ONLY(function)                                                                           \
-    if (inst->type != CoSimulation) {                                                               \
-        return (fmi3Status)instance_fail(inst, function, "only allowed for Co-Simulation instances"); \
-    }
-
-#define SETTABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
-#define GETTABLE (InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
-
-/* The importer's logger and its environment. */
-typedef struct {
-    fmi3InstanceEnvironment environment;
-    fmi3LogMessageCallback log_message;
-} Callbacks;
-
-static void sink(const Instance *inst, Status status, const char *category, const char *message)
-{
-    const Callbacks *cb = (const Callbacks *)inst->sink_data;
-    if (cb == NULL || cb->log_message == NULL) {
-        return;
-    }
-    cb->log_message(cb->environment, (fmi3Status)status, category, message);
-}
 
 static Instance *instantiate(const char *function, fmi3String instanceName, fmi3String instantiationToken,
                              fmi3String resourcePath, fmi3Boolean loggingOn, InterfaceType type, int available,
                              fmi3InstanceEnvironment instanceEnvironment, fmi3LogMessageCallback logMessage)
 {
-    Callbacks *cb = (Callbacks *)calloc(1, sizeof(Callbacks));
-    Instance tmp;
+    Fmi3Callbacks *cb = (Fmi3Callbacks *)calloc(1, sizeof(Fmi3Callbacks));
+    const char *name = instanceName ? instanceName : "?";
     Instance *inst;
     if (cb == NULL) {
         return NULL;
     }
     cb->environment = instanceEnvironment;
     cb->log_message = logMessage;
-    memset(&tmp, 0, sizeof(tmp));
-    tmp.name = (char *)(instanceName ? instanceName : "?");
-    tmp.sink = sink;
-    tmp.sink_data = cb;
     if (instanceName == NULL || instanceName[0] == '\0') {
-        instance_log(&tmp, StatusError, "logStatusError", "%s: instanceName must be a non-empty string", function);
+        fmi_log_detached(fmi3_sink, cb, name, "%s: instanceName must be a non-empty string", function);
     } else if (instantiationToken == NULL || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
-        instance_log(&tmp, StatusError, "logStatusError", "%s: expected instantiationToken %s, got %s", function,
-                     INSTANTIATION_TOKEN, instantiationToken ? instantiationToken : "NULL");
+        fmi_log_detached(fmi3_sink, cb, name, "%s: expected instantiationToken %s, got %s", function,
+                         INSTANTIATION_TOKEN, instantiationToken ? instantiationToken : "NULL");
     } else if (!available) {
-        instance_log(&tmp, StatusError, "logStatusError", "%s: this FMU does not implement this interface type",
-                     function);
+        fmi_log_detached(fmi3_sink, cb, name, "%s: this FMU does not implement this interface type",
+                         function);
     } else {
-        inst = instance_new(instanceName, resourcePath, type, loggingOn ? 1 : 0, sink, cb);
+        inst = instance_new(instanceName, resourcePath, type, loggingOn ? 1 : 0, fmi3_sink, cb);
         if (inst != NULL) {
             return inst;
         }
-        instance_log(&tmp, StatusError, "logStatusError", "%s: out of memory", function);
+        fmi_log_detached(fmi3_sink, cb, name, "%s: out of memory", function);
     }
     free(cb);
     return NULL;
-}
-
-const char *fmi3GetVersion(void) { return fmi3Version; }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
-                               const fmi3String categories[])
-{
-    BEGIN("fmi3SetDebugLogging", ANY_MODE)
-    (void)nCategories;
-    (void)categories;
-    inst->logging_on = loggingOn ? 1 : 0;
-    return fmi3OK;
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
@@ -138,11 +95,11 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 
 void fmi3FreeInstance(fmi3Instance instance)
 {
-    Instance *inst = CAST(instance);
+    Instance *inst = (Instance *)instance;
     if (inst == NULL) {
         return;
     }
-    free(inst->sink_data);
+    free(inst->base.sink_data);
     instance_free(inst);
 }
 
@@ -155,14 +112,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     if (instance_setup(inst, fn, startTime, stopTimeDefined ? 1 : 0, stopTime) != StatusOK) {
         return fmi3Error;
     }
-    inst->mode = InitializationMode;
-    return fmi3OK;
-}
-
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
-{
-    BEGIN("fmi3ExitInitializationMode", InitializationMode)
-    inst->mode = inst->type == ModelExchange ? EventMode : StepMode;
+    inst->base.mode = InitializationMode;
     return fmi3OK;
 }
 
@@ -170,14 +120,7 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     BEGIN("fmi3EnterEventMode", EventMode | ContinuousTimeMode)
     ME_ONLY(fn)
-    inst->mode = EventMode;
-    return fmi3OK;
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance)
-{
-    BEGIN("fmi3Terminate", EventMode | ContinuousTimeMode | StepMode)
-    inst->mode = Terminated;
+    inst->base.mode = EventMode;
     return fmi3OK;
 }
 
@@ -202,48 +145,29 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     return (fmi3Status)instance_set_real(inst, fn, valueReferences, nValueReferences, values, nValues);
 }
 
-/* Getters and setters of the types the model has no variables of: any value reference is unknown. */
-#define NO_VARIABLES_GET(name, type)                                                                            \
-    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
-                    type values[], size_t nValues)                                                             \
-    {                                                                                                          \
-        BEGIN(#name, GETTABLE)                                                                                 \
-        (void)values;                                                                                          \
-        (void)nValues;                                                                                         \
-        return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);                  \
-    }
-#define NO_VARIABLES_SET(name, type)                                                                            \
-    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
-                    const type values[], size_t nValues)                                                       \
-    {                                                                                                          \
-        BEGIN(#name, SETTABLE)                                                                                 \
-        (void)values;                                                                                          \
-        (void)nValues;                                                                                         \
-        return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);                  \
-    }
+/* The getters and setters of the types the model has no variables of: any value reference is unknown. */
+Status fmi3_no_variables(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr)
+{
+    return fmi_unknown_vrs(base, function, vr, nvr);
+}
 
-NO_VARIABLES_GET(fmi3GetFloat32, fmi3Float32)
-NO_VARIABLES_GET(fmi3GetInt8, fmi3Int8)
-NO_VARIABLES_GET(fmi3GetUInt8, fmi3UInt8)
-NO_VARIABLES_GET(fmi3GetInt16, fmi3Int16)
-NO_VARIABLES_GET(fmi3GetUInt16, fmi3UInt16)
-NO_VARIABLES_GET(fmi3GetInt32, fmi3Int32)
-NO_VARIABLES_GET(fmi3GetUInt32, fmi3UInt32)
-NO_VARIABLES_GET(fmi3GetInt64, fmi3Int64)
-NO_VARIABLES_GET(fmi3GetUInt64, fmi3UInt64)
-NO_VARIABLES_GET(fmi3GetBoolean, fmi3Boolean)
-NO_VARIABLES_GET(fmi3GetString, fmi3String)
-NO_VARIABLES_SET(fmi3SetFloat32, fmi3Float32)
-NO_VARIABLES_SET(fmi3SetInt8, fmi3Int8)
-NO_VARIABLES_SET(fmi3SetUInt8, fmi3UInt8)
-NO_VARIABLES_SET(fmi3SetInt16, fmi3Int16)
-NO_VARIABLES_SET(fmi3SetUInt16, fmi3UInt16)
-NO_VARIABLES_SET(fmi3SetInt32, fmi3Int32)
-NO_VARIABLES_SET(fmi3SetUInt32, fmi3UInt32)
-NO_VARIABLES_SET(fmi3SetInt64, fmi3Int64)
-NO_VARIABLES_SET(fmi3SetUInt64, fmi3UInt64)
-NO_VARIABLES_SET(fmi3SetBoolean, fmi3Boolean)
-NO_VARIABLES_SET(fmi3SetString, fmi3String)
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int32 values[], size_t nValues)
+{
+    BEGIN("fmi3GetInt32", GETTABLE)
+    (void)values;
+    (void)nValues;
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int32 values[], size_t nValues)
+{
+    BEGIN("fmi3SetInt32", SETTABLE)
+    (void)values;
+    (void)nValues;
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
+}
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues)
@@ -252,7 +176,7 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -262,7 +186,7 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -270,7 +194,7 @@ fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueRef
 {
     BEGIN("fmi3GetClock", GETTABLE)
     (void)values;
-    return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -278,7 +202,7 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
 {
     BEGIN("fmi3SetClock", SETTABLE)
     (void)values;
-    return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences, nValueReferences);
+    return (fmi3Status)fmi_unknown_vrs(&inst->base, fn, valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
@@ -286,8 +210,8 @@ fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueR
 {
     BEGIN("fmi3GetNumberOfVariableDependencies", ANY_MODE)
     (void)nDependencies;
-    return (fmi3Status)instance_fail(inst, fn, "not supported (providesPerElementDependencies=false), asked for "
-                                               "value reference %u", valueReference);
+    return (fmi3Status)fmi_fail(&inst->base, fn, "not supported (providesPerElementDependencies=false), asked for "
+                                "value reference %u", valueReference);
 }
 
 fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
@@ -301,8 +225,8 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     (void)elementIndicesOfIndependents;
     (void)dependencyKinds;
     (void)nDependencies;
-    return (fmi3Status)instance_fail(inst, fn, "not supported (providesPerElementDependencies=false), asked for "
-                                               "value reference %u", dependent);
+    return (fmi3Status)fmi_fail(&inst->base, fn, "not supported (providesPerElementDependencies=false), asked for "
+                                "value reference %u", dependent);
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
@@ -366,85 +290,22 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 {
     BEGIN("fmi3EnterConfigurationMode", Instantiated | StepMode | EventMode)
-    return (fmi3Status)instance_fail(inst, fn, "the model has no structural parameters");
+    return (fmi3Status)fmi_fail(&inst->base, fn, "the model has no structural parameters");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
 {
     BEGIN("fmi3ExitConfigurationMode", ANY_MODE)
-    return (fmi3Status)instance_fail(inst, fn, "the model has no configuration mode");
+    return (fmi3Status)fmi_fail(&inst->base, fn, "the model has no configuration mode");
 }
 
-#define NO_CLOCKS(call)                                                         \
-    {                                                                           \
-        BEGIN(call, ANY_MODE)                                                   \
-        (void)valueReferences;                                                  \
-        return (fmi3Status)instance_unknown_vrs(inst, fn, valueReferences,      \
-                                                nValueReferences);              \
+/* The clock functions (fmi3_common.c): the model has no clocks, so any value reference is unknown. */
+Status fmi3_no_clocks(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr)
+{
+    if (!fmi_allowed(base, function, ANY_MODE)) {
+        return StatusError;
     }
-
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
-{
-    (void)intervals;
-    (void)qualifiers;
-    NO_CLOCKS("fmi3GetIntervalDecimal")
-}
-
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-                                   fmi3IntervalQualifier qualifiers[])
-{
-    (void)counters;
-    (void)resolutions;
-    (void)qualifiers;
-    NO_CLOCKS("fmi3GetIntervalFraction")
-}
-
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, fmi3Float64 shifts[])
-{
-    (void)shifts;
-    NO_CLOCKS("fmi3GetShiftDecimal")
-}
-
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3GetShiftFraction")
-}
-
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, const fmi3Float64 intervals[])
-{
-    (void)intervals;
-    NO_CLOCKS("fmi3SetIntervalDecimal")
-}
-
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3SetIntervalFraction")
-}
-
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, const fmi3Float64 shifts[])
-{
-    (void)shifts;
-    NO_CLOCKS("fmi3SetShiftDecimal")
-}
-
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3SetShiftFraction")
+    return fmi_unknown_vrs(base, function, vr, nvr);
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
@@ -461,7 +322,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     BEGIN("fmi3UpdateDiscreteStates", EventMode)
     if (discreteStatesNeedUpdate == NULL || terminateSimulation == NULL || nominalsOfContinuousStatesChanged == NULL
         || valuesOfContinuousStatesChanged == NULL || nextEventTimeDefined == NULL || nextEventTime == NULL) {
-        return (fmi3Status)instance_fail(inst, fn, "all output arguments must be non-NULL");
+        return (fmi3Status)fmi_fail(&inst->base, fn, "all output arguments must be non-NULL");
     }
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = fmi3False;
@@ -478,7 +339,7 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
 {
     BEGIN("fmi3EnterContinuousTimeMode", EventMode)
     ME_ONLY(fn)
-    inst->mode = ContinuousTimeMode;
+    inst->base.mode = ContinuousTimeMode;
     return fmi3OK;
 }
 
@@ -489,7 +350,8 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetF
     ME_ONLY(fn)
     (void)noSetFMUStatePriorToCurrentPoint;
     if (enterEventMode == NULL || terminateSimulation == NULL) {
-        return (fmi3Status)instance_fail(inst, fn, "arguments enterEventMode and terminateSimulation must not be NULL");
+        return (fmi3Status)fmi_fail(&inst->base, fn,
+                                    "arguments enterEventMode and terminateSimulation must not be NULL");
     }
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
@@ -526,7 +388,7 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndica
     ME_ONLY(fn)
     (void)eventIndicators;
     if (nEventIndicators != 0) {
-        return (fmi3Status)instance_fail(inst, fn, "expected 0 event indicators, got %zu", nEventIndicators);
+        return (fmi3Status)fmi_fail(&inst->base, fn, "expected 0 event indicators, got %zu", nEventIndicators);
     }
     return fmi3OK;
 }
@@ -546,34 +408,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
     return (fmi3Status)instance_get_nominals(inst, fn, nominals, nContinuousStates);
 }
 
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
-{
-    BEGIN("fmi3GetNumberOfEventIndicators", ANY_MODE)
-    if (nEventIndicators == NULL) {
-        return (fmi3Status)instance_fail(inst, fn, "argument nEventIndicators must not be NULL");
-    }
-    *nEventIndicators = 0;
-    return fmi3OK;
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
-{
-    BEGIN("fmi3GetNumberOfContinuousStates", ANY_MODE)
-    if (nContinuousStates == NULL) {
-        return (fmi3Status)instance_fail(inst, fn, "argument nContinuousStates must not be NULL");
-    }
-    *nContinuousStates = NX;
-    return fmi3OK;
-}
-
 /* ------------------------------------------------------------------ Co-Simulation */
-
-fmi3Status fmi3EnterStepMode(fmi3Instance instance)
-{
-    BEGIN("fmi3EnterStepMode", StepMode)
-    CS_ONLY(fn)
-    return fmi3OK;
-}
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
@@ -585,29 +420,8 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
     (void)orders;
     (void)values;
     (void)nValues;
-    return (fmi3Status)instance_fail(inst, fn, "output derivatives are not provided (maxOutputDerivativeOrder=0), "
-                                               "asked for %zu", nValueReferences);
-}
-
-fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
-                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
-                      fmi3Float64 *lastSuccessfulTime)
-{
-    Status status;
-    BEGIN("fmi3DoStep", StepMode)
-    CS_ONLY(fn)
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (eventHandlingNeeded == NULL || terminateSimulation == NULL || earlyReturn == NULL
-        || lastSuccessfulTime == NULL) {
-        return (fmi3Status)instance_fail(inst, fn, "all output arguments must be non-NULL");
-    }
-    status = instance_do_step(inst, fn, currentCommunicationPoint, communicationStepSize);
-    *eventHandlingNeeded = fmi3False;
-    *terminateSimulation = fmi3False;
-    *earlyReturn = fmi3False;
-    *lastSuccessfulTime = inst->time;
-    return (fmi3Status)status;
+    return (fmi3Status)fmi_fail(&inst->base, fn, "output derivatives are not provided (maxOutputDerivativeOrder=0), "
+                                "asked for %zu", nValueReferences);
 }
 
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
@@ -615,5 +429,5 @@ fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference 
 {
     BEGIN("fmi3ActivateModelPartition", ANY_MODE)
     (void)activationTime;
-    return (fmi3Status)instance_fail(inst, fn, "Scheduled Execution is not supported (clock %u)", clockReference);
+    return (fmi3Status)fmi_fail(&inst->base, fn, "Scheduled Execution is not supported (clock %u)", clockReference);
 }

@@ -1,4 +1,4 @@
-/* The FMI logic shared by fmi2Functions.c and fmi3Functions.c (see instance.h). */
+/* The plant FMU logic shared by fmi2Functions.c and fmi3Functions.c (see instance.h). */
 #include "instance.h"
 
 #include <math.h>
@@ -8,8 +8,7 @@
 #include <string.h>
 
 #define SNAPSHOT_MAGIC 0x48544155u /* "HTAU" */
-#define MESSAGE_SIZE 1024
-#define TIME_TOLERANCE 1e-9        /* relative tolerance of communication points (s per s) */
+#define TIME_TOLERANCE 1e-9        /* relative tolerance of internal steps (s per s) */
 
 static char *copy_string(const char *s)
 {
@@ -26,27 +25,12 @@ static char *copy_string(const char *s)
     return out;
 }
 
-static const char *mode_name(Mode mode)
-{
-    switch (mode) {
-    case StartAndEnd: return "start";
-    case Instantiated: return "instantiated";
-    case InitializationMode: return "initialization mode";
-    case EventMode: return "event mode";
-    case ContinuousTimeMode: return "continuous-time mode";
-    case StepMode: return "step mode";
-    case Terminated: return "terminated";
-    case ErrorState: return "error";
-    }
-    return "unknown";
-}
-
 static void set_start_values(Instance *inst)
 {
     memcpy(inst->x, STATE_START, sizeof(inst->x));
     memcpy(inst->u, INPUT_START, sizeof(inst->u));
     memcpy(inst->p, PARAMETER_START, sizeof(inst->p));
-    inst->time = 0.0;
+    inst->base.time = 0.0;
     inst->start_time = 0.0;
     inst->stop_time = 0.0;
     inst->stop_time_defined = 0;
@@ -68,11 +52,13 @@ Instance *instance_new(const char *name, const char *resource_location, Interfac
         free(inst);
         return NULL;
     }
-    inst->type = type;
-    inst->logging_on = logging_on;
-    inst->sink = sink;
-    inst->sink_data = sink_data;
-    inst->mode = Instantiated;
+    inst->base.name = inst->name;
+    inst->base.type = type;
+    inst->base.logging_on = logging_on;
+    inst->base.sink = sink;
+    inst->base.sink_data = sink_data;
+    inst->base.mode = Instantiated;
+    inst->base.n_states = NX;
     set_start_values(inst);
     return inst;
 }
@@ -90,68 +76,7 @@ void instance_free(Instance *inst)
 void instance_reset(Instance *inst)
 {
     set_start_values(inst);
-    inst->mode = Instantiated;
-}
-
-static void vlog(const Instance *inst, Status status, const char *category, const char *format, va_list args)
-{
-    char message[MESSAGE_SIZE];
-    if (inst == NULL || inst->sink == NULL) {
-        return;
-    }
-    if (status < StatusWarning && !inst->logging_on) {
-        return;
-    }
-    vsnprintf(message, sizeof(message), format, args);
-    inst->sink(inst, status, category, message);
-}
-
-void instance_log(const Instance *inst, Status status, const char *category, const char *format, ...)
-{
-    va_list args;
-    va_start(args, format);
-    vlog(inst, status, category, format, args);
-    va_end(args);
-}
-
-Status instance_fail(Instance *inst, const char *function, const char *format, ...)
-{
-    char message[MESSAGE_SIZE];
-    va_list args;
-    va_start(args, format);
-    vsnprintf(message, sizeof(message), format, args);
-    va_end(args);
-    instance_log(inst, StatusError, "logStatusError", "%s: %s", function, message);
-    inst->mode = ErrorState;
-    return StatusError;
-}
-
-int instance_allowed(Instance *inst, const char *function, int modes)
-{
-    if (inst->mode & modes) {
-        if (inst->logging_on) {
-            instance_log(inst, StatusOK, "logCalls", "%s in %s", function, mode_name(inst->mode));
-        }
-        return 1;
-    }
-    if (inst->mode == ErrorState) {
-        /* Already failed: report without moving anywhere else. */
-        instance_log(inst, StatusError, "logStatusError",
-                     "%s: Illegal call sequence: the instance is in the error state (only reset and free are allowed)",
-                     function);
-        return 0;
-    }
-    instance_fail(inst, function, "Illegal call sequence: not allowed in %s", mode_name(inst->mode));
-    return 0;
-}
-
-int instance_not_null(Instance *inst, const char *function, const char *what, const void *ptr, size_t n)
-{
-    if (ptr == NULL && n > 0) {
-        instance_fail(inst, function, "argument %s must not be NULL (%zu values expected)", what, n);
-        return 0;
-    }
-    return 1;
+    inst->base.mode = Instantiated;
 }
 
 static int update(Instance *inst, const char *function)
@@ -161,7 +86,7 @@ static int update(Instance *inst, const char *function)
     }
     if (model_derivatives(&inst->work, inst->x, inst->u, inst->p, inst->xdot) != 0
         || model_outputs(&inst->work, inst->x, inst->u, inst->p, inst->y) != 0) {
-        instance_fail(inst, function, "evaluation of the model failed at t = %.17g s", inst->time);
+        fmi_fail(&inst->base, function, "evaluation of the model failed at t = %.17g s", inst->base.time);
         return 0;
     }
     inst->dirty = 0;
@@ -171,15 +96,15 @@ static int update(Instance *inst, const char *function)
 Status instance_setup(Instance *inst, const char *function, double start_time, int stop_time_defined,
                       double stop_time)
 {
-    if (!isfinite(start_time)) {
-        return instance_fail(inst, function, "startTime must be finite, got %.17g", start_time);
+    if (fmi_check_start(&inst->base, function, start_time) != StatusOK) {
+        return StatusError;
     }
     if (stop_time_defined && !(isfinite(stop_time) && stop_time >= start_time)) {
-        return instance_fail(inst, function, "stopTime must be finite and >= startTime = %.17g, got %.17g",
-                             start_time, stop_time);
+        return fmi_fail(&inst->base, function, "stopTime must be finite and >= startTime = %.17g, got %.17g",
+                        start_time, stop_time);
     }
     inst->start_time = start_time;
-    inst->time = start_time;
+    inst->base.time = start_time;
     inst->stop_time_defined = stop_time_defined;
     inst->stop_time = stop_time;
     inst->dirty = 1;
@@ -189,30 +114,16 @@ Status instance_setup(Instance *inst, const char *function, double start_time, i
 /* Checks nvr against n_values and every value reference before anything is read or written. */
 static int check_vrs(Instance *inst, const char *function, const unsigned int vr[], size_t nvr, size_t n_values)
 {
-    size_t i;
-    if (nvr != n_values) {
-        instance_fail(inst, function, "expected nValues = nValueReferences = %zu (all variables are scalars), got %zu",
-                      nvr, n_values);
-        return 0;
-    }
-    if (!instance_not_null(inst, function, "valueReferences", vr, nvr)) {
-        return 0;
-    }
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] >= VR_COUNT) {
-            instance_fail(inst, function, "unknown value reference %u (valid: 0 to %u)", vr[i],
-                          (unsigned int)VR_COUNT - 1u);
-            return 0;
-        }
-    }
-    return 1;
+    return fmi_same_count(&inst->base, function, nvr, n_values)
+           && fmi_not_null(&inst->base, function, "valueReferences", vr, nvr)
+           && fmi_known_vrs(&inst->base, function, vr, nvr, VR_COUNT);
 }
 
 Status instance_get_real(Instance *inst, const char *function, const unsigned int vr[], size_t nvr,
                          double value[], size_t n_values)
 {
     size_t i;
-    if (!check_vrs(inst, function, vr, nvr, n_values) || !instance_not_null(inst, function, "values", value, nvr)) {
+    if (!check_vrs(inst, function, vr, nvr, n_values) || !fmi_not_null(&inst->base, function, "values", value, nvr)) {
         return StatusError;
     }
     if (nvr == 0) {
@@ -224,7 +135,7 @@ Status instance_get_real(Instance *inst, const char *function, const unsigned in
     for (i = 0; i < nvr; i++) {
         unsigned int r = vr[i];
         if (r == VR_TIME) {
-            value[i] = inst->time;
+            value[i] = inst->base.time;
         } else if (r < VR_DERIVATIVE0) {
             value[i] = inst->x[r - VR_STATE0];
         } else if (r < VR_INPUT0) {
@@ -245,44 +156,44 @@ static int check_settable(Instance *inst, const char *function, unsigned int r, 
 {
     const int before_init = Instantiated | InitializationMode;
     if (r == VR_TIME) {
-        instance_fail(inst, function, "value reference %u is the independent variable time; it cannot be set", r);
+        fmi_fail(&inst->base, function, "value reference %u is the independent variable time; it cannot be set", r);
         return 0;
     }
     if (r < VR_DERIVATIVE0) {
-        if (!(inst->mode & before_init)) {
-            instance_fail(inst, function,
-                          "state %s (value reference %u) can only be set before initialization ends, not in %s",
-                          STATE_NAMES[r - VR_STATE0], r, mode_name(inst->mode));
+        if (!(inst->base.mode & before_init)) {
+            fmi_fail(&inst->base, function,
+                     "state %s (value reference %u) can only be set before initialization ends, not in %s",
+                     STATE_NAMES[r - VR_STATE0], r, fmi_mode_name(inst->base.mode));
             return 0;
         }
     } else if (r < VR_INPUT0) {
-        instance_fail(inst, function, "derivative der(%s) (value reference %u) is calculated and cannot be set",
-                      STATE_NAMES[r - VR_DERIVATIVE0], r);
+        fmi_fail(&inst->base, function, "derivative der(%s) (value reference %u) is calculated and cannot be set",
+                 STATE_NAMES[r - VR_DERIVATIVE0], r);
         return 0;
     } else if (r < VR_OUTPUT0) {
         /* inputs may be set in every mode that reaches here */
     } else if (r < VR_PARAMETER0) {
-        instance_fail(inst, function, "output %s (value reference %u) is calculated and cannot be set",
-                      OUTPUT_NAMES[r - VR_OUTPUT0], r);
+        fmi_fail(&inst->base, function, "output %s (value reference %u) is calculated and cannot be set",
+                 OUTPUT_NAMES[r - VR_OUTPUT0], r);
         return 0;
     } else {
         size_t k = r - VR_PARAMETER0;
         int allowed = PARAMETER_TUNABLE[k] ? (before_init | EventMode | StepMode) : before_init;
-        if (!(inst->mode & allowed)) {
-            instance_fail(inst, function, "%s parameter %s (value reference %u) cannot be set in %s",
-                          PARAMETER_TUNABLE[k] ? "tunable" : "fixed", PARAMETER_NAMES[k], r, mode_name(inst->mode));
+        if (!(inst->base.mode & allowed)) {
+            fmi_fail(&inst->base, function, "%s parameter %s (value reference %u) cannot be set in %s",
+                     PARAMETER_TUNABLE[k] ? "tunable" : "fixed", PARAMETER_NAMES[k], r, fmi_mode_name(inst->base.mode));
             return 0;
         }
         if (isfinite(v) && (v < PARAMETER_MIN[k] || v > PARAMETER_MAX[k]
                             || (PARAMETER_MIN_OPEN[k] && v == PARAMETER_MIN[k]))) {
-            instance_fail(inst, function, "parameter %s (value reference %u) must be in %s%.17g, %.17g], got %.17g",
-                          PARAMETER_NAMES[k], r, PARAMETER_MIN_OPEN[k] ? "(" : "[", PARAMETER_MIN[k],
-                          PARAMETER_MAX[k], v);
+            fmi_fail(&inst->base, function, "parameter %s (value reference %u) must be in %s%.17g, %.17g], got %.17g",
+                     PARAMETER_NAMES[k], r, PARAMETER_MIN_OPEN[k] ? "(" : "[", PARAMETER_MIN[k],
+                     PARAMETER_MAX[k], v);
             return 0;
         }
     }
     if (!isfinite(v)) {
-        instance_fail(inst, function, "value reference %u must be set to a finite number, got %.17g", r, v);
+        fmi_fail(&inst->base, function, "value reference %u must be set to a finite number, got %.17g", r, v);
         return 0;
     }
     return 1;
@@ -292,7 +203,7 @@ Status instance_set_real(Instance *inst, const char *function, const unsigned in
                          const double value[], size_t n_values)
 {
     size_t i;
-    if (!check_vrs(inst, function, vr, nvr, n_values) || !instance_not_null(inst, function, "values", value, nvr)) {
+    if (!check_vrs(inst, function, vr, nvr, n_values) || !fmi_not_null(&inst->base, function, "values", value, nvr)) {
         return StatusError;
     }
     for (i = 0; i < nvr; i++) {
@@ -309,24 +220,12 @@ Status instance_set_real(Instance *inst, const char *function, const unsigned in
         } else {
             inst->p[r - VR_PARAMETER0] = value[i];
         }
-        if (inst->logging_on) {
-            instance_log(inst, StatusOK, "logCalls", "%s: value reference %u = %.17g", function, r, value[i]);
+        if (inst->base.logging_on) {
+            fmi_log(&inst->base, StatusOK, "logCalls", "%s: value reference %u = %.17g", function, r, value[i]);
         }
     }
     inst->dirty = 1;
     return StatusOK;
-}
-
-Status instance_unknown_vrs(Instance *inst, const char *function, const unsigned int vr[], size_t nvr)
-{
-    if (nvr == 0) {
-        return StatusOK;
-    }
-    if (!instance_not_null(inst, function, "valueReferences", vr, nvr)) {
-        return StatusError;
-    }
-    return instance_fail(inst, function, "unknown value reference %u: the model has no variable of this type",
-                         vr[0]);
 }
 
 static int all_finite(const double *v, size_t n)
@@ -340,30 +239,30 @@ static int all_finite(const double *v, size_t n)
     return 1;
 }
 
-Status instance_do_step(Instance *inst, const char *function, double current_point, double step_size)
+/* The Co-Simulation step of the plant: fixed RK4 steps with the inputs held. */
+Status fmi_do_step(FmiBase *base, const char *function, double current_point, double step_size)
 {
-    double tolerance = TIME_TOLERANCE * (fabs(inst->time) > 1.0 ? fabs(inst->time) : 1.0);
+    Instance *inst = (Instance *)base;
+    double tolerance = fmi_time_tolerance(&inst->base);
     double end, rest;
     double x_next[NX];
     long n, k;
     if (!isfinite(step_size) || step_size <= 0.0) {
-        return instance_fail(inst, function, "communicationStepSize must be a positive number, got %.17g", step_size);
+        return fmi_fail(&inst->base, function, "communicationStepSize must be a positive number, got %.17g", step_size);
     }
-    if (!isfinite(current_point) || fabs(current_point - inst->time) > tolerance) {
-        return instance_fail(inst, function,
-                             "currentCommunicationPoint = %.17g s does not match the time of the FMU, %.17g s",
-                             current_point, inst->time);
+    if (!fmi_at_time(&inst->base, function, current_point)) {
+        return StatusError;
     }
     end = current_point + step_size;
     if (inst->stop_time_defined && end > inst->stop_time + tolerance) {
-        return instance_fail(inst, function, "the step to %.17g s goes past stopTime = %.17g s", end,
-                             inst->stop_time);
+        return fmi_fail(&inst->base, function, "the step to %.17g s goes past stopTime = %.17g s", end,
+                        inst->stop_time);
     }
     if (step_size / FIXED_STEP_SIZE > (double)MAX_INTERNAL_STEPS) {
-        return instance_fail(inst, function,
-                             "a communication step of %.17g s needs %.17g internal steps of %.17g s; at most %ld per "
-                             "doStep", step_size, ceil(step_size / FIXED_STEP_SIZE), FIXED_STEP_SIZE,
-                             MAX_INTERNAL_STEPS);
+        return fmi_fail(&inst->base, function,
+                        "a communication step of %.17g s needs %.17g internal steps of %.17g s; at most %ld per "
+                        "doStep", step_size, ceil(step_size / FIXED_STEP_SIZE), FIXED_STEP_SIZE,
+                        MAX_INTERNAL_STEPS);
     }
     /* Whole fixed steps, then one shorter step for a remainder (a step size that is not a multiple). */
     n = (long)floor(step_size / FIXED_STEP_SIZE + TIME_TOLERANCE);
@@ -377,12 +276,12 @@ Status instance_do_step(Instance *inst, const char *function, double current_poi
             break;
         }
         if (model_rk4_step(&inst->work, inst->x, inst->u, inst->p, h, x_next) != 0 || !all_finite(x_next, NX)) {
-            return instance_fail(inst, function, "the state became non-finite in the step from %.17g s (h = %.17g s)",
-                                 current_point, h);
+            return fmi_fail(&inst->base, function, "the state became non-finite in the step from %.17g s (h = %.17g s)",
+                            current_point, h);
         }
         memcpy(inst->x, x_next, sizeof(x_next));
     }
-    inst->time = end;
+    inst->base.time = end;
     inst->dirty = 1;
     return StatusOK;
 }
@@ -390,9 +289,9 @@ Status instance_do_step(Instance *inst, const char *function, double current_poi
 Status instance_set_time(Instance *inst, const char *function, double time)
 {
     if (!isfinite(time)) {
-        return instance_fail(inst, function, "time must be finite, got %.17g", time);
+        return fmi_fail(&inst->base, function, "time must be finite, got %.17g", time);
     }
-    inst->time = time;
+    inst->base.time = time;
     inst->dirty = 1;
     return StatusOK;
 }
@@ -400,10 +299,10 @@ Status instance_set_time(Instance *inst, const char *function, double time)
 static int check_nx(Instance *inst, const char *function, const char *what, const void *ptr, size_t nx)
 {
     if (nx != NX) {
-        instance_fail(inst, function, "expected %s of %d continuous states, got %zu", what, NX, nx);
+        fmi_fail(&inst->base, function, "expected %s of %d continuous states, got %zu", what, NX, nx);
         return 0;
     }
-    return instance_not_null(inst, function, what, ptr, nx);
+    return fmi_not_null(&inst->base, function, what, ptr, nx);
 }
 
 Status instance_set_states(Instance *inst, const char *function, const double x[], size_t nx)
@@ -414,7 +313,7 @@ Status instance_set_states(Instance *inst, const char *function, const double x[
     }
     for (i = 0; i < NX; i++) {
         if (!isfinite(x[i])) {
-            return instance_fail(inst, function, "state %s must be finite, got %.17g", STATE_NAMES[i], x[i]);
+            return fmi_fail(&inst->base, function, "state %s must be finite, got %.17g", STATE_NAMES[i], x[i]);
         }
     }
     memcpy(inst->x, x, sizeof(inst->x));
@@ -489,31 +388,32 @@ Status instance_directional(Instance *inst, const char *function, const unsigned
     size_t n_in = adjoint ? n_unknowns : n_knowns;
     size_t n_out = adjoint ? n_knowns : n_unknowns;
     if (n_seed != n_in || n_sensitivity != n_out) {
-        return instance_fail(inst, function, "expected nSeed = %zu and nSensitivity = %zu, got %zu and %zu", n_in,
-                             n_out, n_seed, n_sensitivity);
+        return fmi_fail(&inst->base, function, "expected nSeed = %zu and nSensitivity = %zu, got %zu and %zu", n_in,
+                        n_out, n_seed, n_sensitivity);
     }
-    if (!instance_not_null(inst, function, "unknowns", unknowns, n_unknowns)
-        || !instance_not_null(inst, function, "knowns", knowns, n_knowns)
-        || !instance_not_null(inst, function, "seed", seed, n_seed)
-        || !instance_not_null(inst, function, "sensitivity", sensitivity, n_sensitivity)) {
+    if (!fmi_not_null(&inst->base, function, "unknowns", unknowns, n_unknowns)
+   || !fmi_not_null(&inst->base, function, "knowns", knowns, n_knowns)
+   || !fmi_not_null(&inst->base, function, "seed", seed, n_seed)
+   || !fmi_not_null(&inst->base, function, "sensitivity", sensitivity, n_sensitivity)) {
         return StatusError;
     }
     for (i = 0; i < n_unknowns; i++) {
         if (unknown_row(unknowns[i]) < 0) {
-            return instance_fail(inst, function,
-                                 "value reference %u is not an unknown (a derivative or an output)", unknowns[i]);
+            return fmi_fail(&inst->base, function,
+                            "value reference %u is not an unknown (a derivative or an output)", unknowns[i]);
         }
     }
     for (j = 0; j < n_knowns; j++) {
         if (known_column(knowns[j]) < 0) {
-            return instance_fail(inst, function, "value reference %u is not a known (a state or an input)", knowns[j]);
+            return fmi_fail(&inst->base, function, "value reference %u is not a known (a state or an input)",
+                            knowns[j]);
         }
     }
     if (!all_finite(seed, n_seed)) {
-        return instance_fail(inst, function, "the seed must be finite");
+        return fmi_fail(&inst->base, function, "the seed must be finite");
     }
     if (model_jacobian(&inst->work, inst->x, inst->u, inst->p, jac) != 0) {
-        return instance_fail(inst, function, "evaluation of the Jacobian failed at t = %.17g s", inst->time);
+        return fmi_fail(&inst->base, function, "evaluation of the Jacobian failed at t = %.17g s", inst->base.time);
     }
     for (i = 0; i < n_out; i++) {
         sensitivity[i] = 0.0;
@@ -538,8 +438,8 @@ static void snapshot_take(const Instance *inst, Snapshot *s)
     s->sizes[0] = NX;
     s->sizes[1] = NU;
     s->sizes[2] = NP;
-    s->mode = inst->mode;
-    s->time = inst->time;
+    s->mode = inst->base.mode;
+    s->time = inst->base.time;
     memcpy(s->x, inst->x, sizeof(s->x));
     memcpy(s->u, inst->u, sizeof(s->u));
     memcpy(s->p, inst->p, sizeof(s->p));
@@ -554,16 +454,16 @@ Status instance_get_state(Instance *inst, const char *function, void **state)
 {
     Snapshot *s;
     if (state == NULL) {
-        return instance_fail(inst, function, "argument FMUState must not be NULL");
+        return fmi_fail(&inst->base, function, "argument FMUState must not be NULL");
     }
     s = (Snapshot *)*state;
     if (s == NULL) {
         s = (Snapshot *)calloc(1, sizeof(Snapshot));
         if (s == NULL) {
-            return instance_fail(inst, function, "out of memory allocating %zu bytes", sizeof(Snapshot));
+            return fmi_fail(&inst->base, function, "out of memory allocating %zu bytes", sizeof(Snapshot));
         }
     } else if (!snapshot_valid(s)) {
-        return instance_fail(inst, function, "FMUState was not created by this FMU");
+        return fmi_fail(&inst->base, function, "FMUState was not created by this FMU");
     }
     snapshot_take(inst, s);
     *state = s;
@@ -574,10 +474,10 @@ Status instance_set_state(Instance *inst, const char *function, const void *stat
 {
     const Snapshot *s = (const Snapshot *)state;
     if (s == NULL || !snapshot_valid(s)) {
-        return instance_fail(inst, function, "FMUState is NULL or was not created by this FMU");
+        return fmi_fail(&inst->base, function, "FMUState is NULL or was not created by this FMU");
     }
-    inst->mode = s->mode;
-    inst->time = s->time;
+    inst->base.mode = s->mode;
+    inst->base.time = s->time;
     memcpy(inst->x, s->x, sizeof(inst->x));
     memcpy(inst->u, s->u, sizeof(inst->u));
     memcpy(inst->p, s->p, sizeof(inst->p));
@@ -599,7 +499,7 @@ Status instance_free_state(Instance *inst, const char *function, void **state)
 Status instance_serialized_size(Instance *inst, const char *function, const void *state, size_t *size)
 {
     if (state == NULL || size == NULL) {
-        return instance_fail(inst, function, "arguments FMUState and size must not be NULL");
+        return fmi_fail(&inst->base, function, "arguments FMUState and size must not be NULL");
     }
     *size = sizeof(Snapshot);
     return StatusOK;
@@ -609,10 +509,10 @@ Status instance_serialize(Instance *inst, const char *function, const void *stat
                           size_t size)
 {
     if (state == NULL || !snapshot_valid((const Snapshot *)state)) {
-        return instance_fail(inst, function, "FMUState is NULL or was not created by this FMU");
+        return fmi_fail(&inst->base, function, "FMUState is NULL or was not created by this FMU");
     }
     if (bytes == NULL || size != sizeof(Snapshot)) {
-        return instance_fail(inst, function, "expected a buffer of %zu bytes, got %zu", sizeof(Snapshot), size);
+        return fmi_fail(&inst->base, function, "expected a buffer of %zu bytes, got %zu", sizeof(Snapshot), size);
     }
     memcpy(bytes, state, sizeof(Snapshot));
     return StatusOK;
@@ -623,19 +523,19 @@ Status instance_deserialize(Instance *inst, const char *function, const unsigned
 {
     Snapshot tmp;
     if (bytes == NULL || size != sizeof(Snapshot) || state == NULL) {
-        return instance_fail(inst, function, "expected a serialized FMU state of %zu bytes, got %zu",
-                             sizeof(Snapshot), size);
+        return fmi_fail(&inst->base, function, "expected a serialized FMU state of %zu bytes, got %zu",
+                        sizeof(Snapshot), size);
     }
     memcpy(&tmp, bytes, sizeof(Snapshot));
     if (!snapshot_valid(&tmp) || !all_finite(tmp.x, NX) || !all_finite(tmp.u, NU) || !all_finite(tmp.p, NP)
         || !isfinite(tmp.time) || !(tmp.mode & ANY_MODE)
         || (tmp.mode & (tmp.mode - 1)) != 0) {
-        return instance_fail(inst, function, "the serialized FMU state was not written by this FMU");
+        return fmi_fail(&inst->base, function, "the serialized FMU state was not written by this FMU");
     }
     if (*state == NULL) {
         *state = calloc(1, sizeof(Snapshot));
         if (*state == NULL) {
-            return instance_fail(inst, function, "out of memory allocating %zu bytes", sizeof(Snapshot));
+            return fmi_fail(&inst->base, function, "out of memory allocating %zu bytes", sizeof(Snapshot));
         }
     }
     memcpy(*state, &tmp, sizeof(Snapshot));

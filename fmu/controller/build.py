@@ -1,7 +1,8 @@
 """Building the controller FMU: the exported MPC core, the block's FMI layer, one self-contained binary.
 
 :func:`build_controller_fmu` exports the core (:func:`fmu.controller.core.export_core`) next to the
-hand-written FMI layer of ``fmu/controller/c`` and the FMI headers FMPy ships, compiles the project's own C
+hand-written FMI layer of ``fmu/controller/c``, the FMI front end it shares with the plant FMU
+(:func:`fmu.build.copy_fmi_common`) and the FMI headers FMPy ships, compiles the project's own C
 with warnings as errors and the generated solver and navigation code with relaxed warnings (each with the
 core's flags: no floating-point contraction, so the products are the Python controller's), and zips binary, sources,
 ``buildDescription.xml``, ``modelDescription.xml`` and the solver's licence into the FMU. The binary links
@@ -22,7 +23,7 @@ from typing import Any
 
 from controller.mpc.export.build import GENERATED_CFLAGS as CORE_GENERATED_CFLAGS
 from controller.mpc.export.build import STRICT_CFLAGS as CORE_CFLAGS
-from fmu.build import CFLAGS, _check_library, binary_dir, find_compiler, fmi_header_dir
+from fmu.build import CFLAGS, _check_library, binary_dir, copy_fmi_common, find_compiler, fmi_header_dir
 from fmu.controller.core import CoreDescription, export_core
 from fmu.controller.description import block_config, build_description, model_description, mpc_description
 from fmu.controller.layout import BlockLayout, layout
@@ -133,6 +134,7 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
         for name in (*BLOCK_SOURCES, FMI_LAYER[fmi_version]):
             shutil.copyfile(block_source_dir() / name, src / name)
         shutil.copyfile(block_source_dir() / "mpc_block_data.h", src / "block_data.h")
+        common = copy_fmi_common(src, fmi_version)
         for name in FMI_HEADERS[fmi_version]:
             shutil.copyfile(fmi_header_dir() / name, src / name)
         lay = layout(core, MODEL_IDENTIFIER)
@@ -140,7 +142,7 @@ def build_controller_fmu(model: GliderModel, path: str | Path, *, settings: Any 
         header, body = block_config(lay, token, sample_time=core.sample_time, include="htauv_mpc_config.h")
         (src / "block_config.h").write_text(header)
         (src / "block_config.c").write_text(body)
-        layer = ["block_config.c", "block.c", "mpc_block.c", FMI_LAYER[fmi_version]]
+        layer = ["block_config.c", "block.c", "mpc_block.c", *common, FMI_LAYER[fmi_version]]
         groups = ((CORE_CFLAGS, core.sources), (CORE_GENERATED_CFLAGS, core.generated_sources), (LAYER_CFLAGS, layer))
         library = root / "binaries" / binary_dir(fmi_version) / (MODEL_IDENTIFIER + _suffix())
         _compile(cc, src, groups, core.include_dirs, library)

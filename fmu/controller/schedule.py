@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fmu.build import binary_dir, find_compiler, fmi_header_dir
+from fmu.build import binary_dir, copy_fmi_common, find_compiler, fmi_header_dir
 from fmu.codegen import _c_double
 from fmu.controller.build import FMI_HEADERS, FMI_LAYER, LAYER_CFLAGS, _compile, _suffix, block_source_dir
 from fmu.controller.core import MODES, SETPOINT_DESCRIPTIONS, SETPOINT_UNITS, mission_setpoints
@@ -157,13 +157,14 @@ def build_schedule_fmu(schedule: Schedule, path: str | Path, *, fmi_version: int
         for name in ("block.h", "block.c", "block_model.h", "schedule_block.c", FMI_LAYER[fmi_version]):
             shutil.copyfile(block_source_dir() / name, src / name)
         shutil.copyfile(block_source_dir() / "schedule_block_data.h", src / "block_data.h")
+        common = copy_fmi_common(src, fmi_version)
         for name in FMI_HEADERS[fmi_version]:
             shutil.copyfile(fmi_header_dir() / name, src / name)
         header, body = block_config(lay, token, sample_time=schedule.sample_time)
         (src / "block_config.h").write_text(header)
         (src / "block_config.c").write_text(body)
         (src / "schedule_table.h").write_text(_table(schedule))
-        sources = ["block_config.c", "block.c", "schedule_block.c", FMI_LAYER[fmi_version]]
+        sources = ["block_config.c", "block.c", "schedule_block.c", *common, FMI_LAYER[fmi_version]]
         library = root / "binaries" / binary_dir(fmi_version) / (MODEL_IDENTIFIER + _suffix())
         _compile(cc, src, ((LAYER_CFLAGS, sources),), (), library)
         (src / "buildDescription.xml").write_bytes(build_description(lay, sources, ()))

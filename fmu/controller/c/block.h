@@ -1,7 +1,8 @@
 /*
- * A discrete-time block as a Co-Simulation FMU: the instance and the logic shared by the FMI 2.0 and
- * FMI 3.0 layers (state machine, logging, value access by value reference, the step). It steps once
- * per communication step, which must be its sample time: the outputs a doStep(t, h) computes from the
+ * A discrete-time block as a Co-Simulation FMU: the instance and the logic shared by its FMI 2.0 and
+ * FMI 3.0 layers (value access by value reference, the step; the state machine, logging and the
+ * argument checks are the FMI front end both FMUs share, fmi_common.h). It steps once per
+ * communication step, which must be its sample time: the outputs a doStep(t, h) computes from the
  * inputs at t are available from t + h, as a sampled controller's are.
  *
  * The block knows nothing of what it computes: block_config.h (generated) gives the sizes, value
@@ -17,33 +18,13 @@
 #include <stddef.h>
 
 #include "block_config.h"
+#include "fmi_common.h"
 #include "block_model.h"
 
-typedef enum { StatusOK = 0, StatusWarning = 1, StatusDiscard = 2, StatusError = 3, StatusFatal = 4 } Status;
-
-/* Modes of the FMI state machine, one bit each. */
-typedef enum {
-    Instantiated       = 1 << 1,
-    InitializationMode = 1 << 2,
-    StepMode           = 1 << 5,
-    Terminated         = 1 << 6,
-    ErrorState         = 1 << 7
-} Mode;
-
-#define ANY_MODE (Instantiated | InitializationMode | StepMode | Terminated | ErrorState)
-#define BEFORE_INIT (Instantiated | InitializationMode)
-
-struct Block;
-typedef void (*LogSink)(const struct Block *b, Status status, const char *category, const char *message);
-
 typedef struct Block {
-    char name[128];
-    Mode mode;
-    int logging_on;
-    LogSink sink;
-    void *sink_data;
-    double time;
-    int stepped;                  /* a doStep ran since the initialisation */
+    FmiBase base;   /* first: the FMI layers reach it from the instance pointer */
+    char name[128]; /* base.name points here */
+    int stepped;    /* a doStep ran since the initialisation */
     double real_in[N_REAL_IN + 1];
     int int_in[N_INT_IN + 1];
     double real_out[N_REAL_OUT + 1];
@@ -56,25 +37,10 @@ Block *block_new(const char *name, int logging_on, LogSink sink, void *sink_data
 void block_free(Block *b);
 Status block_reset(Block *b, const char *function);
 
-void block_log(const Block *b, Status status, const char *category, const char *format, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-Status block_fail(Block *b, const char *function, const char *format, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-int block_allowed(Block *b, const char *function, int modes);
-
 Status block_setup(Block *b, const char *function, double start_time);
-Status block_exit_initialization(Block *b, const char *function);
 Status block_get_real(Block *b, const char *function, const unsigned int vr[], size_t nvr, double value[]);
 Status block_set_real(Block *b, const char *function, const unsigned int vr[], size_t nvr, const double value[]);
 Status block_get_int(Block *b, const char *function, const unsigned int vr[], size_t nvr, int value[]);
 Status block_set_int(Block *b, const char *function, const unsigned int vr[], size_t nvr, const int value[]);
-Status block_do_step(Block *b, const char *function, double current_point, double step_size);
-
 
 #endif /* HTAUV_BLOCK_H */

@@ -1,89 +1,42 @@
-/* The FMI 2.0 Co-Simulation interface of a block (block.c). */
-#include <stdlib.h>
+/* The FMI 2.0 Co-Simulation interface of a block (block.c); the functions both FMUs implement alike are in
+   fmi2_common.c. */
 #include <string.h>
 
-#include "block.h"
 #include "fmi2Functions.h"
+#include "block.h"
 
-#define BEGIN(function, modes)                  \
-    Block *b = (Block *)(c);                    \
-    static const char *const fn = function;     \
-    if (b == NULL) {                            \
-        return fmi2Error;                       \
-    }                                           \
-    if (!block_allowed(b, fn, (modes))) {       \
-        return fmi2Error;                       \
-    }
-
-#define SETTABLE (Instantiated | InitializationMode | StepMode)
-#define GETTABLE (InitializationMode | StepMode | Terminated | ErrorState)
-
-static void sink(const Block *b, Status status, const char *category, const char *message)
-{
-    const fmi2CallbackFunctions *cb = (const fmi2CallbackFunctions *)b->sink_data;
-    char escaped[2048];
-    size_t i = 0, j = 0;
-    if (cb == NULL || cb->logger == NULL) {
-        return;
-    }
-    /* The FMI 2.0 logger takes a printf format: a literal % must be doubled. */
-    while (message[i] != '\0' && j + 2 < sizeof(escaped)) {
-        if (message[i] == '%') {
-            escaped[j++] = '%';
-        }
-        escaped[j++] = message[i++];
-    }
-    escaped[j] = '\0';
-    cb->logger(cb->componentEnvironment, b->name, (fmi2Status)status, category, escaped);
-}
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
-{
-    BEGIN("fmi2SetDebugLogging", ANY_MODE)
-    (void)nCategories;
-    (void)categories;
-    b->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
-}
-
+#define BEGIN(function, modes) \
+    Block *b = (Block *)(c);   \
+    FMI_BEGIN(b, function, modes, fmi2Error)
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
-    Block tmp;
+    void *callbacks = (void *)functions;
     Block *b;
     (void)visible;
     (void)fmuResourceLocation;
     if (functions == NULL) {
         return NULL;
     }
-    memset(&tmp, 0, sizeof(tmp));
-    strcpy(tmp.name, "?");
-    tmp.sink = sink;
-    tmp.sink_data = (void *)functions;
     if (instanceName == NULL || instanceName[0] == '\0') {
-        block_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: instanceName must be a non-empty string");
+        fmi_log_detached(fmi2_sink, callbacks, "?", "fmi2Instantiate: instanceName must be a non-empty string");
         return NULL;
     }
     if (fmuGUID == NULL || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
-        block_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: expected GUID %s, got %s",
-                  INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
+        fmi_log_detached(fmi2_sink, callbacks, "?", "fmi2Instantiate: expected GUID %s, got %s",
+                     INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
         return NULL;
     }
     if (fmuType != fmi2CoSimulation) {
-        block_log(&tmp, StatusError, "logStatusError",
-                  "fmi2Instantiate: this FMU implements Co-Simulation only (a sampled controller), got type %d",
-                  (int)fmuType);
+        fmi_log_detached(fmi2_sink, callbacks, "?",
+                     "fmi2Instantiate: this FMU implements Co-Simulation only (a sampled controller), got type %d",
+                     (int)fmuType);
         return NULL;
     }
-    b = block_new(instanceName, loggingOn ? 1 : 0, sink, (void *)functions);
+    b = block_new(instanceName, loggingOn ? 1 : 0, fmi2_sink, callbacks);
     if (b == NULL) {
-        block_log(&tmp, StatusError, "logStatusError", "fmi2Instantiate: the instance could not be created");
+        fmi_log_detached(fmi2_sink, callbacks, "?", "fmi2Instantiate: the instance could not be created");
     }
     return b;
 }
@@ -102,26 +55,6 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)stopTimeDefined;
     (void)stopTime;
     return (fmi2Status)block_setup(b, fn, startTime);
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    BEGIN("fmi2EnterInitializationMode", Instantiated)
-    b->mode = InitializationMode;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    BEGIN("fmi2ExitInitializationMode", InitializationMode)
-    return (fmi2Status)block_exit_initialization(b, fn);
-}
-
-fmi2Status fmi2Terminate(fmi2Component c)
-{
-    BEGIN("fmi2Terminate", StepMode)
-    b->mode = Terminated;
-    return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
@@ -149,7 +82,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (nvr == 0) {
         return fmi2OK;
     }
-    return (fmi2Status)block_fail(b, fn, "value reference %u: this FMU has no Boolean variables", vr ? vr[0] : 0u);
+    return (fmi2Status)fmi_fail(&b->base, fn, "value reference %u: this FMU has no Boolean variables", vr ? vr[0] : 0u);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
@@ -159,7 +92,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     if (nvr == 0) {
         return fmi2OK;
     }
-    return (fmi2Status)block_fail(b, fn, "value reference %u: this FMU has no String variables", vr ? vr[0] : 0u);
+    return (fmi2Status)fmi_fail(&b->base, fn, "value reference %u: this FMU has no String variables", vr ? vr[0] : 0u);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
@@ -181,7 +114,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (nvr == 0) {
         return fmi2OK;
     }
-    return (fmi2Status)block_fail(b, fn, "value reference %u: this FMU has no Boolean variables", vr ? vr[0] : 0u);
+    return (fmi2Status)fmi_fail(&b->base, fn, "value reference %u: this FMU has no Boolean variables", vr ? vr[0] : 0u);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
@@ -191,7 +124,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     if (nvr == 0) {
         return fmi2OK;
     }
-    return (fmi2Status)block_fail(b, fn, "value reference %u: this FMU has no String variables", vr ? vr[0] : 0u);
+    return (fmi2Status)fmi_fail(&b->base, fn, "value reference %u: this FMU has no String variables", vr ? vr[0] : 0u);
 }
 
 /* FMU states are not offered (canGetAndSetFMUstate=false, see block.h). */
@@ -201,7 +134,7 @@ static fmi2Status no_states(fmi2Component c, const char *function)
     if (b == NULL) {
         return fmi2Error;
     }
-    return (fmi2Status)block_fail(b, function, "FMU states are not supported (canGetAndSetFMUstate=false)");
+    return (fmi2Status)fmi_fail(&b->base, function, "FMU states are not supported (canGetAndSetFMUstate=false)");
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
@@ -257,7 +190,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     (void)nKnown;
     (void)dvKnown;
     (void)dvUnknown;
-    return (fmi2Status)block_fail(b, fn, "directional derivatives are not provided (a sampled controller)");
+    return (fmi2Status)fmi_fail(&b->base, fn, "directional derivatives are not provided (a sampled controller)");
 }
 
 /* Model Exchange functions: this FMU is Co-Simulation only. */
@@ -267,7 +200,7 @@ static fmi2Status no_model_exchange(fmi2Component c, const char *function)
     if (b == NULL) {
         return fmi2Error;
     }
-    return (fmi2Status)block_fail(b, function, "this FMU implements Co-Simulation only");
+    return (fmi2Status)fmi_fail(&b->base, function, "this FMU implements Co-Simulation only");
 }
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) { return no_model_exchange(c, "fmi2EnterEventMode"); }
@@ -335,17 +268,6 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 
 /* ------------------------------------------------------------------ Co-Simulation */
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    BEGIN("fmi2SetRealInputDerivatives", SETTABLE)
-    (void)vr;
-    (void)order;
-    (void)value;
-    return (fmi2Status)block_fail(b, fn, "input derivatives are not supported (canInterpolateInputs=false), got %zu",
-                                  nvr);
-}
-
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
@@ -353,61 +275,6 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     (void)vr;
     (void)order;
     (void)value;
-    return (fmi2Status)block_fail(b, fn, "output derivatives are not supported (maxOutputDerivativeOrder=0), "
-                                  "got %zu", nvr);
-}
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
-                      fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint)
-{
-    BEGIN("fmi2DoStep", StepMode)
-    (void)noSetFMUStatePriorToCurrentCommunicationPoint;
-    return (fmi2Status)block_do_step(b, fn, currentCommunicationPoint, communicationStepSize);
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c)
-{
-    BEGIN("fmi2CancelStep", StepMode)
-    return (fmi2Status)block_fail(b, fn, "doStep never returns fmi2Pending, so there is no step to cancel");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    BEGIN("fmi2GetStatus", StepMode | Terminated)
-    (void)value;
-    return (fmi2Status)block_fail(b, fn, "status kind %d is not provided (doStep is synchronous)", (int)s);
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
-{
-    BEGIN("fmi2GetRealStatus", StepMode | Terminated)
-    if (s == fmi2LastSuccessfulTime && value != NULL) {
-        *value = b->time;
-        return fmi2OK;
-    }
-    return (fmi2Status)block_fail(b, fn, "status kind %d is not provided (only fmi2LastSuccessfulTime)", (int)s);
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    BEGIN("fmi2GetIntegerStatus", StepMode | Terminated)
-    (void)value;
-    return (fmi2Status)block_fail(b, fn, "status kind %d is not provided", (int)s);
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    BEGIN("fmi2GetBooleanStatus", StepMode | Terminated)
-    if (s == fmi2Terminated && value != NULL) {
-        *value = fmi2False;
-        return fmi2OK;
-    }
-    return (fmi2Status)block_fail(b, fn, "status kind %d is not provided (only fmi2Terminated)", (int)s);
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    BEGIN("fmi2GetStringStatus", StepMode | Terminated)
-    (void)value;
-    return (fmi2Status)block_fail(b, fn, "status kind %d is not provided", (int)s);
+    return (fmi2Status)fmi_fail(&b->base, fn, "output derivatives are not supported (maxOutputDerivativeOrder=0), "
+                                "got %zu", nvr);
 }

@@ -1,22 +1,14 @@
-/* The FMI 3.0 Co-Simulation interface of a block (block.c). */
+/* The FMI 3.0 Co-Simulation interface of a block (block.c); the functions both FMUs implement alike are in
+   fmi3_common.c. */
 #include <stdlib.h>
 #include <string.h>
 
-#include "block.h"
 #include "fmi3Functions.h"
+#include "block.h"
 
-#define BEGIN(function, modes)                  \
-    Block *b = (Block *)(instance);             \
-    static const char *const fn = function;     \
-    if (b == NULL) {                            \
-        return fmi3Error;                       \
-    }                                           \
-    if (!block_allowed(b, fn, (modes))) {       \
-        return fmi3Error;                       \
-    }
-
-#define SETTABLE (Instantiated | InitializationMode | StepMode)
-#define GETTABLE (InitializationMode | StepMode | Terminated | ErrorState)
+#define BEGIN(function, modes)      \
+    Block *b = (Block *)(instance); \
+    FMI_BEGIN(b, function, modes, fmi3Error)
 
 /* A function this FMU does not offer: logged, and the instance moves to the error state. */
 #define UNSUPPORTED(function, why)                                                   \
@@ -25,47 +17,15 @@
         if (b == NULL) {                                                             \
             return fmi3Error;                                                        \
         }                                                                            \
-        return (fmi3Status)block_fail(b, function, "%s", why);                       \
+        return (fmi3Status)fmi_fail(&b->base, function, "%s", why);                  \
     }
 
 #define CS_ONLY_TEXT "this FMU implements Co-Simulation only (a sampled controller)"
 #define NO_STATES_TEXT "FMU states are not supported (canGetAndSetFMUState=false)"
 
-/* The importer's logger and its environment. */
-typedef struct {
-    fmi3InstanceEnvironment environment;
-    fmi3LogMessageCallback log_message;
-} Callbacks;
-
-static void sink(const Block *b, Status status, const char *category, const char *message)
+static void log_refusal(const Fmi3Callbacks *cb, const char *message)
 {
-    const Callbacks *cb = (const Callbacks *)b->sink_data;
-    if (cb == NULL || cb->log_message == NULL) {
-        return;
-    }
-    cb->log_message(cb->environment, (fmi3Status)status, category, message);
-}
-
-const char *fmi3GetVersion(void) { return fmi3Version; }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
-                               const fmi3String categories[])
-{
-    BEGIN("fmi3SetDebugLogging", ANY_MODE)
-    (void)nCategories;
-    (void)categories;
-    b->logging_on = loggingOn ? 1 : 0;
-    return fmi3OK;
-}
-
-static void log_refusal(const Callbacks *cb, const char *message)
-{
-    Block tmp;
-    memset(&tmp, 0, sizeof(tmp));
-    strcpy(tmp.name, "?");
-    tmp.sink = sink;
-    tmp.sink_data = (void *)cb;
-    block_log(&tmp, StatusError, "logStatusError", "%s", message);
+    fmi_log_detached(fmi3_sink, (void *)cb, "?", "%s", message);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -77,7 +37,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
-    Callbacks *cb = (Callbacks *)calloc(1, sizeof(Callbacks));
+    Fmi3Callbacks *cb = (Fmi3Callbacks *)calloc(1, sizeof(Fmi3Callbacks));
     Block *b;
     (void)resourcePath;
     (void)visible;
@@ -97,7 +57,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     } else if (eventModeUsed) {
         log_refusal(cb, "fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode=false)");
     } else {
-        b = block_new(instanceName, loggingOn ? 1 : 0, sink, cb);
+        b = block_new(instanceName, loggingOn ? 1 : 0, fmi3_sink, cb);
         if (b != NULL) {
             return b;
         }
@@ -112,7 +72,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage)
 {
-    Callbacks cb = {instanceEnvironment, logMessage};
+    Fmi3Callbacks cb = {instanceEnvironment, logMessage};
     (void)instanceName;
     (void)instantiationToken;
     (void)resourcePath;
@@ -129,7 +89,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3LockPreemptionCallback lockPreemption,
                                                fmi3UnlockPreemptionCallback unlockPreemption)
 {
-    Callbacks cb = {instanceEnvironment, logMessage};
+    Fmi3Callbacks cb = {instanceEnvironment, logMessage};
     (void)instanceName;
     (void)instantiationToken;
     (void)resourcePath;
@@ -148,7 +108,7 @@ void fmi3FreeInstance(fmi3Instance instance)
     if (b == NULL) {
         return;
     }
-    free(b->sink_data);
+    free(b->base.sink_data);
     block_free(b);
 }
 
@@ -163,24 +123,11 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     if (block_setup(b, fn, startTime) != StatusOK) {
         return fmi3Error;
     }
-    b->mode = InitializationMode;
+    b->base.mode = InitializationMode;
     return fmi3OK;
-}
-
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
-{
-    BEGIN("fmi3ExitInitializationMode", InitializationMode)
-    return (fmi3Status)block_exit_initialization(b, fn);
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) UNSUPPORTED("fmi3EnterEventMode", "event mode is not supported")
-
-fmi3Status fmi3Terminate(fmi3Instance instance)
-{
-    BEGIN("fmi3Terminate", StepMode)
-    b->mode = Terminated;
-    return fmi3OK;
-}
 
 fmi3Status fmi3Reset(fmi3Instance instance)
 {
@@ -188,21 +135,11 @@ fmi3Status fmi3Reset(fmi3Instance instance)
     return (fmi3Status)block_reset(b, fn);
 }
 
-static int same_count(Block *b, const char *function, size_t nvr, size_t n_values)
-{
-    if (nvr != n_values) {
-        block_fail(b, function, "expected nValues = nValueReferences = %zu (all variables are scalars), got %zu",
-                   nvr, n_values);
-        return 0;
-    }
-    return 1;
-}
-
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues)
 {
     BEGIN("fmi3GetFloat64", GETTABLE)
-    if (!same_count(b, fn, nValueReferences, nValues)) {
+    if (!fmi_same_count(&b->base, fn, nValueReferences, nValues)) {
         return fmi3Error;
     }
     return (fmi3Status)block_get_real(b, fn, valueReferences, nValueReferences, values);
@@ -212,7 +149,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           const fmi3Float64 values[], size_t nValues)
 {
     BEGIN("fmi3SetFloat64", SETTABLE)
-    if (!same_count(b, fn, nValueReferences, nValues)) {
+    if (!fmi_same_count(&b->base, fn, nValueReferences, nValues)) {
         return fmi3Error;
     }
     return (fmi3Status)block_set_real(b, fn, valueReferences, nValueReferences, values);
@@ -222,7 +159,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
                         fmi3Int32 values[], size_t nValues)
 {
     BEGIN("fmi3GetInt32", GETTABLE)
-    if (!same_count(b, fn, nValueReferences, nValues)) {
+    if (!fmi_same_count(&b->base, fn, nValueReferences, nValues)) {
         return fmi3Error;
     }
     return (fmi3Status)block_get_int(b, fn, valueReferences, nValueReferences, (int *)values);
@@ -232,60 +169,21 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
                         const fmi3Int32 values[], size_t nValues)
 {
     BEGIN("fmi3SetInt32", SETTABLE)
-    if (!same_count(b, fn, nValueReferences, nValues)) {
+    if (!fmi_same_count(&b->base, fn, nValueReferences, nValues)) {
         return fmi3Error;
     }
     return (fmi3Status)block_set_int(b, fn, valueReferences, nValueReferences, (const int *)values);
 }
 
-/* Getters and setters of the types the block has no variables of. */
-#define NO_VARIABLES_GET(name, type)                                                                            \
-    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
-                    type values[], size_t nValues)                                                             \
-    {                                                                                                          \
-        BEGIN(#name, GETTABLE)                                                                                 \
-        (void)valueReferences;                                                                                 \
-        (void)values;                                                                                          \
-        (void)nValues;                                                                                         \
-        if (nValueReferences == 0) {                                                                           \
-            return fmi3OK;                                                                                     \
-        }                                                                                                      \
-        return (fmi3Status)block_fail(b, fn, "this FMU has no variables of this type");                        \
+/* The getters and setters of the types the block has no variables of (fmi3_common.c). */
+Status fmi3_no_variables(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr)
+{
+    (void)vr;
+    if (nvr == 0) {
+        return StatusOK;
     }
-#define NO_VARIABLES_SET(name, type)                                                                            \
-    fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
-                    const type values[], size_t nValues)                                                       \
-    {                                                                                                          \
-        BEGIN(#name, SETTABLE)                                                                                 \
-        (void)valueReferences;                                                                                 \
-        (void)values;                                                                                          \
-        (void)nValues;                                                                                         \
-        if (nValueReferences == 0) {                                                                           \
-            return fmi3OK;                                                                                     \
-        }                                                                                                      \
-        return (fmi3Status)block_fail(b, fn, "this FMU has no variables of this type");                        \
-    }
-
-NO_VARIABLES_GET(fmi3GetFloat32, fmi3Float32)
-NO_VARIABLES_GET(fmi3GetInt8, fmi3Int8)
-NO_VARIABLES_GET(fmi3GetUInt8, fmi3UInt8)
-NO_VARIABLES_GET(fmi3GetInt16, fmi3Int16)
-NO_VARIABLES_GET(fmi3GetUInt16, fmi3UInt16)
-NO_VARIABLES_GET(fmi3GetUInt32, fmi3UInt32)
-NO_VARIABLES_GET(fmi3GetInt64, fmi3Int64)
-NO_VARIABLES_GET(fmi3GetUInt64, fmi3UInt64)
-NO_VARIABLES_GET(fmi3GetBoolean, fmi3Boolean)
-NO_VARIABLES_GET(fmi3GetString, fmi3String)
-NO_VARIABLES_SET(fmi3SetFloat32, fmi3Float32)
-NO_VARIABLES_SET(fmi3SetInt8, fmi3Int8)
-NO_VARIABLES_SET(fmi3SetUInt8, fmi3UInt8)
-NO_VARIABLES_SET(fmi3SetInt16, fmi3Int16)
-NO_VARIABLES_SET(fmi3SetUInt16, fmi3UInt16)
-NO_VARIABLES_SET(fmi3SetUInt32, fmi3UInt32)
-NO_VARIABLES_SET(fmi3SetInt64, fmi3Int64)
-NO_VARIABLES_SET(fmi3SetUInt64, fmi3UInt64)
-NO_VARIABLES_SET(fmi3SetBoolean, fmi3Boolean)
-NO_VARIABLES_SET(fmi3SetString, fmi3String)
+    return fmi_fail(base, function, "this FMU has no variables of this type");
+}
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues)
@@ -428,75 +326,12 @@ fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
     UNSUPPORTED("fmi3ExitConfigurationMode", "the FMU has no configuration mode")
 
-#define NO_CLOCKS(call)                                                            \
-    {                                                                              \
-        (void)valueReferences;                                                     \
-        (void)nValueReferences;                                                    \
-        UNSUPPORTED(call, "this FMU has no clocks")                                \
-    }
-
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
+/* The clock functions (fmi3_common.c). */
+Status fmi3_no_clocks(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr)
 {
-    (void)intervals;
-    (void)qualifiers;
-    NO_CLOCKS("fmi3GetIntervalDecimal")
-}
-
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-                                   fmi3IntervalQualifier qualifiers[])
-{
-    (void)counters;
-    (void)resolutions;
-    (void)qualifiers;
-    NO_CLOCKS("fmi3GetIntervalFraction")
-}
-
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, fmi3Float64 shifts[])
-{
-    (void)shifts;
-    NO_CLOCKS("fmi3GetShiftDecimal")
-}
-
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3GetShiftFraction")
-}
-
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, const fmi3Float64 intervals[])
-{
-    (void)intervals;
-    NO_CLOCKS("fmi3SetIntervalDecimal")
-}
-
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3SetIntervalFraction")
-}
-
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, const fmi3Float64 shifts[])
-{
-    (void)shifts;
-    NO_CLOCKS("fmi3SetShiftDecimal")
-}
-
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-{
-    (void)counters;
-    (void)resolutions;
-    NO_CLOCKS("fmi3SetShiftFraction")
+    (void)vr;
+    (void)nvr;
+    return fmi_fail(base, function, "this FMU has no clocks");
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
@@ -571,32 +406,6 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
     UNSUPPORTED("fmi3GetNominalsOfContinuousStates", CS_ONLY_TEXT)
 }
 
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
-{
-    BEGIN("fmi3GetNumberOfEventIndicators", ANY_MODE)
-    if (nEventIndicators == NULL) {
-        return (fmi3Status)block_fail(b, fn, "argument nEventIndicators must not be NULL");
-    }
-    *nEventIndicators = 0;
-    return fmi3OK;
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
-{
-    BEGIN("fmi3GetNumberOfContinuousStates", ANY_MODE)
-    if (nContinuousStates == NULL) {
-        return (fmi3Status)block_fail(b, fn, "argument nContinuousStates must not be NULL");
-    }
-    *nContinuousStates = 0;
-    return fmi3OK;
-}
-
-fmi3Status fmi3EnterStepMode(fmi3Instance instance)
-{
-    BEGIN("fmi3EnterStepMode", StepMode)
-    return fmi3OK;
-}
-
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
                                     size_t nValues)
@@ -607,26 +416,6 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
     (void)values;
     (void)nValues;
     UNSUPPORTED("fmi3GetOutputDerivatives", "output derivatives are not provided (maxOutputDerivativeOrder=0)")
-}
-
-fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
-                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
-                      fmi3Float64 *lastSuccessfulTime)
-{
-    Status status;
-    BEGIN("fmi3DoStep", StepMode)
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (eventHandlingNeeded == NULL || terminateSimulation == NULL || earlyReturn == NULL
-        || lastSuccessfulTime == NULL) {
-        return (fmi3Status)block_fail(b, fn, "all output arguments must be non-NULL");
-    }
-    status = block_do_step(b, fn, currentCommunicationPoint, communicationStepSize);
-    *eventHandlingNeeded = fmi3False;
-    *terminateSimulation = fmi3False;
-    *earlyReturn = fmi3False;
-    *lastSuccessfulTime = b->time;
-    return (fmi3Status)status;
 }
 
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
