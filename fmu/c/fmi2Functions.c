@@ -52,27 +52,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return inst;
 }
 
-void fmi2FreeInstance(fmi2Component c)
-{
-    instance_free((Instance *)c);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    BEGIN("fmi2SetupExperiment", Instantiated)
-    (void)toleranceDefined;
-    (void)tolerance;
-    return (fmi2Status)instance_setup(inst, fn, startTime, stopTimeDefined ? 1 : 0, stopTime);
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    BEGIN("fmi2Reset", ANY_MODE)
-    instance_reset(inst);
-    return fmi2OK;
-}
-
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     BEGIN("fmi2GetReal", GETTABLE)

@@ -48,6 +48,22 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     return fmi2OK;
 }
 
+void fmi2FreeInstance(fmi2Component c)
+{
+    if (c != NULL) {
+        fmi_free(&((Head *)c)->base);
+    }
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    BEGIN("fmi2SetupExperiment", Instantiated)
+    (void)toleranceDefined;
+    (void)tolerance;
+    return (fmi2Status)fmi_setup(&inst->base, fn, startTime, stopTimeDefined ? 1 : 0, stopTime);
+}
+
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
     BEGIN("fmi2EnterInitializationMode", Instantiated)
@@ -66,6 +82,13 @@ fmi2Status fmi2Terminate(fmi2Component c)
 {
     BEGIN("fmi2Terminate", EventMode | ContinuousTimeMode | StepMode)
     inst->base.mode = Terminated;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    BEGIN("fmi2Reset", ANY_MODE)
+    fmi_reset(&inst->base);
     return fmi2OK;
 }
 

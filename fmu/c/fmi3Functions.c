@@ -93,41 +93,11 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                        CoSimulation, 0, instanceEnvironment, logMessage);
 }
 
-void fmi3FreeInstance(fmi3Instance instance)
-{
-    Instance *inst = (Instance *)instance;
-    if (inst == NULL) {
-        return;
-    }
-    free(inst->base.sink_data);
-    instance_free(inst);
-}
-
-fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
-                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
-{
-    BEGIN("fmi3EnterInitializationMode", Instantiated)
-    (void)toleranceDefined;
-    (void)tolerance;
-    if (instance_setup(inst, fn, startTime, stopTimeDefined ? 1 : 0, stopTime) != StatusOK) {
-        return fmi3Error;
-    }
-    inst->base.mode = InitializationMode;
-    return fmi3OK;
-}
-
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     BEGIN("fmi3EnterEventMode", EventMode | ContinuousTimeMode)
     ME_ONLY(fn)
     inst->base.mode = EventMode;
-    return fmi3OK;
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance)
-{
-    BEGIN("fmi3Reset", ANY_MODE)
-    instance_reset(inst);
     return fmi3OK;
 }
 

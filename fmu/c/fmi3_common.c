@@ -1,4 +1,6 @@
 /* The FMI 3.0 functions both FMUs implement alike, and the FMI 3.0 logger sink (see fmi_common.h). */
+#include <stdlib.h>
+
 #include "fmi3Functions.h"
 #include "fmi_common.h"
 
@@ -36,6 +38,29 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
+void fmi3FreeInstance(fmi3Instance instance)
+{
+    Head *inst = (Head *)instance;
+    if (inst == NULL) {
+        return;
+    }
+    free(inst->base.sink_data);
+    fmi_free(&inst->base);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
+{
+    BEGIN("fmi3EnterInitializationMode", Instantiated)
+    (void)toleranceDefined;
+    (void)tolerance;
+    if (fmi_setup(&inst->base, fn, startTime, stopTimeDefined ? 1 : 0, stopTime) != StatusOK) {
+        return fmi3Error;
+    }
+    inst->base.mode = InitializationMode;
+    return fmi3OK;
+}
+
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
     BEGIN("fmi3ExitInitializationMode", InitializationMode)
@@ -47,6 +72,13 @@ fmi3Status fmi3Terminate(fmi3Instance instance)
 {
     BEGIN("fmi3Terminate", EventMode | ContinuousTimeMode | StepMode)
     inst->base.mode = Terminated;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance)
+{
+    BEGIN("fmi3Reset", ANY_MODE)
+    fmi_reset(&inst->base);
     return fmi3OK;
 }
 

@@ -111,7 +111,14 @@ int fmi_at_time(FmiBase *base, const char *function, double current_point);
 void fmi2_sink(const FmiBase *base, Status status, const char *category, const char *message);
 void fmi3_sink(const FmiBase *base, Status status, const char *category, const char *message);
 
-/* One Co-Simulation step of the FMU from current_point (s) to current_point + step_size; each FMU implements it. */
+/* What each FMU implements (instance.c, block.c) for the FMI functions of fmi2_common.c and fmi3_common.c. */
+/* Frees the instance (fmiFreeInstance; the FMI 3.0 callbacks are freed by the caller). */
+void fmi_free(FmiBase *base);
+/* Back to the start values and the instantiated mode (fmiReset). */
+void fmi_reset(FmiBase *base);
+/* Takes the experiment's start and stop time (s) before the initialisation. */
+Status fmi_setup(FmiBase *base, const char *function, double start_time, int stop_time_defined, double stop_time);
+/* One Co-Simulation step from current_point (s) to current_point + step_size. */
 Status fmi_do_step(FmiBase *base, const char *function, double current_point, double step_size);
 
 /* What the FMU answers to the FMI 3.0 clock functions and to the getters and setters of the types it has no

@@ -63,8 +63,9 @@ Instance *instance_new(const char *name, const char *resource_location, Interfac
     return inst;
 }
 
-void instance_free(Instance *inst)
+void fmi_free(FmiBase *base)
 {
+    Instance *inst = (Instance *)base;
     if (inst == NULL) {
         return;
     }
@@ -73,8 +74,9 @@ void instance_free(Instance *inst)
     free(inst);
 }
 
-void instance_reset(Instance *inst)
+void fmi_reset(FmiBase *base)
 {
+    Instance *inst = (Instance *)base;
     set_start_values(inst);
     inst->base.mode = Instantiated;
 }
@@ -93,9 +95,9 @@ static int update(Instance *inst, const char *function)
     return 1;
 }
 
-Status instance_setup(Instance *inst, const char *function, double start_time, int stop_time_defined,
-                      double stop_time)
+Status fmi_setup(FmiBase *base, const char *function, double start_time, int stop_time_defined, double stop_time)
 {
+    Instance *inst = (Instance *)base;
     if (fmi_check_start(&inst->base, function, start_time) != StatusOK) {
         return StatusError;
     }

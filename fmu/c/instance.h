@@ -43,11 +43,6 @@ typedef struct {
 
 Instance *instance_new(const char *name, const char *resource_location, InterfaceType type, int logging_on,
                        LogSink sink, void *sink_data);
-void instance_free(Instance *inst);
-void instance_reset(Instance *inst);
-
-Status instance_setup(Instance *inst, const char *function, double start_time, int stop_time_defined,
-                      double stop_time);
 Status instance_get_real(Instance *inst, const char *function, const unsigned int vr[], size_t nvr,
                          double value[], size_t n_values);
 Status instance_set_real(Instance *inst, const char *function, const unsigned int vr[], size_t nvr,

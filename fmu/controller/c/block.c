@@ -47,8 +47,9 @@ Block *block_new(const char *name, int logging_on, LogSink sink, void *sink_data
     return b;
 }
 
-void block_free(Block *b)
+void fmi_free(FmiBase *base)
 {
+    Block *b = (Block *)base;
     if (b == NULL) {
         return;
     }
@@ -56,21 +57,23 @@ void block_free(Block *b)
     free(b);
 }
 
-Status block_reset(Block *b, const char *function)
+void fmi_reset(FmiBase *base)
 {
-    (void)function;
+    Block *b = (Block *)base;
     block_model_reset(&b->data);
     set_start_values(b);
     b->base.mode = Instantiated;
-    return StatusOK;
 }
 
-Status block_setup(Block *b, const char *function, double start_time)
+/* The block runs until the master stops it: the stop time is not needed. */
+Status fmi_setup(FmiBase *base, const char *function, double start_time, int stop_time_defined, double stop_time)
 {
-    if (fmi_check_start(&b->base, function, start_time) != StatusOK) {
+    (void)stop_time_defined;
+    (void)stop_time;
+    if (fmi_check_start(base, function, start_time) != StatusOK) {
         return StatusError;
     }
-    b->base.time = start_time;
+    base->time = start_time;
     return StatusOK;
 }
 

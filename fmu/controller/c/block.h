@@ -34,10 +34,7 @@ typedef struct Block {
 } Block;
 
 Block *block_new(const char *name, int logging_on, LogSink sink, void *sink_data);
-void block_free(Block *b);
-Status block_reset(Block *b, const char *function);
 
-Status block_setup(Block *b, const char *function, double start_time);
 Status block_get_real(Block *b, const char *function, const unsigned int vr[], size_t nvr, double value[]);
 Status block_set_real(Block *b, const char *function, const unsigned int vr[], size_t nvr, const double value[]);
 Status block_get_int(Block *b, const char *function, const unsigned int vr[], size_t nvr, int value[]);

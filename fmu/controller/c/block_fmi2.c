@@ -41,28 +41,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return b;
 }
 
-void fmi2FreeInstance(fmi2Component c)
-{
-    block_free((Block *)c);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    BEGIN("fmi2SetupExperiment", Instantiated)
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    return (fmi2Status)block_setup(b, fn, startTime);
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    BEGIN("fmi2Reset", ANY_MODE)
-    return (fmi2Status)block_reset(b, fn);
-}
-
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     BEGIN("fmi2GetReal", GETTABLE)

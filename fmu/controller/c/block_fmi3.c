@@ -102,38 +102,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance instance)
-{
-    Block *b = (Block *)instance;
-    if (b == NULL) {
-        return;
-    }
-    free(b->base.sink_data);
-    block_free(b);
-}
-
-fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
-                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
-{
-    BEGIN("fmi3EnterInitializationMode", Instantiated)
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    if (block_setup(b, fn, startTime) != StatusOK) {
-        return fmi3Error;
-    }
-    b->base.mode = InitializationMode;
-    return fmi3OK;
-}
-
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) UNSUPPORTED("fmi3EnterEventMode", "event mode is not supported")
-
-fmi3Status fmi3Reset(fmi3Instance instance)
-{
-    BEGIN("fmi3Reset", ANY_MODE)
-    return (fmi3Status)block_reset(b, fn);
-}
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues)
