@@ -87,8 +87,10 @@ def test_fmu_validates_and_ships_its_sources_and_the_solver_licence(controller_f
     with zipfile.ZipFile(controller_fmu) as zf:
         names = set(zf.namelist())
         md = zf.read("modelDescription.xml").decode()
-    assert {"sources/buildDescription.xml", "sources/htauv_mpc.c", "sources/block.c",
-            "documentation/licenses/LICENSE"} <= names
+        build = zf.read("sources/buildDescription.xml").decode()
+    assert {"sources/buildDescription.xml", "sources/htauv_mpc.c", "sources/block.c", "sources/fmi_common.h",
+            "sources/fmi_common.c", "documentation/licenses/LICENSE"} <= names
+    assert '<SourceFile name="fmi_common.c"' in build  # the FMI front end shared with the plant FMU
     assert "Apache" in zipfile.ZipFile(controller_fmu).read("documentation/licenses/LICENSE").decode()
     assert "mpc.horizon = 40" in md and "mpc.computational_delay = 'one_step'" in md
 

@@ -147,6 +147,7 @@ def test_fmu_ships_binary_sources_and_build_description(built_fmu, htauv_model, 
     files = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
     assert {f"sources/{f}" for f in files} <= names
     assert "model_casadi.c" in files and f"fmi{fmi_version}Functions.c" in files
+    assert {"fmi_common.c", f"fmi{fmi_version}_common.c"} <= set(files)  # the front end shared with the controller
     assert f"sources/fmi{fmi_version}Functions.h" in names  # the headers FMPy ships
 
 
