@@ -121,8 +121,8 @@ Status fmi_setup(FmiBase *base, const char *function, double start_time, int sto
 /* One Co-Simulation step from current_point (s) to current_point + step_size. */
 Status fmi_do_step(FmiBase *base, const char *function, double current_point, double step_size);
 
-/* What the FMU answers to the FMI 3.0 clock functions and to the getters and setters of the types it has no
-   variables of (after the mode check); each FMU implements these. */
+/* What the FMU answers to the FMI 3.0 clock functions (it makes its own mode check, if any) and to the getters
+   and setters of the types it has no variables of (after the mode check); each FMU implements these. */
 Status fmi3_no_clocks(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr);
 Status fmi3_no_variables(FmiBase *base, const char *function, const unsigned int vr[], size_t nvr);
 
