@@ -146,21 +146,21 @@ def interrupted_line(prefix: str, signum: int, what: str) -> str:
     return f"{prefix}: {how}; {what}"
 
 
-def written_since(mark: int) -> str:
-    """What a stopped command wrote: ``"nothing was written"``, or the folders its results were moved into
-    after the first ``mark`` of :func:`plant.output_folder.committed` (all of each folder's files are in)."""
+def results_written(mark: int) -> str | None:
+    """``"its results are in 'DIR'"``: the folders a stopped command's results were moved into (all of each
+    folder's files are in), after the first ``mark`` of :func:`plant.output_folder.committed`; None if none."""
     folders = output_folder.committed()[mark:]
     if not folders:
-        return "nothing was written"
+        return None
     return "its results are in " + ", ".join(f"'{f}'" for f in dict.fromkeys(folders))
 
 
-def _failure(prefix: str, exc: BaseException, debug: bool, written: str) -> tuple[int, str]:
-    """The exit status and the one line of a command that raised ``exc`` (``written``: what it wrote, for a
-    signal's line)."""
+def _failure(prefix: str, exc: BaseException, debug: bool, written: str | None) -> tuple[int, str]:
+    """The exit status and the one line of a command that raised ``exc`` (``written``: where its results are,
+    for a signal's line, if any were moved in)."""
     signum = stopped_by(exc)
     if signum is not None:
-        return 128 + signum, interrupted_line(prefix, signum, written)
+        return 128 + signum, interrupted_line(prefix, signum, written or "nothing was written")
     if isinstance(exc, HtauvError):
         return EXIT_BAD_INPUT, f"{prefix}: error: {one_line(str(exc))}"
     if isinstance(exc, BrokenPipeError):
@@ -205,13 +205,12 @@ def run_guarded(command: str, func: Callable[[], int], *, debug: bool = False, v
                 signum = interrupts.pending()
                 if signum is not None and status != 128 + signum:
                     status = 128 + signum
-                    written = written_since(mark)
-                    message = interrupted_line(prefix, signum, "its results may be incomplete"
-                                               if written == "nothing was written" else written)
+                    message = interrupted_line(prefix, signum,
+                                               results_written(mark) or "its results may be incomplete")
             except Exception as exc:  # noqa: BLE001 (the boundary: anything unexpected still becomes one line)
-                status, message = _failure(prefix, exc, debug, written_since(mark))
+                status, message = _failure(prefix, exc, debug, results_written(mark))
             except KeyboardInterrupt as exc:
-                status, message = _failure(prefix, exc, debug, written_since(mark))
+                status, message = _failure(prefix, exc, debug, results_written(mark))
         if status == EXIT_BROKEN_PIPE:
             # The reader (e.g. `| head`) went away: stop quietly, as Unix tools do.
             devnull = os.open(os.devnull, os.O_WRONLY)

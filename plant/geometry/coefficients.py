@@ -209,9 +209,10 @@ def estimate(g: Geometry) -> Estimate:
     est.add("Z_uudelta", z_uudelta, f"{plates} of the elevators")
     est.add("M_uudelta", m_uudelta, f"{plates} of the elevators, times their station")
     area_total = sum(p[0] for p in projected)
+    munk = -z_wdot + x_udot  # m_f3 - m_f1 of hulls and plates
     est.extras.update(
         eta=eta, separation_station=s0, induced_drag=induced, lift_only_M_uq=m_uq, lift_only_Z_uq=z_uq,
-        KD90=kd90, KM90=km90, KMsep=hull_m_uw - (-z_wdot + x_udot), hull_M_uw=hull_m_uw, hull_munk=hull_munk,
+        KD90=kd90, KM90=km90, KMsep=hull_m_uw - munk, hull_M_uw=hull_m_uw, hull_munk=hull_munk,
         projected_centroid=sum(p[0] * p[1] for p in projected) / area_total,
         M_qq_without_eta=m_qq + (1.0 / eta - 1.0) * -cross * hull.integral(
             lambda s: 2 * hull.radius(s) * x(s) ** 2 * abs(x(s))),
