@@ -9,6 +9,19 @@
 #define MESSAGE_SIZE 1024
 #define TIME_TOLERANCE 1e-9 /* relative tolerance of communication points (s per s) */
 
+void fmi_base_init(FmiBase *base, const char *name, InterfaceType type, int logging_on, LogSink sink,
+                   void *sink_data)
+{
+    base->name = name;
+    base->type = type;
+    base->logging_on = logging_on;
+    base->sink = sink;
+    base->sink_data = sink_data;
+    base->mode = Instantiated;
+    base->time = 0.0;
+    base->n_states = 0;
+}
+
 const char *fmi_mode_name(Mode mode)
 {
     switch (mode) {

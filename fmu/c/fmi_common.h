@@ -63,6 +63,11 @@ typedef struct FmiBase {
 
 const char *fmi_mode_name(Mode mode);
 
+/* A new instance's FmiBase: its name (kept by the caller), interface, logging and logger, in Instantiated
+   mode at time 0 with no continuous states. */
+void fmi_base_init(FmiBase *base, const char *name, InterfaceType type, int logging_on, LogSink sink,
+                   void *sink_data);
+
 void fmi_log(const FmiBase *base, Status status, const char *category, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))

@@ -52,12 +52,7 @@ Instance *instance_new(const char *name, const char *resource_location, Interfac
         free(inst);
         return NULL;
     }
-    inst->base.name = inst->name;
-    inst->base.type = type;
-    inst->base.logging_on = logging_on;
-    inst->base.sink = sink;
-    inst->base.sink_data = sink_data;
-    inst->base.mode = Instantiated;
+    fmi_base_init(&inst->base, inst->name, type, logging_on, sink, sink_data);
     inst->base.n_states = NX;
     set_start_values(inst);
     return inst;

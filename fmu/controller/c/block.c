@@ -30,12 +30,7 @@ Block *block_new(const char *name, int logging_on, LogSink sink, void *sink_data
         return NULL;
     }
     snprintf(b->name, sizeof(b->name), "%s", name != NULL ? name : "?");
-    b->base.name = b->name;
-    b->base.type = CoSimulation;
-    b->base.logging_on = logging_on;
-    b->base.sink = sink;
-    b->base.sink_data = sink_data;
-    b->base.mode = Instantiated;
+    fmi_base_init(&b->base, b->name, CoSimulation, logging_on, sink, sink_data);
     code = block_model_init(&b->data);
     if (code != 0) {
         fmi_log(&b->base, StatusError, "logStatusError", "instantiation: %s", block_model_message(code));
